@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.22)
+project(dreamtown VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+find_program(CCACHE ccache)
+if(CCACHE)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE})
+endif()
+
+# Warnings on for our code only (third-party headers are included as SYSTEM).
+set(DT_WARNINGS -Wall -Wextra)
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet)
+find_package(Eigen3 REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 CONFIG QUIET)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+find_package(Threads REQUIRED)
+
+add_compile_definitions(DT_VERSION="${PROJECT_VERSION}")
+
+enable_testing()
+
+# Layers, dependencies pointing down only (docs/architecture.md):
+#   world <- planners <- agents <- learning <- eval <- app
+add_subdirectory(world)
+add_subdirectory(planners)
+add_subdirectory(agents)
+add_subdirectory(learning)
+add_subdirectory(eval)
+add_subdirectory(bench)
+add_subdirectory(app)
+add_subdirectory(tests)

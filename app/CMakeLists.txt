@@ -1,0 +1,8 @@
+add_executable(dreamtown main.cpp commands.cpp)
+target_link_libraries(dreamtown PRIVATE dreamtown_eval dreamtown_bench spdlog::spdlog nlohmann_json::nlohmann_json)
+if(TARGET CLI11::CLI11)
+  target_link_libraries(dreamtown PRIVATE CLI11::CLI11)
+endif()
+target_compile_options(dreamtown PRIVATE ${DT_WARNINGS})
+# The binary lives at build/dreamtown, as CLI.md and the README say.
+set_target_properties(dreamtown PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

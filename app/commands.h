@@ -1,0 +1,26 @@
+// The subcommands of `dreamtown`. Each returns the process exit code.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "world/town_map.h"
+
+namespace dt::app {
+
+int listItems(const std::string& what, const std::string& json_path);
+int townCommand(const std::string& town, const std::string& seed, const std::string& map_path,
+                const std::string& json_path, const MapOptions& map);
+struct BenchSimArgs {
+  std::string town = "Harbor";
+  int vehicles = 50, walkers = 50, ticks = 1000, substeps = 5;
+  std::string json;
+};
+int benchSim(const BenchSimArgs& a);
+int demo(const std::string& out_dir, double minutes, const std::string& json_path);
+
+// Writes pretty JSON atomically (X.partial, then rename).
+void writeJson(const std::string& path, const nlohmann::json& j);
+
+}  // namespace dt::app

@@ -1,0 +1,104 @@
+// dreamtown: the command line. Parses flags, calls a command, maps errors to
+// exit codes (0 ok, 2 bad usage or input, 1 runtime failure).
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "app/commands.h"
+#include "world/town_catalog.h"
+#include "world/town_map.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"dreamtown: a headless driving testbed for learning to drive with world models"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string(DT_VERSION));
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
+
+  // list
+  auto* list =
+      app.add_subcommand("list", "list towns, weathers, vehicle blueprints and other registries");
+  std::string what, list_json;
+  list->add_option(
+          "what", what,
+          "towns | weathers | styles | blueprints | rigs | planners | agents | suites | presets")
+      ->required();
+  list->add_option("--json", list_json, "write {\"items\": [...]} to FILE");
+
+  // town
+  auto* town =
+      app.add_subcommand("town", "generate a town: its figures as JSON and a top-down map PNG");
+  std::string town_name, town_seed, town_map, town_json;
+  town->add_option("--town", town_name, "named town (see `list towns`), a style, or STYLE:SEED")
+      ->required();
+  town->add_option("--seed", town_seed, "generation seed (overrides the named town's own)");
+  town->add_option("--map", town_map, "write the map to FILE.png");
+  town->add_option("--json", town_json, "write the town's figures to FILE");
+  dt::MapOptions map_opt;
+  town->add_option("--map-scale", map_opt.pixels_per_metre, "map pixels per metre")
+      ->capture_default_str()
+      ->check(CLI::Range(0.2, 20.0));
+  town->add_option("--map-region", map_opt.region, "map window in metres: XMIN YMIN XMAX YMAX")
+      ->expected(4);
+
+  // bench
+  auto* bench = app.add_subcommand("bench", "benchmarks with a baseline measured in the same run");
+  bench->require_subcommand(1);
+  auto* bsim =
+      bench->add_subcommand("sim", "world ticks/s against raw Bullet stepping the same bodies");
+  dt::app::BenchSimArgs bs;
+  bsim->add_option("--town", bs.town, "town to drive in")->capture_default_str();
+  bsim->add_option("--vehicles", bs.vehicles, "vehicles driving")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 2000));
+  bsim->add_option("--walkers", bs.walkers, "walkers")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 5000));
+  bsim->add_option("--ticks", bs.ticks, "timed ticks")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000000));
+  bsim->add_option("--substeps", bs.substeps, "physics substeps per 0.1 s tick")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
+  bsim->add_option("--json", bs.json, "write the figures to FILE");
+
+  // demo
+  auto* demo = app.add_subcommand("demo", "the main job on embedded defaults (what exists so far)");
+  std::string demo_out = "out/demo", demo_json;
+  double demo_minutes = 20;
+  demo->add_option("--out", demo_out, "output directory")->capture_default_str();
+  demo->add_option("--minutes", demo_minutes, "time budget")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  demo->add_option("--json", demo_json, "write the summary JSON to FILE");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "dreamtown: " << e.what() << " (see --help)\n";
+    return 2;
+  }
+  spdlog::set_level(spdlog::level::from_str(log_level));
+  spdlog::set_pattern("[%H:%M:%S.%e] [%^%l%$] %v");
+  try {
+    if (*list) return dt::app::listItems(what, list_json);
+    if (*town) return dt::app::townCommand(town_name, town_seed, town_map, town_json, map_opt);
+    if (*bsim) return dt::app::benchSim(bs);
+    if (*demo) return dt::app::demo(demo_out, demo_minutes, demo_json);
+  } catch (const dt::InputError& e) {
+    std::cerr << "dreamtown: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "dreamtown: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 2;
+}

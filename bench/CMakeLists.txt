@@ -1,0 +1,9 @@
+# bench/: the measured workloads behind `dreamtown bench ...`, and Google
+# Benchmark binaries over the same code.
+add_library(dreamtown_bench sim_bench.cpp)
+target_link_libraries(dreamtown_bench PUBLIC dreamtown_world)
+target_compile_options(dreamtown_bench PRIVATE ${DT_WARNINGS})
+
+add_executable(bench_world bench_world.cpp)
+target_link_libraries(bench_world PRIVATE dreamtown_bench benchmark::benchmark)
+target_compile_options(bench_world PRIVATE ${DT_WARNINGS})

@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Installs every Debian (bookworm) package dreamtown needs to build, test and run.
+# Idempotent: when everything is already installed it prints nothing and exits 0.
+set -euo pipefail
+
+PACKAGES=(
+  # toolchain
+  build-essential cmake pkg-config ninja-build clang-format
+  # physics, maths, images
+  libbullet-dev libeigen3-dev libopencv-dev
+  # headless OpenGL through EGL (Mesa llvmpipe on CPU) and a GL loader
+  libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libepoxy-dev
+  # motion planning; OMPL's CMake config links these boost libraries
+  libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
+  # neural networks (CPU libtorch), a fast BLAS, distributed training and collection
+  libtorch-dev libopenblas0-pthread libgloo-dev libopenmpi-dev openmpi-bin
+  # datasets, and the Python reader the docs show
+  libhdf5-dev python3-h5py
+  # configs, JSON, CLI, logging
+  libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed'; then
+    missing+=("$p")
+  fi
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+echo "setup.sh: installing ${#missing[@]} Debian packages: ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+echo "setup.sh: done"

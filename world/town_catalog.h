@@ -1,0 +1,44 @@
+// The named towns (train / test split) and the procedural styles behind them.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "world/town.h"
+
+namespace dt {
+
+// Bad user input (unknown name, malformed value): the CLI maps it to exit code 2.
+struct InputError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct TownStyle {
+  std::string name, description;
+};
+struct NamedTown {
+  std::string name, style, split, description;
+  uint64_t seed;
+};
+
+const std::vector<TownStyle>& townStyles();
+const std::vector<NamedTown>& namedTowns();
+std::string validTownNames();  // for error messages
+
+// Generates a town from a style and seed.
+Town generateTown(const std::string& style, uint64_t seed, const std::string& name = "");
+
+// Resolves a user's town spec: a named town ("Harbor"), a style ("grid") or
+// "style:seed". `seed` overrides the seed of either. Throws InputError.
+TownPtr makeTown(const std::string& spec, std::optional<uint64_t> seed = std::nullopt);
+
+// "train", "test" or "" for a procedural town.
+std::string townSplit(const std::string& name);
+
+// Parses a non-negative integer seed; throws InputError naming `what`.
+uint64_t parseSeed(const std::string& text, const std::string& what = "--seed");
+
+}  // namespace dt

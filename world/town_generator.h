@@ -1,0 +1,52 @@
+// Procedural towns. A style turns a seed into an abstract road graph (nodes,
+// edges with lane counts and exact geometry, junction preferences); the builder
+// turns any such graph into a lane-level Town with junction control, sidewalks,
+// buildings, props and spawn points.
+#pragma once
+
+#include <random>
+#include <string>
+#include <vector>
+
+#include "world/town.h"
+
+namespace dt {
+
+struct RoadGraph {
+  struct Node {
+    Vec2 p{0, 0};
+    bool roundabout = false;  // expanded into a one-way ring by the builder
+    double ring_radius = 22;
+    double signal_probability = 0;  // for crossings of three or more arms
+  };
+  struct Edge {
+    int a = 0, b = 0;
+    Polyline geom;  // from node a to node b; empty = straight line
+    int forward = 1, backward = 1;
+    double lane_width = 3.5;
+    double speed_limit = 13.9;
+    double sidewalk_width = 3.0;
+    bool sidewalk_left = true, sidewalk_right = true;
+  };
+  std::vector<Node> nodes;
+  std::vector<Edge> edges;
+};
+
+struct StyleParams {
+  double building_height_min = 8, building_height_max = 30;
+  double building_width_min = 8, building_width_max = 22;
+  double building_depth_min = 8, building_depth_max = 18;
+  double building_gap_probability = 0.15;  // chance of an open lot instead of a building
+  double tree_spacing = 14;                // along sidewalks, metres (0 = none)
+  int park_trees = 40;
+  double street_light_spacing = 30;
+};
+
+// Builds the Town (throws std::runtime_error if the graph cannot be realised).
+Town buildTown(RoadGraph graph, const StyleParams& params, const std::string& name,
+               const std::string& style, uint64_t seed);
+
+// Circular arc from a to b bulging by `sagitta` metres (> 0 bulges to the left of a->b).
+Polyline bulgedArc(const Vec2& a, const Vec2& b, double sagitta);
+
+}  // namespace dt

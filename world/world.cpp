@@ -1,0 +1,584 @@
+#include "world/world.h"
+
+#include <BulletDynamics/Vehicle/btRaycastVehicle.h>
+#include <btBulletDynamicsCommon.h>
+
+#include <cstring>
+#include <map>
+#include <random>
+#include <stdexcept>
+
+#include "world/town_catalog.h"
+
+namespace dt {
+
+const char* lightStateName(LightState s) {
+  switch (s) {
+    case LightState::Green:
+      return "green";
+    case LightState::Yellow:
+      return "yellow";
+    case LightState::Red:
+      return "red";
+  }
+  return "?";
+}
+
+const char* actorKindName(ActorKind k) {
+  switch (k) {
+    case ActorKind::Vehicle:
+      return "vehicle";
+    case ActorKind::Walker:
+      return "walker";
+    case ActorKind::Building:
+      return "building";
+    case ActorKind::Prop:
+      return "prop";
+    case ActorKind::Kerb:
+      return "kerb";
+    case ActorKind::Ground:
+      return "ground";
+  }
+  return "?";
+}
+
+namespace {
+
+constexpr double kClearance = 0.26;  // chassis box bottom above the road at rest
+constexpr double kSuspensionRest = 0.30;
+constexpr double kSuspensionStiffness = 22.0;  // per unit mass (Bullet's convention)
+constexpr double kAirDensity = 1.2;
+constexpr double kRollingResistance = 0.013;
+
+// Collision groups. Bit 1 is Bullet's DefaultFilter, which ray tests (the
+// vehicles' wheel rays, sensors) use: everything must accept it.
+constexpr int kGroupRay = 1, kGroupVehicle = 2, kGroupWalker = 4, kGroupStatic = 8;
+
+struct Body {
+  int id = -1;
+  ActorKind kind = ActorKind::Vehicle;
+  int blueprint = -1;
+  std::unique_ptr<btCollisionShape> shape;
+  std::unique_ptr<btDefaultMotionState> motion;
+  std::unique_ptr<btRigidBody> body;
+  std::unique_ptr<btRaycastVehicle> vehicle;
+  VehicleControl control;
+  Vec2 walk_velocity{0, 0};
+  double half_height = 0;  // walkers: capsule centre above its ground
+  std::array<double, 3> extent{0, 0, 0};
+};
+
+// Wheel rays against the town's surface (road plane and raised sidewalks), read
+// from the Town's height raster instead of Bullet's broadphase: the only things
+// wheels stand on here are those two levels, and this is the hottest call of a tick.
+class SurfaceRaycaster : public btVehicleRaycaster {
+ public:
+  SurfaceRaycaster(const Town& town, btRigidBody* ground) : town_(town), ground_(ground) {}
+  void* castRay(const btVector3& from, const btVector3& to,
+                btVehicleRaycasterResult& result) override {
+    const btVector3 d = to - from;
+    if (d.z() >= 0) return nullptr;
+    // Sample the surface under the ray's end (rays are near vertical).
+    const double h = town_.groundHeight(Vec2(to.x(), to.y()));
+    const double f = (h - from.z()) / d.z();
+    if (f < 0 || f > 1) return nullptr;
+    result.m_hitPointInWorld = from + d * static_cast<btScalar>(f);
+    result.m_hitNormalInWorld = btVector3(0, 0, 1);
+    result.m_distFraction = static_cast<btScalar>(f);
+    return ground_;
+  }
+
+ private:
+  const Town& town_;
+  btRigidBody* ground_;
+};
+
+}  // namespace
+
+struct World::Impl {
+  btDefaultCollisionConfiguration config;
+  btCollisionDispatcher dispatcher{&config};
+  btDbvtBroadphase broadphase;
+  btSequentialImpulseConstraintSolver solver;
+  btDiscreteDynamicsWorld dyn{&dispatcher, &broadphase, &solver, &config};
+  std::unique_ptr<btVehicleRaycaster> raycaster;
+  btRaycastVehicle::btVehicleTuning tuning;
+
+  // Statics.
+  std::vector<std::unique_ptr<btCollisionShape>> static_shapes;
+  std::vector<std::unique_ptr<btRigidBody>> statics;
+  std::unique_ptr<btTriangleMesh> kerb_mesh;
+
+  std::map<int, Body> bodies;  // ordered by id: deterministic iteration
+  int next_id = 0;
+  double substep = 0.02;
+  uint64_t substep_index = 0;
+  World* owner = nullptr;
+  std::map<std::pair<int, std::pair<int, int>>, ContactEvent> tick_contacts;
+  bool report = true;
+
+  Impl() = default;
+  ~Impl() {
+    for (auto& [id, b] : bodies) detach(b);
+    for (auto& o : statics) dyn.removeRigidBody(o.get());
+  }
+
+  void detach(Body& b) {
+    if (b.vehicle) dyn.removeAction(b.vehicle.get());
+    if (b.body) dyn.removeRigidBody(b.body.get());
+  }
+
+  void addStatic(std::unique_ptr<btCollisionShape> shape, const btTransform& tr, ActorKind kind,
+                 int index) {
+    // Static rigid bodies, not bare collision objects: btDefaultVehicleRaycaster
+    // ignores ray hits on anything that is not a btRigidBody.
+    btRigidBody::btRigidBodyConstructionInfo ci(0, nullptr, shape.get());
+    ci.m_startWorldTransform = tr;
+    auto obj = std::make_unique<btRigidBody>(ci);
+    obj->setUserIndex(static_cast<int>(kind));
+    obj->setUserIndex2(index);
+    obj->setFriction(0.9);
+    dyn.addRigidBody(obj.get(), kGroupStatic, kGroupVehicle | kGroupRay);
+    static_shapes.push_back(std::move(shape));
+    statics.push_back(std::move(obj));
+  }
+
+  static void preTick(btDynamicsWorld* w, btScalar dt) {
+    static_cast<Impl*>(w->getWorldUserInfo())->beforeSubstep(dt);
+  }
+  static void postTick(btDynamicsWorld* w, btScalar) {
+    static_cast<Impl*>(w->getWorldUserInfo())->afterSubstep();
+  }
+
+  void beforeSubstep(btScalar dt) {
+    for (auto& [id, b] : bodies) {
+      if (b.kind == ActorKind::Walker) {
+        btTransform tr;
+        b.motion->getWorldTransform(tr);
+        btVector3 p = tr.getOrigin() + btVector3(b.walk_velocity.x(), b.walk_velocity.y(), 0) * dt;
+        if (b.walk_velocity.squaredNorm() > 1e-6)
+          tr.setRotation(btQuaternion(btVector3(0, 0, 1),
+                                      std::atan2(b.walk_velocity.y(), b.walk_velocity.x())));
+        tr.setOrigin(p);
+        b.motion->setWorldTransform(tr);
+      } else if (b.vehicle) {
+        // Aerodynamic drag and rolling resistance, against the motion.
+        const auto& bp = vehicleBlueprints()[static_cast<size_t>(b.blueprint)];
+        const btVector3 v = b.body->getLinearVelocity();
+        const btScalar speed = v.length();
+        if (speed > 0.05) {
+          const double f = 0.5 * kAirDensity * bp.drag_area * speed * speed +
+                           kRollingResistance * bp.mass * 9.81;
+          b.body->applyCentralForce(-v / speed * static_cast<btScalar>(f));
+        }
+      }
+    }
+  }
+
+  static BodyRef refOf(const btCollisionObject* o) {
+    return {static_cast<ActorKind>(o->getUserIndex()), o->getUserIndex2()};
+  }
+
+  void afterSubstep() {
+    ++substep_index;
+    if (!report) return;
+    const int n = dispatcher.getNumManifolds();
+    for (int i = 0; i < n; ++i) {
+      btPersistentManifold* m = dispatcher.getManifoldByIndexInternal(i);
+      if (m->getNumContacts() == 0) continue;
+      BodyRef a = refOf(m->getBody0()), b = refOf(m->getBody1());
+      const bool a_actor = a.kind == ActorKind::Vehicle || a.kind == ActorKind::Walker;
+      const bool b_actor = b.kind == ActorKind::Vehicle || b.kind == ActorKind::Walker;
+      if (!a_actor && !b_actor) continue;
+      if (!a_actor || (b_actor && b.id < a.id)) std::swap(a, b);
+      double impulse = 0;
+      int touching = 0;
+      btVector3 point(0, 0, 0);
+      for (int c = 0; c < m->getNumContacts(); ++c) {
+        const btManifoldPoint& pt = m->getContactPoint(c);
+        if (pt.getDistance() > 0.02) continue;
+        impulse += pt.getAppliedImpulse();
+        point += pt.getPositionWorldOnA();
+        ++touching;
+      }
+      if (touching == 0) continue;
+      point /= static_cast<btScalar>(touching);
+      auto key = std::make_pair(a.id, std::make_pair(static_cast<int>(b.kind), b.id));
+      auto it = tick_contacts.find(key);
+      if (it == tick_contacts.end()) {
+        ContactEvent e;
+        e.a = a;
+        e.b = b;
+        e.tick = owner->tick_;
+        e.time = owner->time() + substep * static_cast<double>(substep_index_in_tick);
+        e.point = {point.x(), point.y(), point.z()};
+        it = tick_contacts.emplace(key, e).first;
+      }
+      it->second.impulse += impulse;
+    }
+    ++substep_index_in_tick;
+  }
+  int substep_index_in_tick = 0;
+};
+
+World::World(TownPtr town, WorldConfig cfg, uint64_t seed)
+    : impl_(std::make_unique<Impl>()), town_(std::move(town)), cfg_(cfg), seed_(seed) {
+  if (!town_) throw std::invalid_argument("World needs a Town");
+  if (!(cfg_.tick_s > 0) || cfg_.substeps < 1)
+    throw InputError("world: tick_s must be > 0 and substeps >= 1");
+  Impl& I = *impl_;
+  I.owner = this;
+  I.substep = cfg_.tick_s / cfg_.substeps;
+  I.dyn.setGravity(btVector3(0, 0, -9.81f));
+  I.dyn.setInternalTickCallback(&Impl::preTick, &I, true);
+  I.dyn.setInternalTickCallback(&Impl::postTick, &I, false);
+  // setInternalTickCallback keeps one callback per kind; both are installed.
+
+  // Ground.
+  {
+    btTransform tr;
+    tr.setIdentity();
+    I.addStatic(std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), 0), tr, ActorKind::Ground,
+                0);
+    I.raycaster = std::make_unique<SurfaceRaycaster>(*town_, I.statics.back().get());
+  }
+  // Raised sidewalks (and their kerbs) as one triangle mesh of prisms.
+  I.kerb_mesh = std::make_unique<btTriangleMesh>();
+  auto prism = [&](const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
+    const float h = static_cast<float>(kKerbHeight);
+    auto v = [](const Vec2& p, float z) {
+      return btVector3(static_cast<float>(p.x()), static_cast<float>(p.y()), z);
+    };
+    I.kerb_mesh->addTriangle(v(a, h), v(b, h), v(c, h));
+    I.kerb_mesh->addTriangle(v(a, h), v(c, h), v(d, h));
+    const Vec2* q[4] = {&a, &b, &c, &d};
+    for (int i = 0; i < 4; ++i) {
+      const Vec2& p0 = *q[i];
+      const Vec2& p1 = *q[(i + 1) % 4];
+      if ((p1 - p0).norm() < 1e-4) continue;
+      I.kerb_mesh->addTriangle(v(p0, 0), v(p1, 0), v(p1, h));
+      I.kerb_mesh->addTriangle(v(p0, 0), v(p1, h), v(p0, h));
+    }
+  };
+  for (const auto& s : town_->sidewalks()) {
+    // bandPolygon: right offset points, then left offset points reversed.
+    const size_t n = s.area.size() / 2;
+    for (size_t i = 0; i + 1 < n; ++i)
+      prism(s.area[i], s.area[i + 1], s.area[2 * n - 2 - i], s.area[2 * n - 1 - i]);
+  }
+  for (const auto& c : town_->sidewalkCorners())
+    if (c.area.size() == 4) prism(c.area[0], c.area[1], c.area[2], c.area[3]);
+  if (I.kerb_mesh->getNumTriangles() > 0) {
+    btTransform tr;
+    tr.setIdentity();
+    I.addStatic(std::make_unique<btBvhTriangleMeshShape>(I.kerb_mesh.get(), true), tr,
+                ActorKind::Kerb, 0);
+  }
+  // Buildings and props.
+  for (size_t i = 0; i < town_->buildings().size(); ++i) {
+    const Building& b = town_->buildings()[i];
+    btTransform tr;
+    tr.setIdentity();
+    tr.setOrigin(btVector3(b.centre.x(), b.centre.y(), b.height / 2));
+    tr.setRotation(btQuaternion(btVector3(0, 0, 1), b.yaw));
+    I.addStatic(std::make_unique<btBoxShape>(btVector3(b.length / 2, b.width / 2, b.height / 2)),
+                tr, ActorKind::Building, static_cast<int>(i));
+  }
+  for (size_t i = 0; i < town_->props().size(); ++i) {
+    const Prop& p = town_->props()[i];
+    const double h = p.kind == PropKind::Tree ? 3.0 : p.height;
+    btTransform tr;
+    tr.setIdentity();
+    tr.setOrigin(btVector3(p.p.x(), p.p.y(), h / 2));
+    I.addStatic(std::make_unique<btCylinderShapeZ>(btVector3(p.radius, p.radius, h / 2)), tr,
+                ActorKind::Prop, static_cast<int>(i));
+  }
+
+  // Traffic lights: per-junction timing and a seeded phase offset.
+  timing_.assign(town_->junctions().size(), cfg_.lights);
+  light_offset_.assign(town_->junctions().size(), 0);
+  std::mt19937_64 rng(seed_ ^ 0x11647a11ULL);
+  for (size_t j = 0; j < light_offset_.size(); ++j) {
+    const auto& t = timing_[j];
+    const double cycle = (t.green_s + t.yellow_s + t.all_red_s) *
+                         std::max<size_t>(1, town_->junctions()[j].signal_groups.size());
+    light_offset_[j] = std::uniform_real_distribution<double>(0, cycle)(rng);
+  }
+}
+
+World::~World() = default;
+
+btDiscreteDynamicsWorld* World::bulletWorld() { return &impl_->dyn; }
+
+int World::spawnVehicle(const std::string& name, const Pose2& pose, double ground_z) {
+  const VehicleBlueprint& bp = blueprintByName(name);
+  Impl& I = *impl_;
+  Body b;
+  b.id = I.next_id++;
+  b.kind = ActorKind::Vehicle;
+  b.blueprint = blueprintIndex(name);
+  const double box_h = bp.height - kClearance;
+  b.extent = {bp.length / 2, bp.width / 2, bp.height / 2};
+  b.shape = std::make_unique<btBoxShape>(btVector3(bp.length / 2, bp.width / 2, box_h / 2));
+  btVector3 inertia(0, 0, 0);
+  b.shape->calculateLocalInertia(static_cast<btScalar>(bp.mass), inertia);
+  btTransform tr;
+  tr.setIdentity();
+  // Start at the suspension's rest height, a little above the settled one.
+  tr.setOrigin(btVector3(pose.p.x(), pose.p.y(), ground_z + kClearance + box_h / 2 + 0.05));
+  tr.setRotation(btQuaternion(btVector3(0, 0, 1), pose.yaw));
+  b.motion = std::make_unique<btDefaultMotionState>(tr);
+  btRigidBody::btRigidBodyConstructionInfo ci(static_cast<btScalar>(bp.mass), b.motion.get(),
+                                              b.shape.get(), inertia);
+  b.body = std::make_unique<btRigidBody>(ci);
+  b.body->setActivationState(DISABLE_DEACTIVATION);
+  b.body->setUserIndex(static_cast<int>(ActorKind::Vehicle));
+  b.body->setUserIndex2(b.id);
+  b.body->setFriction(0.6);
+  I.dyn.addRigidBody(b.body.get(), kGroupVehicle,
+                     kGroupStatic | kGroupVehicle | kGroupWalker | kGroupRay);
+
+  b.vehicle = std::make_unique<btRaycastVehicle>(I.tuning, b.body.get(), I.raycaster.get());
+  // Chassis frame: x forward, y left, z up. Bullet's "right" axis is y with the
+  // axle pointing to the right (-y), so that up x axle = forward = +x.
+  b.vehicle->setCoordinateSystem(1, 2, 0);
+  const btVector3 down(0, 0, -1), axle(0, -1, 0);
+  // Connection points sit inside the wheel arches, above the box bottom.
+  const double rest_z = -box_h / 2 - kClearance + bp.wheel_radius + kSuspensionRest -
+                        9.81 / (4 * kSuspensionStiffness);
+  for (int i = 0; i < 4; ++i) {
+    const bool front = i < 2;
+    const double x = (front ? 1 : -1) * bp.wheelbase / 2;
+    const double y = (i % 2 == 0 ? 1 : -1) * bp.track / 2;
+    btWheelInfo& w = b.vehicle->addWheel(btVector3(x, y, rest_z), down, axle, kSuspensionRest,
+                                         bp.wheel_radius, I.tuning, front);
+    w.m_suspensionStiffness = kSuspensionStiffness;
+    w.m_wheelsDampingRelaxation = 2.3f;
+    w.m_wheelsDampingCompression = 4.4f;
+    w.m_frictionSlip = 1.6f;
+    w.m_rollInfluence = 0.1f;
+    w.m_maxSuspensionForce = static_cast<btScalar>(bp.mass * 9.81 * 3);
+    w.m_maxSuspensionTravelCm = 25;
+  }
+  I.dyn.addAction(b.vehicle.get());
+  const int id = b.id;
+  I.bodies.emplace(id, std::move(b));
+  return id;
+}
+
+int World::spawnWalker(const Pose2& pose, double radius, double height) {
+  Impl& I = *impl_;
+  Body b;
+  b.id = I.next_id++;
+  b.kind = ActorKind::Walker;
+  b.half_height = height / 2;
+  b.extent = {radius, radius, height / 2};
+  b.shape = std::make_unique<btCapsuleShapeZ>(radius, height - 2 * radius);
+  const double ground = town_->groundHeight(pose.p);
+  btTransform tr;
+  tr.setIdentity();
+  tr.setOrigin(btVector3(pose.p.x(), pose.p.y(), ground + height / 2));
+  tr.setRotation(btQuaternion(btVector3(0, 0, 1), pose.yaw));
+  b.motion = std::make_unique<btDefaultMotionState>(tr);
+  btRigidBody::btRigidBodyConstructionInfo ci(0, b.motion.get(), b.shape.get(), btVector3(0, 0, 0));
+  b.body = std::make_unique<btRigidBody>(ci);
+  b.body->setCollisionFlags(b.body->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+  b.body->setActivationState(DISABLE_DEACTIVATION);
+  b.body->setUserIndex(static_cast<int>(ActorKind::Walker));
+  b.body->setUserIndex2(b.id);
+  I.dyn.addRigidBody(b.body.get(), kGroupWalker, kGroupVehicle | kGroupRay);
+  const int id = b.id;
+  I.bodies.emplace(id, std::move(b));
+  return id;
+}
+
+void World::removeActor(int id) {
+  auto it = impl_->bodies.find(id);
+  if (it == impl_->bodies.end()) throw std::out_of_range("no actor " + std::to_string(id));
+  impl_->detach(it->second);
+  impl_->bodies.erase(it);
+}
+
+void World::applyControl(int id, const VehicleControl& c) {
+  auto it = impl_->bodies.find(id);
+  if (it == impl_->bodies.end() || it->second.kind != ActorKind::Vehicle)
+    throw std::out_of_range("no vehicle " + std::to_string(id));
+  it->second.control = c.clamped();
+}
+
+void World::setWalkerVelocity(int id, const Vec2& v) {
+  auto it = impl_->bodies.find(id);
+  if (it == impl_->bodies.end() || it->second.kind != ActorKind::Walker)
+    throw std::out_of_range("no walker " + std::to_string(id));
+  it->second.walk_velocity = v.allFinite() ? v : Vec2(0, 0);
+}
+
+void World::setLightTiming(JunctionId j, const LightTiming& t) {
+  timing_.at(static_cast<size_t>(j)) = t;
+}
+
+LightState World::lightState(JunctionId j, int group) const {
+  const Junction& jn = town_->junction(j);
+  const int groups = static_cast<int>(jn.signal_groups.size());
+  if (groups == 0) return LightState::Green;
+  const LightTiming& t = timing_[static_cast<size_t>(j)];
+  const double slot = t.green_s + t.yellow_s + t.all_red_s;
+  double phase = std::fmod(time() + light_offset_[static_cast<size_t>(j)], slot * groups);
+  const int active = std::min(groups - 1, static_cast<int>(phase / slot));
+  if (active != group) return LightState::Red;
+  const double in = phase - active * slot;
+  if (in < t.green_s) return LightState::Green;
+  if (in < t.green_s + t.yellow_s) return LightState::Yellow;
+  return LightState::Red;
+}
+
+std::optional<LightState> World::laneLight(LaneId lane) const {
+  const Lane& l = town_->lane(lane);
+  if (l.signal_group == kNone || l.ends_at == kNone) return std::nullopt;
+  return lightState(l.ends_at, l.signal_group);
+}
+
+void World::tick() {
+  Impl& I = *impl_;
+  // Controls become wheel forces, held over the substeps.
+  for (auto& [id, b] : I.bodies) {
+    if (!b.vehicle) continue;
+    const auto& bp = vehicleBlueprints()[static_cast<size_t>(b.blueprint)];
+    const double speed = std::abs(b.vehicle->getCurrentSpeedKmHour() / 3.6);
+    const double force =
+        b.control.throttle * std::min(bp.max_engine_force, bp.max_power / std::max(speed, 1.0));
+    const double steer = -b.control.steer * bp.max_steer;  // Bullet: positive = left
+    const double brake_impulse = b.control.brake * bp.max_brake_force / 4 * I.substep;
+    for (int w = 0; w < 4; ++w) {
+      const bool front = w < 2;
+      const bool driven = bp.all_wheel_drive || front;
+      b.vehicle->applyEngineForce(driven ? force / (bp.all_wheel_drive ? 4 : 2) : 0, w);
+      b.vehicle->setSteeringValue(front ? steer : 0, w);
+      b.vehicle->setBrake(brake_impulse, w);
+    }
+    // Walkers' and vehicles' ground height is handled by Bullet / below.
+  }
+  // Walkers stand on the sidewalk or the road surface.
+  for (auto& [id, b] : I.bodies) {
+    if (b.kind != ActorKind::Walker) continue;
+    btTransform tr;
+    b.motion->getWorldTransform(tr);
+    const Vec2 p(tr.getOrigin().x(), tr.getOrigin().y());
+    const double ground = town_->groundHeight(p);
+    tr.getOrigin().setZ(static_cast<btScalar>(ground + b.half_height));
+    b.motion->setWorldTransform(tr);
+  }
+  I.tick_contacts.clear();
+  I.substep_index_in_tick = 0;
+  I.report = true;
+  for (int s = 0; s < cfg_.substeps; ++s)
+    I.dyn.stepSimulation(static_cast<btScalar>(I.substep), 1, static_cast<btScalar>(I.substep));
+  contacts_.clear();
+  for (auto& [k, e] : I.tick_contacts) contacts_.push_back(e);
+  ++tick_;
+}
+
+void World::stepBulletOnly() {
+  Impl& I = *impl_;
+  I.dyn.setInternalTickCallback(nullptr, nullptr, true);
+  I.dyn.setInternalTickCallback(nullptr, nullptr, false);
+  for (int s = 0; s < cfg_.substeps; ++s)
+    I.dyn.stepSimulation(static_cast<btScalar>(I.substep), 1, static_cast<btScalar>(I.substep));
+  I.dyn.setInternalTickCallback(&Impl::preTick, &I, true);
+  I.dyn.setInternalTickCallback(&Impl::postTick, &I, false);
+}
+
+ActorState World::actor(int id) const {
+  auto it = impl_->bodies.find(id);
+  if (it == impl_->bodies.end()) throw std::out_of_range("no actor " + std::to_string(id));
+  const Body& b = it->second;
+  ActorState s;
+  s.id = b.id;
+  s.kind = b.kind;
+  s.blueprint = b.blueprint;
+  s.extent = b.extent;
+  s.control = b.control;
+  btTransform tr;
+  if (b.kind == ActorKind::Walker)
+    b.motion->getWorldTransform(tr);
+  else
+    tr = b.body->getWorldTransform();
+  const btVector3& o = tr.getOrigin();
+  s.position = {o.x(), o.y(), o.z()};
+  btScalar yaw, pitch, roll;
+  tr.getBasis().getEulerZYX(yaw, pitch, roll);
+  s.yaw = yaw;
+  s.pitch = pitch;
+  s.roll = roll;
+  if (b.kind == ActorKind::Walker) {
+    s.velocity = {b.walk_velocity.x(), b.walk_velocity.y(), 0};
+    s.speed = b.walk_velocity.norm();
+  } else {
+    const btVector3 v = b.body->getLinearVelocity();
+    s.velocity = {v.x(), v.y(), v.z()};
+    s.yaw_rate = b.body->getAngularVelocity().z();
+    const btVector3 fwd = tr.getBasis().getColumn(0);
+    s.speed = v.dot(fwd);
+    if (b.kind == ActorKind::Vehicle) {
+      // Shift the reported centre to the middle of the full bounding box (wheels included).
+      const double box_h = 2 * b.extent[2] - kClearance;
+      const btVector3 c =
+          o - tr.getBasis().getColumn(2) * static_cast<btScalar>(b.extent[2] - box_h / 2);
+      s.position = {c.x(), c.y(), c.z()};
+    }
+  }
+  return s;
+}
+
+std::vector<int> World::actorIds(ActorKind kind) const {
+  std::vector<int> ids;
+  for (const auto& [id, b] : impl_->bodies)
+    if (b.kind == kind) ids.push_back(id);
+  return ids;
+}
+
+Snapshot World::snapshot() const {
+  Snapshot s;
+  s.tick = tick_;
+  s.time = time();
+  for (const auto& [id, b] : impl_->bodies) s.actors.push_back(actor(id));
+  for (size_t i = 0; i < town_->lights().size(); ++i) {
+    const auto& h = town_->lights()[i];
+    s.lights.push_back({static_cast<int>(i), h.junction, h.group, lightState(h.junction, h.group)});
+  }
+  return s;
+}
+
+uint64_t World::stateHash() const {
+  uint64_t h = 1469598103934665603ULL;
+  auto mix = [&](const void* data, size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (size_t i = 0; i < n; ++i) {
+      h ^= p[i];
+      h *= 1099511628211ULL;
+    }
+  };
+  mix(&tick_, sizeof tick_);
+  for (const auto& [id, b] : impl_->bodies) {
+    btTransform tr;
+    if (b.kind == ActorKind::Walker)
+      b.motion->getWorldTransform(tr);
+    else
+      tr = b.body->getWorldTransform();
+    mix(&id, sizeof id);
+    btTransformFloatData fd;
+    std::memset(&fd, 0, sizeof fd);
+    tr.serializeFloat(fd);
+    mix(&fd, sizeof fd);
+    const btVector3 v = b.body->getLinearVelocity(), w = b.body->getAngularVelocity();
+    const float vv[6] = {v.x(), v.y(), v.z(), w.x(), w.y(), w.z()};
+    mix(vv, sizeof vv);
+  }
+  for (const auto& hd : town_->lights()) {
+    const auto st = lightState(hd.junction, hd.group);
+    mix(&st, sizeof st);
+  }
+  return h;
+}
+
+}  // namespace dt
