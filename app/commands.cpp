@@ -70,6 +70,7 @@ json benchJson(const SimBenchResult& r) {
           {"walkers", r.walkers},
           {"tick_s", r.tick_s},
           {"substeps", r.substeps},
+          {"weather", r.weather},
           {"mean_vehicle_speed", r.mean_speed},
           {"contact_events", r.contact_events}};
 }
@@ -143,9 +144,11 @@ int benchSim(const BenchSimArgs& a) {
   o.walkers = a.walkers;
   o.ticks = a.ticks;
   o.world.substeps = a.substeps;
+  o.world.weather = weatherByName(a.weather);
   const auto r = runSimBench(o);
-  std::printf("bench sim: %s, %d vehicles + %d walkers, %d ticks of %.2f s (%d substeps)\n",
-              r.town.c_str(), r.vehicles, r.walkers, r.ticks, r.tick_s, r.substeps);
+  std::printf("bench sim: %s in %s, %d vehicles + %d walkers, %d ticks of %.2f s (%d substeps)\n",
+              r.town.c_str(), r.weather.c_str(), r.vehicles, r.walkers, r.ticks, r.tick_s,
+              r.substeps);
   std::printf("  world tick          %8.1f ticks/s  (%.1fx real time)\n", r.ticks_per_s,
               r.realtime_factor);
   std::printf("  raw Bullet baseline %8.1f ticks/s\n", r.bullet_baseline_ticks_per_s);

@@ -14,6 +14,7 @@ int townCommand(const std::string& town, const std::string& seed, const std::str
                 const std::string& json_path, const MapOptions& map);
 struct BenchSimArgs {
   std::string town = "Harbor";
+  std::string weather = "ClearNoon";
   int vehicles = 50, walkers = 50, ticks = 1000, substeps = 5;
   std::string json;
 };

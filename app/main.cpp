@@ -50,6 +50,8 @@ int main(int argc, char** argv) {
       bench->add_subcommand("sim", "world ticks/s against raw Bullet stepping the same bodies");
   dt::app::BenchSimArgs bs;
   bsim->add_option("--town", bs.town, "town to drive in")->capture_default_str();
+  bsim->add_option("--weather", bs.weather, "weather preset (see `list weathers`)")
+      ->capture_default_str();
   bsim->add_option("--vehicles", bs.vehicles, "vehicles driving")
       ->capture_default_str()
       ->check(CLI::Range(0, 2000));

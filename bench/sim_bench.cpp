@@ -136,6 +136,7 @@ SimBenchResult runSimBench(const SimBenchOptions& opt) {
   }
   SimBenchResult r;
   r.town = town->name();
+  r.weather = opt.world.weather.name;
   r.vehicles = opt.vehicles;
   r.walkers = opt.walkers;
   r.ticks = opt.ticks;

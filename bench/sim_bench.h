@@ -38,7 +38,7 @@ struct SimBenchResult {
   int substeps = 0;
   double mean_speed = 0;  // m/s over vehicles at the end: they really drive
   int contact_events = 0;
-  std::string town;
+  std::string town, weather;
 };
 
 SimBenchResult runSimBench(const SimBenchOptions& opt);

@@ -1,1 +1,53 @@
+#!/usr/bin/env bash
+# The CLI's contract for bad input (exit 2, one line naming the valid choices)
+# and its JSON / PNG outputs (written whole, never left as .partial).
+set -u
+bin="$1"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail=0
+pass=0
+check() {  # name expected_rc pattern cmd...
+  local name=$1 want=$2 pattern=$3
+  shift 3
+  "$@" >"$tmp/out" 2>"$tmp/err"
+  local rc=$?
+  if [ "$rc" -ne "$want" ] || ! grep -qE -- "$pattern" "$tmp/out" "$tmp/err"; then
+    echo "FAIL $name: rc=$rc (want $want), pattern '$pattern'"
+    sed 's/^/  | /' "$tmp/err" | head -5
+    fail=$((fail + 1))
+  else
+    pass=$((pass + 1))
+  fi
+}
+check unknown-town 2 "valid: Harbor, Maple, Bayview, Ringwood, Metro, Orbit" "$bin" town --town Atlantis
+check bad-seed 2 "--seed: 'abc' is not a valid seed" "$bin" town --town Harbor --seed abc
+check negative-seed 2 "not a valid seed" "$bin" town --town Harbor --seed -3
+check bad-style-seed 2 "not a valid seed" "$bin" town --town grid:xyz
+check unknown-weather 2 "valid: ClearNoon, WetNoon, HardRainNoon, ClearSunset, SoftRainSunset" "$bin" bench sim --weather Foggy --ticks 1
+check unknown-list 2 "valid: towns, weathers" "$bin" list gadgets
+check unknown-flag 2 "see --help" "$bin" town --town Harbor --colour red
+check help 0 "Subcommands" "$bin" --help
+check town-help 0 "--map" "$bin" town --help
+check list-towns 0 "Metro +test" "$bin" list towns --json "$tmp/towns.json"
+check list-weathers 0 "CloudyNoon +test" "$bin" list weathers
+check town 0 '"strongly_connected": true' "$bin" town --town Maple --json "$tmp/maple.json" --map "$tmp/maple.png"
+check procedural 0 '"style": "radial"' "$bin" town --town radial:5
 
+python3 - "$tmp" <<'PY' || fail=$((fail + 1))
+import json, sys, os
+d = sys.argv[1]
+items = json.load(open(f"{d}/towns.json"))["items"]
+assert len(items) >= 6 and {i["split"] for i in items} == {"train", "test"}, items
+t = json.load(open(f"{d}/maple.json"))
+for k in ["name", "seed", "style", "split", "road_length_m", "lanes", "junctions", "signalized_junctions",
+          "roundabouts", "crosswalks", "buildings", "strongly_connected", "spawn_points"]:
+    assert k in t, k
+assert t["name"] == "Maple" and t["split"] == "train" and t["lanes"] > 50
+png = open(f"{d}/maple.png", "rb").read(8)
+assert png == b"\x89PNG\r\n\x1a\n"
+assert not [f for f in os.listdir(d) if f.endswith(".partial")]
+PY
+[ $? -eq 0 ] && pass=$((pass + 1))
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ]

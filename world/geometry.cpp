@@ -63,10 +63,10 @@ Polyline Polyline::transition(const Pose2& from, const Pose2& to) {
     if (std::abs(cross2(u0, delta)) < 1e-3) return line(from.p, to.p);
     return hermite(from, to);
   }
-  // from.p + t u0 = to.p - r u1
+  // from.p + t u0 = to.p - r u1, i.e. t u0 + r u1 = delta (Cramer's rule).
   const double den = cross2(u0, u1);
   const double t = cross2(delta, u1) / den;
-  const double r = cross2(delta, u0) / den;
+  const double r = cross2(u0, delta) / den;
   if (t <= 1e-6 || r <= 1e-6) return hermite(from, to);
   const Vec2 corner = from.p + u0 * t;
   const double T = std::min(t, r);
@@ -89,11 +89,24 @@ void Polyline::append(const Polyline& o) {
 }
 
 Polyline Polyline::offset(double d) const {
-  std::vector<Vec2> out(pts_.size());
-  for (size_t i = 0; i < pts_.size(); ++i) {
-    const size_t a = i == 0 ? 0 : i - 1, b = std::min(i + 1, pts_.size() - 1);
-    const Vec2 t = (pts_[b] - pts_[a]).normalized();
-    out[i] = pts_[i] + Vec2(-t.y(), t.x()) * d;
+  const size_t n = pts_.size();
+  std::vector<Vec2> out(n);
+  if (n < 2) return Polyline(pts_);
+  std::vector<double> seg(n - 1);
+  for (size_t i = 0; i + 1 < n; ++i)
+    seg[i] = std::atan2(pts_[i + 1].y() - pts_[i].y(), pts_[i + 1].x() - pts_[i].x());
+  for (size_t i = 0; i < n; ++i) {
+    double h;
+    if (n == 2) {
+      h = seg[0];
+    } else if (i == 0) {  // extrapolate the turning of the first two segments back to the end point
+      h = seg[0] - 0.5 * wrapAngle(seg[1] - seg[0]);
+    } else if (i == n - 1) {
+      h = seg[n - 2] + 0.5 * wrapAngle(seg[n - 2] - seg[n - 3]);
+    } else {  // bisector of the adjacent segments: exact on sampled arcs
+      h = seg[i - 1] + 0.5 * wrapAngle(seg[i] - seg[i - 1]);
+    }
+    out[i] = pts_[i] + leftNormal(h) * d;
   }
   return Polyline(std::move(out));
 }

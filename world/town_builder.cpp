@@ -66,8 +66,8 @@ class TownBuilder {
   StyleParams p_;
   std::mt19937_64 rng_;
   Town t_;
-  std::vector<double> trim_;            // per node
-  std::vector<std::vector<Arm>> arms_;  // per node
+  std::vector<std::pair<double, double>> trim_;  // per edge: at node a, at node b
+  std::vector<std::vector<Arm>> arms_;           // per node
   std::vector<char> ring_node_;
 
   double uni(double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng_); }
@@ -151,17 +151,34 @@ class TownBuilder {
     return inc;
   }
 
+  // How far each road end is cut back from its node: far enough to clear the
+  // half widths of the roads crossing it (more when they cross at a slant).
   void computeTrims() {
     auto inc = incidence();
-    trim_.assign(g_.nodes.size(), 0);
+    trim_.assign(g_.edges.size(), {0.0, 0.0});
     for (size_t n = 0; n < g_.nodes.size(); ++n) {
-      double hw = 0;
+      struct End {
+        int edge;
+        bool starts;
+        double heading, half;
+      };
+      std::vector<End> ends;
       for (auto [e, starts] : inc[n]) {
         const auto& ed = g_.edges[e];
-        hw = std::max({hw, ed.lane_width * ed.forward, ed.lane_width * ed.backward});
+        const double h =
+            starts ? ed.geom.headingAt(0) : wrapAngle(ed.geom.headingAt(ed.geom.length()) + kPi);
+        ends.push_back({e, starts, h, ed.lane_width * std::max(ed.forward, ed.backward)});
       }
-      const bool ring = ring_node_[n];
-      trim_[n] = inc[n].empty() ? 0 : hw + (ring ? 2.5 : (inc[n].size() == 2 ? 2.0 : 4.0));
+      const double margin = ring_node_[n] ? 2.5 : (ends.size() == 2 ? 2.0 : 4.0);
+      for (const End& a : ends) {
+        double t = 0;
+        for (const End& b : ends) {
+          if (&a == &b) continue;
+          const double sn = std::abs(std::sin(wrapAngle(b.heading - a.heading)));
+          if (sn > 0.25) t = std::max(t, b.half / sn);
+        }
+        (a.starts ? trim_[a.edge].first : trim_[a.edge].second) = t + margin;
+      }
     }
   }
 
@@ -169,7 +186,7 @@ class TownBuilder {
     for (size_t e = 0; e < g_.edges.size(); ++e) {
       const auto& ed = g_.edges[e];
       const double L = ed.geom.length();
-      const double s0 = trim_[ed.a], s1 = L - trim_[ed.b];
+      const double s0 = trim_[e].first, s1 = L - trim_[e].second;
       if (s1 - s0 < 8.0)
         throw std::runtime_error("town generator: road " + std::to_string(e) +
                                  " is too short after junction trimming");
@@ -288,6 +305,27 @@ class TownBuilder {
           } else {
             link(ai.in[ni - 1], ao.out[no - 1], j.id, turn);
           }
+        }
+        // Lanes with no movement yet (middle lanes where there is no straight on,
+        // as at T-junction stems and bends) turn in parallel with their neighbours:
+        // inner half to the leftmost movement, outer half to the rightmost.
+        const Arm* leftmost = nullptr;
+        const Arm* rightmost = nullptr;
+        double lo = 1e9, hi = -1e9;
+        for (const Arm& ao : arms_[n]) {
+          if (&ao == &ai || ao.out.empty()) continue;
+          const double th = wrapAngle(ao.heading - h_in);
+          if (th > hi) hi = th, leftmost = &ao;
+          if (th < lo) lo = th, rightmost = &ao;
+        }
+        const int ni = static_cast<int>(ai.in.size());
+        for (int i = 0; i < ni; ++i) {
+          if (!t_.lanes_[ai.in[i]].successors.empty() || !leftmost) continue;
+          const bool inner = 2 * i < ni;
+          const Arm& ao = inner ? *leftmost : *rightmost;
+          const int no = static_cast<int>(ao.out.size());
+          const int k = inner ? std::min(i, no - 1) : std::max(0, no - (ni - i));
+          link(ai.in[i], ao.out[k], j.id, classify(wrapAngle(ao.heading - h_in)));
         }
       }
       makeControl(n);

@@ -3,6 +3,7 @@
 #include <BulletDynamics/Vehicle/btRaycastVehicle.h>
 #include <btBulletDynamicsCommon.h>
 
+#include <algorithm>
 #include <cstring>
 #include <map>
 #include <random>
@@ -49,6 +50,13 @@ constexpr double kSuspensionRest = 0.30;
 constexpr double kSuspensionStiffness = 22.0;  // per unit mass (Bullet's convention)
 constexpr double kAirDensity = 1.2;
 constexpr double kRollingResistance = 0.013;
+constexpr double kDryGrip = 1.0;  // tyre-road friction coefficient on dry asphalt
+
+// Tyre grip falls on wet asphalt (roughly mu 1.0 dry to 0.65 flooded).
+double gripFactor(const Weather& w) {
+  const double wet = std::max(w.wetness, w.precipitation_deposits) / 100.0;
+  return 1.0 - 0.35 * std::clamp(wet, 0.0, 1.0);
+}
 
 // Collision groups. Bit 1 is Bullet's DefaultFilter, which ray tests (the
 // vehicles' wheel rays, sensors) use: everything must accept it.
@@ -355,7 +363,7 @@ int World::spawnVehicle(const std::string& name, const Pose2& pose, double groun
     w.m_suspensionStiffness = kSuspensionStiffness;
     w.m_wheelsDampingRelaxation = 2.3f;
     w.m_wheelsDampingCompression = 4.4f;
-    w.m_frictionSlip = 1.6f;
+    w.m_frictionSlip = static_cast<btScalar>(kDryGrip * gripFactor(cfg_.weather));
     w.m_rollInfluence = 0.1f;
     w.m_maxSuspensionForce = static_cast<btScalar>(bp.mass * 9.81 * 3);
     w.m_maxSuspensionTravelCm = 25;
@@ -448,13 +456,19 @@ void World::tick() {
     const double force =
         b.control.throttle * std::min(bp.max_engine_force, bp.max_power / std::max(speed, 1.0));
     const double steer = -b.control.steer * bp.max_steer;  // Bullet: positive = left
-    const double brake_impulse = b.control.brake * bp.max_brake_force / 4 * I.substep;
+    const double grip = kDryGrip * gripFactor(cfg_.weather);
     for (int w = 0; w < 4; ++w) {
       const bool front = w < 2;
       const bool driven = bp.all_wheel_drive || front;
-      b.vehicle->applyEngineForce(driven ? force / (bp.all_wheel_drive ? 4 : 2) : 0, w);
-      b.vehicle->setSteeringValue(front ? steer : 0, w);
-      b.vehicle->setBrake(brake_impulse, w);
+      // Bullet does not cap longitudinal impulses in a straight line: tyres can
+      // only pass grip x load, so braking and traction are limited here.
+      const btWheelInfo& wi = b.vehicle->getWheelInfo(w);
+      const double limit = wi.m_raycastInfo.m_isInContact ? grip * wi.m_wheelsSuspensionForce : 0.0;
+      const double drive = driven ? force / (bp.all_wheel_drive ? 4 : 2) : 0.0;
+      b.vehicle->applyEngineForce(static_cast<btScalar>(std::min(drive, limit)), w);
+      b.vehicle->setSteeringValue(static_cast<btScalar>(front ? steer : 0), w);
+      const double brake = std::min(b.control.brake * bp.max_brake_force / 4, limit);
+      b.vehicle->setBrake(static_cast<btScalar>(brake * I.substep), w);
     }
     // Walkers' and vehicles' ground height is handled by Bullet / below.
   }

@@ -32,7 +32,8 @@ struct WorldConfig {
   double tick_s = 0.1;  // control tick (10 Hz)
   int substeps = 5;     // physics substeps per tick (0.02 s each)
   LightTiming lights;
-  Weather weather = {};
+  Weather weather =
+      weatherPresets().front();  // wet presets lower tyre grip; renderers read the rest
 };
 
 enum class ActorKind : uint8_t { Vehicle, Walker, Building, Prop, Kerb, Ground };
