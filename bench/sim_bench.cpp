@@ -33,12 +33,14 @@ Population populate(World& w, int vehicles, int walkers, uint64_t seed) {
     const auto& sp = t.vehicleSpawns()[i];
     pop.vehicles.push_back(w.spawnVehicle(bps[rng() % bps.size()].name, sp.pose));
     pop.lane.push_back(sp.lane);
+    pop.lane_s.push_back(sp.s);
   }
   for (size_t i : spread(t.walkerSpawns(), walkers, 2.0)) {
     const auto& sp = t.walkerSpawns()[i];
     pop.walkers.push_back(w.spawnWalker(sp.pose));
     pop.walker_sidewalk.push_back(sp.sidewalk);
     pop.walker_dir.push_back(rng() % 2 ? 1.0 : -1.0);
+    pop.walker_s.push_back(sp.s);
   }
   return pop;
 }
@@ -54,13 +56,14 @@ void driveSimple(World& w, Population& pop, uint64_t seed, double target_speed) 
   for (size_t i = 0; i < pop.vehicles.size(); ++i) {
     const ActorState& a = cars[i];
     const Vec2 p(a.position[0], a.position[1]);
-    LaneFrame f = t.laneFrame(pop.lane[i], p);
     const Lane* lane = &t.lane(pop.lane[i]);
+    auto f = lane->centre.project(p, pop.lane_s[i], 8.0);
     if (f.s > lane->length() - 1.0 && !lane->successors.empty()) {
       pop.lane[i] = next(*lane, i);
       lane = &t.lane(pop.lane[i]);
-      f = t.laneFrame(lane->id, p);
+      f = lane->centre.project(p, 0.0, 8.0);
     }
+    pop.lane_s[i] = f.s;
     const double lookahead = std::max(5.0, 0.8 * a.speed + 3.0);
     Vec2 target;
     if (f.s + lookahead <= lane->length() || lane->successors.empty()) {
@@ -91,7 +94,8 @@ void driveSimple(World& w, Population& pop, uint64_t seed, double target_speed) 
     const ActorState a = w.actor(pop.walkers[i]);
     const Polyline& path = t.sidewalks()[static_cast<size_t>(pop.walker_sidewalk[i])].path;
     const Vec2 p(a.position[0], a.position[1]);
-    const auto pr = path.project(p);
+    const auto pr = path.project(p, pop.walker_s[i], 4.0);
+    pop.walker_s[i] = pr.s;
     if ((pr.s > path.length() - 1.0 && pop.walker_dir[i] > 0) ||
         (pr.s < 1.0 && pop.walker_dir[i] < 0))
       pop.walker_dir[i] = -pop.walker_dir[i];
@@ -129,10 +133,15 @@ SimBenchResult runSimBench(const SimBenchOptions& opt) {
       contacts += static_cast<int>(live.contacts().size());
     }
     auto t1 = clock::now();
-    for (int i = 0; i < n; ++i) raw.stepBulletOnly();
-    auto t2 = clock::now();
     live_s += std::chrono::duration<double>(t1 - t0).count();
-    raw_s += std::chrono::duration<double>(t2 - t1).count();
+    // The baseline's bodies drive the same way (the driver runs untimed), so
+    // they meet the same contacts; only Bullet's stepping is timed.
+    for (int i = 0; i < n; ++i) {
+      driveSimple(raw, pr, opt.seed);
+      auto r0 = clock::now();
+      raw.stepBulletOnly();
+      raw_s += std::chrono::duration<double>(clock::now() - r0).count();
+    }
   }
   SimBenchResult r;
   r.town = town->name();

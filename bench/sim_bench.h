@@ -14,9 +14,11 @@ namespace dt {
 // Spawns `vehicles` sedans-and-friends and `walkers` walkers at spread-out spawn points.
 struct Population {
   std::vector<int> vehicles, walkers;
-  std::vector<LaneId> lane;  // per vehicle: the lane it follows
+  std::vector<LaneId> lane;    // per vehicle: the lane it follows
+  std::vector<double> lane_s;  // per vehicle: where along it, last tick
   std::vector<int> walker_sidewalk;
   std::vector<double> walker_dir;  // +1 / -1 along the sidewalk path
+  std::vector<double> walker_s;    // where along it, last tick
 };
 Population populate(World& w, int vehicles, int walkers, uint64_t seed);
 

@@ -22,6 +22,13 @@ TEST(Polyline, ProjectionGivesArcLengthAndSignedOffset) {
   EXPECT_NEAR(p.s, 4.0, 1e-9);
   EXPECT_NEAR(p.d, 1.5, 1e-9);  // left is positive
   EXPECT_NEAR(l.project({4, -2}).d, -2.0, 1e-9);
+  // A hinted search finds the same point near the hint, and only looks there.
+  auto a = Polyline::arc({0, 0}, 0, 1.0 / 20, 20 * kPi);
+  const Vec2 q = a.pointAt(17.3) + leftNormal(a.headingAt(17.3)) * 0.4;
+  EXPECT_NEAR(a.project(q, 15.0, 5.0).s, a.project(q).s, 1e-9);
+  EXPECT_NEAR(a.project(q, 15.0, 5.0).s, 17.3, 0.01);
+  EXPECT_LT(a.project(q, 50.0, 3.0).s, 53.5);
+  EXPECT_GT(a.project(q, 50.0, 3.0).s, 46.5);
 }
 
 TEST(Polyline, OffsetOfArcIsConcentric) {

@@ -184,6 +184,18 @@ Polyline::Projection Polyline::project(const Vec2& q) const {
   return best;
 }
 
+Polyline::Projection Polyline::project(const Vec2& q, double s_hint, double window) const {
+  if (pts_.size() < 2) return {};
+  const size_t first = segmentAt(std::max(0.0, s_hint - window));
+  const size_t last = segmentAt(std::min(length(), s_hint + window));
+  Projection best;
+  for (size_t i = first; i <= last; ++i) {
+    Projection p = projectSegment(q, i);
+    if (p.distance < best.distance) best = p;
+  }
+  return best;
+}
+
 bool pointInPolygon(const Polygon& poly, const Vec2& q) {
   bool in = false;
   for (size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {

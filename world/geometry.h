@@ -69,6 +69,9 @@ class Polyline {
     size_t segment = 0;
   };
   Projection project(const Vec2& q) const;
+  // Same, searching only the segments within `window` metres of arc length
+  // `s_hint` (for callers that follow a path and know roughly where they are).
+  Projection project(const Vec2& q, double s_hint, double window) const;
   Projection projectSegment(const Vec2& q, size_t seg) const;
 
  private:
