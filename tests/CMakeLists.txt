@@ -6,7 +6,7 @@ add_executable(dreamtown_tests
 target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_bench GTest::gtest_main)
 target_compile_options(dreamtown_tests PRIVATE ${DT_WARNINGS})
 include(GoogleTest)
-gtest_discover_tests(dreamtown_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fast)
+gtest_discover_tests(dreamtown_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fast TIMEOUT 120)
 
 add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:dreamtown>)
-set_tests_properties(cli_errors PROPERTIES LABELS fast)
+set_tests_properties(cli_errors PROPERTIES LABELS fast TIMEOUT 120)

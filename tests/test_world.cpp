@@ -267,7 +267,8 @@ TEST(World, WetRoadsGripLess) {
     World w(harbor(), cfg);
     const int id = w.spawnVehicle("sedan", {openGround(w.town()), 0});
     w.applyControl(id, {1, 0, 0});
-    while (w.actor(id).speed < 20) w.tick();
+    for (int i = 0; i < 300 && w.actor(id).speed < 20; ++i) w.tick();
+    EXPECT_GE(w.actor(id).speed, 20) << weather;
     const double x0 = w.actor(id).position[0];
     w.applyControl(id, {0, 1, 0});
     for (int i = 0; i < 100 && w.actor(id).speed > 0.1; ++i) w.tick();

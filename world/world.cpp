@@ -411,28 +411,7 @@ void World::applyControl(int id, const VehicleControl& c) {
   auto it = impl_->bodies.find(id);
   if (it == impl_->bodies.end() || it->second.kind != ActorKind::Vehicle)
     throw std::out_of_range("no vehicle " + std::to_string(id));
-  Body& b = it->second;
-  b.control = c.clamped();
-  // The control becomes wheel forces now, held over the coming substeps.
-  const auto& bp = vehicleBlueprints()[static_cast<size_t>(b.blueprint)];
-  const double speed = std::abs(b.vehicle->getCurrentSpeedKmHour() / 3.6);
-  const double force =
-      b.control.throttle * std::min(bp.max_engine_force, bp.max_power / std::max(speed, 1.0));
-  const double steer = -b.control.steer * bp.max_steer;  // Bullet: positive = left
-  const double grip = kDryGrip * gripFactor(cfg_.weather);
-  for (int w = 0; w < 4; ++w) {
-    const bool front = w < 2;
-    const bool driven = bp.all_wheel_drive || front;
-    // Bullet does not cap longitudinal impulses in a straight line: tyres can
-    // only pass grip x load, so braking and traction are limited here.
-    const btWheelInfo& wi = b.vehicle->getWheelInfo(w);
-    const double limit = wi.m_raycastInfo.m_isInContact ? grip * wi.m_wheelsSuspensionForce : 0.0;
-    const double drive = driven ? force / (bp.all_wheel_drive ? 4 : 2) : 0.0;
-    b.vehicle->applyEngineForce(static_cast<btScalar>(std::min(drive, limit)), w);
-    b.vehicle->setSteeringValue(static_cast<btScalar>(front ? steer : 0), w);
-    const double brake = std::min(b.control.brake * bp.max_brake_force / 4, limit);
-    b.vehicle->setBrake(static_cast<btScalar>(brake * impl_->substep), w);
-  }
+  it->second.control = c.clamped();
 }
 
 void World::setWalkerVelocity(int id, const Vec2& v) {
@@ -467,8 +446,36 @@ std::optional<LightState> World::laneLight(LaneId lane) const {
   return lightState(l.ends_at, l.signal_group);
 }
 
+// Controls become wheel forces, held over the tick's substeps. Part of the
+// vehicle model, so the raw-Bullet baseline runs it too.
+void World::updateWheelForces() {
+  const double grip = kDryGrip * gripFactor(cfg_.weather);
+  for (auto& [id, b] : impl_->bodies) {
+    if (!b.vehicle) continue;
+    const auto& bp = vehicleBlueprints()[static_cast<size_t>(b.blueprint)];
+    const double speed = std::abs(b.vehicle->getCurrentSpeedKmHour() / 3.6);
+    const double force =
+        b.control.throttle * std::min(bp.max_engine_force, bp.max_power / std::max(speed, 1.0));
+    const double steer = -b.control.steer * bp.max_steer;  // Bullet: positive = left
+    for (int w = 0; w < 4; ++w) {
+      const bool front = w < 2;
+      const bool driven = bp.all_wheel_drive || front;
+      // Bullet does not cap longitudinal impulses in a straight line: tyres can
+      // only pass grip x load, so braking and traction are limited here.
+      const btWheelInfo& wi = b.vehicle->getWheelInfo(w);
+      const double limit = wi.m_raycastInfo.m_isInContact ? grip * wi.m_wheelsSuspensionForce : 0.0;
+      const double drive = driven ? force / (bp.all_wheel_drive ? 4 : 2) : 0.0;
+      b.vehicle->applyEngineForce(static_cast<btScalar>(std::min(drive, limit)), w);
+      b.vehicle->setSteeringValue(static_cast<btScalar>(front ? steer : 0), w);
+      const double brake = std::min(b.control.brake * bp.max_brake_force / 4, limit);
+      b.vehicle->setBrake(static_cast<btScalar>(brake * impl_->substep), w);
+    }
+  }
+}
+
 void World::tick() {
   Impl& I = *impl_;
+  updateWheelForces();
   // Walkers stand on the sidewalk or the road surface.
   for (auto& [id, b] : I.bodies) {
     if (b.kind != ActorKind::Walker) continue;
@@ -491,6 +498,7 @@ void World::tick() {
 
 void World::stepBulletOnly() {
   Impl& I = *impl_;
+  updateWheelForces();
   I.dyn.setInternalTickCallback(nullptr, nullptr, true);
   I.dyn.setInternalTickCallback(nullptr, nullptr, false);
   for (int s = 0; s < cfg_.substeps; ++s)

@@ -99,8 +99,7 @@ class World {
   int spawnWalker(const Pose2& pose, double radius = 0.3, double height = 1.75);
   void removeActor(int id);
 
-  // Sets the vehicle's wheel forces until the next call (speed-dependent limits
-  // are taken at the time of the call: apply once per tick).
+  // Held until the next call; turned into wheel forces at every tick.
   void applyControl(int vehicle, const VehicleControl& c);
   // Walkers are kinematic: they move at this horizontal velocity until told otherwise.
   void setWalkerVelocity(int walker, const Vec2& v);
@@ -123,12 +122,13 @@ class World {
   // FNV-1a over every actor's exact pose and velocity bits, the lights and the tick.
   uint64_t stateHash() const;
 
-  // For benchmarks: the raw Bullet step of the same bodies with the wheel forces
-  // last applied (no walker motion, drag, lights or contact reporting).
+  // For benchmarks: the raw Bullet step of the same bodies, with the vehicle
+  // model's wheel forces (no walker motion, drag, lights or contact reporting).
   void stepBulletOnly();
   btDiscreteDynamicsWorld* bulletWorld();
 
  private:
+  void updateWheelForces();
   struct Impl;
   std::unique_ptr<Impl> impl_;
   TownPtr town_;
