@@ -7,3 +7,7 @@ target_compile_options(dreamtown_bench PRIVATE ${DT_WARNINGS})
 add_executable(bench_world bench_world.cpp)
 target_link_libraries(bench_world PRIVATE dreamtown_bench benchmark::benchmark)
 target_compile_options(bench_world PRIVATE ${DT_WARNINGS})
+
+add_executable(bench_bev bench_bev.cpp)
+target_link_libraries(bench_bev PRIVATE dreamtown_world benchmark::benchmark)
+target_compile_options(bench_bev PRIVATE ${DT_WARNINGS})

@@ -2,6 +2,7 @@ add_executable(dreamtown_tests
   test_geometry.cpp
   test_town.cpp
   test_world.cpp
+  test_bev.cpp
 )
 target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_bench GTest::gtest_main)
 target_compile_options(dreamtown_tests PRIVATE ${DT_WARNINGS})

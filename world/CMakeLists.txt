@@ -9,6 +9,7 @@ add_library(dreamtown_world
   weather.cpp
   vehicle.cpp
   world.cpp
+  bev.cpp
 )
 target_include_directories(dreamtown_world PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dreamtown_world
