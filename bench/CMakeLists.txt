@@ -9,5 +9,5 @@ target_link_libraries(bench_world PRIVATE dreamtown_bench benchmark::benchmark)
 target_compile_options(bench_world PRIVATE ${DT_WARNINGS})
 
 add_executable(bench_bev bench_bev.cpp)
-target_link_libraries(bench_bev PRIVATE dreamtown_world benchmark::benchmark)
+target_link_libraries(bench_bev PRIVATE dreamtown_world dreamtown_bench benchmark::benchmark)
 target_compile_options(bench_bev PRIVATE ${DT_WARNINGS})
