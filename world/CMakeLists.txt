@@ -17,3 +17,15 @@ target_link_libraries(dreamtown_world
   PRIVATE ${OpenCV_LIBS} spdlog::spdlog)
 target_include_directories(dreamtown_world SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_options(dreamtown_world PRIVATE ${DT_WARNINGS})
+
+# Sensors: headless EGL rendering. A separate target so the physics and the
+# generator build and test without a GL stack.
+pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
+add_library(dreamtown_render
+  render/gl_context.cpp
+  render/rig.cpp
+  render/scene.cpp
+  render/renderer.cpp
+)
+target_link_libraries(dreamtown_render PUBLIC dreamtown_world PRIVATE PkgConfig::EPOXY yaml-cpp)
+target_compile_options(dreamtown_render PRIVATE ${DT_WARNINGS})

@@ -1,0 +1,700 @@
+#include "world/render/renderer.h"
+
+#include <epoxy/gl.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+
+#include "world/render/scene.h"
+#include "world/render/shaders.h"
+
+namespace dt {
+
+namespace {
+
+using Mat4f = Eigen::Matrix4f;
+// Sun shadow map: 1024^2 over 120 m around the ego, about 12 cm a texel.
+constexpr int kShadowSize = 1024;
+// Tiles farther than this are not drawn (fog has mostly hidden them): llvmpipe
+// runs vertex work on one thread, and distant tiles are all vertices.
+constexpr float kDrawDistance = 220.0f;
+
+GLuint compile(GLenum type, const char* src) {
+  GLuint s = glCreateShader(type);
+  glShaderSource(s, 1, &src, nullptr);
+  glCompileShader(s);
+  GLint ok = 0;
+  glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    char log[4096];
+    glGetShaderInfoLog(s, sizeof log, nullptr, log);
+    throw std::runtime_error(std::string("shader compile failed: ") + log);
+  }
+  return s;
+}
+
+GLuint program(const char* vs, const char* fs) {
+  GLuint p = glCreateProgram();
+  GLuint a = compile(GL_VERTEX_SHADER, vs), b = compile(GL_FRAGMENT_SHADER, fs);
+  glAttachShader(p, a);
+  glAttachShader(p, b);
+  glLinkProgram(p);
+  GLint ok = 0;
+  glGetProgramiv(p, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    char log[4096];
+    glGetProgramInfoLog(p, sizeof log, nullptr, log);
+    throw std::runtime_error(std::string("shader link failed: ") + log);
+  }
+  glDeleteShader(a);
+  glDeleteShader(b);
+  return p;
+}
+
+struct Instance {
+  float m[16];
+  float tint[4];
+  uint32_t id;
+};
+
+// One uploaded triangle mesh with its VAO; instance attributes come from `ibo`.
+struct GpuMesh {
+  GLuint vao = 0, vbo = 0, ibo = 0;
+  GLsizei count = 0;
+  void upload(const Mesh& m) {
+    count = static_cast<GLsizei>(m.vertices.size());
+    glCreateVertexArrays(1, &vao);
+    glCreateBuffers(1, &vbo);
+    glNamedBufferStorage(vbo, static_cast<GLsizeiptr>(m.vertices.size() * sizeof(Vertex)),
+                         m.vertices.data(), 0);
+    glCreateBuffers(1, &ibo);
+    glVertexArrayVertexBuffer(vao, 0, vbo, 0, sizeof(Vertex));
+    glVertexArrayVertexBuffer(vao, 1, ibo, 0, sizeof(Instance));
+    glVertexArrayBindingDivisor(vao, 1, 1);
+    auto attr = [&](GLuint loc, GLint n, GLenum type, GLboolean norm, GLuint off, GLuint binding,
+                    bool integer) {
+      glEnableVertexArrayAttrib(vao, loc);
+      if (integer)
+        glVertexArrayAttribIFormat(vao, loc, n, type, off);
+      else
+        glVertexArrayAttribFormat(vao, loc, n, type, norm, off);
+      glVertexArrayAttribBinding(vao, loc, binding);
+    };
+    attr(0, 3, GL_FLOAT, GL_FALSE, offsetof(Vertex, pos), 0, false);
+    attr(1, 3, GL_FLOAT, GL_FALSE, offsetof(Vertex, normal), 0, false);
+    attr(2, 2, GL_FLOAT, GL_FALSE, offsetof(Vertex, uv), 0, false);
+    attr(3, 4, GL_UNSIGNED_BYTE, GL_TRUE, offsetof(Vertex, rgba), 0, false);
+    attr(4, 2, GL_UNSIGNED_BYTE, GL_FALSE, offsetof(Vertex, semantic), 0, true);
+    for (int c = 0; c < 4; ++c)
+      attr(5 + c, 4, GL_FLOAT, GL_FALSE, offsetof(Instance, m) + 16 * c, 1, false);
+    attr(9, 4, GL_FLOAT, GL_FALSE, offsetof(Instance, tint), 1, false);
+    attr(10, 1, GL_UNSIGNED_INT, GL_FALSE, offsetof(Instance, id), 1, true);
+  }
+  void setInstances(const std::vector<Instance>& inst) {
+    glNamedBufferData(ibo, static_cast<GLsizeiptr>(inst.size() * sizeof(Instance)), inst.data(),
+                      GL_STREAM_DRAW);
+  }
+  void release() {
+    glDeleteVertexArrays(1, &vao);
+    glDeleteBuffers(1, &vbo);
+    glDeleteBuffers(1, &ibo);
+  }
+};
+
+struct Targets {
+  GLuint fbo = 0, colour = 0, depth_m = 0, semantic = 0, instance = 0, zbuf = 0;
+  int w = 0, h = 0;
+  void create(int width, int height) {
+    w = width;
+    h = height;
+    glCreateFramebuffers(1, &fbo);
+    auto tex = [&](GLenum fmt) {
+      GLuint t;
+      glCreateTextures(GL_TEXTURE_2D, 1, &t);
+      glTextureStorage2D(t, 1, fmt, w, h);
+      return t;
+    };
+    colour = tex(GL_RGBA8);
+    depth_m = tex(GL_R32F);
+    semantic = tex(GL_R8UI);
+    instance = tex(GL_R32UI);
+    glCreateRenderbuffers(1, &zbuf);
+    glNamedRenderbufferStorage(zbuf, GL_DEPTH_COMPONENT32F, w, h);
+    glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT0, colour, 0);
+    glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT1, depth_m, 0);
+    glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT2, semantic, 0);
+    glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT3, instance, 0);
+    glNamedFramebufferRenderbuffer(fbo, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, zbuf);
+    const GLenum bufs[4] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2,
+                            GL_COLOR_ATTACHMENT3};
+    glNamedFramebufferDrawBuffers(fbo, 4, bufs);
+    if (glCheckNamedFramebufferStatus(fbo, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw std::runtime_error("incomplete render framebuffer");
+  }
+};
+
+// Lighting parameters of a weather preset.
+struct Look {
+  Eigen::Vector3f sun_dir, sun_colour, ambient, zenith, horizon, fog_colour;
+  float fog_density, wet, cloud, rain, fog_sky;
+};
+
+Eigen::Vector3f mix(const Eigen::Vector3f& a, const Eigen::Vector3f& b, float t) {
+  return a + (b - a) * t;
+}
+
+Look lookOf(const Weather& w) {
+  Look L;
+  const float alt = static_cast<float>(w.sun_altitude_deg * kPi / 180),
+              az = static_cast<float>(w.sun_azimuth_deg * kPi / 180);
+  // Azimuth counter-clockwise from +x (east) in the town frame.
+  L.sun_dir =
+      Eigen::Vector3f(std::cos(alt) * std::cos(az), std::cos(alt) * std::sin(az), std::sin(alt));
+  L.cloud = static_cast<float>(w.cloudiness / 100);
+  L.rain = static_cast<float>(w.precipitation / 100);
+  const float day = std::clamp((static_cast<float>(w.sun_altitude_deg) - 5.0f) / 40.0f, 0.0f, 1.0f);
+  const Eigen::Vector3f warm(1.0f, 0.58f, 0.32f), white(1.0f, 0.97f, 0.92f);
+  L.sun_colour = mix(warm, white, day) * (1.05f - 0.8f * L.cloud) * (0.75f + 0.25f * day);
+  const Eigen::Vector3f amb_clear =
+      mix(Eigen::Vector3f(0.32f, 0.26f, 0.3f), Eigen::Vector3f(0.36f, 0.4f, 0.47f), day);
+  L.ambient =
+      mix(amb_clear, Eigen::Vector3f(0.52f, 0.53f, 0.55f) * (0.75f + 0.25f * day), L.cloud) *
+      (1.0f - 0.25f * L.rain);
+  const Eigen::Vector3f zen_clear =
+      mix(Eigen::Vector3f(0.22f, 0.26f, 0.48f), Eigen::Vector3f(0.22f, 0.45f, 0.85f), day);
+  const Eigen::Vector3f hor_clear =
+      mix(Eigen::Vector3f(1.0f, 0.55f, 0.3f), Eigen::Vector3f(0.7f, 0.8f, 0.95f), day);
+  const Eigen::Vector3f grey =
+      Eigen::Vector3f(0.62f, 0.63f, 0.66f) * (0.7f + 0.3f * day) * (1.0f - 0.3f * L.rain);
+  L.zenith = mix(zen_clear, grey * 0.9f, L.cloud);
+  L.horizon = mix(hor_clear, grey, L.cloud);
+  L.fog_colour = mix(L.horizon, grey, 0.5f);
+  L.fog_density = 0.0006f + static_cast<float>(w.fog_density / 100) * 0.02f + L.rain * 0.012f;
+  L.wet = static_cast<float>(std::max(w.wetness, w.precipitation_deposits) / 100);
+  L.fog_sky = std::min(0.9f, L.fog_density * 60.0f);
+  return L;
+}
+
+Mat4f projection(const CameraSpec& c, float n = 0.1f, float f = 1000.0f) {
+  const Eigen::Matrix3d K = c.intrinsics();
+  Mat4f P = Mat4f::Zero();
+  P(0, 0) = static_cast<float>(2 * K(0, 0) / c.width);
+  P(0, 2) = static_cast<float>(1 - 2 * K(0, 2) / c.width);
+  P(1, 1) = static_cast<float>(2 * K(1, 1) / c.height);
+  P(1, 2) = static_cast<float>(2 * K(1, 2) / c.height - 1);
+  P(2, 2) = -(f + n) / (f - n);
+  P(2, 3) = -2 * f * n / (f - n);
+  P(3, 2) = -1;
+  return P;
+}
+
+// World-to-GL-camera view matrix from an OpenCV camera-to-world pose.
+Mat4f viewOf(const Eigen::Matrix4d& cam_to_world) {
+  Mat4f cv_to_gl = Mat4f::Identity();
+  cv_to_gl(1, 1) = -1;
+  cv_to_gl(2, 2) = -1;
+  return cv_to_gl * cam_to_world.inverse().cast<float>();
+}
+
+std::array<Eigen::Vector4f, 6> frustumPlanes(const Mat4f& m) {
+  std::array<Eigen::Vector4f, 6> p;
+  for (int i = 0; i < 3; ++i) {
+    p[2 * i] = m.row(3).transpose() + m.row(i).transpose();
+    p[2 * i + 1] = m.row(3).transpose() - m.row(i).transpose();
+  }
+  return p;
+}
+
+bool boxVisible(const std::array<Eigen::Vector4f, 6>& planes, const std::array<float, 3>& lo,
+                const std::array<float, 3>& hi) {
+  for (const auto& pl : planes) {
+    const Eigen::Vector4f q(pl.x() > 0 ? hi[0] : lo[0], pl.y() > 0 ? hi[1] : lo[1],
+                            pl.z() > 0 ? hi[2] : lo[2], 1.0f);
+    if (pl.dot(q) < 0) return false;
+  }
+  return true;
+}
+
+Instance makeInstance(const Eigen::Matrix4f& m, const Eigen::Vector4f& tint, uint32_t id) {
+  Instance in;
+  std::copy(m.data(), m.data() + 16, in.m);  // column-major, as GL wants
+  for (int i = 0; i < 4; ++i) in.tint[i] = tint[i];
+  in.id = id;
+  return in;
+}
+
+Eigen::Vector4f paint(int id) {
+  static const float colours[][3] = {
+      {0.75f, 0.1f, 0.1f},  {0.1f, 0.25f, 0.6f},  {0.85f, 0.85f, 0.85f}, {0.12f, 0.12f, 0.13f},
+      {0.55f, 0.57f, 0.6f}, {0.1f, 0.45f, 0.25f}, {0.85f, 0.65f, 0.1f},  {0.35f, 0.2f, 0.45f}};
+  const auto& c = colours[(static_cast<unsigned>(id) * 2654435761u >> 16) % 8];
+  return {c[0], c[1], c[2], 0.0f};
+}
+
+}  // namespace
+
+Eigen::Matrix4d cameraToWorld(const ActorState& ego, const CameraSpec& cam) {
+  Eigen::Matrix4d body = Eigen::Matrix4d::Identity();
+  body.block<3, 3>(0, 0) = (Eigen::AngleAxisd(ego.yaw, Eigen::Vector3d::UnitZ()) *
+                            Eigen::AngleAxisd(ego.pitch, Eigen::Vector3d::UnitY()) *
+                            Eigen::AngleAxisd(ego.roll, Eigen::Vector3d::UnitX()))
+                               .toRotationMatrix();
+  // The ego frame's origin is the vehicle's bounding-box centre projected to the ground.
+  body.block<3, 1>(0, 3) =
+      Eigen::Vector3d(ego.position[0], ego.position[1], ego.position[2] - ego.extent[2]);
+  return body * cam.extrinsics();
+}
+
+struct Renderer::Impl {
+  GlContext* ctx = nullptr;
+  TownPtr town;
+  Mesh town_mesh;
+  GpuMesh town_gpu, lamp_gpu, walker_gpu;
+  std::vector<GpuMesh> vehicle_gpu;
+  std::vector<LampPlacement> lamps;
+  GLuint scene_prog = 0, sky_prog = 0, rain_prog = 0, depth_prog = 0, bare_prog = 0;
+  GLuint empty_vao = 0;
+  GLuint shadow_fbo = 0, shadow_tex = 0;
+  std::map<std::pair<int, int>, Targets> targets;
+  Mat4f light_viewproj = Mat4f::Identity();
+
+  Targets& targetFor(int w, int h) {
+    auto it = targets.find({w, h});
+    if (it == targets.end()) {
+      Targets t;
+      t.create(w, h);
+      it = targets.emplace(std::make_pair(w, h), t).first;
+    }
+    return it->second;
+  }
+
+  // Actor instances from the World's state; lamp instances from its lights.
+  void updateInstances(const World& world) {
+    std::vector<std::vector<Instance>> per_bp(vehicle_gpu.size());
+    std::vector<Instance> walkers;
+    for (const ActorState& a : world.snapshot().actors) {
+      Eigen::Affine3f m = Eigen::Affine3f::Identity();
+      m.translate(Eigen::Vector3f(static_cast<float>(a.position[0]),
+                                  static_cast<float>(a.position[1]),
+                                  static_cast<float>(a.position[2] - a.extent[2])));
+      m.rotate(Eigen::AngleAxisf(static_cast<float>(a.yaw), Eigen::Vector3f::UnitZ()));
+      m.rotate(Eigen::AngleAxisf(static_cast<float>(a.pitch), Eigen::Vector3f::UnitY()));
+      m.rotate(Eigen::AngleAxisf(static_cast<float>(a.roll), Eigen::Vector3f::UnitX()));
+      const uint32_t id = static_cast<uint32_t>(a.id + 1);
+      if (a.kind == ActorKind::Vehicle)
+        per_bp[static_cast<size_t>(a.blueprint)].push_back(
+            makeInstance(m.matrix(), paint(a.id), id));
+      else
+        walkers.push_back(makeInstance(m.matrix(), paint(a.id + 3) * 0.9f, id));
+    }
+    for (size_t b = 0; b < vehicle_gpu.size(); ++b) vehicle_gpu[b].setInstances(per_bp[b]);
+    walker_gpu.setInstances(walkers);
+    walker_count = static_cast<GLsizei>(walkers.size());
+    vehicle_counts.assign(per_bp.size(), 0);
+    for (size_t b = 0; b < per_bp.size(); ++b)
+      vehicle_counts[b] = static_cast<GLsizei>(per_bp[b].size());
+    std::vector<Instance> li;
+    const Eigen::Vector3f lamp_colours[3] = {
+        {1.0f, 0.12f, 0.08f}, {1.0f, 0.75f, 0.1f}, {0.15f, 1.0f, 0.35f}};
+    for (const auto& L : lamps) {
+      const auto& head = town->lights()[static_cast<size_t>(L.head)];
+      const LightState s = world.lightState(head.junction, head.group);
+      const int on = s == LightState::Red ? 0 : (s == LightState::Yellow ? 1 : 2);
+      Eigen::Affine3f m = Eigen::Affine3f::Identity();
+      m.translate(Eigen::Vector3f(L.p[0], L.p[1], L.p[2]));
+      m.rotate(Eigen::AngleAxisf(L.yaw, Eigen::Vector3f::UnitZ()));
+      m.scale(0.16f);
+      const bool lit = on == L.colour;
+      Eigen::Vector4f tint;
+      tint << lamp_colours[L.colour] * (lit ? 1.0f : 0.18f), lit ? 1.0f : 0.0f;
+      li.push_back(makeInstance(m.matrix(), tint, 0));
+    }
+    lamp_gpu.setInstances(li);
+    lamp_count = static_cast<GLsizei>(li.size());
+  }
+  GLsizei walker_count = 0, lamp_count = 0;
+  std::vector<GLsizei> vehicle_counts;
+
+  void setStaticInstance() {
+    // Non-instanced town: identity model, no tint, instance id 0 via generic attributes.
+    glVertexAttrib4f(5, 1, 0, 0, 0);
+    glVertexAttrib4f(6, 0, 1, 0, 0);
+    glVertexAttrib4f(7, 0, 0, 1, 0);
+    glVertexAttrib4f(8, 0, 0, 0, 1);
+    glVertexAttrib4f(9, 1, 1, 1, 0);
+    glVertexAttribI1ui(10, 0);
+  }
+
+  // Draws the visible town tiles in one multi-draw, nearest tiles first so the
+  // depth test rejects hidden pixels early, the ground plane last; returns the
+  // triangles drawn. `casters_only` skips flat surfaces.
+  size_t drawTown(const Mat4f& viewproj, const Eigen::Vector3f& eye, bool cull, bool casters_only,
+                  int& calls) {
+    size_t tris = 0;
+    glBindVertexArray(town_gpu.vao);
+    for (GLuint a = 5; a <= 10; ++a) glDisableVertexArrayAttrib(town_gpu.vao, a);
+    setStaticInstance();
+    const auto planes = frustumPlanes(viewproj);
+    std::vector<std::pair<float, const Tile*>> visible;
+    for (const Tile& t : town_mesh.tiles) {
+      if (casters_only && t.kind != TileKind::Solid) continue;
+      if (cull && !boxVisible(planes, t.lo, t.hi)) continue;
+      float d = 0;
+      for (int a = 0; a < 2; ++a) {
+        const float c = std::clamp(eye[a], t.lo[a], t.hi[a]) - eye[a];
+        d += c * c;
+      }
+      if (cull && d > kDrawDistance * kDrawDistance) continue;
+      visible.push_back({t.kind == TileKind::Ground ? 1e30f : d, &t});
+    }
+    std::sort(visible.begin(), visible.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::vector<GLint> first;
+    std::vector<GLsizei> count;
+    for (const auto& [d, t] : visible) {
+      first.push_back(static_cast<GLint>(t->first));
+      count.push_back(static_cast<GLsizei>(t->count));
+      tris += t->count / 3;
+    }
+    if (!first.empty()) {
+      glBindVertexArray(town_gpu.vao);
+      glMultiDrawArrays(GL_TRIANGLES, first.data(), count.data(),
+                        static_cast<GLsizei>(first.size()));
+      ++calls;
+    }
+    return tris;
+  }
+
+  size_t drawActors(int& calls) {
+    size_t tris = 0;
+    auto instanced = [&](GpuMesh& g, GLsizei n) {
+      if (n == 0) return;
+      glBindVertexArray(g.vao);
+      glDrawArraysInstanced(GL_TRIANGLES, 0, g.count, n);
+      tris += static_cast<size_t>(g.count / 3) * static_cast<size_t>(n);
+      ++calls;
+    };
+    for (size_t b = 0; b < vehicle_gpu.size(); ++b) instanced(vehicle_gpu[b], vehicle_counts[b]);
+    instanced(walker_gpu, walker_count);
+    instanced(lamp_gpu, lamp_count);
+    return tris;
+  }
+
+  // Actors first: they are near the camera and hide what is behind them.
+  size_t drawScene(const Mat4f& viewproj, const Eigen::Vector3f& eye, bool cull, bool casters_only,
+                   int& calls) {
+    const size_t a = drawActors(calls);
+    return a + drawTown(viewproj, eye, cull, casters_only, calls);
+  }
+
+  void shadowPass(const Eigen::Vector3f& ego, const Eigen::Vector3f& sun_dir, int& calls) {
+    const float snap = 20.0f;
+    const Eigen::Vector3f centre(std::round(ego.x() / snap) * snap,
+                                 std::round(ego.y() / snap) * snap, 0.0f);
+    const bool fresh = !(centre == cache_centre && sun_dir == cache_sun);
+    if (fresh) {
+      const float half = 60.0f + snap;
+      const Eigen::Vector3f eye = centre + sun_dir * 300.0f;
+      const Eigen::Vector3f f = -sun_dir.normalized();
+      const Eigen::Vector3f up =
+          std::abs(f.z()) > 0.99f ? Eigen::Vector3f::UnitY() : Eigen::Vector3f::UnitZ();
+      const Eigen::Vector3f s = f.cross(up).normalized(), u = s.cross(f);
+      Mat4f view = Mat4f::Identity();
+      view.block<1, 3>(0, 0) = s.transpose();
+      view.block<1, 3>(1, 0) = u.transpose();
+      view.block<1, 3>(2, 0) = -f.transpose();
+      view(0, 3) = -s.dot(eye);
+      view(1, 3) = -u.dot(eye);
+      view(2, 3) = f.dot(eye);
+      Mat4f ortho = Mat4f::Identity();
+      const float n = 1.0f, fa = 700.0f;
+      ortho(0, 0) = 1.0f / half;
+      ortho(1, 1) = 1.0f / half;
+      ortho(2, 2) = -2.0f / (fa - n);
+      ortho(2, 3) = -(fa + n) / (fa - n);
+      light_viewproj = ortho * view;
+      cache_centre = centre;
+      cache_sun = sun_dir;
+    }
+    glUseProgram(depth_prog);
+    glUniformMatrix4fv(glGetUniformLocation(depth_prog, "u_viewproj"), 1, GL_FALSE,
+                       light_viewproj.data());
+    glViewport(0, 0, kShadowSize, kShadowSize);
+    if (fresh) {
+      glBindFramebuffer(GL_FRAMEBUFFER, static_fbo);
+      glClear(GL_DEPTH_BUFFER_BIT);
+      drawTown(light_viewproj, centre, true, true, calls);
+    }
+    glCopyImageSubData(static_tex, GL_TEXTURE_2D, 0, 0, 0, 0, shadow_tex, GL_TEXTURE_2D, 0, 0, 0, 0,
+                       kShadowSize, kShadowSize, 1);
+    glBindFramebuffer(GL_FRAMEBUFFER, shadow_fbo);
+    drawActors(calls);
+  }
+  Eigen::Vector3f cache_centre{1e30f, 1e30f, 0}, cache_sun{0, 0, 0};
+  GLuint static_fbo = 0, static_tex = 0;
+};
+
+Renderer::Renderer(GlContext& ctx, TownPtr town) : impl_(std::make_unique<Impl>()) {
+  Impl& I = *impl_;
+  I.ctx = &ctx;
+  I.town = std::move(town);
+  ctx.makeCurrent();
+  I.town_mesh = buildTownMesh(*I.town);
+  I.town_gpu.upload(I.town_mesh);
+  for (size_t b = 0; b < vehicleBlueprints().size(); ++b) {
+    GpuMesh g;
+    g.upload(buildVehicleMesh(static_cast<int>(b)));
+    I.vehicle_gpu.push_back(g);
+  }
+  I.walker_gpu.upload(buildWalkerMesh());
+  I.lamp_gpu.upload(buildLampMesh());
+  I.lamps = lampPlacements(*I.town);
+  I.scene_prog = program(shaders::kSceneVS, shaders::kSceneFS);
+  I.sky_prog = program(shaders::kSkyVS, shaders::kSkyFS);
+  I.rain_prog = program(shaders::kRainVS, shaders::kRainFS);
+  I.depth_prog = program(shaders::kDepthVS, shaders::kDepthFS);
+  I.bare_prog = program(shaders::kDepthVS, shaders::kBareFS);
+  glCreateVertexArrays(1, &I.empty_vao);
+  glCreateTextures(GL_TEXTURE_2D, 1, &I.shadow_tex);
+  glTextureStorage2D(I.shadow_tex, 1, GL_DEPTH_COMPONENT24, kShadowSize, kShadowSize);
+  glTextureParameteri(I.shadow_tex, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTextureParameteri(I.shadow_tex, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTextureParameteri(I.shadow_tex, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
+  glTextureParameteri(I.shadow_tex, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
+  glTextureParameteri(I.shadow_tex, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTextureParameteri(I.shadow_tex, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  glCreateFramebuffers(1, &I.shadow_fbo);
+  glNamedFramebufferTexture(I.shadow_fbo, GL_DEPTH_ATTACHMENT, I.shadow_tex, 0);
+  glNamedFramebufferDrawBuffer(I.shadow_fbo, GL_NONE);
+  glCreateTextures(GL_TEXTURE_2D, 1, &I.static_tex);
+  glTextureStorage2D(I.static_tex, 1, GL_DEPTH_COMPONENT24, kShadowSize, kShadowSize);
+  glCreateFramebuffers(1, &I.static_fbo);
+  glNamedFramebufferTexture(I.static_fbo, GL_DEPTH_ATTACHMENT, I.static_tex, 0);
+  glNamedFramebufferDrawBuffer(I.static_fbo, GL_NONE);
+  stats_.town_triangles = I.town_mesh.triangles();
+}
+
+Renderer::~Renderer() {
+  Impl& I = *impl_;
+  I.ctx->makeCurrent();
+  I.town_gpu.release();
+  I.lamp_gpu.release();
+  I.walker_gpu.release();
+  for (auto& g : I.vehicle_gpu) g.release();
+  for (GLuint p : {I.scene_prog, I.sky_prog, I.rain_prog, I.depth_prog, I.bare_prog})
+    glDeleteProgram(p);
+  glDeleteVertexArrays(1, &I.empty_vao);
+  glDeleteFramebuffers(1, &I.shadow_fbo);
+  glDeleteTextures(1, &I.shadow_tex);
+  glDeleteFramebuffers(1, &I.static_fbo);
+  glDeleteTextures(1, &I.static_tex);
+  for (auto& [k, t] : I.targets) {
+    glDeleteFramebuffers(1, &t.fbo);
+    GLuint tex[4] = {t.colour, t.depth_m, t.semantic, t.instance};
+    glDeleteTextures(4, tex);
+    glDeleteRenderbuffers(1, &t.zbuf);
+  }
+}
+
+const std::string& Renderer::glRenderer() const { return impl_->ctx->renderer(); }
+
+namespace {
+
+void drawCamera(Renderer::Impl& I, const CameraSpec& cam, const Eigen::Matrix4d& cam_to_world,
+                const Look& L, uint64_t frame, RenderStats& st) {
+  Targets& T = I.targetFor(cam.width, cam.height);
+  glBindFramebuffer(GL_FRAMEBUFFER, T.fbo);
+  glViewport(0, 0, T.w, T.h);
+  const float zero[4] = {0, 0, 0, 0};
+  const float far_depth[1] = {1000.0f};
+  const GLuint zero_u[1] = {0};
+  glClearBufferfv(GL_COLOR, 0, zero);
+  glClearBufferfv(GL_COLOR, 1, far_depth);
+  glClearBufferuiv(GL_COLOR, 2, zero_u);
+  glClearBufferuiv(GL_COLOR, 3, zero_u);
+  glClear(GL_DEPTH_BUFFER_BIT);
+  const Mat4f view = viewOf(cam_to_world), proj = projection(cam), vp = proj * view;
+  const Eigen::Vector3f cam_pos = cam_to_world.block<3, 1>(0, 3).cast<float>();
+  GLuint p = I.scene_prog;
+  glUseProgram(p);
+  auto u3 = [&](GLuint prog, const char* n, const Eigen::Vector3f& v) {
+    glUniform3fv(glGetUniformLocation(prog, n), 1, v.data());
+  };
+  glUniformMatrix4fv(glGetUniformLocation(p, "u_viewproj"), 1, GL_FALSE, vp.data());
+  glUniformMatrix4fv(glGetUniformLocation(p, "u_view"), 1, GL_FALSE, view.data());
+  glUniformMatrix4fv(glGetUniformLocation(p, "u_light_viewproj"), 1, GL_FALSE,
+                     I.light_viewproj.data());
+  u3(p, "u_cam_pos", cam_pos);
+  u3(p, "u_sun_dir", L.sun_dir);
+  u3(p, "u_sun_colour", L.sun_colour);
+  u3(p, "u_ambient", L.ambient);
+  u3(p, "u_sky_zenith", L.zenith);
+  u3(p, "u_sky_horizon", L.horizon);
+  u3(p, "u_fog_colour", L.fog_colour);
+  glUniform1f(glGetUniformLocation(p, "u_fog_density"), L.fog_density);  // per vertex
+  glUniform1f(glGetUniformLocation(p, "u_wet"), L.wet);
+  glBindTextureUnit(0, I.shadow_tex);
+  glUniform1i(glGetUniformLocation(p, "u_shadow"), 0);
+  st.drawn_triangles += I.drawScene(vp, cam_pos, true, false, st.draw_calls);
+  // Sky behind everything (depth test LEQUAL at the far plane).
+  glUseProgram(I.sky_prog);
+  const Mat4f inv = vp.inverse();
+  glUniformMatrix4fv(glGetUniformLocation(I.sky_prog, "u_inv_viewproj"), 1, GL_FALSE, inv.data());
+  u3(I.sky_prog, "u_cam_pos", cam_pos);
+  u3(I.sky_prog, "u_sun_dir", L.sun_dir);
+  u3(I.sky_prog, "u_sun_colour", L.sun_colour);
+  u3(I.sky_prog, "u_sky_zenith", L.zenith);
+  u3(I.sky_prog, "u_sky_horizon", L.horizon);
+  u3(I.sky_prog, "u_fog_colour", L.fog_colour);
+  glUniform1f(glGetUniformLocation(I.sky_prog, "u_cloudiness"), L.cloud);
+  glUniform1f(glGetUniformLocation(I.sky_prog, "u_fog_sky"), L.fog_sky);
+  glDepthFunc(GL_LEQUAL);
+  glBindVertexArray(I.empty_vao);
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  glDepthFunc(GL_LESS);
+  ++st.draw_calls;
+  if (L.rain > 0.01f) {
+    // Streaks and droplets on the colour target only.
+    const GLenum only_colour[4] = {GL_COLOR_ATTACHMENT0, GL_NONE, GL_NONE, GL_NONE};
+    glNamedFramebufferDrawBuffers(T.fbo, 4, only_colour);
+    glDisable(GL_DEPTH_TEST);
+    glEnablei(GL_BLEND, 0);
+    glBlendFunci(0, GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    glUseProgram(I.rain_prog);
+    const int streaks = static_cast<int>(L.rain * 900), drops = static_cast<int>(L.rain * 14);
+    glUniform1ui(glGetUniformLocation(I.rain_prog, "u_seed"),
+                 static_cast<GLuint>(frame * 2654435761u + 7));
+    glUniform1i(glGetUniformLocation(I.rain_prog, "u_streaks"), streaks);
+    glUniform1f(glGetUniformLocation(I.rain_prog, "u_aspect"), static_cast<float>(T.w) / T.h);
+    glUniform1f(glGetUniformLocation(I.rain_prog, "u_wind"), 0.15f);
+    glUniform1f(glGetUniformLocation(I.rain_prog, "u_brightness"), L.ambient.mean() * 1.6f + 0.2f);
+    glDrawArrays(GL_TRIANGLES, 0, 6 * (streaks + drops));
+    ++st.draw_calls;
+    glDisablei(GL_BLEND, 0);
+    glEnable(GL_DEPTH_TEST);
+    const GLenum all[4] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2,
+                           GL_COLOR_ATTACHMENT3};
+    glNamedFramebufferDrawBuffers(T.fbo, 4, all);
+  }
+}
+
+CameraImage readBack(Renderer::Impl& I, const CameraSpec& cam) {
+  Targets& T = I.targetFor(cam.width, cam.height);
+  CameraImage img;
+  img.camera = cam.name;
+  img.width = T.w;
+  img.height = T.h;
+  const size_t n = static_cast<size_t>(T.w) * T.h;
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, T.fbo);
+  auto flip = [&](auto& v, size_t comps) {  // GL rows are bottom-up
+    const size_t row = static_cast<size_t>(T.w) * comps;
+    for (int y = 0; y < T.h / 2; ++y)
+      std::swap_ranges(v.begin() + static_cast<long>(y * row),
+                       v.begin() + static_cast<long>((y + 1) * row),
+                       v.begin() + static_cast<long>((T.h - 1 - y) * row));
+  };
+  if (cam.wants("rgb")) {
+    std::vector<uint8_t> rgba(n * 4);
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    glReadPixels(0, 0, T.w, T.h, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+    img.rgb.resize(n * 3);
+    for (size_t i = 0; i < n; ++i)
+      for (int c = 0; c < 3; ++c) img.rgb[3 * i + c] = rgba[4 * i + c];
+    flip(img.rgb, 3);
+  }
+  if (cam.wants("depth")) {
+    img.depth.resize(n);
+    glReadBuffer(GL_COLOR_ATTACHMENT1);
+    glReadPixels(0, 0, T.w, T.h, GL_RED, GL_FLOAT, img.depth.data());
+    flip(img.depth, 1);
+  }
+  if (cam.wants("semantic")) {
+    img.semantic.resize(n);
+    glReadBuffer(GL_COLOR_ATTACHMENT2);
+    glReadPixels(0, 0, T.w, T.h, GL_RED_INTEGER, GL_UNSIGNED_BYTE, img.semantic.data());
+    flip(img.semantic, 1);
+  }
+  if (cam.wants("instance")) {
+    img.instance.resize(n);
+    glReadBuffer(GL_COLOR_ATTACHMENT3);
+    glReadPixels(0, 0, T.w, T.h, GL_RED_INTEGER, GL_UNSIGNED_INT, img.instance.data());
+    flip(img.instance, 1);
+  }
+  return img;
+}
+
+void beginFrame(Renderer::Impl& I, const World& world, RenderStats& st) {
+  if (world.townPtr().get() != I.town.get())
+    throw std::invalid_argument("renderer: the World runs in another Town");
+  I.ctx->makeCurrent();
+  glEnable(GL_DEPTH_TEST);
+  glDisable(GL_CULL_FACE);  // some props are single-sided plates
+  st.drawn_triangles = 0;
+  st.draw_calls = 0;
+  I.updateInstances(world);
+}
+
+}  // namespace
+
+std::vector<CameraImage> Renderer::render(const World& world, int ego, const Rig& rig,
+                                          const Weather& weather, uint64_t frame) {
+  Impl& I = *impl_;
+  beginFrame(I, world, stats_);
+  const ActorState e = world.actor(ego);
+  const Look L = lookOf(weather);
+  I.shadowPass(
+      Eigen::Vector3f(static_cast<float>(e.position[0]), static_cast<float>(e.position[1]), 0),
+      L.sun_dir, stats_.draw_calls);
+  std::vector<CameraImage> out;
+  for (const auto& cam : rig.cameras) {
+    drawCamera(I, cam, cameraToWorld(e, cam), L, frame, stats_);
+    out.push_back(readBack(I, cam));
+  }
+  return out;
+}
+
+void Renderer::renderNoReadback(const World& world, int ego, const Rig& rig, const Weather& weather,
+                                uint64_t frame) {
+  Impl& I = *impl_;
+  beginFrame(I, world, stats_);
+  const ActorState e = world.actor(ego);
+  const Look L = lookOf(weather);
+  I.shadowPass(
+      Eigen::Vector3f(static_cast<float>(e.position[0]), static_cast<float>(e.position[1]), 0),
+      L.sun_dir, stats_.draw_calls);
+  for (const auto& cam : rig.cameras) drawCamera(I, cam, cameraToWorld(e, cam), L, frame, stats_);
+  glFinish();
+}
+
+CameraImage Renderer::renderView(const World& world, const CameraSpec& cam,
+                                 const Eigen::Matrix4d& cam_to_world, const Weather& weather,
+                                 uint64_t frame) {
+  Impl& I = *impl_;
+  beginFrame(I, world, stats_);
+  const Look L = lookOf(weather);
+  I.shadowPass(cam_to_world.block<3, 1>(0, 3).cast<float>(), L.sun_dir, stats_.draw_calls);
+  drawCamera(I, cam, cam_to_world, L, frame, stats_);
+  return readBack(I, cam);
+}
+
+void Renderer::renderBare(const World& world, const CameraSpec& cam,
+                          const Eigen::Matrix4d& cam_to_world) {
+  Impl& I = *impl_;
+  beginFrame(I, world, stats_);
+  Targets& T = I.targetFor(cam.width, cam.height);
+  glBindFramebuffer(GL_FRAMEBUFFER, T.fbo);
+  glViewport(0, 0, T.w, T.h);
+  glClear(GL_DEPTH_BUFFER_BIT | GL_COLOR_BUFFER_BIT);
+  const Mat4f vp = projection(cam) * viewOf(cam_to_world);
+  glUseProgram(I.bare_prog);
+  glUniformMatrix4fv(glGetUniformLocation(I.bare_prog, "u_viewproj"), 1, GL_FALSE, vp.data());
+  stats_.drawn_triangles = I.drawScene(vp, cam_to_world.block<3, 1>(0, 3).cast<float>(), false,
+                                       false, stats_.draw_calls);
+  glFinish();
+}
+
+}  // namespace dt
