@@ -19,6 +19,16 @@ struct BenchSimArgs {
   std::string json;
 };
 int benchSim(const BenchSimArgs& a);
+struct RenderArgs {
+  std::string town = "Harbor", weather = "ClearNoon", rig = "front", seed = "1", out;
+  int ticks = 20, vehicles = 30, walkers = 30;
+};
+int renderCommand(const RenderArgs& a);
+struct BenchRenderArgs {
+  std::string rig = "front", town = "Harbor", weather = "ClearNoon", json;
+  int frames = 200;
+};
+int benchRender(const BenchRenderArgs& a);
 int demo(const std::string& out_dir, double minutes, const std::string& json_path);
 
 // Writes pretty JSON atomically (X.partial, then rename).

@@ -66,6 +66,37 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 100));
   bsim->add_option("--json", bs.json, "write the figures to FILE");
 
+  // render
+  auto* render =
+      app.add_subcommand("render", "render a rig's cameras, BEV labels and route map for one tick");
+  dt::app::RenderArgs ra;
+  render->add_option("--town", ra.town, "town (see `list towns`)")->capture_default_str();
+  render->add_option("--weather", ra.weather, "weather preset (see `list weathers`)")
+      ->capture_default_str();
+  render->add_option("--rig", ra.rig, "camera rig (see `list rigs`) or a rig YAML file")
+      ->capture_default_str();
+  render->add_option("--seed", ra.seed, "traffic seed")->capture_default_str();
+  render->add_option("--ticks", ra.ticks, "ticks to simulate before the frame")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 100000));
+  render->add_option("--vehicles", ra.vehicles, "vehicles")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 2000));
+  render->add_option("--walkers", ra.walkers, "walkers")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 5000));
+  render->add_option("--out", ra.out, "output directory")->required();
+  auto* brender =
+      bench->add_subcommand("render", "rig frames/s against a bare draw of the same triangles");
+  dt::app::BenchRenderArgs br;
+  brender->add_option("--rig", br.rig, "camera rig")->capture_default_str();
+  brender->add_option("--town", br.town, "town")->capture_default_str();
+  brender->add_option("--weather", br.weather, "weather preset")->capture_default_str();
+  brender->add_option("--frames", br.frames, "timed frames")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
+  brender->add_option("--json", br.json, "write the figures to FILE");
+
   // demo
   auto* demo = app.add_subcommand("demo", "the main job on embedded defaults (what exists so far)");
   std::string demo_out = "out/demo", demo_json;
@@ -94,6 +125,8 @@ int main(int argc, char** argv) {
     if (*list) return dt::app::listItems(what, list_json);
     if (*town) return dt::app::townCommand(town_name, town_seed, town_map, town_json, map_opt);
     if (*bsim) return dt::app::benchSim(bs);
+    if (*brender) return dt::app::benchRender(br);
+    if (*render) return dt::app::renderCommand(ra);
     if (*demo) return dt::app::demo(demo_out, demo_minutes, demo_json);
   } catch (const dt::InputError& e) {
     std::cerr << "dreamtown: " << e.what() << "\n";

@@ -5,6 +5,12 @@ add_executable(dreamtown_tests
   test_bev.cpp
 )
 target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_bench GTest::gtest_main)
+
+# Rendering needs an EGL device (Mesa's llvmpipe on CPU): its own binary.
+add_executable(dreamtown_render_tests test_render.cpp)
+target_link_libraries(dreamtown_render_tests PRIVATE dreamtown_render dreamtown_bench GTest::gtest_main)
+target_compile_options(dreamtown_render_tests PRIVATE ${DT_WARNINGS})
+gtest_discover_tests(dreamtown_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fast TIMEOUT 300)
 target_compile_options(dreamtown_tests PRIVATE ${DT_WARNINGS})
 include(GoogleTest)
 gtest_discover_tests(dreamtown_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fast TIMEOUT 120)

@@ -27,6 +27,10 @@ check bad-style-seed 2 "not a valid seed" "$bin" town --town grid:xyz
 check unknown-weather 2 "valid: ClearNoon, WetNoon, HardRainNoon, ClearSunset, SoftRainSunset" "$bin" bench sim --weather Foggy --ticks 1
 check unknown-list 2 "valid: towns, weathers" "$bin" list gadgets
 check unknown-flag 2 "see --help" "$bin" town --town Harbor --colour red
+check unknown-rig 2 "valid: front, surround6" "$bin" render --town Harbor --rig fisheye --out "$tmp/r"
+check render-bad-weather 2 "unknown weather 'Dusk'" "$bin" render --town Harbor --weather Dusk --out "$tmp/r"
+check render 0 "wrote" "$bin" render --town Maple --weather WetSunset --rig front --ticks 5 --vehicles 5 --walkers 5 --out "$tmp/r"
+check list-rigs 0 "surround6" "$bin" list rigs
 check help 0 "Subcommands" "$bin" --help
 check town-help 0 "--map" "$bin" town --help
 check list-towns 0 "Metro +test" "$bin" list towns --json "$tmp/towns.json"
@@ -47,6 +51,15 @@ assert t["name"] == "Maple" and t["split"] == "train" and t["lanes"] > 50
 png = open(f"{d}/maple.png", "rb").read(8)
 assert png == b"\x89PNG\r\n\x1a\n"
 assert not [f for f in os.listdir(d) if f.endswith(".partial")]
+r = f"{d}/r"
+for f in ["front_rgb.png", "front_depth.png", "front_semantic.png", "front_instance.png", "bev.png", "route.png",
+          "sheet.png", "frame.json"]:
+    assert os.path.getsize(f"{r}/{f}") > 100, f
+fr = json.load(open(f"{r}/frame.json"))
+cam = fr["cameras"][0]
+assert cam["name"] == "front" and cam["width"] == 832 and cam["height"] == 320
+assert abs(cam["intrinsics"][0][2] - 416) < 1e-9 and len(cam["extrinsics"]) == 4
+assert not [f for f in os.listdir(r) if f.endswith(".partial")]
 PY
 [ $? -eq 0 ] && pass=$((pass + 1))
 echo "$pass passed, $fail failed"

@@ -26,6 +26,8 @@ add_library(dreamtown_render
   render/rig.cpp
   render/scene.cpp
   render/renderer.cpp
+  render/outputs.cpp
 )
-target_link_libraries(dreamtown_render PUBLIC dreamtown_world PRIVATE PkgConfig::EPOXY yaml-cpp)
+target_link_libraries(dreamtown_render PUBLIC dreamtown_world nlohmann_json::nlohmann_json PRIVATE PkgConfig::EPOXY yaml-cpp ${OpenCV_LIBS})
+target_include_directories(dreamtown_render SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_options(dreamtown_render PRIVATE ${DT_WARNINGS})

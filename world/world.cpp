@@ -568,6 +568,20 @@ Snapshot World::snapshot() const {
   return s;
 }
 
+std::optional<World::RayHit> World::rayCast(const std::array<double, 3>& from, const std::array<double, 3>& to) const {
+  const btVector3 a(static_cast<btScalar>(from[0]), static_cast<btScalar>(from[1]), static_cast<btScalar>(from[2]));
+  const btVector3 b(static_cast<btScalar>(to[0]), static_cast<btScalar>(to[1]), static_cast<btScalar>(to[2]));
+  btCollisionWorld::ClosestRayResultCallback cb(a, b);
+  impl_->dyn.rayTest(a, b, cb);
+  if (!cb.hasHit()) return std::nullopt;
+  RayHit h;
+  h.point = {cb.m_hitPointWorld.x(), cb.m_hitPointWorld.y(), cb.m_hitPointWorld.z()};
+  h.normal = {cb.m_hitNormalWorld.x(), cb.m_hitNormalWorld.y(), cb.m_hitNormalWorld.z()};
+  h.distance = (cb.m_hitPointWorld - a).length();
+  h.body = Impl::refOf(cb.m_collisionObject);
+  return h;
+}
+
 uint64_t World::stateHash() const {
   uint64_t h = 1469598103934665603ULL;
   auto mix = [&](const void* data, size_t n) {

@@ -119,6 +119,15 @@ class World {
   ActorState actor(int id) const;
   std::vector<int> actorIds(ActorKind kind) const;
   Snapshot snapshot() const;
+  // Closest hit of the segment from -> to against everything physical (statics
+  // and actors), or nullopt. Privileged: for experts, tests and labels.
+  struct RayHit {
+    double distance = 0;
+    std::array<double, 3> point{0, 0, 0}, normal{0, 0, 0};
+    BodyRef body;
+  };
+  std::optional<RayHit> rayCast(const std::array<double, 3>& from, const std::array<double, 3>& to) const;
+
   // FNV-1a over every actor's exact pose and velocity bits, the lights and the tick.
   uint64_t stateHash() const;
 

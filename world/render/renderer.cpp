@@ -21,6 +21,7 @@ constexpr int kShadowSize = 1024;
 // Tiles farther than this are not drawn (fog has mostly hidden them): llvmpipe
 // runs vertex work on one thread, and distant tiles are all vertices.
 constexpr float kDrawDistance = 220.0f;
+constexpr float kDetailDistance = 90.0f;  // poles, lamp posts, signs: a few pixels beyond this
 
 GLuint compile(GLenum type, const char* src) {
   GLuint s = glCreateShader(type);
@@ -340,14 +341,15 @@ struct Renderer::Impl {
     const auto planes = frustumPlanes(viewproj);
     std::vector<std::pair<float, const Tile*>> visible;
     for (const Tile& t : town_mesh.tiles) {
-      if (casters_only && t.kind != TileKind::Solid) continue;
+      if (casters_only && t.kind != TileKind::Solid && t.kind != TileKind::Detail) continue;
       if (cull && !boxVisible(planes, t.lo, t.hi)) continue;
       float d = 0;
       for (int a = 0; a < 2; ++a) {
         const float c = std::clamp(eye[a], t.lo[a], t.hi[a]) - eye[a];
         d += c * c;
       }
-      if (cull && d > kDrawDistance * kDrawDistance) continue;
+      const float reach = t.kind == TileKind::Detail ? kDetailDistance : kDrawDistance;
+      if (cull && d > reach * reach) continue;
       visible.push_back({t.kind == TileKind::Ground ? 1e30f : d, &t});
     }
     std::sort(visible.begin(), visible.end(),

@@ -132,7 +132,7 @@ void Mesh::tri(const V3& a, const V3& b, const V3& c, const RGB& rgb, SemanticCl
 }
 
 void Mesh::box(const V3& c, const V3& h, float yaw, const RGB& rgb, SemanticClass cls, Material mat,
-               bool bottom) {
+               bool bottom, bool top_face) {
   const float cs = std::cos(yaw), sn = std::sin(yaw);
   auto P = [&](float x, float y, float z) -> V3 {
     return {c[0] + cs * x * h[0] - sn * y * h[1], c[1] + sn * x * h[0] + cs * y * h[1],
@@ -149,8 +149,10 @@ void Mesh::box(const V3& c, const V3& h, float yaw, const RGB& rgb, SemanticClas
   face(P(1, 1, -1), P(-1, 1, -1), P(-1, 1, 1), P(1, 1, 1), L, H);      // left (+y)
   face(P(-1, -1, -1), P(1, -1, -1), P(1, -1, 1), P(-1, -1, 1), L, H);  // right
   const Material top = mat == Material::Facade ? Material::Plain : mat;
-  tri(P(-1, -1, 1), P(1, -1, 1), P(1, 1, 1), rgb, cls, top);
-  tri(P(-1, -1, 1), P(1, 1, 1), P(-1, 1, 1), rgb, cls, top);
+  if (top_face) {
+    tri(P(-1, -1, 1), P(1, -1, 1), P(1, 1, 1), rgb, cls, top);
+    tri(P(-1, -1, 1), P(1, 1, 1), P(-1, 1, 1), rgb, cls, top);
+  }
   if (bottom) {
     tri(P(-1, -1, -1), P(1, 1, -1), P(1, -1, -1), rgb, cls, top);
     tri(P(-1, -1, -1), P(-1, 1, -1), P(1, 1, -1), rgb, cls, top);
@@ -240,13 +242,13 @@ Mesh buildTownMesh(const Town& town, float tile_size) {
     switch (p.kind) {
       case PropKind::Tree: {
         const float h = static_cast<float>(p.height);
-        m.box(v3(p.p, h * 0.25), {0.2f, 0.2f, h * 0.25f}, 0, kTrunk, SemanticClass::Vegetation);
         const float r = 0.32f * h;
+        m.box(v3(p.p, h * 0.25), {0.2f, 0.2f, h * 0.25f}, 0, kTrunk, SemanticClass::Vegetation,
+              Material::Plain, false, false);
         const RGB leaf{static_cast<uint8_t>(50 + (p.p.x() > 0 ? 10 : 0)), 105, 45};
-        m.box(v3(p.p, h * 0.5 + r * 0.6), {r, r, r * 0.75f}, 0.4f, leaf, SemanticClass::Vegetation,
+        m.box(v3(p.p, h * 0.5 + r * 0.7), {r, r, r * 0.8f},
+              static_cast<float>(std::fmod(p.p.x() * 0.37, 1.5)), leaf, SemanticClass::Vegetation,
               Material::Foliage, true);
-        m.box(v3(p.p, h * 0.5 + r * 0.9), {r * 0.8f, r * 0.8f, r * 0.7f}, 1.2f, leaf,
-              SemanticClass::Vegetation, Material::Foliage);
         break;
       }
       case PropKind::StreetLight: {
@@ -292,6 +294,7 @@ Mesh buildTownMesh(const Town& town, float tile_size) {
   auto kindOf = [&](const Vertex& v, size_t t) {
     if (t < ground_tris) return TileKind::Ground;  // the ground grid comes first
     const auto c = static_cast<SemanticClass>(v.semantic);
+    if (c == SemanticClass::Pole || c == SemanticClass::TrafficSign) return TileKind::Detail;
     return (c == SemanticClass::Road || c == SemanticClass::RoadLine ||
             c == SemanticClass::Sidewalk || c == SemanticClass::Terrain)
                ? TileKind::Flat

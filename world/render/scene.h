@@ -35,7 +35,8 @@ struct Vertex {
 // What a tile holds decides its passes: flat surfaces (roads, markings,
 // sidewalks) only receive the sun's shadow, solids also cast it; the ground
 // plane is drawn last so everything in front of it rejects its pixels early.
-enum class TileKind : uint8_t { Flat = 0, Solid = 1, Ground = 2 };
+// Detail: small solids (poles, lamps, signs) drawn only near the camera.
+enum class TileKind : uint8_t { Flat = 0, Solid = 1, Ground = 2, Detail = 3 };
 
 struct Tile {
   uint32_t first = 0, count = 0;  // vertex range (triangles)
@@ -54,7 +55,7 @@ struct Mesh {
   // Axis-aligned in a local frame: centre, half sizes, yaw about z.
   void box(const std::array<float, 3>& centre, const std::array<float, 3>& half, float yaw,
            const std::array<uint8_t, 3>& rgb, SemanticClass cls, Material m = Material::Plain,
-           bool bottom = false);
+           bool bottom = false, bool top = true);
 };
 
 Mesh buildTownMesh(const Town& town, float tile_size = 64.0f);

@@ -105,8 +105,8 @@ void main() {
     spec = 0.5;
     shin = 80.0;
   } else if (v_mat == ROAD || v_mat == MARKING) {
-    albedo *= 1.0 - 0.5 * u_wet;
-    spec = 0.85 * u_wet;
+    albedo *= 1.0 - 0.55 * u_wet;  // water darkens asphalt ...
+    spec = 0.6 * u_wet;             // ... and makes it a dim mirror
     shin = mix(8.0, 160.0, u_wet);
   }
   float lit = 1.0;
@@ -122,7 +122,7 @@ void main() {
     float c = 1.0 - max(dot(n, v), 0.0);
     float fres = 0.04 + 0.96 * c * c * c * c * c;
     vec3 sky = mix(u_sky_horizon, u_sky_zenith, clamp(r.z, 0.0, 1.0));
-    col = mix(col, sky, clamp(spec * fres, 0.0, 1.0));
+    col = mix(col, sky * 0.6, clamp(spec * fres, 0.0, 0.5));
   }
   if (v_mat == LAMP) col = mix(col, v_albedo * 1.4, v_emissive);
   o_colour = vec4(clamp(mix(col, u_fog_colour, v_fog), 0.0, 1.0), 1.0);
