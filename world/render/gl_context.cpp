@@ -87,10 +87,15 @@ GlContext::GlContext(int device) : impl_(std::make_unique<Impl>()) {
     }
     tried += ", surfaceless Mesa";
   }
-  if (impl_->context == EGL_NO_CONTEXT)
+  if (impl_->context == EGL_NO_CONTEXT) {
+    if (device >= 0)
+      throw std::runtime_error("no EGL device " + std::to_string(device) +
+                               " gives an OpenGL 4.5 core context (" + tried +
+                               "; use -1 for the first that works)");
     throw std::runtime_error(
         "no headless OpenGL 4.5 core context (tried " + tried +
         "): install libegl-mesa0 and libgl1-mesa-dri, or a GPU driver with EGL");
+  }
   renderer_ = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
   version_ = reinterpret_cast<const char*>(glGetString(GL_VERSION));
 }

@@ -140,7 +140,7 @@ struct Targets {
 // Lighting parameters of a weather preset.
 struct Look {
   Eigen::Vector3f sun_dir, sun_colour, ambient, zenith, horizon, fog_colour;
-  float fog_density, wet, cloud, rain, fog_sky;
+  float fog_density, wet, puddles, cloud, rain, fog_sky;
 };
 
 Eigen::Vector3f mix(const Eigen::Vector3f& a, const Eigen::Vector3f& b, float t) {
@@ -175,6 +175,7 @@ Look lookOf(const Weather& w) {
   L.fog_colour = mix(L.horizon, grey, 0.5f);
   L.fog_density = 0.0006f + static_cast<float>(w.fog_density / 100) * 0.02f + L.rain * 0.012f;
   L.wet = static_cast<float>(std::max(w.wetness, w.precipitation_deposits) / 100);
+  L.puddles = static_cast<float>(w.precipitation_deposits / 100);
   L.fog_sky = std::min(0.9f, L.fog_density * 60.0f);
   return L;
 }
@@ -184,8 +185,10 @@ Mat4f projection(const CameraSpec& c, float n = 0.1f, float f = 1000.0f) {
   Mat4f P = Mat4f::Zero();
   P(0, 0) = static_cast<float>(2 * K(0, 0) / c.width);
   P(0, 2) = static_cast<float>(1 - 2 * K(0, 2) / c.width);
-  P(1, 1) = static_cast<float>(2 * K(1, 1) / c.height);
-  P(1, 2) = static_cast<float>(2 * K(1, 2) / c.height - 1);
+  // Rows are rendered upside down (image row v at GL row v), so glReadPixels
+  // returns the image top row first with no flip.
+  P(1, 1) = static_cast<float>(-2 * K(1, 1) / c.height);
+  P(1, 2) = static_cast<float>(-(2 * K(1, 2) / c.height - 1));
   P(2, 2) = -(f + n) / (f - n);
   P(2, 3) = -2 * f * n / (f - n);
   P(3, 2) = -1;
@@ -538,6 +541,7 @@ void drawCamera(Renderer::Impl& I, const CameraSpec& cam, const Eigen::Matrix4d&
   u3(p, "u_fog_colour", L.fog_colour);
   glUniform1f(glGetUniformLocation(p, "u_fog_density"), L.fog_density);  // per vertex
   glUniform1f(glGetUniformLocation(p, "u_wet"), L.wet);
+  glUniform1f(glGetUniformLocation(p, "u_puddles"), L.puddles);
   glBindTextureUnit(0, I.shadow_tex);
   glUniform1i(glGetUniformLocation(p, "u_shadow"), 0);
   st.drawn_triangles += I.drawScene(vp, cam_pos, true, false, st.draw_calls);
@@ -592,39 +596,25 @@ CameraImage readBack(Renderer::Impl& I, const CameraSpec& cam) {
   const size_t n = static_cast<size_t>(T.w) * T.h;
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
   glBindFramebuffer(GL_READ_FRAMEBUFFER, T.fbo);
-  auto flip = [&](auto& v, size_t comps) {  // GL rows are bottom-up
-    const size_t row = static_cast<size_t>(T.w) * comps;
-    for (int y = 0; y < T.h / 2; ++y)
-      std::swap_ranges(v.begin() + static_cast<long>(y * row),
-                       v.begin() + static_cast<long>((y + 1) * row),
-                       v.begin() + static_cast<long>((T.h - 1 - y) * row));
-  };
   if (cam.wants("rgb")) {
-    std::vector<uint8_t> rgba(n * 4);
-    glReadBuffer(GL_COLOR_ATTACHMENT0);
-    glReadPixels(0, 0, T.w, T.h, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
     img.rgb.resize(n * 3);
-    for (size_t i = 0; i < n; ++i)
-      for (int c = 0; c < 3; ++c) img.rgb[3 * i + c] = rgba[4 * i + c];
-    flip(img.rgb, 3);
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    glReadPixels(0, 0, T.w, T.h, GL_RGB, GL_UNSIGNED_BYTE, img.rgb.data());
   }
   if (cam.wants("depth")) {
     img.depth.resize(n);
     glReadBuffer(GL_COLOR_ATTACHMENT1);
     glReadPixels(0, 0, T.w, T.h, GL_RED, GL_FLOAT, img.depth.data());
-    flip(img.depth, 1);
   }
   if (cam.wants("semantic")) {
     img.semantic.resize(n);
     glReadBuffer(GL_COLOR_ATTACHMENT2);
     glReadPixels(0, 0, T.w, T.h, GL_RED_INTEGER, GL_UNSIGNED_BYTE, img.semantic.data());
-    flip(img.semantic, 1);
   }
   if (cam.wants("instance")) {
     img.instance.resize(n);
     glReadBuffer(GL_COLOR_ATTACHMENT3);
     glReadPixels(0, 0, T.w, T.h, GL_RED_INTEGER, GL_UNSIGNED_INT, img.instance.data());
-    flip(img.instance, 1);
   }
   return img;
 }

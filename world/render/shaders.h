@@ -90,10 +90,17 @@ uniform vec3 u_sky_horizon;
 uniform vec3 u_fog_colour;
 uniform float u_wet;
 uniform sampler2DShadow u_shadow;
+uniform float u_puddles;
 const uint ROAD = 1u, FACADE = 2u, MARKING = 3u, FOLIAGE = 4u, LAMP = 5u, GLASS = 6u;
+float cellHash(vec2 p) {
+  uvec2 q = uvec2(ivec2(p) + 32768);
+  uint x = q.x * 0x8da6b343u ^ q.y * 0xd8163841u;
+  x ^= x >> 15; x *= 0x2c1b3c6du; x ^= x >> 12;
+  return float(x & 0xffffu) / 65535.0;
+}
 void main() {
   vec3 albedo = v_albedo;
-  float spec = 0.0, shin = 16.0;
+  float spec = 0.0, shin = 16.0, puddle_mirror = 0.0;
   if (v_mat == FACADE) {
     vec2 c = fract(v_uv / vec2(2.6, 3.2));
     if (c.x > 0.22 && c.x < 0.78 && c.y > 0.3 && c.y < 0.8 && v_uv.y > 1.0) {
@@ -104,10 +111,19 @@ void main() {
   } else if (v_mat == GLASS) {
     spec = 0.5;
     shin = 80.0;
-  } else if (v_mat == ROAD || v_mat == MARKING) {
+  } else if ((v_mat == ROAD || v_mat == MARKING) && u_wet > 0.0) {
     albedo *= 1.0 - 0.55 * u_wet;  // water darkens asphalt ...
     spec = 0.6 * u_wet;             // ... and makes it a dim mirror
     shin = mix(8.0, 160.0, u_wet);
+    // Standing water (deposits) pools in patches that mirror the sky.
+    vec2 q = v_world.xy * 0.35;
+    vec2 i = floor(q), f = fract(q);
+    f = f * f * (3.0 - 2.0 * f);
+    float nz = mix(mix(cellHash(i), cellHash(i + vec2(1, 0)), f.x), mix(cellHash(i + vec2(0, 1)), cellHash(i + vec2(1, 1)), f.x), f.y);
+    float puddle = smoothstep(0.62 - 0.25 * u_puddles, 0.7 - 0.25 * u_puddles, nz) * step(0.05, u_puddles);
+    albedo *= 1.0 - 0.5 * puddle;
+    spec = mix(spec, 1.0, puddle);
+    puddle_mirror = puddle;
   }
   float lit = 1.0;
   if (v_sun.r + v_sun.g > 0.0 && all(greaterThan(v_light.xy, vec2(0.0))) && all(lessThan(v_light.xy, vec2(1.0))))
@@ -122,7 +138,8 @@ void main() {
     float c = 1.0 - max(dot(n, v), 0.0);
     float fres = 0.04 + 0.96 * c * c * c * c * c;
     vec3 sky = mix(u_sky_horizon, u_sky_zenith, clamp(r.z, 0.0, 1.0));
-    col = mix(col, sky * 0.6, clamp(spec * fres, 0.0, 0.5));
+    col = mix(col, sky * 0.5, clamp(spec * fres, 0.0, 0.3));
+    col = mix(col, sky * 0.85, puddle_mirror * (0.35 + 0.5 * fres));  // puddles: a clear mirror
   }
   if (v_mat == LAMP) col = mix(col, v_albedo * 1.4, v_emissive);
   o_colour = vec4(clamp(mix(col, u_fog_colour, v_fog), 0.0, 1.0), 1.0);
@@ -212,7 +229,7 @@ void main() {
   if (id < u_streaks) {
     v_kind = 0;
     float len = 0.04 + 0.1 * h(s + 2u), wid = 0.0015 + 0.002 * h(s + 3u);
-    vec2 dir = normalize(vec2(u_wind, -1.0));
+    vec2 dir = normalize(vec2(u_wind, 1.0));  // NDC y points down the image (see projection())
     vec2 side = vec2(-dir.y, dir.x);
     vec2 p = c + dir * corner.y * len + side * corner.x * wid;
     gl_Position = vec4(p.x, p.y, 0.0, 1.0);
