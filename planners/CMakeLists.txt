@@ -1,4 +1,5 @@
-# planners/: route search on the lane graph, OMPL motion planning, speed
-# planning, trackers (issue #4). Depends on world/ only.
-add_library(dreamtown_planners INTERFACE)
-target_link_libraries(dreamtown_planners INTERFACE dreamtown_world)
+# planners/: route search on the lane graph (OMPL motion planning, speed
+# planning and trackers come with the experts, issue #4). Depends on world/.
+add_library(dreamtown_planners route.cpp)
+target_link_libraries(dreamtown_planners PUBLIC dreamtown_world)
+target_compile_options(dreamtown_planners PRIVATE ${DT_WARNINGS})

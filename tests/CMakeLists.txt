@@ -3,8 +3,9 @@ add_executable(dreamtown_tests
   test_town.cpp
   test_world.cpp
   test_bev.cpp
+  test_route.cpp
 )
-target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_bench GTest::gtest_main)
+target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_planners dreamtown_bench GTest::gtest_main)
 
 # Rendering needs an EGL device (Mesa's llvmpipe on CPU): its own binary.
 add_executable(dreamtown_render_tests test_render.cpp)
