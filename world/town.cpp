@@ -50,6 +50,19 @@ const char* propKindName(PropKind k) {
   return "?";
 }
 
+std::vector<Polygon> Crosswalk::stripes() const {
+  std::vector<Polygon> out;
+  const Vec2 ab = b - a;
+  const double len = ab.norm();
+  if (len < 1e-6) return out;
+  const Vec2 u = ab / len, n(-u.y(), u.x());
+  for (double t = 0.4; t < len - 0.3; t += 1.0) {
+    const Vec2 p = a + u * t;
+    out.push_back({p - n * 1.6, p - n * 1.6 + u * 0.5, p + n * 1.6 + u * 0.5, p + n * 1.6});
+  }
+  return out;
+}
+
 static void extend(Vec2& lo, Vec2& hi, const Vec2& p) {
   lo = lo.cwiseMin(p);
   hi = hi.cwiseMax(p);

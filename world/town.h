@@ -90,6 +90,8 @@ struct Crosswalk {
   RoadId road = kNone;
   Polygon area;  // 4 corners
   Vec2 a, b;     // the walking line across the road, kerb to kerb
+  // The painted zebra: 0.5 m stripes every metre along a->b, 3.2 m long.
+  std::vector<Polygon> stripes() const;
 };
 
 // A sidewalk strip along one side of a road, with the line walkers follow.

@@ -112,15 +112,8 @@ void writeTownMap(const Town& town, const std::string& path, const MapOptions& o
       if (l.isConnector()) c.polyline(l.centre, kConnector, 1);
 
   // Crosswalks: zebra stripes parallel to the traffic.
-  for (const auto& cw : town.crosswalks()) {
-    const Vec2 ab = cw.b - cw.a;
-    const double len = ab.norm();
-    const Vec2 u = ab / len, n(-u.y(), u.x());
-    for (double t = 0.4; t < len - 0.3; t += 1.0) {
-      const Vec2 p = cw.a + u * t;
-      c.fill({p - n * 1.6, p - n * 1.6 + u * 0.5, p + n * 1.6 + u * 0.5, p + n * 1.6}, kWhite);
-    }
-  }
+  for (const auto& cw : town.crosswalks())
+    for (const auto& stripe : cw.stripes()) c.fill(stripe, kWhite);
   for (const auto& l : town.lights()) c.line(l.stop_line_a, l.stop_line_b, kWhite, 2);
   for (const auto& s : town.stopSigns()) c.line(s.stop_line_a, s.stop_line_b, kWhite, 2);
 

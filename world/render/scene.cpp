@@ -197,16 +197,9 @@ Mesh buildTownMesh(const Town& town, float tile_size) {
       band(m, r.centre, hl - 0.15 + w / 2, hl - 0.15 - w / 2, zm, kWhite, SemanticClass::RoadLine,
            Material::Marking);
   }
-  for (const auto& cw : town.crosswalks()) {
-    const Vec2 ab = cw.b - cw.a;
-    const double len = ab.norm();
-    const Vec2 u = ab / len, n(-u.y(), u.x());
-    for (double t = 0.4; t < len - 0.3; t += 1.0) {
-      const Vec2 p = cw.a + u * t;
-      polygonFan(m, {p - n * 1.6, p - n * 1.6 + u * 0.5, p + n * 1.6 + u * 0.5, p + n * 1.6}, zm,
-                 kWhite, SemanticClass::RoadLine, Material::Marking);
-    }
-  }
+  for (const auto& cw : town.crosswalks())
+    for (const auto& stripe : cw.stripes())
+      polygonFan(m, stripe, zm, kWhite, SemanticClass::RoadLine, Material::Marking);
   auto stopLine = [&](const Vec2& a, const Vec2& b) {
     band(m, Polyline::line(a, b), 0.2, -0.2, zm, kWhite, SemanticClass::RoadLine,
          Material::Marking);
