@@ -469,8 +469,11 @@ Renderer::Renderer(GlContext& ctx, TownPtr town) : impl_(std::make_unique<Impl>(
   glTextureParameteri(I.shadow_tex, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
   glTextureParameteri(I.shadow_tex, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
   glTextureParameteri(I.shadow_tex, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
-  glTextureParameteri(I.shadow_tex, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-  glTextureParameteri(I.shadow_tex, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  // Outside the map the border depth 1 compares as lit.
+  glTextureParameteri(I.shadow_tex, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_BORDER);
+  glTextureParameteri(I.shadow_tex, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_BORDER);
+  const float border[4] = {1, 1, 1, 1};
+  glTextureParameterfv(I.shadow_tex, GL_TEXTURE_BORDER_COLOR, border);
   glCreateFramebuffers(1, &I.shadow_fbo);
   glNamedFramebufferTexture(I.shadow_fbo, GL_DEPTH_ATTACHMENT, I.shadow_tex, 0);
   glNamedFramebufferDrawBuffer(I.shadow_fbo, GL_NONE);

@@ -98,50 +98,42 @@ float cellHash(vec2 p) {
   x ^= x >> 15; x *= 0x2c1b3c6du; x ^= x >> 12;
   return float(x & 0xffffu) / 65535.0;
 }
+// Branch-free on purpose: llvmpipe runs divergent branches as masked SIMD with
+// a cost per branch that outweighs the work they skip; selects are cheaper.
 void main() {
-  vec3 albedo = v_albedo;
-  float spec = 0.0, shin = 16.0, puddle_mirror = 0.0;
-  if (v_mat == FACADE) {
-    vec2 c = fract(v_uv / vec2(2.6, 3.2));
-    if (c.x > 0.22 && c.x < 0.78 && c.y > 0.3 && c.y < 0.8 && v_uv.y > 1.0) {
-      albedo = vec3(0.12, 0.15, 0.2);
-      spec = 0.5;
-      shin = 80.0;
-    }
-  } else if (v_mat == GLASS) {
-    spec = 0.5;
-    shin = 80.0;
-  } else if ((v_mat == ROAD || v_mat == MARKING) && u_wet > 0.0) {
-    albedo *= 1.0 - 0.55 * u_wet;  // water darkens asphalt ...
-    spec = 0.6 * u_wet;             // ... and makes it a dim mirror
-    shin = mix(8.0, 160.0, u_wet);
-    // Standing water (deposits) pools in patches that mirror the sky.
-    vec2 q = v_world.xy * 0.35;
-    vec2 i = floor(q), f = fract(q);
-    f = f * f * (3.0 - 2.0 * f);
-    float nz = mix(mix(cellHash(i), cellHash(i + vec2(1, 0)), f.x), mix(cellHash(i + vec2(0, 1)), cellHash(i + vec2(1, 1)), f.x), f.y);
-    float puddle = smoothstep(0.62 - 0.25 * u_puddles, 0.7 - 0.25 * u_puddles, nz) * step(0.05, u_puddles);
-    albedo *= 1.0 - 0.5 * puddle;
-    spec = mix(spec, 1.0, puddle);
-    puddle_mirror = puddle;
-  }
-  float lit = 1.0;
-  if (v_sun.r + v_sun.g > 0.0 && all(greaterThan(v_light.xy, vec2(0.0))) && all(lessThan(v_light.xy, vec2(1.0))))
-    lit = texture(u_shadow, vec3(v_light.xy, v_light.z - 0.0015));  // 2x2 PCF via linear compare
+  // Windows on facades: dark glass that reflects.
+  vec2 c = fract(v_uv / vec2(2.6, 3.2));
+  float win = float(v_mat == FACADE) * step(0.22, c.x) * step(c.x, 0.78) * step(0.3, c.y) * step(c.y, 0.8) *
+              step(1.0, v_uv.y);
+  float glass = max(win, float(v_mat == GLASS));
+  // Wet asphalt: water darkens it and makes it a dim mirror; standing water
+  // (deposits) pools in patches that mirror the sky.
+  float road = float(v_mat == ROAD || v_mat == MARKING) * u_wet;
+  vec2 q = v_world.xy * 0.35;
+  vec2 i = floor(q), f = fract(q);
+  f = f * f * (3.0 - 2.0 * f);
+  float nz = mix(mix(cellHash(i), cellHash(i + vec2(1, 0)), f.x), mix(cellHash(i + vec2(0, 1)), cellHash(i + vec2(1, 1)), f.x), f.y);
+  float puddle = float(road > 0.0) * smoothstep(0.62 - 0.25 * u_puddles, 0.7 - 0.25 * u_puddles, nz) * step(0.05, u_puddles);
+  vec3 albedo = mix(v_albedo, vec3(0.12, 0.15, 0.2), win) * (1.0 - 0.55 * road) * (1.0 - 0.5 * puddle);
+  float spec = max(0.5 * glass, max(0.6 * road, puddle));
+  float shin = mix(mix(16.0, 80.0, glass), mix(8.0, 160.0, u_wet), step(0.001, road));
+  // The shadow map is clamped to a border of "lit", so no bounds test is needed.
+  float lit = v_sun.r + v_sun.g > 0.0 ? texture(u_shadow, vec3(v_light.xy, v_light.z - 0.0015)) : 1.0;
   vec3 col = albedo * (v_ambient + v_sun * lit);
-  if (spec > 0.05) {  // shiny surfaces only: sun highlight and sky reflection
-    vec3 n = normalize(v_normal);
-    vec3 v = normalize(u_cam_pos - v_world);
-    vec3 h = normalize(v + u_sun_dir);
-    col += spec * u_sun_colour * pow(max(dot(n, h), 0.0), shin) * lit;
-    vec3 r = reflect(-v, n);
-    float c = 1.0 - max(dot(n, v), 0.0);
-    float fres = 0.04 + 0.96 * c * c * c * c * c;
-    vec3 sky = mix(u_sky_horizon, u_sky_zenith, clamp(r.z, 0.0, 1.0));
-    col = mix(col, sky * 0.5, clamp(spec * fres, 0.0, 0.3));
-    col = mix(col, sky * 0.85, puddle_mirror * (0.35 + 0.5 * fres));  // puddles: a clear mirror
-  }
-  if (v_mat == LAMP) col = mix(col, v_albedo * 1.4, v_emissive);
+  vec3 n = normalize(v_normal);
+  vec3 v = normalize(u_cam_pos - v_world);
+  vec3 h = normalize(v + u_sun_dir);
+  // x^shin without pow: (1 - shin (1 - x) / 4)^4 falls off alike near the peak.
+  float x = max(1.0 - shin * (1.0 - max(dot(n, h), 0.0)) * 0.25, 0.0);
+  x *= x;
+  col += spec * u_sun_colour * (x * x) * lit;
+  vec3 r = reflect(-v, n);
+  float cf = 1.0 - max(dot(n, v), 0.0);
+  float fres = 0.04 + 0.96 * cf * cf * cf * cf * cf;
+  vec3 sky = mix(u_sky_horizon, u_sky_zenith, clamp(r.z, 0.0, 1.0));
+  col = mix(col, sky * 0.5, clamp(spec * fres, 0.0, 0.3));
+  col = mix(col, sky * 0.85, puddle * (0.35 + 0.5 * fres));
+  col = mix(col, v_albedo * 1.4, v_emissive * float(v_mat == LAMP));
   o_colour = vec4(clamp(mix(col, u_fog_colour, v_fog), 0.0, 1.0), 1.0);
   o_depth = v_depth;
   o_sem = v_sem;
