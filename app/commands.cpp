@@ -5,9 +5,12 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <sstream>
 
 #include "bench/sim_bench.h"
+#include "eval/leaderboard.h"
 #include "world/bev.h"
 #include "world/io.h"
 #include "world/render/outputs.h"
@@ -333,6 +336,35 @@ int benchRender(const BenchRenderArgs& a) {
   std::printf("  BEV label + instances + route         %7.3f ms per tick\n",
               j["labels_ms_per_tick"].get<double>());
   if (!a.json.empty()) writeJson(a.json, j);
+  return 0;
+}
+
+int scoreCommand(const std::string& log_path, const std::string& json_path) {
+  std::ifstream in(log_path);
+  if (!in) throw InputError("score: cannot read --log " + log_path);
+  std::stringstream buf;
+  buf << in.rdbuf();
+  const auto routes = parseRouteLog(buf.str(), log_path);
+  const LeaderboardSummary s = summarise(routes);
+  auto ms = [](const MeanStd& m) { return json{{"mean", m.mean}, {"std", m.std}}; };
+  json per = json::array();
+  for (const auto& r : s.routes)
+    per.push_back({{"driving_score", r.driving_score},
+                   {"route_completion", r.route_completion},
+                   {"infraction_penalty", r.infraction_penalty}});
+  json j = {{"driving_score", ms(s.driving_score)},
+            {"route_completion", ms(s.route_completion)},
+            {"infraction_penalty", ms(s.infraction_penalty)},
+            {"routes", per},
+            {"km_driven", s.km_driven},
+            {"infractions_per_km", s.infractions_per_km}};
+  std::printf(
+      "%zu routes, %.2f km: driving score %.2f +- %.2f, route completion %.2f +- %.2f, "
+      "infraction penalty %.2f +- %.2f\n",
+      s.routes.size(), s.km_driven, s.driving_score.mean, s.driving_score.std,
+      s.route_completion.mean, s.route_completion.std, s.infraction_penalty.mean,
+      s.infraction_penalty.std);
+  if (!json_path.empty()) writeJson(json_path, j);
   return 0;
 }
 

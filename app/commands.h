@@ -29,6 +29,7 @@ struct BenchRenderArgs {
   int frames = 200;
 };
 int benchRender(const BenchRenderArgs& a);
+int scoreCommand(const std::string& log_path, const std::string& json_path);
 int demo(const std::string& out_dir, double minutes, const std::string& json_path);
 
 // Writes pretty JSON atomically (X.partial, then rename).

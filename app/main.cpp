@@ -97,6 +97,13 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1000000));
   brender->add_option("--json", br.json, "write the figures to FILE");
 
+  // score
+  auto* score =
+      app.add_subcommand("score", "leaderboard figures recomputed from an infraction log (JSONL)");
+  std::string score_log, score_json;
+  score->add_option("--log", score_log, "episodes.jsonl: one route per line")->required();
+  score->add_option("--json", score_json, "write the figures to FILE");
+
   // demo
   auto* demo = app.add_subcommand("demo", "the main job on embedded defaults (what exists so far)");
   std::string demo_out = "out/demo", demo_json;
@@ -127,6 +134,7 @@ int main(int argc, char** argv) {
     if (*bsim) return dt::app::benchSim(bs);
     if (*brender) return dt::app::benchRender(br);
     if (*render) return dt::app::renderCommand(ra);
+    if (*score) return dt::app::scoreCommand(score_log, score_json);
     if (*demo) return dt::app::demo(demo_out, demo_minutes, demo_json);
   } catch (const dt::InputError& e) {
     std::cerr << "dreamtown: " << e.what() << "\n";

@@ -31,6 +31,14 @@ check unknown-rig 2 "valid: front, surround6" "$bin" render --town Harbor --rig 
 check render-bad-weather 2 "unknown weather 'Dusk'" "$bin" render --town Harbor --weather Dusk --out "$tmp/r"
 check render 0 "wrote" "$bin" render --town Maple --weather WetSunset --rig front --ticks 5 --vehicles 5 --walkers 5 --out "$tmp/r"
 check list-rigs 0 "surround6" "$bin" list rigs
+printf '%s\n' '{"route_length_m": 1000, "distance_completed_m": 1000, "outside_lanes_m": 0, "status": "completed", "infractions": [{"type": "collision_vehicle", "t": 12.5}]}' \
+  '{"route_length_m": 800, "distance_completed_m": 200, "outside_lanes_m": 20, "status": "failed", "infractions": [{"type": "route_deviation", "t": 40}]}' >"$tmp/log.jsonl"
+check score 0 "2 routes, 1.20 km" "$bin" score --log "$tmp/log.jsonl" --json "$tmp/score.json"
+printf '%s\n' '{"route_length_m": 100, "distance_completed_m": 50, "outside_lanes_m": 0, "status": "failed", "infractions": [{"type": "jaywalking"}]}' >"$tmp/bad.jsonl"
+check score-bad-type 2 "line 1: unknown infraction type 'jaywalking'; valid: collision_pedestrian" "$bin" score --log "$tmp/bad.jsonl"
+printf '%s\n' '{"route_length_m": 100,' >"$tmp/trunc.jsonl"
+check score-truncated 2 "line 1: not JSON" "$bin" score --log "$tmp/trunc.jsonl"
+check score-missing 2 "cannot read --log" "$bin" score --log "$tmp/nope.jsonl"
 check help 0 "Subcommands" "$bin" --help
 check town-help 0 "--map" "$bin" town --help
 check list-towns 0 "Metro +test" "$bin" list towns --json "$tmp/towns.json"
@@ -60,6 +68,12 @@ cam = fr["cameras"][0]
 assert cam["name"] == "front" and cam["width"] == 832 and cam["height"] == 320
 assert abs(cam["intrinsics"][0][2] - 416) < 1e-9 and len(cam["extrinsics"]) == 4
 assert not [f for f in os.listdir(r) if f.endswith(".partial")]
+sc = json.load(open(f"{d}/score.json"))
+# Route 1: completed, one vehicle collision: RC 100, IP 60, DS 60.
+# Route 2: 25 % done, 10 % of it outside lanes: RC 25, IP 90, DS 22.5.
+assert [round(x["driving_score"], 6) for x in sc["routes"]] == [60.0, 22.5], sc["routes"]
+assert abs(sc["driving_score"]["mean"] - 41.25) < 1e-9 and abs(sc["driving_score"]["std"] - 18.75) < 1e-9
+assert abs(sc["route_completion"]["mean"] - 62.5) < 1e-9 and abs(sc["infraction_penalty"]["mean"] - 75.0) < 1e-9
 PY
 [ $? -eq 0 ] && pass=$((pass + 1))
 echo "$pass passed, $fail failed"
