@@ -1,4 +1,5 @@
-# agents/: Agent interface, expert driver, traffic, walkers, the Episode loop
-# (issue #4). Depends on planners/ and world/.
-add_library(dreamtown_agents INTERFACE)
-target_link_libraries(dreamtown_agents INTERFACE dreamtown_planners)
+# agents/: Agent interface and privileged drivers (the OMPL expert, traffic,
+# walkers and the Episode loop come with issue #4). Depends on planners/, world/.
+add_library(dreamtown_agents route_follower.cpp)
+target_link_libraries(dreamtown_agents PUBLIC dreamtown_planners)
+target_compile_options(dreamtown_agents PRIVATE ${DT_WARNINGS})

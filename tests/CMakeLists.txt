@@ -5,8 +5,9 @@ add_executable(dreamtown_tests
   test_bev.cpp
   test_route.cpp
   test_leaderboard.cpp
+  test_agents.cpp
 )
-target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_planners dreamtown_eval dreamtown_bench GTest::gtest_main)
+target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_planners dreamtown_agents dreamtown_eval dreamtown_bench GTest::gtest_main)
 
 # Rendering needs an EGL device (Mesa's llvmpipe on CPU): its own binary.
 add_executable(dreamtown_render_tests test_render.cpp)

@@ -1,0 +1,57 @@
+// A privileged driver that follows a planned route: IDM speed planning with
+// leaders, walkers in its path, traffic lights (stops on red, and on yellow
+// when it can), stop signs (a full stop, then on) and curvature; pure pursuit
+// and a PI speed loop for control. The expert adds OMPL local planning on top
+// of this; traffic vehicles use it as it is.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "agents/agent.h"
+#include "planners/route.h"
+#include "planners/speed.h"
+#include "planners/tracker.h"
+
+namespace dt {
+
+struct FollowerOptions {
+  SpeedParams speed;
+  TrackerParams tracker;
+  double max_speed = 1e9;    // m/s cap on top of the lanes' limits
+  double perception = 45.0;  // m ahead along the route
+  double corridor = 1.9;     // m either side of the route centre line
+};
+
+class RouteFollower : public Agent {
+ public:
+  RouteFollower(const Town& town, const Route& route, FollowerOptions opt = {});
+  std::string name() const override { return "route_follower"; }
+  VehicleControl act(const World& world, int vehicle) override;
+
+  double progress() const { return s_; }  // m along the route path
+  double pathLength() const { return path_.length(); }
+  bool finished() const { return s_ >= path_.length() - 2.0; }
+  const SpeedInputs& lastInputs() const { return last_; }
+  double lastAcceleration() const { return last_acc_; }
+  const Polyline& path() const { return path_; }
+
+ private:
+  struct StopPoint {
+    double s;  // along the path, the stop line
+    JunctionId junction;
+    int group;  // signal group, kNone for a stop sign
+    bool cleared = false;
+  };
+  const Town& town_;
+  FollowerOptions opt_;
+  Polyline path_;
+  std::vector<double> limit_;  // speed limit per path point
+  std::vector<StopPoint> stops_;
+  Tracker tracker_;
+  double s_ = 0;
+  SpeedInputs last_;
+  double last_acc_ = 0;
+};
+
+}  // namespace dt

@@ -1,0 +1,32 @@
+// Tracking: pure pursuit for steering along a path, a PI loop for speed, both
+// turned into the vehicle's throttle / brake / steer (and so MILE's action).
+#pragma once
+
+#include "world/geometry.h"
+#include "world/vehicle.h"
+
+namespace dt {
+
+struct TrackerParams {
+  double lookahead_min = 4.0, lookahead_gain = 0.8;  // lookahead = min + gain * speed (m)
+  double kp = 0.5, ki = 0.1;                         // acceleration error -> pedal
+};
+
+class Tracker {
+ public:
+  explicit Tracker(TrackerParams p = {}) : p_(p) {}
+  double lookahead(double speed) const {
+    return p_.lookahead_min + p_.lookahead_gain * std::max(0.0, speed);
+  }
+  // `target` is the lookahead point on the path (world frame); `accel` the
+  // planned acceleration; `pose` and `speed` the vehicle's; dt the control period.
+  VehicleControl control(const Pose2& pose, double speed, const Vec2& target, double accel,
+                         double wheelbase, double max_steer, double dt);
+
+ private:
+  TrackerParams p_;
+  double integral_ = 0, last_speed_ = 0;
+  bool started_ = false;
+};
+
+}  // namespace dt

@@ -1,0 +1,201 @@
+#include <gtest/gtest.h>
+
+#include "agents/route_follower.h"
+#include "planners/speed.h"
+#include "world/town_catalog.h"
+
+using namespace dt;
+
+namespace {
+
+TownPtr harbor() {
+  static TownPtr t = makeTown("Harbor");
+  return t;
+}
+
+// Drives `agent` on `vehicle` for one tick.
+void step(World& w, Agent& agent, int vehicle) { w.applyControl(vehicle, agent.act(w, vehicle)); }
+
+SpeedInputs at(double speed, double limit) {
+  SpeedInputs s;
+  s.speed = speed;
+  s.speed_limit = limit;
+  return s;
+}
+
+bool touched(const World& w, int a, int b) {
+  for (const auto& e : w.contacts())
+    if ((e.a.id == a && e.b.id == b) || (e.a.id == b && e.b.id == a)) return true;
+  return false;
+}
+
+}  // namespace
+
+TEST(Speed, IdmStopsShortOfAStopPointAndFollowsALeader) {
+  // Free road below the limit accelerates; at the limit it coasts.
+  EXPECT_GT(plannedAcceleration(at(5.0, 13.9)), 1.5);
+  EXPECT_NEAR(plannedAcceleration(at(13.9, 13.9)), 0.0, 1e-6);
+  // A stop point 10 m ahead at 10 m/s brakes hard; 100 m ahead barely.
+  SpeedInputs in = at(10.0, 13.9);
+  in.stop_distance = 10.0;
+  EXPECT_LT(plannedAcceleration(in), -3.0);
+  in.stop_distance = 100.0;
+  EXPECT_GT(plannedAcceleration(in), -0.5);
+  // Integrating the IDM towards a stop point halts before it, not past it.
+  double v = 12.0, x = 0.0;
+  for (int i = 0; i < 400; ++i) {
+    SpeedInputs s = at(v, 13.9);
+    s.stop_distance = 60.0 - x;
+    v = std::max(0.0, v + plannedAcceleration(s) * 0.1);
+    x += v * 0.1;
+  }
+  EXPECT_LT(x, 60.0);
+  EXPECT_GT(x, 56.0);
+  EXPECT_LT(v, 0.1);
+  // Curvature lowers the speed wanted: 2 m/s^2 on a 20 m radius is 6.3 m/s.
+  SpeedInputs c = at(10.0, 13.9);
+  c.curvature_ahead = 1.0 / 20;
+  EXPECT_LT(plannedAcceleration(c), 0.0);
+}
+
+TEST(RouteFollower, StopsAtARedLightAndGoesOnGreen) {
+  auto town = harbor();
+  const uint64_t seed = 7;
+  // A signalised lane whose light stays red for the first 12 s of this seed.
+  LaneId lane = kNone;
+  {
+    World probe(town, {}, seed);
+    std::vector<std::vector<LightState>> seen(town->lanes().size());
+    for (int t = 0; t < 120; ++t, probe.tick())
+      for (const auto& l : town->lanes())
+        if (l.signal_group != kNone && l.length() > 50)
+          seen[l.id].push_back(*probe.laneLight(l.id));
+    for (const auto& l : town->lanes())
+      if (!seen[l.id].empty() && std::all_of(seen[l.id].begin(), seen[l.id].end(),
+                                             [](LightState s) { return s == LightState::Red; }))
+        lane = l.id;
+  }
+  ASSERT_NE(lane, kNone);
+  const Lane& L = town->lane(lane);
+  const LaneId after = town->lane(L.successors.front()).successors.front();
+  RoutePlanner rp(*town);
+  const Route route = rp.plan(lane, 3.0, after, 20.0);
+  World w(town, {}, seed);
+  const int car = w.spawnVehicle("sedan", L.centre.poseAt(3.0));
+  RouteFollower f(*town, route);
+  const double stop_line = L.length() - 5.0 - 3.0;  // along the follower's path
+  bool stopped_at_red = false, crossed = false;
+  LightState at_crossing = LightState::Red;
+  for (int t = 0; t < 900 && f.progress() < stop_line + 15; ++t) {
+    step(w, f, car);
+    w.tick();
+    const ActorState a = w.actor(car);
+    const double front = f.progress() + a.extent[0];
+    const LightState ls = *w.laneLight(lane);
+    if (ls == LightState::Red && !crossed) {
+      ASSERT_LT(front, stop_line + 0.5) << "ran the red light at t=" << w.time();
+    }
+    if (ls == LightState::Red && std::abs(a.speed) < 0.2 && front > stop_line - 4.0)
+      stopped_at_red = true;
+    if (!crossed && front > stop_line) {
+      crossed = true;
+      at_crossing = ls;
+    }
+    for (const auto& e : w.contacts()) ASSERT_EQ(e.b.kind, ActorKind::Kerb) << "hit something";
+  }
+  EXPECT_TRUE(stopped_at_red);
+  ASSERT_TRUE(crossed) << "never went on after the red";
+  EXPECT_NE(at_crossing, LightState::Red);
+  EXPECT_GT(f.progress(), stop_line + 15);
+}
+
+TEST(RouteFollower, FollowsASlowerLeaderWithoutCollision) {
+  auto town = harbor();
+  RoutePlanner rp(*town);
+  // From the start of a long lane to the farthest spawn point.
+  LaneId start = kNone;
+  for (const auto& l : town->lanes())
+    if (!l.isConnector() && l.length() > 70) start = l.id;
+  ASSERT_NE(start, kNone);
+  const SpawnPoint* far = &town->vehicleSpawns().front();
+  for (const auto& sp : town->vehicleSpawns())
+    if ((sp.pose.p - town->lane(start).centre.pointAt(0)).norm() >
+        (far->pose.p - town->lane(start).centre.pointAt(0)).norm())
+      far = &sp;
+  const Route route = rp.plan(start, 4.0, far->lane, far->s);
+  const RouteStep& first = route.steps.front();
+  const Lane& L = town->lane(first.lane);
+  World w(town, {}, 3);
+  const int lead = w.spawnVehicle("van", L.centre.poseAt(first.s_begin + 22.0));
+  const int car = w.spawnVehicle("compact", L.centre.poseAt(first.s_begin));
+  FollowerOptions slow;
+  slow.max_speed = 4.0;
+  RouteFollower leader(
+      *town,
+      rp.plan(first.lane, first.s_begin + 22.0, route.steps.back().lane, route.steps.back().s_end),
+      slow);
+  RouteFollower follower(*town, route);
+  double min_gap = 1e9;
+  for (int t = 0; t < 400; ++t) {
+    step(w, leader, lead);
+    step(w, follower, car);
+    w.tick();
+    ASSERT_FALSE(touched(w, lead, car)) << "collision at t=" << w.time();
+    const ActorState a = w.actor(car), b = w.actor(lead);
+    const double gap =
+        (Vec2(a.position[0], a.position[1]) - Vec2(b.position[0], b.position[1])).norm() -
+        a.extent[0] - b.extent[0];
+    min_gap = std::min(min_gap, gap);
+  }
+  EXPECT_GT(min_gap, 1.5);
+  // It caught up and now follows: close behind, not much faster than the leader.
+  ASSERT_TRUE(follower.lastInputs().leader_gap.has_value());
+  EXPECT_LT(*follower.lastInputs().leader_gap, 20.0);
+  EXPECT_LT(w.actor(car).speed, w.actor(lead).speed + 1.0);
+  EXPECT_GT(follower.progress(), 60.0);
+}
+
+TEST(RouteFollower, StopsForAWalkerInItsPathThenGoesOn) {
+  auto town = harbor();
+  // A long lane with no stop line in its first 45 m.
+  LaneId lane = kNone;
+  for (const auto& l : town->lanes())
+    if (!l.isConnector() && l.length() > 70) {
+      lane = l.id;
+      break;
+    }
+  ASSERT_NE(lane, kNone);
+  const Lane& L = town->lane(lane);
+  RoutePlanner rp(*town);
+  const Route route = rp.plan(lane, 3.0, lane, L.length() - 8.0);
+  World w(town);
+  const int car = w.spawnVehicle("sedan", L.centre.poseAt(3.0));
+  const Pose2 spot = L.centre.poseAt(33.0);
+  const int walker = w.spawnWalker(spot);
+  RouteFollower f(*town, route);
+  double min_front_gap = 1e9;
+  int stopped_ticks = 0;
+  for (int t = 0; t < 200; ++t) {
+    step(w, f, car);
+    w.tick();
+    ASSERT_FALSE(touched(w, car, walker)) << "hit the walker at t=" << w.time();
+    const ActorState a = w.actor(car);
+    min_front_gap = std::min(min_front_gap, 30.0 - (f.progress() + a.extent[0]) - 0.3);
+    stopped_ticks += std::abs(a.speed) < 0.1 && f.progress() > 10;
+  }
+  EXPECT_GT(stopped_ticks, 20) << "did not wait for the walker";
+  EXPECT_GT(min_front_gap, 0.5);
+  // The walker steps off the lane: the car goes on past where the walker stood.
+  w.setWalkerVelocity(walker, leftNormal(spot.yaw) * 1.5);
+  for (int t = 0; t < 40; ++t) {
+    step(w, f, car);
+    w.tick();
+  }
+  w.setWalkerVelocity(walker, Vec2(0, 0));
+  for (int t = 0; t < 200 && f.progress() < 40; ++t) {
+    step(w, f, car);
+    w.tick();
+    ASSERT_FALSE(touched(w, car, walker));
+  }
+  EXPECT_GT(f.progress(), 40.0);
+}
