@@ -69,6 +69,7 @@ VehicleControl RouteFollower::act(const World& world, int vehicle) {
   // The next stop line that binds: red (or a yellow we can stop for), or a stop
   // sign not yet stopped at.
   for (StopPoint& sp : stops_) {
+    if (!opt_.obey_lights) break;
     const double dist = sp.s - front;
     if (dist < -1.0 || sp.cleared) continue;
     if (dist > opt_.perception) break;

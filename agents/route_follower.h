@@ -21,6 +21,7 @@ struct FollowerOptions {
   double max_speed = 1e9;    // m/s cap on top of the lanes' limits
   double perception = 45.0;  // m ahead along the route
   double corridor = 1.9;     // m either side of the route centre line
+  bool obey_lights = true;   // false: a reckless driver that runs red lights and stop signs
 };
 
 class RouteFollower : public Agent {

@@ -8,7 +8,9 @@
 namespace dt {
 
 struct TrackerParams {
-  double lookahead_min = 4.0, lookahead_gain = 0.8;  // lookahead = min + gain * speed (m)
+  // Short at low speed: junction turns have radii of 5-10 m and a long
+  // lookahead cuts them onto the kerb.
+  double lookahead_min = 2.5, lookahead_gain = 0.5;  // lookahead = min + gain * speed (m)
   double kp = 0.5, ki = 0.1;                         // acceleration error -> pedal
 };
 

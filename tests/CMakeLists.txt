@@ -6,6 +6,7 @@ add_executable(dreamtown_tests
   test_route.cpp
   test_leaderboard.cpp
   test_agents.cpp
+  test_monitors.cpp
 )
 target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_planners dreamtown_agents dreamtown_eval dreamtown_bench GTest::gtest_main)
 

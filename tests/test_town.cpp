@@ -86,6 +86,31 @@ TEST_P(EachTown, LanesJoinTheirSuccessorsAndSpawnsAreWhereTheySay) {
   EXPECT_GT(t.vehicleSpawns().size(), 100u);
 }
 
+TEST_P(EachTown, PropsAndCornerPavementsStayOffTheRoad) {
+  const Town& t = named(GetParam());
+  for (size_t i = 0; i < t.props().size(); ++i) {
+    const Prop& p = t.props()[i];
+    for (int k = 0; k < 8; ++k)
+      ASSERT_FALSE(t.isDrivable(p.p + unitFromHeading(k * kPi / 4) * (p.radius + 0.3)))
+          << propKindName(p.kind) << " " << i << " stands on the road at " << p.p.transpose();
+  }
+  for (const auto& c : t.sidewalkCorners()) {
+    std::vector<Vec2> samples;
+    if (c.kerb.empty()) {
+      samples.push_back((c.area[0] + c.area[3]) * 0.25 + (c.area[1] + c.area[2]) * 0.25);
+    } else {
+      const double w = (c.area.front() - c.area.back()).norm();
+      for (double s = 0.5; s < c.kerb.length() - 0.5; s += 1.0)
+        samples.push_back(c.kerb.pointAt(s) - leftNormal(c.kerb.headingAt(s)) * (w / 2));
+    }
+    for (const Vec2& q : samples) {
+      ASSERT_FALSE(t.isDrivable(q))
+          << "corner pavement of junction " << c.junction << " on the road at " << q.transpose();
+      ASSERT_TRUE(t.isOnSidewalk(q));
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(All, EachTown,
                          ::testing::Values("Harbor", "Maple", "Bayview", "Ringwood", "Metro",
                                            "Orbit"));

@@ -102,10 +102,14 @@ struct Sidewalk {
   Polyline path;
 };
 
-// Raised kerbed pavement pieces at junction corners (between two arms).
+// Raised kerbed pavement pieces at junction corners (between two arms). Inner
+// corners (arms less than 180 degrees apart) are a quad chamfering the corner;
+// outer ones (the far side of a bend or a T) follow a fillet of the road edge,
+// `kerb`, and are a band of it (bandPolygon layout, road side last).
 struct SidewalkCorner {
   JunctionId junction = kNone;
   Polygon area;
+  Polyline kerb;  // empty for quads
 };
 
 struct Building {

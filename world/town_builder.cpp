@@ -442,9 +442,18 @@ class TownBuilder {
         const Vec2 na = leftNormal(a.heading), nb = leftNormal(b.heading);
         SidewalkCorner c;
         c.junction = static_cast<JunctionId>(n);
-        c.area = {a.end + na * a.half_out_left, a.end + na * (a.half_out_left + a.sidewalk_width),
-                  b.end - nb * (b.half_out_right + b.sidewalk_width),
-                  b.end - nb * b.half_out_right};
+        const Vec2 ea = a.end + na * a.half_out_left, eb = b.end - nb * b.half_out_right;
+        double gap = b.heading - a.heading;
+        if (gap <= 0) gap += 2 * kPi;
+        if (gap < kPi - 0.02) {
+          c.area = {ea, a.end + na * (a.half_out_left + a.sidewalk_width),
+                    b.end - nb * (b.half_out_right + b.sidewalk_width), eb};
+        } else {
+          // Outer corner: the road edge runs in along a and out along b with the
+          // road on its left; a chamfer here would cut across the outer lanes.
+          c.kerb = Polyline::transition({ea, wrapAngle(a.heading + kPi)}, {eb, b.heading});
+          c.area = bandPolygon(c.kerb, 0.0, -std::min(a.sidewalk_width, b.sidewalk_width));
+        }
         if (std::abs(polygonArea(c.area)) > 0.5) t_.corners_.push_back(std::move(c));
       }
     }
@@ -595,10 +604,16 @@ class TownBuilder {
       }
     }
     for (const auto& c : t_.corners_) {
-      Vec2 m(0, 0);
-      for (const auto& p : c.area) m += p;
-      m /= static_cast<double>(c.area.size());
-      if (std::abs(polygonArea(c.area)) > 6) addProp(PropKind::Pole, m, 0, 3.0, 0.08);
+      // A sign pole in the middle of the pavement, half way between kerb and back edge.
+      if (std::abs(polygonArea(c.area)) <= 6) continue;
+      Vec2 m;
+      if (c.kerb.empty()) {
+        m = (c.area[0] + c.area[3]) * 0.25 + (c.area[1] + c.area[2]) * 0.25;
+      } else {
+        const double sm = c.kerb.length() / 2;
+        m = c.kerb.pointAt(sm) - leftNormal(c.kerb.headingAt(sm)) * 1.2;
+      }
+      addProp(PropKind::Pole, m, 0, 3.0, 0.08);
     }
     // Parks: trees on open ground, and on roundabout islands.
     for (const auto& [c, R] : island_centres_) addProp(PropKind::Tree, c, 0, 9, 0.4);

@@ -274,8 +274,15 @@ World::World(TownPtr town, WorldConfig cfg, uint64_t seed)
     for (size_t i = 0; i + 1 < n; ++i)
       prism(s.area[i], s.area[i + 1], s.area[2 * n - 2 - i], s.area[2 * n - 1 - i]);
   }
-  for (const auto& c : town_->sidewalkCorners())
-    if (c.area.size() == 4) prism(c.area[0], c.area[1], c.area[2], c.area[3]);
+  for (const auto& c : town_->sidewalkCorners()) {
+    if (c.kerb.empty()) {
+      prism(c.area[0], c.area[1], c.area[2], c.area[3]);
+      continue;
+    }
+    const size_t n = c.area.size() / 2;  // a band, laid out as the sidewalks
+    for (size_t i = 0; i + 1 < n; ++i)
+      prism(c.area[i], c.area[i + 1], c.area[2 * n - 2 - i], c.area[2 * n - 1 - i]);
+  }
   if (I.kerb_mesh->getNumTriangles() > 0) {
     btTransform tr;
     tr.setIdentity();
@@ -568,9 +575,12 @@ Snapshot World::snapshot() const {
   return s;
 }
 
-std::optional<World::RayHit> World::rayCast(const std::array<double, 3>& from, const std::array<double, 3>& to) const {
-  const btVector3 a(static_cast<btScalar>(from[0]), static_cast<btScalar>(from[1]), static_cast<btScalar>(from[2]));
-  const btVector3 b(static_cast<btScalar>(to[0]), static_cast<btScalar>(to[1]), static_cast<btScalar>(to[2]));
+std::optional<World::RayHit> World::rayCast(const std::array<double, 3>& from,
+                                            const std::array<double, 3>& to) const {
+  const btVector3 a(static_cast<btScalar>(from[0]), static_cast<btScalar>(from[1]),
+                    static_cast<btScalar>(from[2]));
+  const btVector3 b(static_cast<btScalar>(to[0]), static_cast<btScalar>(to[1]),
+                    static_cast<btScalar>(to[2]));
   btCollisionWorld::ClosestRayResultCallback cb(a, b);
   impl_->dyn.rayTest(a, b, cb);
   if (!cb.hasHit()) return std::nullopt;

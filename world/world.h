@@ -126,7 +126,8 @@ class World {
     std::array<double, 3> point{0, 0, 0}, normal{0, 0, 0};
     BodyRef body;
   };
-  std::optional<RayHit> rayCast(const std::array<double, 3>& from, const std::array<double, 3>& to) const;
+  std::optional<RayHit> rayCast(const std::array<double, 3>& from,
+                                const std::array<double, 3>& to) const;
 
   // FNV-1a over every actor's exact pose and velocity bits, the lights and the tick.
   uint64_t stateHash() const;

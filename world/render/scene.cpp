@@ -216,6 +216,12 @@ Mesh buildTownMesh(const Town& town, float tile_size) {
     wall(m, r.centre, d0, 0, kKerbHeight, -s.side, kKerb, SemanticClass::Sidewalk);
   }
   for (const auto& c : town.sidewalkCorners()) {
+    if (!c.kerb.empty()) {  // outer corner: a band along the kerb, road on its left
+      const double w = (c.area.front() - c.area.back()).norm();
+      band(m, c.kerb, 0.0, -w, kKerbHeight, kPavement, SemanticClass::Sidewalk, Material::Plain);
+      wall(m, c.kerb, 0.0, 0, kKerbHeight, +1, kKerb, SemanticClass::Sidewalk);
+      continue;
+    }
     polygonFan(m, c.area, kKerbHeight, kPavement, SemanticClass::Sidewalk, Material::Plain);
     // Kerb along the road-side edge (last point back to the first).
     const Vec2 a = c.area.back(), b = c.area.front();

@@ -1,0 +1,62 @@
+// Leaderboard 1.0 monitors as Episode sinks: route progress and completion,
+// collisions (pedestrian, vehicle, static), red lights and stop signs run,
+// driving outside the route's lanes, and the route-ending rules (deviation
+// > 30 m, blocked < 0.1 m/s for 180 s, timeout 0.8 s per metre + 5 s). The
+// result is the RouteLog that `dreamtown score` reads.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "agents/episode.h"
+#include "eval/leaderboard.h"
+#include "planners/route.h"
+
+namespace dt {
+
+struct MonitorRules {
+  double deviation_m = 30.0;
+  double blocked_speed = 0.1, blocked_s = 180.0;
+  double timeout_s_per_m = 0.8, timeout_extra_s = 5.0;
+  double collision_debounce_s = 2.0;  // the same body touched again within this is one collision
+  double stop_sign_stop_speed = 0.1, stop_sign_zone_m = 4.0;
+};
+
+class RouteMonitor : public EpisodeSink {
+ public:
+  RouteMonitor(const Town& town, const Route& route, MonitorRules rules = {});
+  void begin(const World& world, int ego) override;
+  void tick(const World& world, int ego, const VehicleControl& applied) override;
+  bool wantsStop() const override { return ended_; }
+
+  const RouteLog& log() const { return log_; }  // as `score` reads it
+  double progress() const { return best_s_; }
+  const std::string& endReason() const { return reason_; }
+
+ private:
+  struct StopLine {
+    double s;  // along the route path
+    LaneId lane;
+    bool stop_sign;
+    bool passed = false, stopped = false;
+  };
+  void addInfraction(const std::string& type, double t);
+
+  const Town& town_;
+  MonitorRules rules_;
+  Polyline path_;
+  std::vector<LaneId> route_lanes_;
+  std::vector<StopLine> lines_;
+  RouteLog log_;
+  double best_s_ = 0, s_ = 0, slow_since_ = 0;
+  bool ended_ = false;
+  std::string reason_;
+  Vec2 last_p_{0, 0};
+  struct Touch {
+    BodyRef body;
+    double t;
+  };
+  std::vector<Touch> touches_;
+};
+
+}  // namespace dt
