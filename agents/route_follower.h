@@ -10,6 +10,7 @@
 
 #include "agents/agent.h"
 #include "planners/route.h"
+#include "planners/route_view.h"
 #include "planners/speed.h"
 #include "planners/tracker.h"
 
@@ -31,24 +32,16 @@ class RouteFollower : public Agent {
   VehicleControl act(const World& world, int vehicle) override;
 
   double progress() const { return s_; }  // m along the route path
-  double pathLength() const { return path_.length(); }
-  bool finished() const { return s_ >= path_.length() - 2.0; }
+  double pathLength() const { return view_.length(); }
+  bool finished() const { return s_ >= view_.length() - 2.0; }
   const SpeedInputs& lastInputs() const { return last_; }
   double lastAcceleration() const { return last_acc_; }
-  const Polyline& path() const { return path_; }
+  const RouteView& view() const { return view_; }
 
  private:
-  struct StopPoint {
-    double s;  // along the path, the stop line
-    JunctionId junction;
-    int group;  // signal group, kNone for a stop sign
-    bool cleared = false;
-  };
-  const Town& town_;
   FollowerOptions opt_;
-  Polyline path_;
-  std::vector<double> limit_;  // speed limit per path point
-  std::vector<StopPoint> stops_;
+  RouteView view_;
+  std::vector<char> cleared_;  // per stop line: passed on green, or stopped at the sign
   Tracker tracker_;
   double s_ = 0;
   SpeedInputs last_;

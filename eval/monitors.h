@@ -11,6 +11,7 @@
 #include "agents/episode.h"
 #include "eval/leaderboard.h"
 #include "planners/route.h"
+#include "planners/route_view.h"
 
 namespace dt {
 
@@ -34,19 +35,15 @@ class RouteMonitor : public EpisodeSink {
   const std::string& endReason() const { return reason_; }
 
  private:
-  struct StopLine {
-    double s;  // along the route path
-    LaneId lane;
-    bool stop_sign;
-    bool passed = false, stopped = false;
-  };
   void addInfraction(const std::string& type, double t);
 
   const Town& town_;
   MonitorRules rules_;
-  Polyline path_;
-  std::vector<LaneId> route_lanes_;
-  std::vector<StopLine> lines_;
+  RouteView view_;
+  struct LineState {
+    bool passed = false, stopped = false;
+  };
+  std::vector<LineState> lines_;
   RouteLog log_;
   double best_s_ = 0, s_ = 0, slow_since_ = 0;
   bool ended_ = false;

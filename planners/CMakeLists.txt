@@ -1,5 +1,5 @@
 # planners/: route search on the lane graph (OMPL motion planning, speed
 # planning and trackers come with the experts, issue #4). Depends on world/.
-add_library(dreamtown_planners route.cpp speed.cpp tracker.cpp)
+add_library(dreamtown_planners route.cpp route_view.cpp speed.cpp tracker.cpp)
 target_link_libraries(dreamtown_planners PUBLIC dreamtown_world)
 target_compile_options(dreamtown_planners PRIVATE ${DT_WARNINGS})
