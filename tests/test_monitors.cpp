@@ -136,3 +136,66 @@ TEST(Monitor, StandingStillTimesOut) {
   EXPECT_NEAR(r.sim_seconds, 0.8 * mon.log().route_length_m + 5, 0.25);
   EXPECT_NEAR(scoreRoute(mon.log()).driving_score, 0, 1.0);
 }
+
+#include "eval/reward.h"
+
+TEST(Reward, TermsMatchHandComputedValues) {
+  // On target, centred, aligned, steady: 1.
+  EXPECT_NEAR(tickReward(6, 6, 0, 0, 0).total(), 1.0, 1e-12);
+  // 3 m/s short of 6: speed 0.5; 1 m off centre: -0.5; 0.2 rad: -0.2; a steering jerk: -0.1.
+  const TickReward r = tickReward(3, 6, -1.0, 0.2, 0.05);
+  EXPECT_NEAR(r.speed, 0.5, 1e-12);
+  EXPECT_NEAR(r.position, -0.5, 1e-12);
+  EXPECT_NEAR(r.rotation, -0.2, 1e-12);
+  EXPECT_NEAR(r.action, -0.1, 1e-12);
+  EXPECT_NEAR(tickReward(3, 6, 0, 0, 0.005).action, 0.0, 1e-12);
+  // Desired speed: free road 6; a vehicle 7 m ahead (stop point 4.5 m, window 5): 6 * 0.5 = 3;
+  // one 12 m ahead is out of range; a red light's line 3.5 m ahead: 6 * 0.5 = 3; a walker at 4 m:
+  // 0.
+  EXPECT_NEAR(desiredSpeed({}), 6.0, 1e-12);
+  EXPECT_NEAR(desiredSpeed({7.0, std::nullopt, std::nullopt}), 3.0, 1e-12);
+  EXPECT_NEAR(desiredSpeed({12.0, std::nullopt, std::nullopt}), 6.0, 1e-12);
+  EXPECT_NEAR(desiredSpeed({std::nullopt, std::nullopt, 3.5}), 3.0, 1e-12);
+  EXPECT_NEAR(desiredSpeed({std::nullopt, 4.0, std::nullopt}), 0.0, 1e-12);
+}
+
+TEST(Reward, CarefulDrivingEarnsMoreThanStandingStillOrCrashing) {
+  auto town = harbor();
+  RoutePlanner rp(*town);
+  const Route route = rp.random(250, 450, 11);
+  const RouteStep& s0 = route.steps.front();
+  auto run = [&](Agent& agent, std::vector<Driver> others, World& w, int car) {
+    RouteMonitor mon(*town, route);
+    RewardMonitor rew(*town, route, mon);
+    runEpisode(w, {car, &agent}, others, {&mon, &rew}, 600);
+    return std::make_pair(rew.normalized(), rew.total());
+  };
+  World w1(town, {}, 11);
+  const int c1 = w1.spawnVehicle("sedan", town->lane(s0.lane).centre.poseAt(s0.s_begin));
+  RouteFollower careful(*town, route);
+  const auto good = run(careful, {}, w1, c1);
+  World w2(town, {}, 11);
+  const int c2 = w2.spawnVehicle("sedan", town->lane(s0.lane).centre.poseAt(s0.s_begin));
+  Constant still({0, 1, 0});
+  const auto idle = run(still, {}, w2, c2);
+  EXPECT_GT(good.first, 0.3);
+  EXPECT_LT(idle.first, 0.05);  // v = 0 against v_des = 6 earns nothing
+  EXPECT_GT(good.first, idle.first + 0.25);
+  // A blind driver into a parked van pays the collision's terminal penalty.
+  World w3(town, {}, 11);
+  const Lane& L = town->lane(s0.lane);
+  const int parked =
+      w3.spawnVehicle("van", L.centre.poseAt(std::min(s0.s_begin + 35.0, L.length() - 4.0)));
+  const int c3 = w3.spawnVehicle("sedan", L.centre.poseAt(s0.s_begin));
+  FollowerOptions blind;
+  blind.perception = 0.0;
+  RouteFollower reckless(*town, route, blind);
+  Constant hold({0, 1, 0});
+  RouteMonitor mon(*town, route);
+  RewardMonitor rew(*town, route, mon);
+  runEpisode(w3, {c3, &reckless}, {{parked, &hold}}, {&mon, &rew}, 150);
+  ASSERT_GE(count(mon.log(), "collision_vehicle"), 1);
+  // -1 - speed at the impact, and -1 more for the unfinished route.
+  EXPECT_LT(rew.terminalTotal(), -2.0);
+  EXPECT_LT(rew.normalized(), good.first);
+}
