@@ -7,10 +7,12 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 #include "bench/sim_bench.h"
 #include "eval/leaderboard.h"
+#include "planners/motion.h"
 #include "world/bev.h"
 #include "world/io.h"
 #include "world/render/outputs.h"
@@ -35,8 +37,7 @@ struct Pending {
   const char* what;
   const char* arrives;
 };
-const Pending kPending[] = {{"planners", "planners arrive with the experts (issue #4)"},
-                            {"agents", "agents arrive with the experts (issue #4)"},
+const Pending kPending[] = {{"agents", "agents arrive with the experts (issue #4)"},
                             {"suites", "evaluation suites arrive with the metrics (issue #4)"},
                             {"presets", "model presets arrive with MILE training (issue #6)"}};
 
@@ -96,6 +97,16 @@ int listItems(const std::string& what, const std::string& json_path) {
   } else if (what == "styles") {
     for (const auto& s : townStyles())
       items.push_back({{"name", s.name}, {"split", nullptr}, {"description", s.description}});
+  } else if (what == "planners") {
+    const std::map<std::string, std::string> about{
+        {"rrtconnect", "OMPL RRT-Connect, Reeds-Shepp SE(2): fast, first solution"},
+        {"rrtstar",
+         "OMPL RRT*, Reeds-Shepp SE(2): asymptotically optimal, stops within 20 % of the RS "
+         "distance"},
+        {"bitstar", "OMPL BIT* (batch informed trees), Reeds-Shepp SE(2)"},
+        {"prmstar", "OMPL PRM*, Reeds-Shepp SE(2)"}};
+    for (const auto& p : motionPlanners())
+      items.push_back({{"name", p}, {"split", nullptr}, {"description", about.at(p)}});
   } else if (what == "rigs") {
     for (const auto& r : builtinRigs())
       items.push_back({{"name", r.name}, {"split", nullptr}, {"description", r.description}});

@@ -7,6 +7,7 @@ add_executable(dreamtown_tests
   test_leaderboard.cpp
   test_agents.cpp
   test_monitors.cpp
+  test_motion.cpp
 )
 target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_planners dreamtown_agents dreamtown_eval dreamtown_bench GTest::gtest_main)
 

@@ -1,0 +1,144 @@
+#include "planners/motion.h"
+
+#include <ompl/base/objectives/PathLengthOptimizationObjective.h>
+#include <ompl/base/spaces/ReedsSheppStateSpace.h>
+#include <ompl/geometric/SimpleSetup.h>
+#include <ompl/geometric/planners/informedtrees/BITstar.h>
+#include <ompl/geometric/planners/prm/PRMstar.h>
+#include <ompl/geometric/planners/rrt/RRTConnect.h>
+#include <ompl/geometric/planners/rrt/RRTstar.h>
+#include <ompl/util/Console.h>
+#include <ompl/util/RandomNumbers.h>
+
+#include <algorithm>
+#include <chrono>
+
+#include "world/town_catalog.h"
+
+namespace dt {
+
+namespace ob = ompl::base;
+namespace og = ompl::geometric;
+
+namespace {
+
+// Uniform SE(2) sampling from a generator seeded per plan: OMPL's global seed
+// can be set only before its first generator exists, so without this two
+// plans in one process would not repeat.
+class SeededSE2Sampler : public ob::StateSampler {
+ public:
+  SeededSE2Sampler(const ob::StateSpace* space, std::uint_fast32_t seed) : ob::StateSampler(space) {
+    rng_.setLocalSeed(seed);
+    b_ = space->as<ob::SE2StateSpace>()->getBounds();
+  }
+  void sampleUniform(ob::State* s) override {
+    auto* se = s->as<ob::SE2StateSpace::StateType>();
+    se->setXY(rng_.uniformReal(b_.low[0], b_.high[0]), rng_.uniformReal(b_.low[1], b_.high[1]));
+    se->setYaw(rng_.uniformReal(-kPi, kPi));
+  }
+  void sampleUniformNear(ob::State* s, const ob::State* near, double d) override {
+    auto* se = s->as<ob::SE2StateSpace::StateType>();
+    const auto* n = near->as<ob::SE2StateSpace::StateType>();
+    se->setXY(std::clamp(n->getX() + rng_.uniformReal(-d, d), b_.low[0], b_.high[0]),
+              std::clamp(n->getY() + rng_.uniformReal(-d, d), b_.low[1], b_.high[1]));
+    se->setYaw(wrapAngle(n->getYaw() + rng_.uniformReal(-d, d)));
+  }
+  void sampleGaussian(ob::State* s, const ob::State* mean, double sd) override {
+    auto* se = s->as<ob::SE2StateSpace::StateType>();
+    const auto* m = mean->as<ob::SE2StateSpace::StateType>();
+    se->setXY(std::clamp(rng_.gaussian(m->getX(), sd), b_.low[0], b_.high[0]),
+              std::clamp(rng_.gaussian(m->getY(), sd), b_.low[1], b_.high[1]));
+    se->setYaw(wrapAngle(rng_.gaussian(m->getYaw(), sd)));
+  }
+
+ private:
+  ob::RealVectorBounds b_{2};
+};
+
+}  // namespace
+
+const std::vector<std::string>& motionPlanners() {
+  static const std::vector<std::string> p{"rrtconnect", "rrtstar", "bitstar", "prmstar"};
+  return p;
+}
+
+std::string validMotionPlanners() {
+  std::string s;
+  for (const auto& p : motionPlanners()) s += (s.empty() ? "" : ", ") + p;
+  return s;
+}
+
+MotionPlan planMotion(const std::string& planner, const MotionRequest& req) {
+  if (std::find(motionPlanners().begin(), motionPlanners().end(), planner) ==
+      motionPlanners().end())
+    throw InputError("unknown planner '" + planner + "'; valid: " + validMotionPlanners());
+  ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
+  auto space = std::make_shared<ob::ReedsSheppStateSpace>(req.turning_radius);
+  ob::RealVectorBounds bounds(2);
+  bounds.setLow(0, req.lo.x());
+  bounds.setLow(1, req.lo.y());
+  bounds.setHigh(0, req.hi.x());
+  bounds.setHigh(1, req.hi.y());
+  space->setBounds(bounds);
+  og::SimpleSetup ss(space);
+  const auto si = ss.getSpaceInformation();
+  auto valid = req.valid;
+  ss.setStateValidityChecker([valid, si](const ob::State* s) {
+    if (!si->satisfiesBounds(s)) return false;
+    const auto* se = s->as<ob::SE2StateSpace::StateType>();
+    return valid(Pose2{Vec2(se->getX(), se->getY()), se->getYaw()});
+  });
+  // Check motions every ~0.25 m of the workspace.
+  const double extent = (req.hi - req.lo).norm();
+  si->setStateValidityCheckingResolution(std::clamp(0.25 / std::max(extent, 1.0), 1e-4, 0.05));
+  ob::ScopedState<> start(space), goal(space);
+  start[0] = req.start.p.x();
+  start[1] = req.start.p.y();
+  start[2] = req.start.yaw;
+  goal[0] = req.goal.p.x();
+  goal[1] = req.goal.p.y();
+  goal[2] = req.goal.yaw;
+  ss.setStartAndGoalStates(start, goal, req.goal_tolerance);
+  auto objective = std::make_shared<ob::PathLengthOptimizationObjective>(si);
+  // Optimising planners stop once within 20 % of the Reeds-Shepp distance,
+  // instead of spending their whole budget (RRT* otherwise never stops early).
+  objective->setCostThreshold(ob::Cost(1.2 * space->distance(start.get(), goal.get())));
+  ss.setOptimizationObjective(objective);
+  if (planner == "rrtconnect") ss.setPlanner(std::make_shared<og::RRTConnect>(si));
+  if (planner == "rrtstar") ss.setPlanner(std::make_shared<og::RRTstar>(si));
+  if (planner == "bitstar") ss.setPlanner(std::make_shared<og::BITstar>(si));
+  if (planner == "prmstar") ss.setPlanner(std::make_shared<og::PRMstar>(si));
+  const auto seed = static_cast<std::uint_fast32_t>(req.seed);
+  space->setStateSamplerAllocator(
+      [seed](const ob::StateSpace* sp) { return std::make_shared<SeededSE2Sampler>(sp, seed); });
+  MotionPlan plan;
+  plan.planner = planner;
+  const auto t0 = std::chrono::steady_clock::now();
+  const ob::PlannerStatus status = ss.solve(req.time_budget_s);
+  plan.solved = status == ob::PlannerStatus::EXACT_SOLUTION;
+  if (plan.solved) {
+    // Greedy shortcutting (deterministic, unlike OMPL's randomised simplifier):
+    // from each kept state jump to the farthest one a valid motion reaches.
+    const og::PathGeometric& raw = ss.getSolutionPath();
+    og::PathGeometric p(si);
+    size_t i = 0;
+    const size_t n = raw.getStateCount();
+    p.append(raw.getState(0));
+    while (i + 1 < n) {
+      size_t j = n - 1;
+      while (j > i + 1 && !si->checkMotion(raw.getState(i), raw.getState(j))) --j;
+      p.append(raw.getState(j));
+      i = j;
+    }
+    p.interpolate(std::max<unsigned>(2, static_cast<unsigned>(std::ceil(p.length() / 0.5)) + 1));
+    for (size_t i = 0; i < p.getStateCount(); ++i) {
+      const auto* se = p.getState(i)->as<ob::SE2StateSpace::StateType>();
+      plan.path.push_back({Vec2(se->getX(), se->getY()), se->getYaw()});
+    }
+    plan.length = p.length();
+  }
+  plan.plan_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return plan;
+}
+
+}  // namespace dt

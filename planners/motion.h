@@ -1,0 +1,42 @@
+// Motion planning with OMPL in SE(2): Reeds-Shepp curves (Dubins aborted under
+// RRT* in Debian's OMPL, see DESIGN.md) between a start and a goal pose, any
+// validity predicate (the caller decides what is free: drivable corridor,
+// other actors' predicted footprints), planners chosen by name and a bounded
+// time budget. State sampling is seeded per request: rrtconnect repeats its
+// path for a seed; the optimising planners also draw from OMPL's own
+// generators, so they repeat run to run of a process but not plan to plan.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "world/geometry.h"
+
+namespace dt {
+
+struct MotionRequest {
+  Pose2 start, goal;
+  Vec2 lo{0, 0}, hi{0, 0};                  // workspace bounds (m)
+  std::function<bool(const Pose2&)> valid;  // true where the vehicle may be
+  double turning_radius = 5.0;              // m
+  double time_budget_s = 0.05;
+  double goal_tolerance = 0.5;  // in Reeds-Shepp distance
+  uint64_t seed = 1;
+};
+
+struct MotionPlan {
+  bool solved = false;      // an exact path to the goal was found
+  std::vector<Pose2> path;  // every ~0.5 m
+  double length = 0;
+  double plan_time_s = 0;
+  std::string planner;
+};
+
+// Planner names: rrtconnect, rrtstar, bitstar, prmstar.
+const std::vector<std::string>& motionPlanners();
+std::string validMotionPlanners();
+// Throws InputError for an unknown planner name.
+MotionPlan planMotion(const std::string& planner, const MotionRequest& req);
+
+}  // namespace dt

@@ -1,0 +1,77 @@
+#include <gtest/gtest.h>
+
+#include "planners/motion.h"
+#include "world/town_catalog.h"
+
+using namespace dt;
+
+namespace {
+
+// A 60 m two-lane road (y in [-3.5, 3.5]) with a parked car in the right lane
+// at x = 30; the vehicle (4.6 x 1.9 m) must keep its footprint on the road and
+// 0.3 m off the parked car.
+MotionRequest detour(bool blocked = false) {
+  MotionRequest r;
+  r.start = {Vec2(2, -1.75), 0};
+  r.goal = {Vec2(55, -1.75), 0};
+  r.lo = Vec2(0, -4);
+  r.hi = Vec2(60, 4);
+  const Polygon parked = orientedRect(Vec2(30, -1.75), 0, 4.6 + 0.6, blocked ? 7.5 : 1.9 + 0.6);
+  r.valid = [parked](const Pose2& s) {
+    const Polygon fp = orientedRect(s.p, s.yaw, 4.6, 1.9);
+    for (const Vec2& c : fp)
+      if (std::abs(c.y()) > 3.5) return false;
+    return !polygonsOverlap(fp, parked);
+  };
+  r.turning_radius = 5.5;
+  r.time_budget_s = 0.5;
+  return r;
+}
+
+}  // namespace
+
+TEST(Motion, EveryPlannerDetoursAroundAParkedCar) {
+  for (const std::string& name : motionPlanners()) {
+    const MotionRequest req = detour();
+    const MotionPlan plan = planMotion(name, req);
+    ASSERT_TRUE(plan.solved) << name;
+    ASSERT_GE(plan.path.size(), 10u) << name;
+    EXPECT_LT((plan.path.front().p - req.start.p).norm(), 1e-6) << name;
+    EXPECT_LT((plan.path.back().p - req.goal.p).norm(), 1.0) << name;
+    double y_at_car = -10;
+    for (const Pose2& s : plan.path) {
+      ASSERT_TRUE(req.valid(s)) << name << " passes through an invalid state at "
+                                << s.p.transpose();
+      if (std::abs(s.p.x() - 30) < 1.0) y_at_car = std::max(y_at_car, s.p.y());
+    }
+    EXPECT_GT(y_at_car, 0.0) << name << " did not pass on the left";
+    EXPECT_LT(plan.length, 75.0) << name;
+    EXPECT_LT(plan.plan_time_s, 0.6) << name;
+  }
+}
+
+TEST(Motion, ABlockedRoadIsRefusedWithinTheBudget) {
+  MotionRequest req = detour(true);
+  req.time_budget_s = 0.1;
+  const MotionPlan plan = planMotion("rrtconnect", req);
+  EXPECT_FALSE(plan.solved);
+  EXPECT_TRUE(plan.path.empty());
+  EXPECT_LT(plan.plan_time_s, 0.3);
+}
+
+TEST(Motion, SameSeedSamePath) {
+  const MotionPlan a = planMotion("rrtconnect", detour()), b = planMotion("rrtconnect", detour());
+  ASSERT_TRUE(a.solved && b.solved);
+  ASSERT_EQ(a.path.size(), b.path.size());
+  for (size_t i = 0; i < a.path.size(); ++i) EXPECT_EQ(a.path[i].p, b.path[i].p);
+}
+
+TEST(Motion, UnknownPlannerNamesTheValidOnes) {
+  try {
+    planMotion("astar", detour());
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("valid: rrtconnect, rrtstar, bitstar, prmstar"),
+              std::string::npos);
+  }
+}
