@@ -1,5 +1,5 @@
 # agents/: Agent interface and privileged drivers (the OMPL expert, traffic,
 # walkers and the Episode loop come with issue #4). Depends on planners/, world/.
-add_library(dreamtown_agents route_follower.cpp episode.cpp)
+add_library(dreamtown_agents route_follower.cpp episode.cpp expert.cpp)
 target_link_libraries(dreamtown_agents PUBLIC dreamtown_planners)
 target_compile_options(dreamtown_agents PRIVATE ${DT_WARNINGS})

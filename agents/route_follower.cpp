@@ -25,7 +25,7 @@ VehicleControl RouteFollower::act(const World& world, int vehicle) {
     in.curvature_ahead = std::max(in.curvature_ahead, std::abs(path.curvatureAt(a)));
   // The nearest vehicle ahead is the leader; a walker is something to stop for.
   const RouteView::Ahead ahead =
-      view_.actorsAhead(world, vehicle, s_, opt_.perception, opt_.corridor);
+      view_.actorsAhead(world, vehicle, s_, opt_.perception, opt_.corridor, ignore_);
   in.leader_gap = ahead.vehicle_gap;
   in.leader_speed = ahead.vehicle_speed;
   if (ahead.walker_gap) in.stop_distance = *ahead.walker_gap - 1.5;
@@ -54,7 +54,15 @@ VehicleControl RouteFollower::act(const World& world, int vehicle) {
   }
   last_ = in;
   last_acc_ = finished() ? -opt_.speed.comfort_decel : plannedAcceleration(in, opt_.speed);
-  const Vec2 target = path.pointAt(s_ + tracker_.lookahead(me.speed));
+  Vec2 target = path.pointAt(s_ + tracker_.lookahead(me.speed));
+  if (detour_) {
+    const auto dp = detour_->project(p);
+    target = detour_->pointAt(dp.s + tracker_.lookahead(me.speed));
+    // Slow for the detour's own bends too.
+    for (double a = dp.s; a < std::min(detour_->length(), dp.s + horizon); a += 1.0)
+      last_.curvature_ahead = std::max(last_.curvature_ahead, std::abs(detour_->curvatureAt(a)));
+    last_acc_ = finished() ? -opt_.speed.comfort_decel : plannedAcceleration(last_, opt_.speed);
+  }
   const auto& bp = vehicleBlueprints()[static_cast<size_t>(me.blueprint)];
   return tracker_.control({p, me.yaw}, me.speed, target, last_acc_, bp.wheelbase, bp.max_steer,
                           world.config().tick_s);

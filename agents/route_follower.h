@@ -38,11 +38,21 @@ class RouteFollower : public Agent {
   double lastAcceleration() const { return last_acc_; }
   const RouteView& view() const { return view_; }
 
+  // For drivers built on this one (the expert): steer along `detour` instead of
+  // the route while it is set, and ignore these actors as leaders (the ones the
+  // detour goes round).
+  void setDetour(const Polyline* detour, std::vector<int> ignore) {
+    detour_ = detour;
+    ignore_ = std::move(ignore);
+  }
+
  private:
   FollowerOptions opt_;
   RouteView view_;
   std::vector<char> cleared_;  // per stop line: passed on green, or stopped at the sign
   Tracker tracker_;
+  const Polyline* detour_ = nullptr;
+  std::vector<int> ignore_;
   double s_ = 0;
   SpeedInputs last_;
   double last_acc_ = 0;

@@ -34,12 +34,12 @@ double RouteView::speedLimit(const Polyline::Projection& at) const {
 }
 
 RouteView::Ahead RouteView::actorsAhead(const World& world, int ego, double s, double range,
-                                        double corridor) const {
+                                        double corridor, const std::vector<int>& ignore) const {
   Ahead out;
   const ActorState me = world.actor(ego);
   const Vec2 p(me.position[0], me.position[1]);
   for (const ActorState& a : world.snapshot().actors) {
-    if (a.id == ego) continue;
+    if (a.id == ego || std::find(ignore.begin(), ignore.end(), a.id) != ignore.end()) continue;
     const Vec2 q(a.position[0], a.position[1]);
     if ((q - p).norm() > range + 10) continue;
     const auto qa = path_.project(q, s + range / 2, range / 2 + 15.0);

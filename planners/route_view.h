@@ -3,6 +3,7 @@
 // drivers, monitors and the reward so they agree on where the route is.
 #pragma once
 
+#include <algorithm>
 #include <optional>
 #include <vector>
 
@@ -42,7 +43,8 @@ class RouteView {
     std::optional<double> vehicle_gap, walker_gap;
     double vehicle_speed = 0;
   };
-  Ahead actorsAhead(const World& world, int ego, double s, double range, double corridor) const;
+  Ahead actorsAhead(const World& world, int ego, double s, double range, double corridor,
+                    const std::vector<int>& ignore = {}) const;
 
  private:
   const Town& town_;

@@ -1,0 +1,88 @@
+#include <gtest/gtest.h>
+
+#include "agents/episode.h"
+#include "agents/expert.h"
+#include "eval/monitors.h"
+#include "world/town_catalog.h"
+
+using namespace dt;
+
+namespace {
+
+TownPtr harbor() {
+  static TownPtr t = makeTown("Harbor");
+  return t;
+}
+
+struct Hold : Agent {
+  std::string name() const override { return "hold"; }
+  VehicleControl act(const World&, int) override { return {0, 1, 0}; }
+};
+
+LaneId longLane(const Town& t) {
+  for (const auto& l : t.lanes())
+    if (!l.isConnector() && l.length() > 75) return l.id;
+  return kNone;
+}
+
+}  // namespace
+
+TEST(Expert, PlansARoundAParkedVanWithEveryPlanner) {
+  auto town = harbor();
+  const LaneId lane = longLane(*town);
+  ASSERT_NE(lane, kNone);
+  const Lane& L = town->lane(lane);
+  RoutePlanner rp(*town);
+  const Route route = rp.plan(lane, 3.0, lane, L.length() - 6.0);
+  for (const std::string& planner : motionPlanners()) {
+    World w(town);
+    const int van = w.spawnVehicle("van", L.centre.poseAt(35.0));
+    const int car = w.spawnVehicle("sedan", L.centre.poseAt(3.0));
+    ExpertOptions opt;
+    opt.planner = planner;
+    Expert expert(*town, route, opt);
+    Hold hold;
+    RouteMonitor mon(*town, route);
+    double max_offset = 0;
+    struct Probe : EpisodeSink {
+      const Lane& lane;
+      double& offset;
+      Probe(const Lane& l, double& o) : lane(l), offset(o) {}
+      void tick(const World& w, int ego, const VehicleControl&) override {
+        const ActorState a = w.actor(ego);
+        offset =
+            std::max(offset, std::abs(lane.centre.project(Vec2(a.position[0], a.position[1])).d));
+      }
+    } probe(L, max_offset);
+    runEpisode(w, {car, &expert}, {{van, &hold}}, {&mon, &probe}, 400);
+    EXPECT_EQ(mon.endReason(), "completed") << planner << " progress " << mon.progress();
+    for (const auto& i : mon.log().infractions)
+      ADD_FAILURE() << planner << ": " << i.type << " at " << i.t;
+    EXPECT_FALSE(expert.planTimes().empty()) << planner << " never planned";
+    EXPECT_GT(max_offset, 2.0) << planner << " did not pull out round the van";
+    for (double t : expert.planTimes()) EXPECT_LT(t, 0.2) << planner;
+  }
+}
+
+TEST(Expert, OnAClearRouteItDrivesCleanly) {
+  auto town = harbor();
+  RoutePlanner rp(*town);
+  const Route route = rp.random(250, 450, 11);
+  World w(town, {}, 11);
+  const RouteStep& s0 = route.steps.front();
+  const int car = w.spawnVehicle("sedan", town->lane(s0.lane).centre.poseAt(s0.s_begin));
+  Expert expert(*town, route);
+  RouteMonitor mon(*town, route);
+  runEpisode(w, {car, &expert}, {}, {&mon}, 3000);
+  EXPECT_EQ(mon.endReason(), "completed");
+  EXPECT_TRUE(mon.log().infractions.empty());
+  EXPECT_TRUE(expert.planTimes().empty());  // nothing to go round
+}
+
+TEST(Expert, UnknownPlannerIsAnInputError) {
+  auto town = harbor();
+  RoutePlanner rp(*town);
+  ExpertOptions opt;
+  opt.planner = "dijkstra";
+  EXPECT_THROW(Expert(*town, rp.random(200, 400, 1), opt), InputError);
+}
