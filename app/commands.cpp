@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "bench/sim_bench.h"
+#include "eval/evaluate.h"
 #include "eval/leaderboard.h"
 #include "planners/motion.h"
 #include "world/bev.h"
@@ -37,9 +38,7 @@ struct Pending {
   const char* what;
   const char* arrives;
 };
-const Pending kPending[] = {{"agents", "agents arrive with the experts (issue #4)"},
-                            {"suites", "evaluation suites arrive with the metrics (issue #4)"},
-                            {"presets", "model presets arrive with MILE training (issue #6)"}};
+const Pending kPending[] = {{"presets", "model presets arrive with MILE training (issue #6)"}};
 
 json townJson(const Town& t) {
   const auto s = t.stats();
@@ -97,6 +96,17 @@ int listItems(const std::string& what, const std::string& json_path) {
   } else if (what == "styles") {
     for (const auto& s : townStyles())
       items.push_back({{"name", s.name}, {"split", nullptr}, {"description", s.description}});
+  } else if (what == "suites") {
+    for (const auto& su : builtinSuites())
+      items.push_back({{"name", su.name},
+                       {"split", su.name == "smoke" ? json(nullptr) : json(su.name)},
+                       {"description", su.description}});
+  } else if (what == "agents") {
+    for (const auto& p : motionPlanners())
+      items.push_back({{"name", "expert:" + p},
+                       {"split", nullptr},
+                       {"description", "privileged expert: route + OMPL " + p +
+                                           " local plan + IDM + pure pursuit"}});
   } else if (what == "planners") {
     const std::map<std::string, std::string> about{
         {"rrtconnect", "OMPL RRT-Connect, Reeds-Shepp SE(2): fast, first solution"},
@@ -346,6 +356,33 @@ int benchRender(const BenchRenderArgs& a) {
               j["ratio"].get<double>(), j["ratio_render_only"].get<double>());
   std::printf("  BEV label + instances + route         %7.3f ms per tick\n",
               j["labels_ms_per_tick"].get<double>());
+  if (!a.json.empty()) writeJson(a.json, j);
+  return 0;
+}
+
+int evalCommand(const EvalArgs& a) {
+  namespace fs = std::filesystem;
+  const auto agents = parseAgentSpecs(a.agents);
+  const Suite suite = loadSuite(a.suite);
+  if (a.repetitions < 1) throw InputError("--repetitions must be >= 1");
+  if (a.video)
+    throw InputError(
+        "--video: episode videos arrive with the learned agent (issue #7); run without it");
+  spdlog::info("evaluating {} agent(s) on suite {}: {} route(s) x {} repetition(s)", agents.size(),
+               suite.name, suite.entries.size(), a.repetitions);
+  const auto eps = evaluate(suite, agents, a.repetitions);
+  const auto sum = summariseAgents(eps, a.repetitions);
+  const json j = summaryJson(suite.name, sum);
+  const std::string md = summaryMarkdown(suite.name, sum);
+  std::cout << md;
+  if (!a.out.empty()) {
+    fs::create_directories(a.out);
+    std::string lines;
+    for (const auto& e : eps) lines += episodeJson(e).dump() + "\n";
+    writeFileAtomic((fs::path(a.out) / "episodes.jsonl").string(), lines);
+    writeJson((fs::path(a.out) / "summary.json").string(), j);
+    writeFileAtomic((fs::path(a.out) / "summary.md").string(), md);
+  }
   if (!a.json.empty()) writeJson(a.json, j);
   return 0;
 }

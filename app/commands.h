@@ -29,6 +29,12 @@ struct BenchRenderArgs {
   int frames = 200;
 };
 int benchRender(const BenchRenderArgs& a);
+struct EvalArgs {
+  std::string agents, suite, out, json;
+  int repetitions = 3;
+  bool video = false;
+};
+int evalCommand(const EvalArgs& a);
 int scoreCommand(const std::string& log_path, const std::string& json_path);
 int demo(const std::string& out_dir, double minutes, const std::string& json_path);
 

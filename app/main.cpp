@@ -97,6 +97,20 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1000000));
   brender->add_option("--json", br.json, "write the figures to FILE");
 
+  // eval
+  auto* ev =
+      app.add_subcommand("eval", "drive agents over a suite, scored like CARLA's leaderboard");
+  dt::app::EvalArgs ea;
+  ev->add_option("--agent", ea.agents, "agent spec(s), comma separated (see `list agents`)")
+      ->required();
+  ev->add_option("--suite", ea.suite, "smoke, train, test or a suite YAML file")->required();
+  ev->add_option("--repetitions", ea.repetitions, "repetitions per route")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
+  ev->add_option("--out", ea.out, "write episodes.jsonl, summary.json and summary.md to DIR");
+  ev->add_option("--json", ea.json, "write the summary JSON to FILE");
+  ev->add_flag("--video", ea.video, "MP4 per episode (arrives with issue #7)");
+
   // score
   auto* score =
       app.add_subcommand("score", "leaderboard figures recomputed from an infraction log (JSONL)");
@@ -135,6 +149,7 @@ int main(int argc, char** argv) {
     if (*brender) return dt::app::benchRender(br);
     if (*render) return dt::app::renderCommand(ra);
     if (*score) return dt::app::scoreCommand(score_log, score_json);
+    if (*ev) return dt::app::evalCommand(ea);
     if (*demo) return dt::app::demo(demo_out, demo_minutes, demo_json);
   } catch (const dt::InputError& e) {
     std::cerr << "dreamtown: " << e.what() << "\n";

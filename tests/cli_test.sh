@@ -39,6 +39,12 @@ check score-bad-type 2 "line 1: unknown infraction type 'jaywalking'; valid: col
 printf '%s\n' '{"route_length_m": 100,' >"$tmp/trunc.jsonl"
 check score-truncated 2 "line 1: not JSON" "$bin" score --log "$tmp/trunc.jsonl"
 check score-missing 2 "cannot read --log" "$bin" score --log "$tmp/nope.jsonl"
+check eval-bad-agent 2 "valid agents are expert:<planner>" "$bin" eval --agent autopilot --suite smoke
+check eval-bad-planner 2 "unknown planner 'astar'; valid: rrtconnect" "$bin" eval --agent expert:astar --suite smoke
+check eval-bad-suite 2 "unknown suite 'moon'; valid: smoke, train, test" "$bin" eval --agent expert:rrtconnect --suite moon
+check eval-smoke 0 "expert:rrtconnect" "$bin" eval --agent expert:rrtconnect,expert:prmstar --suite smoke --repetitions 2 --out "$tmp/ev" --json "$tmp/ev.json"
+check score-of-eval 0 "4 routes" "$bin" score --log "$tmp/ev/episodes.jsonl" --json "$tmp/evscore.json"
+check list-suites 0 "test +test" "$bin" list suites
 check help 0 "Subcommands" "$bin" --help
 check town-help 0 "--map" "$bin" town --help
 check list-towns 0 "Metro +test" "$bin" list towns --json "$tmp/towns.json"
@@ -74,6 +80,20 @@ sc = json.load(open(f"{d}/score.json"))
 assert [round(x["driving_score"], 6) for x in sc["routes"]] == [60.0, 22.5], sc["routes"]
 assert abs(sc["driving_score"]["mean"] - 41.25) < 1e-9 and abs(sc["driving_score"]["std"] - 18.75) < 1e-9
 assert abs(sc["route_completion"]["mean"] - 62.5) < 1e-9 and abs(sc["infraction_penalty"]["mean"] - 75.0) < 1e-9
+ev = json.load(open(f"{d}/ev.json"))
+assert ev["suite"] == "smoke" and [a["agent"] for a in ev["agents"]] == ["expert:rrtconnect", "expert:prmstar"]
+for a in ev["agents"]:
+    for k in ["episodes", "driving_score", "route_completion", "infraction_penalty", "reward", "normalized_reward",
+              "infractions_per_km", "km_driven", "step_hz"]:
+        assert k in a, k
+    assert set(a["infractions_per_km"]) == {"pedestrian", "vehicle", "static", "red_light", "stop_sign", "off_road"}
+# score recomputes what eval reported, route by route
+es = json.load(open(f"{d}/evscore.json"))
+lines = [json.loads(l) for l in open(f"{d}/ev/episodes.jsonl")]
+assert len(lines) == 4 and len(es["routes"]) == 4
+for l, r in zip(lines, es["routes"]):
+    assert abs(l["driving_score"] - r["driving_score"]) < 1e-9, (l, r)
+assert os.path.getsize(f"{d}/ev/summary.md") > 50
 PY
 [ $? -eq 0 ] && pass=$((pass + 1))
 echo "$pass passed, $fail failed"

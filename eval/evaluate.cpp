@@ -1,0 +1,219 @@
+#include "eval/evaluate.h"
+
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <sstream>
+
+#include "agents/episode.h"
+#include "agents/expert.h"
+#include "eval/monitors.h"
+#include "eval/reward.h"
+#include "world/town_catalog.h"
+#include "world/weather.h"
+
+namespace dt {
+
+std::vector<std::string> parseAgentSpecs(const std::string& specs) {
+  std::vector<std::string> out;
+  std::stringstream ss(specs);
+  std::string spec;
+  while (std::getline(ss, spec, ',')) {
+    if (spec.rfind("expert:", 0) == 0) {
+      const std::string planner = spec.substr(7);
+      const auto& names = motionPlanners();
+      if (std::find(names.begin(), names.end(), planner) == names.end())
+        throw InputError("--agent " + spec + ": unknown planner '" + planner +
+                         "'; valid: " + validMotionPlanners());
+    } else if (spec.rfind("mile:", 0) == 0) {
+      throw InputError(
+          "--agent " + spec +
+          ": learned agents arrive with MILE training (issues #6, #7); valid now: expert:<" +
+          validMotionPlanners() + ">");
+    } else {
+      throw InputError("--agent '" + spec +
+                       "': valid agents are expert:<planner> with planner one of " +
+                       validMotionPlanners());
+    }
+    out.push_back(spec);
+  }
+  if (out.empty()) throw InputError("--agent: give at least one agent, e.g. expert:rrtconnect");
+  return out;
+}
+
+std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::string>& agents,
+                                    int repetitions) {
+  std::map<std::string, TownPtr> towns;
+  std::vector<EpisodeRecord> out;
+  for (const SuiteEntry& e : suite.entries) {
+    if (!towns.count(e.town)) towns[e.town] = makeTown(e.town);
+    const TownPtr town = towns[e.town];
+    const Route route =
+        RoutePlanner(*town).random(suite.min_route_m, suite.max_route_m, e.route_seed);
+    const RouteStep& s0 = route.steps.front();
+    for (int rep = 0; rep < repetitions; ++rep)
+      for (const std::string& spec : agents) {
+        WorldConfig cfg;
+        cfg.weather =
+            jitterWeather(weatherByName(e.weather), e.route_seed * 31 + static_cast<uint64_t>(rep));
+        // Every agent meets the identical episode: same route, same world seed.
+        World w(town, cfg, e.route_seed * 1000 + static_cast<uint64_t>(rep));
+        const int ego = w.spawnVehicle("sedan", town->lane(s0.lane).centre.poseAt(s0.s_begin));
+        ExpertOptions opt;
+        opt.planner = spec.substr(7);
+        Expert agent(*town, route, opt);
+        RouteMonitor mon(*town, route);
+        RewardMonitor rew(*town, route, mon);
+        const uint64_t max_ticks =
+            static_cast<uint64_t>((0.8 * mon.log().route_length_m + 5.0) / cfg.tick_s) + 10;
+        const auto t0 = std::chrono::steady_clock::now();
+        const EpisodeResult r = runEpisode(w, {ego, &agent}, {}, {&mon, &rew}, max_ticks);
+        EpisodeRecord rec;
+        rec.agent = spec;
+        rec.town = e.town;
+        rec.weather = e.weather;
+        rec.repetition = rep;
+        rec.route_seed = e.route_seed;
+        rec.log = mon.log();
+        rec.score = scoreRoute(rec.log);
+        rec.reward = rew.total();
+        rec.normalized_reward = rew.normalized();
+        rec.ticks = r.ticks;
+        rec.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        rec.end_reason = mon.endReason().empty() ? "tick limit" : mon.endReason();
+        out.push_back(std::move(rec));
+      }
+  }
+  return out;
+}
+
+namespace {
+
+MeanStd meanStdOf(const std::vector<double>& v) {
+  MeanStd m;
+  if (v.empty()) return m;
+  for (double x : v) m.mean += x;
+  m.mean /= static_cast<double>(v.size());
+  for (double x : v) m.std += (x - m.mean) * (x - m.mean);
+  m.std = std::sqrt(m.std / static_cast<double>(v.size()));
+  return m;
+}
+
+}  // namespace
+
+std::vector<AgentSummary> summariseAgents(const std::vector<EpisodeRecord>& eps, int repetitions) {
+  std::vector<std::string> order;
+  for (const auto& e : eps)
+    if (std::find(order.begin(), order.end(), e.agent) == order.end()) order.push_back(e.agent);
+  std::vector<AgentSummary> out;
+  for (const auto& agent : order) {
+    AgentSummary s;
+    s.agent = agent;
+    std::vector<double> ds(repetitions, 0), rc(repetitions, 0), ip(repetitions, 0),
+        rw(repetitions, 0), nr(repetitions, 0);
+    std::vector<int> n(repetitions, 0);
+    uint64_t ticks = 0;
+    double wall = 0, outside_m = 0;
+    std::map<std::string, int> counts;
+    for (const auto& e : eps) {
+      if (e.agent != agent) continue;
+      ++s.episodes;
+      ds[e.repetition] += e.score.driving_score;
+      rc[e.repetition] += e.score.route_completion;
+      ip[e.repetition] += e.score.infraction_penalty;
+      rw[e.repetition] += e.reward;
+      nr[e.repetition] += e.normalized_reward;
+      n[e.repetition]++;
+      s.km_driven += e.log.distance_completed_m / 1000;
+      outside_m += e.log.outside_lanes_m;
+      ticks += e.ticks;
+      wall += e.wall_s;
+      for (const auto& i : e.log.infractions) counts[i.type]++;
+    }
+    for (int r = 0; r < repetitions; ++r) {
+      const double k = std::max(1, n[r]);
+      ds[r] /= k;
+      rc[r] /= k;
+      ip[r] /= k;
+      rw[r] /= k;
+      nr[r] /= k;
+    }
+    s.driving_score = meanStdOf(ds);
+    s.route_completion = meanStdOf(rc);
+    s.infraction_penalty = meanStdOf(ip);
+    s.reward = meanStdOf(rw);
+    s.normalized_reward = meanStdOf(nr);
+    const double km = std::max(s.km_driven, 1e-9);
+    s.infractions_per_km = {
+        {"pedestrian", counts["collision_pedestrian"] / km},
+        {"vehicle", counts["collision_vehicle"] / km},
+        {"static", counts["collision_static"] / km},
+        {"red_light", counts["red_light"] / km},
+        {"stop_sign", counts["stop_sign"] / km},
+        {"off_road", outside_m / km}};  // metres outside the route's lanes per km
+    s.step_hz = wall > 0 ? static_cast<double>(ticks) / wall : 0;
+    out.push_back(s);
+  }
+  return out;
+}
+
+nlohmann::json episodeJson(const EpisodeRecord& e) {
+  nlohmann::json inf = nlohmann::json::array();
+  for (const auto& i : e.log.infractions) inf.push_back({{"type", i.type}, {"t", i.t}});
+  return {{"agent", e.agent},
+          {"town", e.town},
+          {"weather", e.weather},
+          {"repetition", e.repetition},
+          {"route_seed", e.route_seed},
+          {"route_length_m", e.log.route_length_m},
+          {"distance_completed_m", e.log.distance_completed_m},
+          {"outside_lanes_m", e.log.outside_lanes_m},
+          {"status", e.log.completed ? "completed" : "failed"},
+          {"end_reason", e.end_reason},
+          {"infractions", inf},
+          {"driving_score", e.score.driving_score},
+          {"route_completion", e.score.route_completion},
+          {"infraction_penalty", e.score.infraction_penalty},
+          {"reward", e.reward},
+          {"normalized_reward", e.normalized_reward},
+          {"ticks", e.ticks}};
+}
+
+nlohmann::json summaryJson(const std::string& suite, const std::vector<AgentSummary>& s) {
+  auto ms = [](const MeanStd& m) { return nlohmann::json{{"mean", m.mean}, {"std", m.std}}; };
+  nlohmann::json agents = nlohmann::json::array();
+  for (const auto& a : s)
+    agents.push_back({{"agent", a.agent},
+                      {"episodes", a.episodes},
+                      {"driving_score", ms(a.driving_score)},
+                      {"route_completion", ms(a.route_completion)},
+                      {"infraction_penalty", ms(a.infraction_penalty)},
+                      {"reward", ms(a.reward)},
+                      {"normalized_reward", ms(a.normalized_reward)},
+                      {"infractions_per_km", a.infractions_per_km},
+                      {"km_driven", a.km_driven},
+                      {"step_hz", a.step_hz}});
+  return {{"suite", suite}, {"agents", agents}};
+}
+
+std::string summaryMarkdown(const std::string& suite, const std::vector<AgentSummary>& s) {
+  std::ostringstream o;
+  o << "Suite `" << suite << "` (mean +- std over repetitions)\n\n"
+    << "| agent | episodes | driving score | route completion | infraction penalty | reward | "
+       "norm. reward | km | step Hz |\n"
+    << "|---|---|---|---|---|---|---|---|---|\n";
+  char buf[512];
+  for (const auto& a : s) {
+    std::snprintf(buf, sizeof buf,
+                  "| %s | %d | %.1f +- %.1f | %.1f +- %.1f | %.1f +- %.1f | %.0f +- %.0f | %.2f +- "
+                  "%.2f | %.1f | %.0f |\n",
+                  a.agent.c_str(), a.episodes, a.driving_score.mean, a.driving_score.std,
+                  a.route_completion.mean, a.route_completion.std, a.infraction_penalty.mean,
+                  a.infraction_penalty.std, a.reward.mean, a.reward.std, a.normalized_reward.mean,
+                  a.normalized_reward.std, a.km_driven, a.step_hz);
+    o << buf;
+  }
+  return o.str();
+}
+
+}  // namespace dt

@@ -1,0 +1,91 @@
+#include "eval/suites.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <filesystem>
+
+#include "world/town_catalog.h"
+#include "world/weather.h"
+
+namespace dt {
+
+namespace {
+
+Suite grid(const std::string& name, const std::string& about, const std::vector<std::string>& towns,
+           const std::vector<std::string>& weathers, int routes, uint64_t seed, double lo,
+           double hi) {
+  Suite s{name, about, {}, lo, hi, 0, 0};
+  uint64_t k = seed;
+  for (const auto& t : towns)
+    for (const auto& w : weathers)
+      for (int r = 0; r < routes; ++r) s.entries.push_back({t, w, k++});
+  return s;
+}
+
+std::vector<std::string> split(const std::string& which) {
+  std::vector<std::string> out;
+  for (const auto& t : namedTowns())
+    if (t.split == which) out.push_back(t.name);
+  return out;
+}
+
+std::vector<std::string> weathersOf(const std::string& which) {
+  std::vector<std::string> out;
+  for (const auto& w : weatherPresets())
+    if (w.split == which) out.push_back(w.name);
+  return out;
+}
+
+}  // namespace
+
+const std::vector<Suite>& builtinSuites() {
+  static const std::vector<Suite> s{
+      grid("smoke", "one short route in Harbor at ClearNoon", {"Harbor"}, {"ClearNoon"}, 1, 1, 300,
+           600),
+      grid("train", "training towns x training weathers, 2 routes each, 0.5-2 km", split("train"),
+           weathersOf("train"), 2, 100, 500, 2000),
+      grid("test", "held-out towns x test weathers, 2 routes each (16), 0.5-2 km", split("test"),
+           weathersOf("test"), 2, 200, 500, 2000),
+  };
+  return s;
+}
+
+Suite loadSuite(const std::string& spec) {
+  for (const auto& s : builtinSuites())
+    if (s.name == spec) return s;
+  if (!std::filesystem::exists(spec))
+    throw InputError("unknown suite '" + spec +
+                     "'; valid: smoke, train, test, or a suite YAML file");
+  try {
+    YAML::Node n = YAML::LoadFile(spec);
+    auto list = [&](const char* key) {
+      if (!n[key] || !n[key].IsSequence() || n[key].size() == 0)
+        throw InputError("suite file " + spec + ": '" + key + "' must be a non-empty list");
+      return n[key].as<std::vector<std::string>>();
+    };
+    const auto towns = list("towns"), weathers = list("weathers");
+    for (const auto& t : towns) makeTown(t);  // validates names (InputError lists the valid ones)
+    for (const auto& w : weathers) weatherByName(w);
+    const int routes = n["routes_per_pair"] ? n["routes_per_pair"].as<int>() : 1;
+    if (routes < 1 || routes > 1000)
+      throw InputError("suite file " + spec + ": routes_per_pair must be in [1, 1000]");
+    double lo = 500, hi = 2000;
+    if (n["route_length_m"]) {
+      const auto r = n["route_length_m"].as<std::vector<double>>();
+      if (r.size() != 2 || !(r[0] > 0) || !(r[1] > r[0]))
+        throw InputError("suite file " + spec +
+                         ": route_length_m must be [min, max] with 0 < min < max");
+      lo = r[0];
+      hi = r[1];
+    }
+    Suite s =
+        grid(n["name"] ? n["name"].as<std::string>() : std::filesystem::path(spec).stem().string(),
+             "suite from " + spec, towns, weathers, routes,
+             n["seed"] ? n["seed"].as<uint64_t>() : 1, lo, hi);
+    return s;
+  } catch (const YAML::Exception& e) {
+    throw InputError("suite file " + spec + ": " + e.what());
+  }
+}
+
+}  // namespace dt

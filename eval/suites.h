@@ -1,0 +1,29 @@
+// Evaluation suites: towns x weathers x seeded routes, as CARLA's benchmarks.
+// Built in: smoke (one short route), train (training towns x training
+// weathers) and test (held-out towns x test weathers); or a YAML file.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace dt {
+
+struct SuiteEntry {
+  std::string town, weather;
+  uint64_t route_seed = 0;
+};
+
+struct Suite {
+  std::string name, description;
+  std::vector<SuiteEntry> entries;
+  double min_route_m = 500, max_route_m = 2000;
+  int vehicles = 0, walkers = 0;  // traffic density (traffic behaviour arrives later in issue #4)
+};
+
+const std::vector<Suite>& builtinSuites();
+// A built-in suite by name or a YAML file (towns, weathers, routes_per_pair,
+// route_length_m: [min, max], seed). Throws InputError naming what is wrong.
+Suite loadSuite(const std::string& name_or_file);
+
+}  // namespace dt
