@@ -421,10 +421,12 @@ int demo(const std::string& out_dir, double minutes, const std::string& json_pat
   fs::create_directories(out_dir);
   (void)minutes;  // every part that exists today finishes in well under a minute
   std::cout
-      << "dreamtown demo: what exists today is the town generator, the physics world and the\n"
-         "sensors (cameras, BEV labels). Still to come, and not faked here: OMPL experts and\n"
-         "leaderboard evaluation (#4), dataset collection (#5), MILE training (#6), and the\n"
-         "closed-loop benchmark of the learned driver against the experts (#7).\n\n";
+      << "dreamtown demo: what exists today is the town generator, the physics world, the sensors\n"
+         "(cameras, BEV labels) and the OMPL expert with leaderboard evaluation (without traffic "
+         "yet).\n"
+         "Still to come, and not faked here: traffic and walker behaviour (#4), dataset "
+         "collection\n"
+         "(#5), MILE training (#6) and the learned driver against the expert (#7).\n\n";
   json towns = json::array();
   for (const char* name : {"Harbor", "Metro"}) {
     TownPtr t = makeTown(name);
@@ -457,8 +459,24 @@ int demo(const std::string& out_dir, double minutes, const std::string& json_pat
   ra.out = (fs::path(out_dir) / "render").string();
   std::printf("\n");
   renderCommand(ra);
+  // The expert on a held-out town in a test weather: the comparison the demo
+  // will print against the learned driver once it exists.
+  const std::string suite_file = (fs::path(out_dir) / "demo_suite.yaml").string();
+  writeFileAtomic(suite_file,
+                  "name: demo\ntowns: [Metro]\nweathers: [WetSunset]\nroutes_per_pair: 2\n"
+                  "route_length_m: [400, 900]\nseed: 3\n");
+  EvalArgs ea;
+  ea.agents = "expert:rrtconnect";
+  ea.suite = suite_file;
+  ea.repetitions = 1;
+  ea.out = (fs::path(out_dir) / "eval").string();
+  std::printf("\n");
+  evalCommand(ea);
   json summary = {
-      {"status", "partial: towns, world and sensors; experts, datasets, training, eval to come"},
+      {"status",
+       "partial: towns, world, sensors, expert and eval; datasets, training and the learned driver "
+       "to come"},
+      {"eval", ea.out + "/summary.json"},
       {"towns", towns},
       {"bench_sim", benchJson(r)},
       {"render", ra.out + "/sheet.png"}};
