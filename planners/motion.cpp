@@ -94,10 +94,12 @@ MotionPlan planMotion(const std::string& planner, const MotionRequest& req) {
   ob::ScopedState<> start(space), goal(space);
   start[0] = req.start.p.x();
   start[1] = req.start.p.y();
-  start[2] = req.start.yaw;
+  // OMPL's SO(2) bounds are [-pi, pi): a heading of exactly pi (any vehicle
+  // driving west) would make the start invalid.
+  start[2] = wrapAngle(req.start.yaw);
   goal[0] = req.goal.p.x();
   goal[1] = req.goal.p.y();
-  goal[2] = req.goal.yaw;
+  goal[2] = wrapAngle(req.goal.yaw);
   ss.setStartAndGoalStates(start, goal, req.goal_tolerance);
   auto objective = std::make_shared<ob::PathLengthOptimizationObjective>(si);
   // Optimising planners stop once within 20 % of the Reeds-Shepp distance,

@@ -50,6 +50,24 @@ TEST(Motion, EveryPlannerDetoursAroundAParkedCar) {
   }
 }
 
+TEST(Motion, HeadingsOfPlusOrMinusPiArePlannable) {
+  // The same detour mirrored: driving west, the heading is pi (or a hair more
+  // after a float round trip), which lies outside OMPL's [-pi, pi) bounds.
+  for (double yaw : {kPi, kPi + 1e-6, -kPi}) {
+    MotionRequest r = detour();
+    r.start = {Vec2(58, 1.75), yaw};
+    r.goal = {Vec2(5, 1.75), yaw};
+    const Polygon parked = orientedRect(Vec2(30, 1.75), 0, 5.2, 2.5);
+    r.valid = [parked](const Pose2& s) {
+      const Polygon fp = orientedRect(s.p, s.yaw, 4.6, 1.9);
+      for (const Vec2& c : fp)
+        if (std::abs(c.y()) > 3.5) return false;
+      return !polygonsOverlap(fp, parked);
+    };
+    EXPECT_TRUE(planMotion("rrtconnect", r).solved) << "yaw " << yaw;
+  }
+}
+
 TEST(Motion, ABlockedRoadIsRefusedWithinTheBudget) {
   MotionRequest req = detour(true);
   req.time_budget_s = 0.1;
