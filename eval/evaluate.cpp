@@ -87,20 +87,6 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
   return out;
 }
 
-namespace {
-
-MeanStd meanStdOf(const std::vector<double>& v) {
-  MeanStd m;
-  if (v.empty()) return m;
-  for (double x : v) m.mean += x;
-  m.mean /= static_cast<double>(v.size());
-  for (double x : v) m.std += (x - m.mean) * (x - m.mean);
-  m.std = std::sqrt(m.std / static_cast<double>(v.size()));
-  return m;
-}
-
-}  // namespace
-
 std::vector<AgentSummary> summariseAgents(const std::vector<EpisodeRecord>& eps, int repetitions) {
   std::vector<std::string> order;
   for (const auto& e : eps)
@@ -138,11 +124,11 @@ std::vector<AgentSummary> summariseAgents(const std::vector<EpisodeRecord>& eps,
       rw[r] /= k;
       nr[r] /= k;
     }
-    s.driving_score = meanStdOf(ds);
-    s.route_completion = meanStdOf(rc);
-    s.infraction_penalty = meanStdOf(ip);
-    s.reward = meanStdOf(rw);
-    s.normalized_reward = meanStdOf(nr);
+    s.driving_score = meanStd(ds);
+    s.route_completion = meanStd(rc);
+    s.infraction_penalty = meanStd(ip);
+    s.reward = meanStd(rw);
+    s.normalized_reward = meanStd(nr);
     const double km = std::max(s.km_driven, 1e-9);
     s.infractions_per_km = {
         {"pedestrian", counts["collision_pedestrian"] / km},

@@ -48,8 +48,6 @@ RouteScore scoreRoute(const RouteLog& r) {
   return s;
 }
 
-namespace {
-
 MeanStd meanStd(const std::vector<double>& v) {
   MeanStd m;
   if (v.empty()) return m;
@@ -59,8 +57,6 @@ MeanStd meanStd(const std::vector<double>& v) {
   m.std = std::sqrt(m.std / static_cast<double>(v.size()));
   return m;
 }
-
-}  // namespace
 
 LeaderboardSummary summarise(const std::vector<RouteLog>& routes) {
   LeaderboardSummary s;

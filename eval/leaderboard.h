@@ -36,6 +36,7 @@ struct RouteScore {
 struct MeanStd {
   double mean = 0, std = 0;  // population standard deviation over routes
 };
+MeanStd meanStd(const std::vector<double>& v);
 
 struct LeaderboardSummary {
   MeanStd driving_score, route_completion, infraction_penalty;
