@@ -61,7 +61,8 @@ VehicleControl Expert::act(const World& world, int vehicle) {
     if (!ok) detour_ = Polyline();
   }
   // Blocked ahead and no detour: plan one from here to past the obstacle.
-  if (detour_.empty() && block_s > 0 && block_s - s < opt_.horizon) {
+  if (wait_ > 0) --wait_;
+  if (detour_.empty() && block_s > 0 && block_s - s < opt_.horizon && wait_ == 0) {
     const double goal_s = std::min(view.length() - 1.0, block_s + 12.0);
     MotionRequest req;
     req.start = pose;
@@ -80,6 +81,8 @@ VehicleControl Expert::act(const World& world, int vehicle) {
     };
     const MotionPlan plan = planMotion(opt_.planner, req);
     plan_times_.push_back(plan.plan_time_s);
+    if (!plan.solved)
+      wait_ = opt_.retry_ticks;  // no way round now: wait behind it, try again later
     if (plan.solved) {
       std::vector<Vec2> pts;
       for (const Pose2& p : plan.path) pts.push_back(p.p);

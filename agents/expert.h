@@ -22,6 +22,7 @@ struct ExpertOptions {
   double clearance = 0.5;       // m kept to standing vehicles
   double corridor = 6.0;        // m either side of the route the detour may use
   double time_budget_s = 0.05;  // per plan
+  int retry_ticks = 10;         // after a failed plan, wait this long before trying again
 };
 
 class Expert : public Agent {
@@ -44,6 +45,7 @@ class Expert : public Agent {
   std::vector<int> avoided_;
   std::vector<double> plan_times_;
   uint64_t plans_ = 0;
+  int wait_ = 0;  // ticks until the next plan may be tried
 };
 
 }  // namespace dt

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <random>
 #include <sstream>
 
 #include "agents/episode.h"
@@ -13,6 +14,16 @@
 #include "world/weather.h"
 
 namespace dt {
+
+namespace {
+
+// A parked car: handbrake on.
+struct Parked : Agent {
+  std::string name() const override { return "parked"; }
+  VehicleControl act(const World&, int) override { return {0, 1, 0}; }
+};
+
+}  // namespace
 
 std::vector<std::string> parseAgentSpecs(const std::string& specs) {
   std::vector<std::string> out;
@@ -59,6 +70,29 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
         // Every agent meets the identical episode: same route, same world seed.
         World w(town, cfg, e.route_seed * 1000 + static_cast<uint64_t>(rep));
         const int ego = w.spawnVehicle("sedan", town->lane(s0.lane).centre.poseAt(s0.s_begin));
+        // Parked cars in the route's road lanes, away from junctions and the start.
+        std::vector<Driver> parked;
+        Parked hold;
+        {
+          std::mt19937_64 rng(e.route_seed * 7919 + 17);
+          const int want =
+              static_cast<int>(std::round(suite.parked_per_km * route.length / 1000.0));
+          int placed = 0;
+          for (size_t k = 0; k < route.steps.size() && placed < want; ++k) {
+            const RouteStep& st = route.steps[k];
+            const Lane& l = town->lane(st.lane);
+            if (l.isConnector() || (k == 0 && st.s_end - st.s_begin < 60)) continue;
+            const double lo = std::max(st.s_begin + (k == 0 ? 40.0 : 15.0), 15.0),
+                         hi = std::min(st.s_end, l.length() - 25.0);
+            if (hi - lo < 5 || rng() % 3 == 0) continue;
+            const double at = lo + std::uniform_real_distribution<double>(0, hi - lo)(rng);
+            parked.push_back(
+                {w.spawnVehicle(vehicleBlueprints()[rng() % vehicleBlueprints().size()].name,
+                                l.centre.poseAt(at)),
+                 &hold});
+            ++placed;
+          }
+        }
         ExpertOptions opt;
         opt.planner = spec.substr(7);
         Expert agent(*town, route, opt);
@@ -67,7 +101,7 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
         const uint64_t max_ticks =
             static_cast<uint64_t>((0.8 * mon.log().route_length_m + 5.0) / cfg.tick_s) + 10;
         const auto t0 = std::chrono::steady_clock::now();
-        const EpisodeResult r = runEpisode(w, {ego, &agent}, {}, {&mon, &rew}, max_ticks);
+        const EpisodeResult r = runEpisode(w, {ego, &agent}, parked, {&mon, &rew}, max_ticks);
         EpisodeRecord rec;
         rec.agent = spec;
         rec.town = e.town;
@@ -81,6 +115,8 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
         rec.ticks = r.ticks;
         rec.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         rec.end_reason = mon.endReason().empty() ? "tick limit" : mon.endReason();
+        rec.parked = static_cast<int>(parked.size());
+        rec.plan_times = agent.planTimes();
         out.push_back(std::move(rec));
       }
   }
@@ -162,7 +198,14 @@ nlohmann::json episodeJson(const EpisodeRecord& e) {
           {"infraction_penalty", e.score.infraction_penalty},
           {"reward", e.reward},
           {"normalized_reward", e.normalized_reward},
-          {"ticks", e.ticks}};
+          {"ticks", e.ticks},
+          {"parked_cars", e.parked},
+          {"plans", e.plan_times.size()},
+          {"plan_ms", [&] {
+             std::vector<double> ms;
+             for (double t : e.plan_times) ms.push_back(1000 * t);
+             return ms;
+           }()}};
 }
 
 nlohmann::json summaryJson(const std::string& suite, const std::vector<AgentSummary>& s) {

@@ -22,6 +22,8 @@ struct EpisodeRecord {
   uint64_t ticks = 0;
   double wall_s = 0;
   std::string end_reason;
+  int parked = 0;                  // standing cars placed on the route
+  std::vector<double> plan_times;  // s, each OMPL plan the agent made
 };
 
 struct AgentSummary {

@@ -14,7 +14,7 @@ namespace {
 Suite grid(const std::string& name, const std::string& about, const std::vector<std::string>& towns,
            const std::vector<std::string>& weathers, int routes, uint64_t seed, double lo,
            double hi) {
-  Suite s{name, about, {}, lo, hi, 0, 0};
+  Suite s{name, about, {}, lo, hi, 0, 0, 0};
   uint64_t k = seed;
   for (const auto& t : towns)
     for (const auto& w : weathers)
@@ -39,14 +39,22 @@ std::vector<std::string> weathersOf(const std::string& which) {
 }  // namespace
 
 const std::vector<Suite>& builtinSuites() {
-  static const std::vector<Suite> s{
-      grid("smoke", "one short route in Harbor at ClearNoon", {"Harbor"}, {"ClearNoon"}, 1, 1, 300,
-           600),
-      grid("train", "training towns x training weathers, 2 routes each, 0.5-2 km", split("train"),
-           weathersOf("train"), 2, 100, 500, 2000),
-      grid("test", "held-out towns x test weathers, 2 routes each (16), 0.5-2 km", split("test"),
-           weathersOf("test"), 2, 200, 500, 2000),
-  };
+  static const std::vector<Suite> s = [] {
+    std::vector<Suite> v{
+        grid("smoke", "one short route in Harbor at ClearNoon", {"Harbor"}, {"ClearNoon"}, 1, 1,
+             300, 600),
+        grid("train",
+             "training towns x training weathers, 2 routes each, 0.5-2 km, 4 parked cars per km",
+             split("train"), weathersOf("train"), 2, 100, 500, 2000),
+        grid("test",
+             "held-out towns x test weathers, 2 routes each (16), 0.5-2 km, 4 parked cars per km",
+             split("test"), weathersOf("test"), 2, 200, 500, 2000),
+    };
+    // Standing cars in the route's lanes: until traffic drives, these are what
+    // the expert's motion planner has to go round.
+    v[1].parked_per_km = v[2].parked_per_km = 4;
+    return v;
+  }();
   return s;
 }
 
@@ -82,6 +90,11 @@ Suite loadSuite(const std::string& spec) {
         grid(n["name"] ? n["name"].as<std::string>() : std::filesystem::path(spec).stem().string(),
              "suite from " + spec, towns, weathers, routes,
              n["seed"] ? n["seed"].as<uint64_t>() : 1, lo, hi);
+    if (n["parked_per_km"]) {
+      s.parked_per_km = n["parked_per_km"].as<int>();
+      if (s.parked_per_km < 0 || s.parked_per_km > 50)
+        throw InputError("suite file " + spec + ": parked_per_km must be in [0, 50]");
+    }
     return s;
   } catch (const YAML::Exception& e) {
     throw InputError("suite file " + spec + ": " + e.what());

@@ -19,6 +19,7 @@ struct Suite {
   std::vector<SuiteEntry> entries;
   double min_route_m = 500, max_route_m = 2000;
   int vehicles = 0, walkers = 0;  // traffic density (traffic behaviour arrives later in issue #4)
+  int parked_per_km = 0;  // standing cars in the route's lanes, which the expert must go round
 };
 
 const std::vector<Suite>& builtinSuites();
