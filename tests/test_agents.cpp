@@ -2,16 +2,13 @@
 
 #include "agents/route_follower.h"
 #include "planners/speed.h"
+#include "tests/support.h"
 #include "world/town_catalog.h"
 
 using namespace dt;
+using dt::test::harbor;
 
 namespace {
-
-TownPtr harbor() {
-  static TownPtr t = makeTown("Harbor");
-  return t;
-}
 
 // Drives `agent` on `vehicle` for one tick.
 void step(World& w, Agent& agent, int vehicle) { w.applyControl(vehicle, agent.act(w, vehicle)); }

@@ -5,18 +5,15 @@
 #include <filesystem>
 #include <random>
 
+#include "tests/support.h"
 #include "world/bev.h"
 #include "world/town_catalog.h"
 #include "world/world.h"
 
 using namespace dt;
+using dt::test::harbor;
 
 namespace {
-
-TownPtr harbor() {
-  static TownPtr t = makeTown("Harbor");
-  return t;
-}
 
 const BevRenderer& renderer() {
   static BevRenderer r(harbor());

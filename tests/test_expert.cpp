@@ -3,21 +3,13 @@
 #include "agents/episode.h"
 #include "agents/expert.h"
 #include "eval/monitors.h"
+#include "tests/support.h"
 #include "world/town_catalog.h"
 
 using namespace dt;
+using dt::test::harbor;
 
 namespace {
-
-TownPtr harbor() {
-  static TownPtr t = makeTown("Harbor");
-  return t;
-}
-
-struct Hold : Agent {
-  std::string name() const override { return "hold"; }
-  VehicleControl act(const World&, int) override { return {0, 1, 0}; }
-};
 
 LaneId longLane(const Town& t) {
   for (const auto& l : t.lanes())
@@ -41,7 +33,7 @@ TEST(Expert, PlansARoundAParkedVanWithEveryPlanner) {
     ExpertOptions opt;
     opt.planner = planner;
     Expert expert(*town, route, opt);
-    Hold hold;
+    dt::test::Constant hold({0, 1, 0});
     RouteMonitor mon(*town, route);
     double max_offset = 0;
     struct Probe : EpisodeSink {

@@ -3,24 +3,14 @@
 #include "agents/episode.h"
 #include "agents/route_follower.h"
 #include "eval/monitors.h"
+#include "tests/support.h"
 #include "world/town_catalog.h"
 
 using namespace dt;
+using dt::test::Constant;
+using dt::test::harbor;
 
 namespace {
-
-TownPtr harbor() {
-  static TownPtr t = makeTown("Harbor");
-  return t;
-}
-
-// Holds one control forever.
-struct Constant : Agent {
-  VehicleControl c;
-  explicit Constant(VehicleControl v) : c(v) {}
-  std::string name() const override { return "constant"; }
-  VehicleControl act(const World&, int) override { return c; }
-};
 
 int count(const RouteLog& log, const std::string& type) {
   int n = 0;

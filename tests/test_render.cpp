@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "bench/sim_bench.h"
+#include "tests/support.h"
 #include "world/render/renderer.h"
 #include "world/render/rig.h"
 #include "world/render/scene.h"
@@ -29,13 +30,9 @@
 #include "world/world.h"
 
 using namespace dt;
+using dt::test::harbor;
 
 namespace {
-
-TownPtr harbor() {
-  static TownPtr t = makeTown("Harbor");
-  return t;
-}
 
 GlContext& gl() {
   static GlContext ctx;

@@ -1,17 +1,14 @@
 #include <gtest/gtest.h>
 
 #include "bench/sim_bench.h"
+#include "tests/support.h"
 #include "world/town_catalog.h"
 #include "world/world.h"
 
 using namespace dt;
+using dt::test::harbor;
 
 namespace {
-
-TownPtr harbor() {
-  static TownPtr t = makeTown("Harbor");
-  return t;
-}
 
 // Open ground south of the town: nothing to hit.
 Vec2 openGround(const Town& t, double x = 0) {

@@ -1,0 +1,23 @@
+// Shared by the test suites: the town most tests drive in, built once per
+// test binary, and an agent that holds one control.
+#pragma once
+
+#include "agents/agent.h"
+#include "world/town_catalog.h"
+
+namespace dt::test {
+
+inline TownPtr harbor() {
+  static TownPtr t = makeTown("Harbor");
+  return t;
+}
+
+// Holds one control forever (a parked car: {0, 1, 0}).
+struct Constant : Agent {
+  VehicleControl c;
+  explicit Constant(VehicleControl v) : c(v) {}
+  std::string name() const override { return "constant"; }
+  VehicleControl act(const World&, int) override { return c; }
+};
+
+}  // namespace dt::test
