@@ -106,7 +106,10 @@ struct GpuMesh {
 };
 
 struct Targets {
-  GLuint fbo = 0, colour = 0, depth_m = 0, semantic = 0, instance = 0, zbuf = 0;
+  // Two colour targets (RGB; semantic class << 24 | instance id) and a float
+  // depth buffer that readback turns into metres: fewer targets to clear,
+  // write and read than one per output.
+  GLuint fbo = 0, colour = 0, ids = 0, zbuf = 0;
   int w = 0, h = 0;
   void create(int width, int height) {
     w = width;
@@ -119,19 +122,14 @@ struct Targets {
       return t;
     };
     colour = tex(GL_RGBA8);
-    depth_m = tex(GL_R32F);
-    semantic = tex(GL_R8UI);
-    instance = tex(GL_R32UI);
+    ids = tex(GL_R32UI);
     glCreateRenderbuffers(1, &zbuf);
     glNamedRenderbufferStorage(zbuf, GL_DEPTH_COMPONENT32F, w, h);
     glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT0, colour, 0);
-    glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT1, depth_m, 0);
-    glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT2, semantic, 0);
-    glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT3, instance, 0);
+    glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT1, ids, 0);
     glNamedFramebufferRenderbuffer(fbo, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, zbuf);
-    const GLenum bufs[4] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2,
-                            GL_COLOR_ATTACHMENT3};
-    glNamedFramebufferDrawBuffers(fbo, 4, bufs);
+    const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+    glNamedFramebufferDrawBuffers(fbo, 2, bufs);
     if (glCheckNamedFramebufferStatus(fbo, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
       throw std::runtime_error("incomplete render framebuffer");
   }
@@ -180,7 +178,14 @@ Look lookOf(const Weather& w) {
   return L;
 }
 
-Mat4f projection(const CameraSpec& c, float n = 0.1f, float f = 1000.0f) {
+constexpr float kNear = 0.1f, kFar = 1000.0f;
+
+constexpr unsigned kindBit(TileKind k) { return 1u << static_cast<unsigned>(k); }
+// Tiles that cast the sun's shadow (and are drawn with the solid shader), and the rest.
+constexpr unsigned kCasters = kindBit(TileKind::Solid) | kindBit(TileKind::Detail);
+constexpr unsigned kFlats = kindBit(TileKind::Flat) | kindBit(TileKind::Ground);
+
+Mat4f projection(const CameraSpec& c, float n = kNear, float f = kFar) {
   const Eigen::Matrix3d K = c.intrinsics();
   Mat4f P = Mat4f::Zero();
   P(0, 0) = static_cast<float>(2 * K(0, 0) / c.width);
@@ -259,7 +264,9 @@ struct Renderer::Impl {
   GpuMesh town_gpu, lamp_gpu, walker_gpu;
   std::vector<GpuMesh> vehicle_gpu;
   std::vector<LampPlacement> lamps;
-  GLuint scene_prog = 0, sky_prog = 0, rain_prog = 0, depth_prog = 0, bare_prog = 0;
+  // Scene programs: solids (and actors), flat surfaces dry, flat surfaces wet.
+  GLuint solid_prog = 0, flat_dry_prog = 0, flat_wet_prog = 0, sky_prog = 0, rain_prog = 0,
+         depth_prog = 0, bare_prog = 0;
   GLuint empty_vao = 0;
   GLuint shadow_fbo = 0, shadow_tex = 0;
   std::map<std::pair<int, int>, Targets> targets;
@@ -334,8 +341,8 @@ struct Renderer::Impl {
 
   // Draws the visible town tiles in one multi-draw, nearest tiles first so the
   // depth test rejects hidden pixels early, the ground plane last; returns the
-  // triangles drawn. `casters_only` skips flat surfaces.
-  size_t drawTown(const Mat4f& viewproj, const Eigen::Vector3f& eye, bool cull, bool casters_only,
+  // triangles drawn. `kinds` is a mask of kindBit(TileKind).
+  size_t drawTown(const Mat4f& viewproj, const Eigen::Vector3f& eye, bool cull, unsigned kinds,
                   int& calls) {
     size_t tris = 0;
     glBindVertexArray(town_gpu.vao);
@@ -344,7 +351,7 @@ struct Renderer::Impl {
     const auto planes = frustumPlanes(viewproj);
     std::vector<std::pair<float, const Tile*>> visible;
     for (const Tile& t : town_mesh.tiles) {
-      if (casters_only && t.kind != TileKind::Solid && t.kind != TileKind::Detail) continue;
+      if (!(kinds & kindBit(t.kind))) continue;
       if (cull && !boxVisible(planes, t.lo, t.hi)) continue;
       float d = 0;
       for (int a = 0; a < 2; ++a) {
@@ -389,10 +396,10 @@ struct Renderer::Impl {
   }
 
   // Actors first: they are near the camera and hide what is behind them.
-  size_t drawScene(const Mat4f& viewproj, const Eigen::Vector3f& eye, bool cull, bool casters_only,
+  size_t drawScene(const Mat4f& viewproj, const Eigen::Vector3f& eye, bool cull, unsigned kinds,
                    int& calls) {
     const size_t a = drawActors(calls);
-    return a + drawTown(viewproj, eye, cull, casters_only, calls);
+    return a + drawTown(viewproj, eye, cull, kinds, calls);
   }
 
   void shadowPass(const Eigen::Vector3f& ego, const Eigen::Vector3f& sun_dir, int& calls) {
@@ -431,7 +438,7 @@ struct Renderer::Impl {
     if (fresh) {
       glBindFramebuffer(GL_FRAMEBUFFER, static_fbo);
       glClear(GL_DEPTH_BUFFER_BIT);
-      drawTown(light_viewproj, centre, true, true, calls);
+      drawTown(light_viewproj, centre, true, kCasters, calls);
     }
     glCopyImageSubData(static_tex, GL_TEXTURE_2D, 0, 0, 0, 0, shadow_tex, GL_TEXTURE_2D, 0, 0, 0, 0,
                        kShadowSize, kShadowSize, 1);
@@ -457,7 +464,13 @@ Renderer::Renderer(GlContext& ctx, TownPtr town) : impl_(std::make_unique<Impl>(
   I.walker_gpu.upload(buildWalkerMesh());
   I.lamp_gpu.upload(buildLampMesh());
   I.lamps = lampPlacements(*I.town);
-  I.scene_prog = program(shaders::kSceneVS, shaders::kSceneFS);
+  auto scene_fs = [](bool flat, bool wet) {
+    return std::string("#version 450 core\n#define FLAT ") + (flat ? "1" : "0") + "\n#define WET " +
+           (wet ? "1" : "0") + "\n" + shaders::kSceneFSBody;
+  };
+  I.solid_prog = program(shaders::kSceneVS, scene_fs(false, false).c_str());
+  I.flat_dry_prog = program(shaders::kSceneVS, scene_fs(true, false).c_str());
+  I.flat_wet_prog = program(shaders::kSceneVS, scene_fs(true, true).c_str());
   I.sky_prog = program(shaders::kSkyVS, shaders::kSkyFS);
   I.rain_prog = program(shaders::kRainVS, shaders::kRainFS);
   I.depth_prog = program(shaders::kDepthVS, shaders::kDepthFS);
@@ -492,7 +505,8 @@ Renderer::~Renderer() {
   I.lamp_gpu.release();
   I.walker_gpu.release();
   for (auto& g : I.vehicle_gpu) g.release();
-  for (GLuint p : {I.scene_prog, I.sky_prog, I.rain_prog, I.depth_prog, I.bare_prog})
+  for (GLuint p : {I.solid_prog, I.flat_dry_prog, I.flat_wet_prog, I.sky_prog, I.rain_prog,
+                   I.depth_prog, I.bare_prog})
     glDeleteProgram(p);
   glDeleteVertexArrays(1, &I.empty_vao);
   glDeleteFramebuffers(1, &I.shadow_fbo);
@@ -501,8 +515,8 @@ Renderer::~Renderer() {
   glDeleteTextures(1, &I.static_tex);
   for (auto& [k, t] : I.targets) {
     glDeleteFramebuffers(1, &t.fbo);
-    GLuint tex[4] = {t.colour, t.depth_m, t.semantic, t.instance};
-    glDeleteTextures(4, tex);
+    GLuint tex[2] = {t.colour, t.ids};
+    glDeleteTextures(2, tex);
     glDeleteRenderbuffers(1, &t.zbuf);
   }
 }
@@ -517,37 +531,40 @@ void drawCamera(Renderer::Impl& I, const CameraSpec& cam, const Eigen::Matrix4d&
   glBindFramebuffer(GL_FRAMEBUFFER, T.fbo);
   glViewport(0, 0, T.w, T.h);
   const float zero[4] = {0, 0, 0, 0};
-  const float far_depth[1] = {1000.0f};
   const GLuint zero_u[1] = {0};
   glClearBufferfv(GL_COLOR, 0, zero);
-  glClearBufferfv(GL_COLOR, 1, far_depth);
-  glClearBufferuiv(GL_COLOR, 2, zero_u);
-  glClearBufferuiv(GL_COLOR, 3, zero_u);
+  glClearBufferuiv(GL_COLOR, 1, zero_u);
   glClear(GL_DEPTH_BUFFER_BIT);
   const Mat4f view = viewOf(cam_to_world), proj = projection(cam), vp = proj * view;
   const Eigen::Vector3f cam_pos = cam_to_world.block<3, 1>(0, 3).cast<float>();
-  GLuint p = I.scene_prog;
-  glUseProgram(p);
   auto u3 = [&](GLuint prog, const char* n, const Eigen::Vector3f& v) {
     glUniform3fv(glGetUniformLocation(prog, n), 1, v.data());
   };
-  glUniformMatrix4fv(glGetUniformLocation(p, "u_viewproj"), 1, GL_FALSE, vp.data());
-  glUniformMatrix4fv(glGetUniformLocation(p, "u_view"), 1, GL_FALSE, view.data());
-  glUniformMatrix4fv(glGetUniformLocation(p, "u_light_viewproj"), 1, GL_FALSE,
-                     I.light_viewproj.data());
-  u3(p, "u_cam_pos", cam_pos);
-  u3(p, "u_sun_dir", L.sun_dir);
-  u3(p, "u_sun_colour", L.sun_colour);
-  u3(p, "u_ambient", L.ambient);
-  u3(p, "u_sky_zenith", L.zenith);
-  u3(p, "u_sky_horizon", L.horizon);
-  u3(p, "u_fog_colour", L.fog_colour);
-  glUniform1f(glGetUniformLocation(p, "u_fog_density"), L.fog_density);  // per vertex
-  glUniform1f(glGetUniformLocation(p, "u_wet"), L.wet);
-  glUniform1f(glGetUniformLocation(p, "u_puddles"), L.puddles);
   glBindTextureUnit(0, I.shadow_tex);
-  glUniform1i(glGetUniformLocation(p, "u_shadow"), 0);
-  st.drawn_triangles += I.drawScene(vp, cam_pos, true, false, st.draw_calls);
+  // Solids and actors first (near, and they hide the flat surfaces behind them), then the flat
+  // surfaces and the ground, each with its own shader variant.
+  const GLuint flat = L.wet > 0.001f || L.puddles > 0.05f ? I.flat_wet_prog : I.flat_dry_prog;
+  for (const GLuint p : {I.solid_prog, flat}) {
+    glUseProgram(p);
+    glUniformMatrix4fv(glGetUniformLocation(p, "u_viewproj"), 1, GL_FALSE, vp.data());
+    glUniformMatrix4fv(glGetUniformLocation(p, "u_light_viewproj"), 1, GL_FALSE,
+                       I.light_viewproj.data());
+    u3(p, "u_cam_pos", cam_pos);
+    u3(p, "u_sun_dir", L.sun_dir);
+    u3(p, "u_sun_colour", L.sun_colour);
+    u3(p, "u_ambient", L.ambient);
+    u3(p, "u_sky_zenith", L.zenith);
+    u3(p, "u_sky_horizon", L.horizon);
+    u3(p, "u_fog_colour", L.fog_colour);
+    glUniform1f(glGetUniformLocation(p, "u_fog_density"), L.fog_density);  // per vertex
+    glUniform1f(glGetUniformLocation(p, "u_wet"), L.wet);
+    glUniform1f(glGetUniformLocation(p, "u_puddles"), L.puddles);
+    glUniform1i(glGetUniformLocation(p, "u_shadow"), 0);
+    if (p == I.solid_prog)
+      st.drawn_triangles += I.drawScene(vp, cam_pos, true, kCasters, st.draw_calls);
+    else
+      st.drawn_triangles += I.drawTown(vp, cam_pos, true, kFlats, st.draw_calls);
+  }
   // Sky behind everything (depth test LEQUAL at the far plane).
   glUseProgram(I.sky_prog);
   const Mat4f inv = vp.inverse();
@@ -567,8 +584,8 @@ void drawCamera(Renderer::Impl& I, const CameraSpec& cam, const Eigen::Matrix4d&
   ++st.draw_calls;
   if (L.rain > 0.01f) {
     // Streaks and droplets on the colour target only.
-    const GLenum only_colour[4] = {GL_COLOR_ATTACHMENT0, GL_NONE, GL_NONE, GL_NONE};
-    glNamedFramebufferDrawBuffers(T.fbo, 4, only_colour);
+    const GLenum only_colour[2] = {GL_COLOR_ATTACHMENT0, GL_NONE};
+    glNamedFramebufferDrawBuffers(T.fbo, 2, only_colour);
     glDisable(GL_DEPTH_TEST);
     glEnablei(GL_BLEND, 0);
     glBlendFunci(0, GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
@@ -584,9 +601,8 @@ void drawCamera(Renderer::Impl& I, const CameraSpec& cam, const Eigen::Matrix4d&
     ++st.draw_calls;
     glDisablei(GL_BLEND, 0);
     glEnable(GL_DEPTH_TEST);
-    const GLenum all[4] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2,
-                           GL_COLOR_ATTACHMENT3};
-    glNamedFramebufferDrawBuffers(T.fbo, 4, all);
+    const GLenum all[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+    glNamedFramebufferDrawBuffers(T.fbo, 2, all);
   }
 }
 
@@ -605,19 +621,25 @@ CameraImage readBack(Renderer::Impl& I, const CameraSpec& cam) {
     glReadPixels(0, 0, T.w, T.h, GL_RGB, GL_UNSIGNED_BYTE, img.rgb.data());
   }
   if (cam.wants("depth")) {
+    // Window depth in [0, 1] back to metres along the optical axis, with the
+    // near and far planes of projection(); the sky (far plane) reads 1000 m.
     img.depth.resize(n);
+    glReadPixels(0, 0, T.w, T.h, GL_DEPTH_COMPONENT, GL_FLOAT, img.depth.data());
+    const float nr = kNear, fr = kFar;
+    for (float& d : img.depth) d = 2 * fr * nr / ((fr + nr) - (2 * d - 1) * (fr - nr));
+  }
+  if (cam.wants("semantic") || cam.wants("instance")) {
+    std::vector<uint32_t> ids(n);
     glReadBuffer(GL_COLOR_ATTACHMENT1);
-    glReadPixels(0, 0, T.w, T.h, GL_RED, GL_FLOAT, img.depth.data());
-  }
-  if (cam.wants("semantic")) {
-    img.semantic.resize(n);
-    glReadBuffer(GL_COLOR_ATTACHMENT2);
-    glReadPixels(0, 0, T.w, T.h, GL_RED_INTEGER, GL_UNSIGNED_BYTE, img.semantic.data());
-  }
-  if (cam.wants("instance")) {
-    img.instance.resize(n);
-    glReadBuffer(GL_COLOR_ATTACHMENT3);
-    glReadPixels(0, 0, T.w, T.h, GL_RED_INTEGER, GL_UNSIGNED_INT, img.instance.data());
+    glReadPixels(0, 0, T.w, T.h, GL_RED_INTEGER, GL_UNSIGNED_INT, ids.data());
+    if (cam.wants("semantic")) {
+      img.semantic.resize(n);
+      for (size_t i = 0; i < n; ++i) img.semantic[i] = static_cast<uint8_t>(ids[i] >> 24);
+    }
+    if (cam.wants("instance")) {
+      img.instance.resize(n);
+      for (size_t i = 0; i < n; ++i) img.instance[i] = ids[i] & 0xffffffu;
+    }
   }
   return img;
 }
@@ -688,7 +710,7 @@ void Renderer::renderBare(const World& world, const CameraSpec& cam,
   glUseProgram(I.bare_prog);
   glUniformMatrix4fv(glGetUniformLocation(I.bare_prog, "u_viewproj"), 1, GL_FALSE, vp.data());
   stats_.drawn_triangles = I.drawScene(vp, cam_to_world.block<3, 1>(0, 3).cast<float>(), false,
-                                       false, stats_.draw_calls);
+                                       kCasters | kFlats, stats_.draw_calls);
   glFinish();
 }
 

@@ -21,7 +21,6 @@ layout(location = 8) in vec4 i_m3;
 layout(location = 9) in vec4 i_tint;
 layout(location = 10) in uint i_instance;
 uniform mat4 u_viewproj;
-uniform mat4 u_view;
 uniform mat4 u_light_viewproj;
 uniform vec3 u_cam_pos;
 uniform vec3 u_sun_dir;
@@ -36,7 +35,6 @@ out vec3 v_ambient;
 out vec3 v_sun;
 out vec3 v_light;
 out float v_fog;
-out float v_depth;
 flat out float v_emissive;
 flat out uint v_sem;
 flat out uint v_mat;
@@ -58,13 +56,16 @@ void main() {
   v_sun = u_sun_colour * max(dot(n, u_sun_dir), 0.0);
   vec4 lp = u_light_viewproj * w;
   v_light = lp.xyz * 0.5 + 0.5;  // orthographic: w = 1
-  v_depth = -(u_view * w).z;
   v_fog = 1.0 - exp(-u_fog_density * length(u_cam_pos - w.xyz));
   gl_Position = u_viewproj * w;
 }
 )";
 
-constexpr const char* kSceneFS = R"(#version 450 core
+// The scene fragment shader comes in variants picked by #define (see
+// sceneFS()): FLAT for roads, sidewalks and ground, which have no windows or
+// lamps; WET (FLAT only) adds wet asphalt and puddles. llvmpipe pays for
+// every instruction on every pixel, so each surface runs only its own shading.
+constexpr const char* kSceneFSBody = R"(
 in vec3 v_world;
 in vec3 v_normal;
 in vec2 v_uv;
@@ -73,15 +74,12 @@ in vec3 v_ambient;
 in vec3 v_sun;
 in vec3 v_light;
 in float v_fog;
-in float v_depth;
 flat in float v_emissive;
 flat in uint v_sem;
 flat in uint v_mat;
 flat in uint v_inst;
 layout(location = 0) out vec4 o_colour;
-layout(location = 1) out float o_depth;
-layout(location = 2) out uint o_sem;
-layout(location = 3) out uint o_inst;
+layout(location = 1) out uint o_id;  // semantic class << 24 | instance id
 uniform vec3 u_cam_pos;
 uniform vec3 u_sun_dir;
 uniform vec3 u_sun_colour;
@@ -101,11 +99,7 @@ float cellHash(vec2 p) {
 // Branch-free on purpose: llvmpipe runs divergent branches as masked SIMD with
 // a cost per branch that outweighs the work they skip; selects are cheaper.
 void main() {
-  // Windows on facades: dark glass that reflects.
-  vec2 c = fract(v_uv / vec2(2.6, 3.2));
-  float win = float(v_mat == FACADE) * step(0.22, c.x) * step(c.x, 0.78) * step(0.3, c.y) * step(c.y, 0.8) *
-              step(1.0, v_uv.y);
-  float glass = max(win, float(v_mat == GLASS));
+#if FLAT && WET
   // Wet asphalt: water darkens it and makes it a dim mirror; standing water
   // (deposits) pools in patches that mirror the sky.
   float road = float(v_mat == ROAD || v_mat == MARKING) * u_wet;
@@ -114,12 +108,25 @@ void main() {
   f = f * f * (3.0 - 2.0 * f);
   float nz = mix(mix(cellHash(i), cellHash(i + vec2(1, 0)), f.x), mix(cellHash(i + vec2(0, 1)), cellHash(i + vec2(1, 1)), f.x), f.y);
   float puddle = float(road > 0.0) * smoothstep(0.62 - 0.25 * u_puddles, 0.7 - 0.25 * u_puddles, nz) * step(0.05, u_puddles);
-  vec3 albedo = mix(v_albedo, vec3(0.12, 0.15, 0.2), win) * (1.0 - 0.55 * road) * (1.0 - 0.5 * puddle);
-  float spec = max(0.5 * glass, max(0.6 * road, puddle));
-  float shin = mix(mix(16.0, 80.0, glass), mix(8.0, 160.0, u_wet), step(0.001, road));
+  vec3 albedo = v_albedo * (1.0 - 0.55 * road) * (1.0 - 0.5 * puddle);
+  float spec = max(0.6 * road, puddle);
+  float shin = mix(16.0, mix(8.0, 160.0, u_wet), step(0.001, road));
+#elif FLAT
+  vec3 albedo = v_albedo;
+#else
+  // Windows on facades: dark glass that reflects.
+  vec2 c = fract(v_uv / vec2(2.6, 3.2));
+  float win = float(v_mat == FACADE) * step(0.22, c.x) * step(c.x, 0.78) * step(0.3, c.y) * step(c.y, 0.8) *
+              step(1.0, v_uv.y);
+  float glass = max(win, float(v_mat == GLASS));
+  vec3 albedo = mix(v_albedo, vec3(0.12, 0.15, 0.2), win);
+  float spec = 0.5 * glass;
+  float shin = mix(16.0, 80.0, glass);
+#endif
   // The shadow map is clamped to a border of "lit", so no bounds test is needed.
   float lit = v_sun.r + v_sun.g > 0.0 ? texture(u_shadow, vec3(v_light.xy, v_light.z - 0.0015)) : 1.0;
   vec3 col = albedo * (v_ambient + v_sun * lit);
+#if !FLAT || WET
   vec3 n = normalize(v_normal);
   vec3 v = normalize(u_cam_pos - v_world);
   vec3 h = normalize(v + u_sun_dir);
@@ -132,12 +139,15 @@ void main() {
   float fres = 0.04 + 0.96 * cf * cf * cf * cf * cf;
   vec3 sky = mix(u_sky_horizon, u_sky_zenith, clamp(r.z, 0.0, 1.0));
   col = mix(col, sky * 0.5, clamp(spec * fres, 0.0, 0.3));
+#endif
+#if FLAT && WET
   col = mix(col, sky * 0.85, puddle * (0.35 + 0.5 * fres));
+#endif
+#if !FLAT
   col = mix(col, v_albedo * 1.4, v_emissive * float(v_mat == LAMP));
+#endif
   o_colour = vec4(clamp(mix(col, u_fog_colour, v_fog), 0.0, 1.0), 1.0);
-  o_depth = v_depth;
-  o_sem = v_sem;
-  o_inst = v_inst;
+  o_id = (v_sem << 24) | (v_inst & 0xffffffu);
 }
 )";
 
@@ -154,9 +164,7 @@ void main() {
 constexpr const char* kSkyFS = R"(#version 450 core
 in vec2 v_ndc;
 layout(location = 0) out vec4 o_colour;
-layout(location = 1) out float o_depth;
-layout(location = 2) out uint o_sem;
-layout(location = 3) out uint o_inst;
+layout(location = 1) out uint o_id;  // semantic class << 24 | instance id
 uniform mat4 u_inv_viewproj;
 uniform vec3 u_cam_pos;
 uniform vec3 u_sun_dir;
@@ -193,9 +201,7 @@ void main() {
   }
   col = mix(col, u_fog_colour, u_fog_sky * (1.0 - up));
   o_colour = vec4(clamp(col, 0.0, 1.0), 1.0);
-  o_depth = 1000.0;
-  o_sem = 13u;
-  o_inst = 0u;
+  o_id = 13u << 24;
 }
 )";
 
@@ -266,10 +272,8 @@ void main() {}
 )";
 constexpr const char* kBareFS = R"(#version 450 core
 layout(location = 0) out vec4 o_colour;
-layout(location = 1) out float o_depth;
-layout(location = 2) out uint o_sem;
-layout(location = 3) out uint o_inst;
-void main() { o_colour = vec4(0.5); o_depth = gl_FragCoord.z; o_sem = 7u; o_inst = 0u; }
+layout(location = 1) out uint o_id;  // semantic class << 24 | instance id
+void main() { o_colour = vec4(0.5); o_id = 7u << 24; }
 )";
 
 }  // namespace dt::shaders
