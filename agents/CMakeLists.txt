@@ -1,5 +1,5 @@
 # agents/: Agent interface and privileged drivers (the OMPL expert, traffic,
-# walkers and the Episode loop come with issue #4). Depends on planners/, world/.
-add_library(dreamtown_agents route_follower.cpp episode.cpp expert.cpp)
+# walkers, junction right of way and the Episode loop). Depends on planners/, world/.
+add_library(dreamtown_agents route_follower.cpp episode.cpp expert.cpp traffic.cpp walkers.cpp scenario.cpp)
 target_link_libraries(dreamtown_agents PUBLIC dreamtown_planners)
 target_compile_options(dreamtown_agents PRIVATE ${DT_WARNINGS})

@@ -21,6 +21,14 @@ class EpisodeSink {
   virtual bool wantsStop() const { return false; }
 };
 
+// Moves what is not a driven vehicle (walkers) before each tick. Unlike
+// agents and sinks it may change the World.
+class WorldController {
+ public:
+  virtual ~WorldController() = default;
+  virtual void control(World& world) = 0;
+};
+
 struct Driver {
   int vehicle;
   Agent* agent;
@@ -35,6 +43,7 @@ struct EpisodeResult {
 // Runs until a sink wants to stop or `max_ticks` pass. The ego acts last so
 // its observation of the others' controls is the same in every run.
 EpisodeResult runEpisode(World& world, Driver ego, const std::vector<Driver>& others,
-                         const std::vector<EpisodeSink*>& sinks, uint64_t max_ticks);
+                         const std::vector<EpisodeSink*>& sinks, uint64_t max_ticks,
+                         const std::vector<WorldController*>& controllers = {});
 
 }  // namespace dt

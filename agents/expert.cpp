@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include "world/town_catalog.h"
 
@@ -14,7 +15,8 @@ Expert::Expert(const Town& town, const Route& route, ExpertOptions opt)
     throw InputError("unknown planner '" + opt_.planner + "'; valid: " + validMotionPlanners());
 }
 
-bool Expert::valid(const Pose2& s, const std::vector<Polygon>& obstacles, double half_len,
+bool Expert::valid(const Pose2& s, const std::vector<Polygon>& obstacles,
+                   const std::vector<Polygon>& predicted, double half_len,
                    double half_width) const {
   const Polygon fp = orientedRect(s.p, s.yaw, 2 * half_len, 2 * half_width);
   for (const Vec2& c : fp)
@@ -26,6 +28,8 @@ bool Expert::valid(const Pose2& s, const std::vector<Polygon>& obstacles, double
   if (pr.distance > opt_.corridor) return false;
   for (const Polygon& o : obstacles)
     if (polygonsOverlap(fp, o)) return false;
+  for (const Polygon& o : predicted)
+    if (polygonsOverlap(fp, o)) return false;
   return true;
 }
 
@@ -34,36 +38,114 @@ VehicleControl Expert::act(const World& world, int vehicle) {
   const Pose2 pose{Vec2(me.position[0], me.position[1]), me.yaw};
   const RouteView& view = follower_.view();
   const double s = follower_.progress();
-  // Standing vehicles near the route ahead are obstacles to go round.
-  std::vector<Polygon> obstacles;
+  const double dt = world.config().tick_s;
+  // Standing vehicles near the route are obstacles; moving ones that do not go
+  // our way (oncoming, crossing) and walkers add their predicted footprints
+  // when a detour is planned.
+  std::vector<Polygon> obstacles, predicted;
   std::vector<int> standing;
-  double block_s = -1;
-  for (const ActorState& a : world.snapshot().actors) {
-    if (a.id == vehicle || a.kind != ActorKind::Vehicle || std::abs(a.speed) > opt_.standing_speed)
-      continue;
+  struct OnPath {
+    double s;
+    int id;
+    bool standing;
+  };
+  std::vector<OnPath> on_path;
+  std::map<int, int> still;
+  const Snapshot snap = world.snapshot();
+  for (const ActorState& a : snap.actors) {
+    if (a.id == vehicle) continue;
     const Vec2 q(a.position[0], a.position[1]);
-    if ((q - pose.p).norm() > opt_.horizon + 15) continue;
-    const auto qa = view.locate(q, s + opt_.horizon / 2, opt_.horizon / 2 + 15);
-    if (qa.s < s - 10 || qa.s > s + opt_.horizon) continue;
-    obstacles.push_back(orientedRect(q, a.yaw, 2 * a.extent[0] + 2 * opt_.clearance,
-                                     2 * a.extent[1] + 2 * opt_.clearance));
-    standing.push_back(a.id);
-    if (qa.s > s && std::abs(qa.d) < a.extent[1] + me.extent[1] + 0.3 &&
-        (block_s < 0 || qa.s < block_s))
-      block_s = qa.s;
+    const double dist = (q - pose.p).norm();
+    // How long each vehicle in sight has stood (so one seen standing from afar
+    // is known to block by the time the ego reaches it).
+    if (a.kind == ActorKind::Vehicle && dist < 100 && std::abs(a.speed) <= opt_.standing_speed)
+      still[a.id] = standing_ticks_.count(a.id) ? standing_ticks_.at(a.id) + 1 : 1;
+    if (dist > opt_.horizon + 30) continue;
+    const auto qa = view.locate(q, s + opt_.horizon / 2, opt_.horizon / 2 + 30);
+    const Vec2 vel(a.velocity[0], a.velocity[1]);
+    if (a.kind == ActorKind::Walker) {
+      for (double t = 0; t <= 3.0; t += 0.5)
+        predicted.push_back(
+            orientedRect(q + t * vel, 0, 1.2 + 2 * opt_.clearance, 1.2 + 2 * opt_.clearance));
+      continue;
+    }
+    if (a.kind != ActorKind::Vehicle) continue;
+    const bool stands = std::abs(a.speed) <= opt_.standing_speed;
+    if (qa.s > s && std::abs(qa.d) < a.extent[1] + me.extent[1] + 0.3)
+      on_path.push_back({qa.s, a.id, stands});
+    if (stands) {
+      if (qa.s < s - 10 || qa.s > s + opt_.horizon + 20) continue;
+      obstacles.push_back(orientedRect(q, a.yaw, 2 * a.extent[0] + 2 * opt_.clearance,
+                                       2 * a.extent[1] + 2 * opt_.clearance));
+      standing.push_back(a.id);
+    } else {
+      const double along = std::cos(wrapAngle(a.yaw - view.path().poseAt(qa.s).yaw));
+      // In our lane and going our way: a leader or a follower, the speed plan's.
+      if (along > 0.5 && std::abs(qa.d) < a.extent[1] + me.extent[1] + 0.3) continue;
+      for (double t = 0; t <= 6.0; t += 0.5)
+        predicted.push_back(orientedRect(q + t * vel, a.yaw, 2 * a.extent[0] + 2 * opt_.clearance,
+                                         2 * a.extent[1] + 2 * opt_.clearance));
+    }
   }
-  // Keep a detour while every state left on it is still valid.
+  standing_ticks_ = std::move(still);
+  // What blocks the route: a standing vehicle ahead that has stood a while and
+  // is not queueing (for a light, a sign, a junction, or behind moving
+  // traffic), or one standing right behind such a blocker. Far end first.
+  std::sort(on_path.begin(), on_path.end(),
+            [](const OnPath& a, const OnPath& b) { return a.s < b.s; });
+  auto near_junction = [&](double at) {
+    for (const auto& en : view.junctionEntries())
+      if (at < en.s_exit && en.s_entry - at < 20.0) return true;
+    return false;
+  };
+  std::vector<char> blocked(on_path.size(), 0);
+  for (size_t k = on_path.size(); k-- > 0;) {
+    const OnPath& o = on_path[k];
+    const auto st = standing_ticks_.find(o.id);
+    if (!o.standing || st == standing_ticks_.end() || st->second * dt < opt_.standing_time_s)
+      continue;
+    const bool leader_close = k + 1 < on_path.size() && on_path[k + 1].s - o.s < 12.0;
+    blocked[k] = leader_close ? blocked[k + 1] : !near_junction(o.s);
+  }
+  // The nearest blocker and the chain of blockers right in front of it.
+  double block_s = -1, block_end = -1;
+  for (size_t k = 0; k < on_path.size(); ++k) {
+    if (!blocked[k]) continue;
+    block_s = block_end = on_path[k].s;
+    for (size_t n = k + 1; n < on_path.size() && blocked[n] && on_path[n].s - block_end < 12.0; ++n)
+      block_end = on_path[n].s;
+    break;
+  }
+  // Wait well back from a vehicle standing ahead mid-block (not queueing at a
+  // junction): if it turns out to block, there is room to pull out round it.
+  // Only behind the head of a queue, and never so that we would wait inside a
+  // junction (that blocks the box).
+  double hold_s = -1.0;
+  if (!on_path.empty() && on_path[0].standing && !near_junction(on_path[0].s) &&
+      (on_path.size() < 2 || on_path[1].s - on_path[0].s > 12.0)) {
+    hold_s = on_path[0].s;
+    const double at = hold_s - opt_.pull_out_gap;
+    for (const auto& en : view.junctionEntries())
+      if (at > en.s_entry - 2.0 && at < en.s_exit + 2.0) hold_s = -1.0;
+  }
+  // Keep a detour while every state left on it is still valid and what it
+  // goes round still stands.
   if (!detour_.empty()) {
     const auto dp = detour_.project(pose.p);
     bool ok = dp.s < detour_.length() - 1.5;
+    for (int id : avoided_)
+      ok = ok && std::find(standing.begin(), standing.end(), id) != standing.end();
+    const std::vector<Polygon> none;
     for (double a = dp.s; ok && a < detour_.length(); a += 1.0)
-      ok = valid(detour_.poseAt(a), obstacles, me.extent[0], me.extent[1]);
+      ok = valid(detour_.poseAt(a), obstacles, none, me.extent[0], me.extent[1]);
     if (!ok) detour_ = Polyline();
   }
   // Blocked ahead and no detour: plan one from here to past the obstacle.
   if (wait_ > 0) --wait_;
   if (detour_.empty() && block_s > 0 && block_s - s < opt_.horizon && wait_ == 0) {
-    const double goal_s = std::min(view.length() - 1.0, block_s + 12.0);
+    // Rejoin the lane well past the blocker: pure pursuit cuts the inside of
+    // the turn back in, which is the blocker's side.
+    const double goal_s = std::min(view.length() - 1.0, block_end + opt_.rejoin_m);
     MotionRequest req;
     req.start = pose;
     req.goal = view.path().poseAt(goal_s);
@@ -76,10 +158,16 @@ VehicleControl Expert::act(const World& world, int vehicle) {
     req.time_budget_s = opt_.time_budget_s;
     req.seed = 1 + plans_++;
     const double hl = me.extent[0], hw = me.extent[1];
-    req.valid = [this, &obstacles, hl, hw](const Pose2& st) {
-      return valid(st, obstacles, hl, hw);
+    req.valid = [this, &obstacles, &predicted, hl, hw](const Pose2& st) {
+      return valid(st, obstacles, predicted, hl, hw);
     };
-    const MotionPlan plan = planMotion(opt_.planner, req);
+    MotionPlan plan = planMotion(opt_.planner, req);
+    // The tracker drives forwards only: a plan that backs up is no plan.
+    for (size_t k = 1; plan.solved && k < plan.path.size(); ++k) {
+      const Vec2 step = plan.path[k].p - plan.path[k - 1].p;
+      if (step.norm() > 1e-6 && step.dot(unitFromHeading(plan.path[k - 1].yaw)) < 0)
+        plan.solved = false;
+    }
     plan_times_.push_back(plan.plan_time_s);
     if (!plan.solved)
       wait_ = opt_.retry_ticks;  // no way round now: wait behind it, try again later
@@ -94,8 +182,12 @@ VehicleControl Expert::act(const World& world, int vehicle) {
     }
   }
   if (detour_.empty()) {
-    follower_.setDetour(nullptr, {});  // no way round: the speed plan stops behind it
+    // No way round yet: wait well behind the blocker, leaving room to pull out.
+    follower_.setDetour(nullptr, {});
+    follower_.setStopAt(hold_s > 0 ? std::optional<double>(hold_s - opt_.pull_out_gap)
+                                   : std::nullopt);
   } else {
+    follower_.setStopAt(std::nullopt);
     follower_.setDetour(&detour_, avoided_);
   }
   return follower_.act(world, vehicle);

@@ -1,11 +1,14 @@
 // The privileged expert: route + OMPL local plan + speed plan + tracker.
-// It drives the route like RouteFollower; when a standing vehicle blocks the
-// route ahead it plans a Reeds-Shepp detour round it with the named OMPL
-// planner (inside the drivable area, near the route, clear of standing
-// vehicles), follows the detour while it stays valid and replans when it does
-// not. Moving traffic, walkers, lights and stop signs are the speed plan's.
+// It drives the route like RouteFollower; when a vehicle blocks the route
+// ahead (standing a while, and not queueing for a light, a sign or a junction)
+// it plans a Reeds-Shepp detour round it with the named OMPL planner (inside
+// the drivable area, near the route, clear of standing vehicles and of the
+// predicted footprints of oncoming vehicles and walkers), follows the detour
+// while it stays valid and replans when it does not. Moving traffic, walkers,
+// lights, stop signs and junction right of way are the speed plan's.
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -17,12 +20,15 @@ namespace dt {
 struct ExpertOptions {
   std::string planner = "rrtconnect";
   FollowerOptions follow;
-  double horizon = 30.0;        // m ahead looked at for blockages
-  double standing_speed = 0.3;  // m/s: slower than this is an obstacle to go round
-  double clearance = 0.5;       // m kept to standing vehicles
-  double corridor = 6.0;        // m either side of the route the detour may use
-  double time_budget_s = 0.05;  // per plan
-  int retry_ticks = 10;         // after a failed plan, wait this long before trying again
+  double horizon = 30.0;         // m ahead looked at for blockages
+  double standing_speed = 0.3;   // m/s: slower than this is an obstacle to go round
+  double clearance = 0.7;        // m kept to standing vehicles
+  double corridor = 6.0;         // m either side of the route the detour may use
+  double time_budget_s = 0.05;   // per plan
+  int retry_ticks = 10;          // after a failed plan, wait this long before trying again
+  double rejoin_m = 20.0;        // m past the (last) blocker's centre where the detour ends
+  double pull_out_gap = 9.0;     // m between the blocker's centre and where to wait behind it
+  double standing_time_s = 6.0;  // a vehicle standing this long, not queueing, blocks the route
 };
 
 class Expert : public Agent {
@@ -36,8 +42,8 @@ class Expert : public Agent {
   bool detouring() const { return !detour_.empty(); }
 
  private:
-  bool valid(const Pose2& s, const std::vector<Polygon>& obstacles, double half_len,
-             double half_width) const;
+  bool valid(const Pose2& s, const std::vector<Polygon>& obstacles,
+             const std::vector<Polygon>& predicted, double half_len, double half_width) const;
   const Town& town_;
   ExpertOptions opt_;
   RouteFollower follower_;
@@ -45,7 +51,8 @@ class Expert : public Agent {
   std::vector<int> avoided_;
   std::vector<double> plan_times_;
   uint64_t plans_ = 0;
-  int wait_ = 0;  // ticks until the next plan may be tried
+  int wait_ = 0;                       // ticks until the next plan may be tried
+  std::map<int, int> standing_ticks_;  // vehicle -> ticks seen standing
 };
 
 }  // namespace dt

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "agents/traffic.h"
+
 namespace dt {
 
 RouteFollower::RouteFollower(const Town& town, const Route& route, FollowerOptions opt)
@@ -52,12 +54,47 @@ VehicleControl RouteFollower::act(const World& world, int vehicle) {
       break;
     }
   }
+  if (stop_at_)
+    in.stop_distance = std::min(in.stop_distance.value_or(1e9), std::max(*stop_at_ - front, 0.0));
+  // Junction right of way: ask for the next connector when close to it,
+  // nothing else holds us and there is room to leave it (do not block the
+  // box); wait before it when refused. A grant not used within a few seconds
+  // lapses, so that waits cannot go round in a circle.
+  if (opt_.arbiter) {
+    const auto& entries = view_.junctionEntries();
+    while (entry_ < entries.size() && s_ - me.extent[0] > entries[entry_].s_exit) {
+      if (granted_) opt_.arbiter->release(vehicle);
+      granted_ = false;
+      ++entry_;
+    }
+    if (entry_ < entries.size()) {
+      const auto& en = entries[entry_];
+      const double dist = en.s_entry - front;
+      const double reach = 4.0 + me.speed * me.speed / (2 * opt_.speed.comfort_decel);
+      const bool held = in.stop_distance && *in.stop_distance < dist + 0.5;
+      const double room = in.leader_gap ? front + *in.leader_gap - en.s_exit : 1e9;
+      const bool exit_clear = room > 2 * me.extent[0] + 1.5 || in.leader_speed > 2.0;
+      if (!granted_ && !held && exit_clear && dist < reach)
+        granted_ = opt_.arbiter->request(world, vehicle, en.connector);
+      unused_ = granted_ && dist > 0 && me.speed < 0.2 ? unused_ + 1 : 0;
+      if (granted_ && dist > 0.5 &&
+          (held || !exit_clear || unused_ * world.config().tick_s > 4.0)) {
+        opt_.arbiter->release(vehicle);  // stopping before the junction after all
+        granted_ = false;
+        unused_ = 0;
+      }
+      if (!granted_ && dist < reach && dist > 0.0)
+        in.stop_distance = std::min(in.stop_distance.value_or(1e9), std::max(dist - 0.5, 0.0));
+    }
+  }
   last_ = in;
   last_acc_ = finished() ? -opt_.speed.comfort_decel : plannedAcceleration(in, opt_.speed);
   Vec2 target = path.pointAt(s_ + tracker_.lookahead(me.speed));
   if (detour_) {
     const auto dp = detour_->project(p);
-    target = detour_->pointAt(dp.s + tracker_.lookahead(me.speed));
+    // A shorter look ahead on detours: they pass close to what they go round,
+    // and pure pursuit cuts corners by about the look-ahead's sagitta.
+    target = detour_->pointAt(dp.s + std::max(2.0, 0.6 * tracker_.lookahead(me.speed)));
     // Slow for the detour's own bends too.
     for (double a = dp.s; a < std::min(detour_->length(), dp.s + horizon); a += 1.0)
       last_.curvature_ahead = std::max(last_.curvature_ahead, std::abs(detour_->curvatureAt(a)));

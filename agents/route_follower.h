@@ -16,6 +16,8 @@
 
 namespace dt {
 
+class JunctionArbiter;
+
 struct FollowerOptions {
   SpeedParams speed;
   TrackerParams tracker;
@@ -23,6 +25,7 @@ struct FollowerOptions {
   double perception = 45.0;  // m ahead along the route
   double corridor = 1.9;     // m either side of the route centre line
   bool obey_lights = true;   // false: a reckless driver that runs red lights and stop signs
+  JunctionArbiter* arbiter = nullptr;  // junction right of way (traffic.h), shared by drivers
 };
 
 class RouteFollower : public Agent {
@@ -45,14 +48,20 @@ class RouteFollower : public Agent {
     detour_ = detour;
     ignore_ = std::move(ignore);
   }
+  // Stop with the front bumper at this arc length of the path (unset: no such stop).
+  void setStopAt(std::optional<double> s) { stop_at_ = s; }
 
  private:
   FollowerOptions opt_;
   RouteView view_;
   std::vector<char> cleared_;  // per stop line: passed on green, or stopped at the sign
+  size_t entry_ = 0;           // next junction entry not yet driven through
+  bool granted_ = false;       // right of way for it
+  int unused_ = 0;             // ticks standing before the junction with the grant
   Tracker tracker_;
   const Polyline* detour_ = nullptr;
   std::vector<int> ignore_;
+  std::optional<double> stop_at_;
   double s_ = 0;
   SpeedInputs last_;
   double last_acc_ = 0;

@@ -8,22 +8,13 @@
 
 #include "agents/episode.h"
 #include "agents/expert.h"
+#include "agents/scenario.h"
 #include "eval/monitors.h"
 #include "eval/reward.h"
 #include "world/town_catalog.h"
 #include "world/weather.h"
 
 namespace dt {
-
-namespace {
-
-// A parked car: handbrake on.
-struct Parked : Agent {
-  std::string name() const override { return "parked"; }
-  VehicleControl act(const World&, int) override { return {0, 1, 0}; }
-};
-
-}  // namespace
 
 std::vector<std::string> parseAgentSpecs(const std::string& specs) {
   std::vector<std::string> out;
@@ -59,49 +50,33 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
   for (const SuiteEntry& e : suite.entries) {
     if (!towns.count(e.town)) towns[e.town] = makeTown(e.town);
     const TownPtr town = towns[e.town];
-    const Route route =
-        RoutePlanner(*town).random(suite.min_route_m, suite.max_route_m, e.route_seed);
-    const RouteStep& s0 = route.steps.front();
     for (int rep = 0; rep < repetitions; ++rep)
       for (const std::string& spec : agents) {
-        WorldConfig cfg;
-        cfg.weather =
-            jitterWeather(weatherByName(e.weather), e.route_seed * 31 + static_cast<uint64_t>(rep));
-        // Every agent meets the identical episode: same route, same world seed.
-        World w(town, cfg, e.route_seed * 1000 + static_cast<uint64_t>(rep));
-        const int ego = w.spawnVehicle("sedan", town->lane(s0.lane).centre.poseAt(s0.s_begin));
-        // Parked cars in the route's road lanes, away from junctions and the start.
-        std::vector<Driver> parked;
-        Parked hold;
-        {
-          std::mt19937_64 rng(e.route_seed * 7919 + 17);
-          const int want =
-              static_cast<int>(std::round(suite.parked_per_km * route.length / 1000.0));
-          int placed = 0;
-          for (size_t k = 0; k < route.steps.size() && placed < want; ++k) {
-            const RouteStep& st = route.steps[k];
-            const Lane& l = town->lane(st.lane);
-            if (l.isConnector() || (k == 0 && st.s_end - st.s_begin < 60)) continue;
-            const double lo = std::max(st.s_begin + (k == 0 ? 40.0 : 15.0), 15.0),
-                         hi = std::min(st.s_end, l.length() - 25.0);
-            if (hi - lo < 5 || rng() % 3 == 0) continue;
-            const double at = lo + std::uniform_real_distribution<double>(0, hi - lo)(rng);
-            parked.push_back(
-                {w.spawnVehicle(vehicleBlueprints()[rng() % vehicleBlueprints().size()].name,
-                                l.centre.poseAt(at)),
-                 &hold});
-            ++placed;
-          }
-        }
+        // Every agent meets the identical episode: same route, same seeds.
+        ScenarioSpec ss;
+        ss.weather = e.weather;
+        ss.route_seed = e.route_seed;
+        ss.repetition = rep;
+        ss.min_route_m = suite.min_route_m;
+        ss.max_route_m = suite.max_route_m;
+        ss.vehicles = suite.vehicles;
+        ss.walkers = suite.walkers;
+        ss.jaywalkers = suite.jaywalkers;
+        ss.parked_per_km = suite.parked_per_km;
+        Scenario sc(town, ss);
+        World& w = sc.world();
+        const Route& route = sc.route();
         ExpertOptions opt;
         opt.planner = spec.substr(7);
+        opt.follow.arbiter = sc.arbiter();
         Expert agent(*town, route, opt);
         RouteMonitor mon(*town, route);
         RewardMonitor rew(*town, route, mon);
         const uint64_t max_ticks =
-            static_cast<uint64_t>((0.8 * mon.log().route_length_m + 5.0) / cfg.tick_s) + 10;
+            static_cast<uint64_t>((0.8 * mon.log().route_length_m + 5.0) / w.config().tick_s) + 10;
         const auto t0 = std::chrono::steady_clock::now();
-        const EpisodeResult r = runEpisode(w, {ego, &agent}, parked, {&mon, &rew}, max_ticks);
+        const EpisodeResult r = runEpisode(w, {sc.ego(), &agent}, sc.others(), {&mon, &rew},
+                                           max_ticks, sc.controllers());
         EpisodeRecord rec;
         rec.agent = spec;
         rec.town = e.town;
@@ -115,7 +90,9 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
         rec.ticks = r.ticks;
         rec.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         rec.end_reason = mon.endReason().empty() ? "tick limit" : mon.endReason();
-        rec.parked = static_cast<int>(parked.size());
+        rec.parked = sc.parkedCars();
+        rec.vehicles = sc.trafficVehicles();
+        rec.walkers = suite.walkers;
         rec.plan_times = agent.planTimes();
         out.push_back(std::move(rec));
       }
@@ -200,6 +177,8 @@ nlohmann::json episodeJson(const EpisodeRecord& e) {
           {"normalized_reward", e.normalized_reward},
           {"ticks", e.ticks},
           {"parked_cars", e.parked},
+          {"traffic_vehicles", e.vehicles},
+          {"walkers", e.walkers},
           {"plans", e.plan_times.size()},
           {"plan_ms", [&] {
              std::vector<double> ms;

@@ -23,6 +23,7 @@ struct EpisodeRecord {
   double wall_s = 0;
   std::string end_reason;
   int parked = 0;                  // standing cars placed on the route
+  int vehicles = 0, walkers = 0;   // traffic
   std::vector<double> plan_times;  // s, each OMPL plan the agent made
 };
 

@@ -14,7 +14,11 @@ namespace {
 Suite grid(const std::string& name, const std::string& about, const std::vector<std::string>& towns,
            const std::vector<std::string>& weathers, int routes, uint64_t seed, double lo,
            double hi) {
-  Suite s{name, about, {}, lo, hi, 0, 0, 0};
+  Suite s;
+  s.name = name;
+  s.description = about;
+  s.min_route_m = lo;
+  s.max_route_m = hi;
   uint64_t k = seed;
   for (const auto& t : towns)
     for (const auto& w : weathers)
@@ -44,15 +48,21 @@ const std::vector<Suite>& builtinSuites() {
         grid("smoke", "one short route in Harbor at ClearNoon", {"Harbor"}, {"ClearNoon"}, 1, 1,
              300, 600),
         grid("train",
-             "training towns x training weathers, 2 routes each, 0.5-2 km, 4 parked cars per km",
+             "training towns x training weathers, 2 routes each, 0.5-2 km; 40 vehicles, 60 "
+             "walkers (10% jaywalk), 2 parked cars per km",
              split("train"), weathersOf("train"), 2, 100, 500, 2000),
         grid("test",
-             "held-out towns x test weathers, 2 routes each (16), 0.5-2 km, 4 parked cars per km",
+             "held-out towns x test weathers, 2 routes each (16), 0.5-2 km; 40 vehicles, 60 "
+             "walkers (10% jaywalk), 2 parked cars per km",
              split("test"), weathersOf("test"), 2, 200, 500, 2000),
     };
-    // Standing cars in the route's lanes: until traffic drives, these are what
-    // the expert's motion planner has to go round.
-    v[1].parked_per_km = v[2].parked_per_km = 4;
+    // Traffic, walkers, and standing cars in the route's lanes that the
+    // expert's motion planner has to go round.
+    for (int i : {1, 2}) {
+      v[static_cast<size_t>(i)].vehicles = 40;
+      v[static_cast<size_t>(i)].walkers = 60;
+      v[static_cast<size_t>(i)].parked_per_km = 2;
+    }
     return v;
   }();
   return s;
@@ -90,6 +100,21 @@ Suite loadSuite(const std::string& spec) {
         grid(n["name"] ? n["name"].as<std::string>() : std::filesystem::path(spec).stem().string(),
              "suite from " + spec, towns, weathers, routes,
              n["seed"] ? n["seed"].as<uint64_t>() : 1, lo, hi);
+    auto count = [&](const char* key, int hi) {
+      if (!n[key]) return 0;
+      const int v = n[key].as<int>();
+      if (v < 0 || v > hi)
+        throw InputError("suite file " + spec + ": " + key + " must be in [0, " +
+                         std::to_string(hi) + "]");
+      return v;
+    };
+    s.vehicles = count("vehicles", 300);
+    s.walkers = count("walkers", 500);
+    if (n["jaywalkers"]) {
+      s.jaywalkers = n["jaywalkers"].as<double>();
+      if (!(s.jaywalkers >= 0 && s.jaywalkers <= 1))
+        throw InputError("suite file " + spec + ": jaywalkers must be a fraction in [0, 1]");
+    }
     if (n["parked_per_km"]) {
       s.parked_per_km = n["parked_per_km"].as<int>();
       if (s.parked_per_km < 0 || s.parked_per_km > 50)

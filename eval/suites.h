@@ -18,7 +18,8 @@ struct Suite {
   std::string name, description;
   std::vector<SuiteEntry> entries;
   double min_route_m = 500, max_route_m = 2000;
-  int vehicles = 0, walkers = 0;  // traffic density (traffic behaviour arrives later in issue #4)
+  int vehicles = 0, walkers = 0;  // traffic: roaming vehicles and walkers in the town
+  double jaywalkers = 0.1;        // fraction of walkers that cross away from crosswalks
   int parked_per_km = 0;  // standing cars in the route's lanes, which the expert must go round
 };
 

@@ -150,6 +150,27 @@ Route RoutePlanner::random(double min_length, double max_length, uint64_t seed) 
                 std::to_string(max_length) + " m found in town " + town_.name());
 }
 
+Route RoutePlanner::randomFrom(LaneId lane, double s, double min_length, double max_length,
+                               uint64_t seed) const {
+  std::mt19937_64 rng(seed);
+  const auto& spawns = town_.vehicleSpawns();
+  if (spawns.empty()) throw NoRoute("route: the town has no spawn points");
+  const Vec2 from = town_.lane(lane).centre.pointAt(s);
+  for (int attempt = 0; attempt < 200; ++attempt) {
+    const SpawnPoint& b = spawns[rng() % spawns.size()];
+    const double crow = (from - b.pose.p).norm();
+    if (crow < 0.5 * min_length || crow > max_length) continue;
+    try {
+      Route r = plan(lane, s, b.lane, b.s);
+      if (r.length >= min_length && r.length <= max_length) return r;
+    } catch (const NoRoute&) {
+    }
+  }
+  throw NoRoute("route: no route of " + std::to_string(min_length) + "-" +
+                std::to_string(max_length) + " m from lane " + std::to_string(lane) + " in town " +
+                town_.name());
+}
+
 std::vector<Waypoint> Route::waypoints(const Town& town, double spacing) const {
   std::vector<Waypoint> out;
   for (size_t i = 0; i < steps.size(); ++i) {

@@ -51,6 +51,9 @@ class RoutePlanner {
   // A route of at least `min_length` metres from a seeded random start to a goal
   // chosen among lanes about that far away (as the crow flies, then planned).
   Route random(double min_length, double max_length, uint64_t seed) const;
+  // The same from a given start (traffic that drives on when its route ends).
+  Route randomFrom(LaneId lane, double s, double min_length, double max_length,
+                   uint64_t seed) const;
 
  private:
   const Town& town_;

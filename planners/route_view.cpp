@@ -21,6 +21,7 @@ RouteView::RouteView(const Town& town, const Route& route) : town_(town) {
     lanes_.push_back(l.id);
     if (l.left != kNone) lanes_.push_back(l.left);
     if (l.right != kNone) lanes_.push_back(l.right);
+    if (l.isConnector()) entries_.push_back({s0, s0 + st.s_end - st.s_begin, l.id, l.junction});
     if (l.ends_at != kNone && (l.signal_group != kNone || l.stop_sign) &&
         st.s_end >= l.length() - 1e-6)
       stops_.push_back({s0 + (l.length() - 5.0) - st.s_begin, l.id, l.ends_at,
@@ -34,7 +35,8 @@ double RouteView::speedLimit(const Polyline::Projection& at) const {
 }
 
 RouteView::Ahead RouteView::actorsAhead(const World& world, int ego, double s, double range,
-                                        double corridor, const std::vector<int>& ignore) const {
+                                        double corridor, const std::vector<int>& ignore,
+                                        double walker_lead_s) const {
   Ahead out;
   const ActorState me = world.actor(ego);
   const Vec2 p(me.position[0], me.position[1]);
@@ -46,9 +48,17 @@ RouteView::Ahead RouteView::actorsAhead(const World& world, int ego, double s, d
     const double ahead = qa.s - s;
     if (ahead <= 0 || ahead > range) continue;
     const double reach = corridor + (a.kind == ActorKind::Walker ? 0.6 : a.extent[1]);
-    if (std::abs(qa.d) > reach) continue;
+    if (std::abs(qa.d) > reach) {
+      if (a.kind != ActorKind::Walker) continue;
+      // A walker stepping into the path: where it will be in walker_lead_s.
+      const Vec2 soon = q + walker_lead_s * Vec2(a.velocity[0], a.velocity[1]);
+      const auto qs = path_.project(soon, qa.s, 5.0);
+      const bool crosses = (qs.d > 0) != (qa.d > 0);
+      if (std::abs(qs.d) > reach && !crosses) continue;
+    }
     const double gap = ahead - me.extent[0] - a.extent[0];
     if (a.kind == ActorKind::Walker) {
+      if (gap < -0.3) continue;  // beside us, not ahead: driving on does not reach it
       if (!out.walker_gap || gap < *out.walker_gap) out.walker_gap = gap;
     } else if (!out.vehicle_gap || gap < *out.vehicle_gap) {
       out.vehicle_gap = gap;

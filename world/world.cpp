@@ -414,6 +414,26 @@ void World::removeActor(int id) {
   impl_->bodies.erase(it);
 }
 
+void World::teleportVehicle(int id, const Pose2& pose, double ground_z) {
+  auto it = impl_->bodies.find(id);
+  if (it == impl_->bodies.end() || it->second.kind != ActorKind::Vehicle)
+    throw std::out_of_range("no vehicle " + std::to_string(id));
+  Body& b = it->second;
+  const VehicleBlueprint& bp = vehicleBlueprints()[static_cast<size_t>(b.blueprint)];
+  const double box_h = bp.height - kClearance;
+  btTransform tr;
+  tr.setIdentity();
+  tr.setOrigin(btVector3(pose.p.x(), pose.p.y(), ground_z + kClearance + box_h / 2 + 0.05));
+  tr.setRotation(btQuaternion(btVector3(0, 0, 1), pose.yaw));
+  b.body->setWorldTransform(tr);
+  b.motion->setWorldTransform(tr);
+  b.body->setLinearVelocity(btVector3(0, 0, 0));
+  b.body->setAngularVelocity(btVector3(0, 0, 0));
+  b.body->clearForces();
+  b.vehicle->resetSuspension();
+  b.control = VehicleControl{0, 1, 0};
+}
+
 void World::applyControl(int id, const VehicleControl& c) {
   auto it = impl_->bodies.find(id);
   if (it == impl_->bodies.end() || it->second.kind != ActorKind::Vehicle)

@@ -98,6 +98,9 @@ class World {
   // Spawns a walker (capsule, feet on the ground or sidewalk) at pose.
   int spawnWalker(const Pose2& pose, double radius = 0.3, double height = 1.75);
   void removeActor(int id);
+  // Puts a vehicle down at pose, at rest (traffic management: a vehicle stuck
+  // in a jam is moved elsewhere, keeping its id).
+  void teleportVehicle(int id, const Pose2& pose, double ground_z = 0);
 
   // Held until the next call; turned into wheel forces at every tick.
   void applyControl(int vehicle, const VehicleControl& c);

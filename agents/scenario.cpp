@@ -1,0 +1,45 @@
+#include "agents/scenario.h"
+
+#include <cmath>
+#include <random>
+
+#include "world/weather.h"
+
+namespace dt {
+
+Scenario::Scenario(TownPtr town, const ScenarioSpec& spec)
+    : route_(RoutePlanner(*town).random(spec.min_route_m, spec.max_route_m, spec.route_seed)) {
+  const uint64_t rep = static_cast<uint64_t>(spec.repetition);
+  WorldConfig cfg;
+  cfg.weather = jitterWeather(weatherByName(spec.weather), spec.route_seed * 31 + rep);
+  world_ = std::make_unique<World>(town, cfg, spec.route_seed * 1000 + rep);
+  World& w = *world_;
+  const RouteStep& s0 = route_.steps.front();
+  const Pose2 start = town->lane(s0.lane).centre.poseAt(s0.s_begin);
+  ego_ = w.spawnVehicle(spec.ego_blueprint, start);
+  // Parked cars in the route's road lanes, away from junctions and the start.
+  std::mt19937_64 rng(spec.route_seed * 7919 + 17);
+  const int want = static_cast<int>(std::round(spec.parked_per_km * route_.length / 1000.0));
+  for (size_t k = 0; k < route_.steps.size() && static_cast<int>(parked_.size()) < want; ++k) {
+    const RouteStep& st = route_.steps[k];
+    const Lane& l = town->lane(st.lane);
+    if (l.isConnector() || (k == 0 && st.s_end - st.s_begin < 60)) continue;
+    const double lo = std::max(st.s_begin + (k == 0 ? 40.0 : 15.0), 15.0),
+                 hi = std::min(st.s_end, l.length() - 25.0);
+    if (hi - lo < 5 || rng() % 3 == 0) continue;
+    const double at = lo + std::uniform_real_distribution<double>(0, hi - lo)(rng);
+    parked_.push_back(w.spawnVehicle(vehicleBlueprints()[rng() % vehicleBlueprints().size()].name,
+                                     l.centre.poseAt(at)));
+  }
+  for (int id : parked_) others_.push_back({id, &hold_});
+  TrafficOptions to;
+  to.vehicles = spec.vehicles;
+  to.walkers = spec.walkers;
+  to.jaywalkers = spec.jaywalkers;
+  to.planner = spec.traffic_planner;
+  to.seed = spec.route_seed * 1000 + rep;
+  traffic_ = std::make_unique<Traffic>(w, to, start);
+  for (const Driver& d : traffic_->drivers()) others_.push_back(d);
+}
+
+}  // namespace dt

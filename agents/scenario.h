@@ -1,0 +1,58 @@
+// One episode's set-up, shared by evaluation and collection: a World in a
+// town and (jittered) weather, the ego at the start of a seeded random route,
+// standing cars parked in the route's lanes, roaming traffic and walkers.
+// Everything follows from the spec: the same spec is the same episode.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "agents/traffic.h"
+#include "planners/route.h"
+
+namespace dt {
+
+struct ScenarioSpec {
+  std::string weather = "ClearNoon";
+  uint64_t route_seed = 0;
+  int repetition = 0;
+  double min_route_m = 500, max_route_m = 2000;
+  int vehicles = 0, walkers = 0;
+  double jaywalkers = 0.1;
+  int parked_per_km = 0;
+  std::string ego_blueprint = "sedan";
+  std::string traffic_planner = "rrtconnect";
+};
+
+class Scenario {
+ public:
+  Scenario(TownPtr town, const ScenarioSpec& spec);
+  World& world() { return *world_; }
+  int ego() const { return ego_; }
+  const Route& route() const { return route_; }
+  // Every other driven vehicle (parked cars, traffic) and the walkers.
+  const std::vector<Driver>& others() const { return others_; }
+  std::vector<WorldController*> controllers() { return traffic_->controllers(); }
+  const Traffic& traffic() const { return *traffic_; }
+  // Junction right of way shared with the traffic: give it to the ego's expert.
+  JunctionArbiter* arbiter() { return traffic_->arbiter(); }
+  int parkedCars() const { return static_cast<int>(parked_.size()); }
+  int trafficVehicles() const { return static_cast<int>(traffic_->vehicleIds().size()); }
+  const Weather& weather() const { return world_->config().weather; }
+
+ private:
+  struct Parked : Agent {
+    std::string name() const override { return "parked"; }
+    VehicleControl act(const World&, int) override { return {0, 1, 0}; }  // handbrake on
+  };
+  Route route_;
+  std::unique_ptr<World> world_;
+  int ego_ = -1;
+  Parked hold_;
+  std::vector<int> parked_;
+  std::unique_ptr<Traffic> traffic_;
+  std::vector<Driver> others_;
+};
+
+}  // namespace dt

@@ -1,0 +1,183 @@
+#include "agents/traffic.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+namespace dt {
+
+namespace {
+
+double polylineGap(const Polyline& a, const Polyline& b) {
+  double best = 1e18;
+  for (double s = 0; s <= a.length(); s += 0.5)
+    best = std::min(best, b.project(a.pointAt(s)).distance);
+  return best;
+}
+
+}  // namespace
+
+JunctionArbiter::JunctionArbiter(const Town& town) : town_(town) {
+  for (const Junction& j : town.junctions())
+    for (LaneId a : j.connectors)
+      for (LaneId b : j.connectors) {
+        if (a == b) continue;
+        const Lane &la = town.lane(a), &lb = town.lane(b);
+        const bool same_entry = !la.predecessors.empty() && !lb.predecessors.empty() &&
+                                la.predecessors.front() == lb.predecessors.front();
+        // Turns that end side by side (a left and a right into neighbouring
+        // lanes) swing into each other too.
+        const bool side_by_side = la.turn != lb.turn && !la.successors.empty() &&
+                                  !lb.successors.empty() &&
+                                  (town.lane(la.successors.front()).left == lb.successors.front() ||
+                                   town.lane(la.successors.front()).right == lb.successors.front());
+        if (!same_entry && (side_by_side || polylineGap(la.centre, lb.centre) < 3.0))
+          conflicts_[a].push_back(b);
+      }
+}
+
+bool JunctionArbiter::conflicts(LaneId a, LaneId b) const {
+  auto it = conflicts_.find(a);
+  return it != conflicts_.end() &&
+         std::find(it->second.begin(), it->second.end(), b) != it->second.end();
+}
+
+bool JunctionArbiter::request(const World& world, int vehicle, LaneId connector) {
+  auto mine = claims_.find(vehicle);
+  if (mine != claims_.end() && mine->second == connector) return true;
+  auto it = conflicts_.find(connector);
+  const std::vector<LaneId> none;
+  const std::vector<LaneId>& against = it == conflicts_.end() ? none : it->second;
+  for (const auto& [other, lane] : claims_)
+    if (other != vehicle && std::find(against.begin(), against.end(), lane) != against.end())
+      return false;
+  // Vehicles that hold no grant count where they are: on a conflicting connector.
+  const Junction& j = town_.junction(town_.lane(connector).junction);
+  for (const ActorState& a : world.snapshot().actors) {
+    if (a.kind != ActorKind::Vehicle || a.id == vehicle || claims_.count(a.id)) continue;
+    const Vec2 q(a.position[0], a.position[1]);
+    if ((q - j.centre).norm() > 40.0) continue;
+    for (LaneId l : against)
+      if (town_.lane(l).centre.project(q).distance < 1.8) return false;
+  }
+  claims_[vehicle] = connector;
+  return true;
+}
+
+void JunctionArbiter::release(int vehicle) { claims_.erase(vehicle); }
+
+TrafficDriver::TrafficDriver(const Town& town, uint64_t seed, ExpertOptions opt)
+    : town_(town), seed_(seed), opt_(std::move(opt)) {}
+
+VehicleControl TrafficDriver::act(const World& world, int vehicle) {
+  if (!expert_ || expert_->follower().finished()) {
+    const ActorState me = world.actor(vehicle);
+    const LaneFrame f = town_.nearestLane(Vec2(me.position[0], me.position[1]), me.yaw);
+    expert_.reset();
+    if (opt_.follow.arbiter) opt_.follow.arbiter->release(vehicle);
+    try {
+      if (f.lane == kNone) throw NoRoute("off the lanes");
+      Route r = RoutePlanner(town_).randomFrom(f.lane, f.s, 300.0, 1500.0,
+                                               seed_ * 1000003 + static_cast<uint64_t>(routes_));
+      expert_ = std::make_unique<Expert>(town_, r, opt_);
+      ++routes_;
+    } catch (const NoRoute&) {
+      return {0, 1, 0};  // nowhere to go from here: stand
+    }
+  }
+  return expert_->act(world, vehicle);
+}
+
+Traffic::Traffic(World& world, const TrafficOptions& opt, const Pose2& ego_start)
+    : arbiter_(world.town()), stuck_s_(opt.stuck_s) {
+  unjam_.traffic = this;
+  for (const ActorState& a : world.snapshot().actors)
+    if (a.kind == ActorKind::Vehicle &&
+        (Vec2(a.position[0], a.position[1]) - ego_start.p).norm() < 0.5)
+      ego_ = a.id;
+  const Town& t = world.town();
+  std::mt19937_64 rng(opt.seed * 0x2545f4914f6cdd1dull + 3);
+  std::vector<Vec2> taken;  // vehicles already there (the ego, parked cars)
+  for (const ActorState& a : world.snapshot().actors)
+    if (a.kind == ActorKind::Vehicle) taken.push_back(Vec2(a.position[0], a.position[1]));
+  auto pick = [&](const std::vector<SpawnPoint>& all, int n, double gap) {
+    std::vector<size_t> order(all.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::shuffle(order.begin(), order.end(), rng);
+    std::vector<size_t> chosen;
+    for (size_t i : order) {
+      if (static_cast<int>(chosen.size()) >= n) break;
+      if ((all[i].pose.p - ego_start.p).norm() < opt.keep_clear_m) continue;
+      bool free = true;
+      for (const Vec2& q : taken) free = free && (all[i].pose.p - q).norm() >= gap;
+      if (!free) continue;
+      bool ok = true;
+      for (size_t c : chosen) ok = ok && (all[c].pose.p - all[i].pose.p).norm() >= gap;
+      if (ok) chosen.push_back(i);
+    }
+    return chosen;  // as many as fit
+  };
+  const auto& bps = vehicleBlueprints();
+  ExpertOptions eo;
+  eo.planner = opt.planner;
+  eo.follow.arbiter = &arbiter_;
+  eo.standing_time_s = 12.0;  // traffic is patient: it goes round only what has stood a while
+  for (size_t i : pick(t.vehicleSpawns(), opt.vehicles, 14.0)) {
+    const int id = world.spawnVehicle(bps[rng() % bps.size()].name, t.vehicleSpawns()[i].pose);
+    vehicles_.push_back(id);
+    eo.follow.max_speed = 8.0 + 6.0 * std::uniform_real_distribution<double>(0, 1)(rng);
+    agents_.push_back(
+        std::make_unique<TrafficDriver>(t, opt.seed * 7919 + static_cast<uint64_t>(id), eo));
+  }
+  std::vector<int> walkers;
+  for (size_t i : pick(t.walkerSpawns(), opt.walkers, 3.0))
+    walkers.push_back(world.spawnWalker(t.walkerSpawns()[i].pose));
+  crowd_ = std::make_unique<WalkerCrowd>(t, walkers, opt.jaywalkers, opt.seed);
+}
+
+void Traffic::Unjam::control(World& world) {
+  const Town& t = world.town();
+  const Snapshot snap = world.snapshot();
+  const double dt = world.config().tick_s;
+  std::vector<Vec2> cars;
+  Vec2 ego(1e9, 1e9);
+  for (const ActorState& a : snap.actors)
+    if (a.kind == ActorKind::Vehicle) {
+      cars.push_back(Vec2(a.position[0], a.position[1]));
+      if (a.id == traffic->ego_) ego = cars.back();
+    }
+  for (size_t i = 0; i < traffic->vehicles_.size(); ++i) {
+    const int id = traffic->vehicles_[i];
+    const ActorState a = world.actor(id);
+    int& n = still[id];
+    n = std::abs(a.speed) < 0.1 ? n + 1 : 0;
+    if (n * dt < traffic->stuck_s_) continue;
+    // Out of the jam: the spawn point (in a fixed order from this vehicle's
+    // id and the tick) that is free and far from the ego.
+    const auto& sp = t.vehicleSpawns();
+    const Vec2 here(a.position[0], a.position[1]);
+    for (size_t k = 0; k < sp.size(); ++k) {
+      const SpawnPoint& p =
+          sp[(static_cast<size_t>(id) * 7919 + world.tickIndex() + k) % sp.size()];
+      if ((p.pose.p - ego).norm() < 60 || (p.pose.p - here).norm() < 60) continue;
+      bool free = true;
+      for (const Vec2& c : cars) free = free && (c - p.pose.p).norm() > 12;
+      if (!free) continue;
+      traffic->arbiter_.release(id);
+      world.teleportVehicle(id, p.pose);
+      traffic->agents_[i]->reset();
+      cars.push_back(p.pose.p);
+      n = 0;
+      ++teleports;
+      break;
+    }
+  }
+}
+
+std::vector<Driver> Traffic::drivers() {
+  std::vector<Driver> out;
+  for (size_t i = 0; i < vehicles_.size(); ++i) out.push_back({vehicles_[i], agents_[i].get()});
+  return out;
+}
+
+}  // namespace dt

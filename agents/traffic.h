@@ -1,0 +1,102 @@
+// Background traffic: vehicles that roam the town on random routes (each one
+// an Expert, so it obeys lights and stop signs, follows leaders with IDM and
+// goes round what blocks its lane), junction right of way through a shared
+// arbiter, and walkers (walkers.h). One place populates a World with traffic
+// for evaluation and collection alike.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <vector>
+
+#include "agents/episode.h"
+#include "agents/expert.h"
+#include "agents/walkers.h"
+
+namespace dt {
+
+// Junction right of way, first come first served: a vehicle about to enter a
+// junction asks for its connector lane and may go when no other vehicle holds
+// a conflicting connector of that junction, either by an earlier grant or by
+// being on it (drivers that do not ask, such as a learned agent, count by
+// where they are). Connectors conflict when they leave from different lanes
+// (queues on one lane are the speed plan's business) and their centre lines
+// come within 3 m of each other, or they are different turns ending in
+// neighbouring lanes. Drivers release a grant once through.
+class JunctionArbiter {
+ public:
+  explicit JunctionArbiter(const Town& town);
+  bool request(const World& world, int vehicle, LaneId connector);
+  void release(int vehicle);
+  bool holds(int vehicle) const { return claims_.count(vehicle) > 0; }
+  bool conflicts(LaneId a, LaneId b) const;
+  size_t claims() const { return claims_.size(); }
+
+ private:
+  const Town& town_;
+  std::map<LaneId, std::vector<LaneId>> conflicts_;
+  std::map<int, LaneId> claims_;  // vehicle -> connector (ordered: deterministic)
+};
+
+// A traffic vehicle: an Expert on a random route; when the route ends it
+// plans a new one from where it is, so it drives for as long as the episode.
+class TrafficDriver : public Agent {
+ public:
+  TrafficDriver(const Town& town, uint64_t seed, ExpertOptions opt);
+  std::string name() const override { return "traffic"; }
+  VehicleControl act(const World& world, int vehicle) override;
+  int routes() const { return routes_; }
+  const Expert* expert() const { return expert_.get(); }  // the current route's
+  void reset() { expert_.reset(); }  // plan a new route from wherever it is next tick
+
+ private:
+  const Town& town_;
+  uint64_t seed_;
+  ExpertOptions opt_;
+  std::unique_ptr<Expert> expert_;
+  int routes_ = 0;
+};
+
+struct TrafficOptions {
+  int vehicles = 0, walkers = 0;
+  double jaywalkers = 0.1;     // fraction of walkers that cross away from crosswalks
+  double keep_clear_m = 25.0;  // no traffic spawned this close to the ego's start
+  double stuck_s = 60.0;       // a traffic vehicle standing this long is moved elsewhere
+  std::string planner = "rrtconnect";
+  uint64_t seed = 0;
+};
+
+// Spawns and drives the traffic of one episode. The arbiter is shared with
+// the ego's expert (pass arbiter() in its FollowerOptions) so that both yield
+// to each other at junctions. Like CARLA's traffic manager respawning dormant
+// vehicles, a traffic vehicle that has stood for `stuck_s` (a jam) is put down
+// on a free spawn point out of the ego's sight and drives on from there.
+class Traffic {
+ public:
+  Traffic(World& world, const TrafficOptions& opt, const Pose2& ego_start);
+  std::vector<Driver> drivers();
+  WorldController* walkers() { return crowd_.get(); }
+  // Walkers and the unjamming of stuck traffic: run both before each tick.
+  std::vector<WorldController*> controllers() { return {crowd_.get(), &unjam_}; }
+  int teleports() const { return unjam_.teleports; }
+  JunctionArbiter* arbiter() { return &arbiter_; }
+  const std::vector<int>& vehicleIds() const { return vehicles_; }
+
+ private:
+  struct Unjam : WorldController {
+    Traffic* traffic = nullptr;
+    std::map<int, int> still;  // vehicle -> ticks standing
+    int teleports = 0;
+    void control(World& world) override;
+  };
+  JunctionArbiter arbiter_;
+  Unjam unjam_;
+  int ego_ = -1;
+  double stuck_s_ = 60;
+  std::vector<int> vehicles_;
+  std::vector<std::unique_ptr<TrafficDriver>> agents_;
+  std::unique_ptr<WalkerCrowd> crowd_;
+};
+
+}  // namespace dt
