@@ -8,10 +8,13 @@ namespace dt {
 
 namespace {
 
+// Closest approach of two centre lines (sampled both ways, so symmetric).
 double polylineGap(const Polyline& a, const Polyline& b) {
   double best = 1e18;
   for (double s = 0; s <= a.length(); s += 0.5)
     best = std::min(best, b.project(a.pointAt(s)).distance);
+  for (double s = 0; s <= b.length(); s += 0.5)
+    best = std::min(best, a.project(b.pointAt(s)).distance);
   return best;
 }
 
