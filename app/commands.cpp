@@ -422,11 +422,9 @@ int demo(const std::string& out_dir, double minutes, const std::string& json_pat
   (void)minutes;  // every part that exists today finishes in well under a minute
   std::cout
       << "dreamtown demo: what exists today is the town generator, the physics world, the sensors\n"
-         "(cameras, BEV labels) and the OMPL expert with leaderboard evaluation (without traffic "
-         "yet).\n"
-         "Still to come, and not faked here: traffic and walker behaviour (#4), dataset "
-         "collection\n"
-         "(#5), MILE training (#6) and the learned driver against the expert (#7).\n\n";
+         "(cameras, BEV labels), and the OMPL expert with traffic, walkers and leaderboard\n"
+         "evaluation. Still to come, and not faked here: dataset collection (#5), MILE training\n"
+         "(#6) and the learned driver against the expert (#7).\n\n";
   json towns = json::array();
   for (const char* name : {"Harbor", "Metro"}) {
     TownPtr t = makeTown(name);
@@ -464,7 +462,8 @@ int demo(const std::string& out_dir, double minutes, const std::string& json_pat
   const std::string suite_file = (fs::path(out_dir) / "demo_suite.yaml").string();
   writeFileAtomic(suite_file,
                   "name: demo\ntowns: [Metro]\nweathers: [WetSunset]\nroutes_per_pair: 2\n"
-                  "route_length_m: [400, 900]\nseed: 3\n");
+                  "route_length_m: [400, 900]\nseed: 3\nvehicles: 25\nwalkers: 40\n"
+                  "parked_per_km: 2\n");
   EvalArgs ea;
   ea.agents = "expert:rrtconnect";
   ea.suite = suite_file;
@@ -474,8 +473,8 @@ int demo(const std::string& out_dir, double minutes, const std::string& json_pat
   evalCommand(ea);
   json summary = {
       {"status",
-       "partial: towns, world, sensors, expert and eval; datasets, training and the learned driver "
-       "to come"},
+       "partial: towns, world, sensors, expert, traffic and eval; datasets, training and the "
+       "learned driver to come"},
       {"eval", ea.out + "/summary.json"},
       {"towns", towns},
       {"bench_sim", benchJson(r)},
