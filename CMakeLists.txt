@@ -28,6 +28,8 @@ find_package(CLI11 CONFIG QUIET)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(Threads REQUIRED)
+# HDF5 through pkg-config: FindHDF5 needs the C language enabled.
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5)
 
 add_compile_definitions(DT_VERSION="${PROJECT_VERSION}")
 

@@ -10,6 +10,7 @@ add_executable(dreamtown_tests
   test_motion.cpp
   test_expert.cpp
   test_traffic.cpp
+  test_episode_file.cpp
 )
 target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_planners dreamtown_agents dreamtown_eval dreamtown_bench GTest::gtest_main)
 

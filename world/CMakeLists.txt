@@ -1,4 +1,5 @@
-# world/: Town (static), World (dynamic, Bullet), weather, and the town map.
+# world/: Town (static), World (dynamic, Bullet), weather, the town map, BEV labels and the
+# episode recording format (HDF5).
 add_library(dreamtown_world
   geometry.cpp
   io.cpp
@@ -10,12 +11,14 @@ add_library(dreamtown_world
   vehicle.cpp
   world.cpp
   bev.cpp
+  episode_file.cpp
 )
 target_include_directories(dreamtown_world PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dreamtown_world
   PUBLIC Eigen3::Eigen PkgConfig::BULLET nlohmann_json::nlohmann_json
   PRIVATE ${OpenCV_LIBS} spdlog::spdlog)
 target_include_directories(dreamtown_world SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(dreamtown_world PRIVATE PkgConfig::HDF5)
 target_compile_options(dreamtown_world PRIVATE ${DT_WARNINGS})
 
 # Sensors: headless EGL rendering. A separate target so the physics and the

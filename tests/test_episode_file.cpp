@@ -1,0 +1,116 @@
+// The HDF5 episode format: frames append, attributes, atomic rename,
+// determinism, and clear errors on damaged files.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+#include "world/episode_file.h"
+
+namespace dt {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string bytesOf(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), {});
+}
+
+void writeSample(const std::string& path, bool finish = true) {
+  fs::remove(path);
+  EpisodeWriter w(path);
+  w.attribute("town", std::string("Harbor"));
+  w.attribute("hz", 10.0);
+  w.attribute("schema_version", int64_t{kEpisodeSchemaVersion});
+  const float K[9] = {500, 0, 416, 0, 500, 160, 0, 0, 1};
+  w.constant("cameras/front/intrinsics", Dtype::F32, {3, 3}, K);
+  for (int t = 0; t < 3; ++t) {
+    std::vector<uint8_t> img(4 * 6 * 3);
+    for (size_t i = 0; i < img.size(); ++i) img[i] = static_cast<uint8_t>(i * 7 + t);
+    w.append("cameras/front/rgb", Dtype::U8, {4, 6, 3}, img.data());
+    const float speed = 1.5f * t;
+    w.append("speed", Dtype::F32, {}, &speed);
+  }
+  EXPECT_EQ(w.frames("speed"), 3u);
+  EXPECT_TRUE(fs::exists(path + ".partial"));
+  EXPECT_FALSE(fs::exists(path));
+  if (finish) w.finish();
+}
+
+TEST(EpisodeFile, WritesFramesAndAttributesAndRenamesWhenWhole) {
+  const std::string path = (fs::temp_directory_path() / "dt_episode_a.h5").string();
+  fs::remove(path);
+  writeSample(path);
+  EXPECT_TRUE(fs::exists(path));
+  EXPECT_FALSE(fs::exists(path + ".partial"));
+  EpisodeReader r(path);
+  EXPECT_EQ(r.datasets(), (std::vector<std::string>{"/cameras/front/intrinsics",
+                                                    "/cameras/front/rgb", "/speed"}));
+  EXPECT_EQ(r.shape("/cameras/front/rgb"), (std::vector<size_t>{3, 4, 6, 3}));
+  EXPECT_EQ(r.shape("/speed"), (std::vector<size_t>{3}));
+  EXPECT_EQ(r.dtype("/speed"), Dtype::F32);
+  EXPECT_EQ(r.dtype("/cameras/front/rgb"), Dtype::U8);
+  const auto f2 = r.frame("/cameras/front/rgb", 2);
+  ASSERT_EQ(f2.size(), 72u);
+  EXPECT_EQ(f2[5], static_cast<uint8_t>(5 * 7 + 2));
+  const auto sp = r.read("/speed");
+  float s2;
+  std::memcpy(&s2, sp.data() + 8, 4);
+  EXPECT_FLOAT_EQ(s2, 3.0f);
+  EXPECT_EQ(r.stringAttribute("town"), "Harbor");
+  EXPECT_DOUBLE_EQ(r.numberAttribute("hz"), 10.0);
+  EXPECT_DOUBLE_EQ(r.numberAttribute("schema_version"), kEpisodeSchemaVersion);
+  EXPECT_THROW(r.frame("/speed", 3), std::out_of_range);
+  EXPECT_THROW(r.shape("/nope"), std::runtime_error);
+}
+
+TEST(EpisodeFile, SameContentGivesTheSameBytes) {
+  const std::string a = (fs::temp_directory_path() / "dt_episode_b1.h5").string(),
+                    b = (fs::temp_directory_path() / "dt_episode_b2.h5").string();
+  writeSample(a);
+  writeSample(b);
+  EXPECT_EQ(bytesOf(a), bytesOf(b));
+}
+
+TEST(EpisodeFile, AnUnfinishedWriterLeavesNothingAndDamageIsNamed) {
+  const std::string path = (fs::temp_directory_path() / "dt_episode_c.h5").string();
+  fs::remove(path);
+  writeSample(path, false);
+  EXPECT_FALSE(fs::exists(path));
+  EXPECT_FALSE(fs::exists(path + ".partial"));
+  writeSample(path);
+  const std::string whole = bytesOf(path);
+  {
+    std::ofstream f(path, std::ios::binary | std::ios::trunc);
+    f.write(whole.data(), static_cast<std::streamsize>(whole.size() / 3));
+  }
+  try {
+    EpisodeReader r(path);
+    r.read("/cameras/front/rgb");
+    FAIL() << "a truncated file read without error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(EpisodeWriter("/nonexistent-dir/x.h5"), std::runtime_error);
+}
+
+TEST(EpisodeFile, PythonH5pyReadsIt) {
+  // Debian's python3-h5py is for the system interpreter (scripts/setup.sh installs it).
+  ASSERT_EQ(std::system("/usr/bin/python3 -c 'import h5py' 2>/dev/null"), 0)
+      << "python3-h5py is missing: run scripts/setup.sh";
+  const std::string path = (fs::temp_directory_path() / "dt_episode_d.h5").string();
+  writeSample(path);
+  const std::string cmd =
+      "/usr/bin/python3 -c \"import h5py; f = h5py.File('" + path +
+      "', 'r'); assert f['cameras/front/rgb'].shape == (3, 4, 6, 3); "
+      "assert abs(f['speed'][2] - 3.0) < 1e-6; assert f.attrs['town'] == b'Harbor' or "
+      "f.attrs['town'] == 'Harbor'\"";
+  EXPECT_EQ(std::system(cmd.c_str()), 0);
+}
+
+}  // namespace
+}  // namespace dt

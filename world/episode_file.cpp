@@ -1,0 +1,363 @@
+#include "world/episode_file.h"
+
+#include <hdf5.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <numeric>
+#include <stdexcept>
+
+namespace dt {
+
+namespace {
+
+hid_t nativeType(Dtype t) {
+  switch (t) {
+    case Dtype::U8:
+      return H5T_NATIVE_UINT8;
+    case Dtype::U16:
+      return H5T_NATIVE_UINT16;
+    case Dtype::U32:
+      return H5T_NATIVE_UINT32;
+    case Dtype::I32:
+      return H5T_NATIVE_INT32;
+    case Dtype::F32:
+      return H5T_NATIVE_FLOAT;
+    case Dtype::F64:
+      return H5T_NATIVE_DOUBLE;
+  }
+  return H5T_NATIVE_UINT8;
+}
+
+// Errors come back as return codes; HDF5's own printing to stderr is off.
+void quiet() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+void check(herr_t r, const std::string& what) {
+  if (r < 0) throw std::runtime_error(what);
+}
+hid_t checkId(hid_t id, const std::string& what) {
+  if (id < 0) throw std::runtime_error(what);
+  return id;
+}
+
+size_t product(const std::vector<size_t>& v) {
+  return std::accumulate(v.begin(), v.end(), size_t{1}, std::multiplies<size_t>());
+}
+
+}  // namespace
+
+size_t dtypeSize(Dtype t) {
+  switch (t) {
+    case Dtype::U8:
+      return 1;
+    case Dtype::U16:
+      return 2;
+    case Dtype::U32:
+    case Dtype::I32:
+    case Dtype::F32:
+      return 4;
+    case Dtype::F64:
+      return 8;
+  }
+  return 1;
+}
+
+struct EpisodeWriter::Impl {
+  std::string path, partial;
+  int deflate = 4;
+  hid_t file = -1;
+  struct Set {
+    hid_t id;
+    Dtype type;
+    std::vector<size_t> frame;
+    size_t n = 0;
+  };
+  std::map<std::string, Set> sets;
+  bool finished = false;
+
+  // Creates the groups above `name` (timestamps off) and returns its parent.
+  hid_t parentOf(const std::string& name, std::string& leaf) {
+    hid_t g = H5Gopen2(file, "/", H5P_DEFAULT);
+    size_t start = 0;
+    for (size_t slash = name.find('/'); slash != std::string::npos;
+         start = slash + 1, slash = name.find('/', start)) {
+      const std::string part = name.substr(start, slash - start);
+      hid_t next;
+      if (H5Lexists(g, part.c_str(), H5P_DEFAULT) > 0) {
+        next = H5Gopen2(g, part.c_str(), H5P_DEFAULT);
+      } else {
+        hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+        H5Pset_obj_track_times(gcpl, false);
+        next = H5Gcreate2(g, part.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT);
+        H5Pclose(gcpl);
+      }
+      H5Gclose(g);
+      g = checkId(next, partial + ": cannot create group " + part);
+    }
+    leaf = name.substr(start);
+    return g;
+  }
+
+  hid_t create(const std::string& name, Dtype type, const std::vector<hsize_t>& dims,
+               const std::vector<hsize_t>& maxdims, const std::vector<hsize_t>& chunk) {
+    std::string leaf;
+    hid_t parent = parentOf(name, leaf);
+    hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), maxdims.data());
+    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_obj_track_times(dcpl, false);
+    if (!chunk.empty()) {
+      H5Pset_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data());
+      if (dtypeSize(type) > 1) H5Pset_shuffle(dcpl);
+      if (deflate > 0) H5Pset_deflate(dcpl, static_cast<unsigned>(deflate));
+    }
+    hid_t d =
+        H5Dcreate2(parent, leaf.c_str(), nativeType(type), space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    H5Pclose(dcpl);
+    H5Sclose(space);
+    H5Gclose(parent);
+    return checkId(d, partial + ": cannot create dataset " + name);
+  }
+
+  void closeAll() {
+    for (auto& [n, s] : sets) H5Dclose(s.id);
+    sets.clear();
+    if (file >= 0) H5Fclose(file);
+    file = -1;
+  }
+};
+
+EpisodeWriter::EpisodeWriter(const std::string& path, int deflate_level) : impl_(new Impl) {
+  quiet();
+  impl_->path = path;
+  impl_->partial = path + ".partial";
+  impl_->deflate = deflate_level;
+  hid_t fcpl = H5Pcreate(H5P_FILE_CREATE);
+  H5Pset_obj_track_times(fcpl, false);
+  impl_->file = H5Fcreate(impl_->partial.c_str(), H5F_ACC_TRUNC, fcpl, H5P_DEFAULT);
+  H5Pclose(fcpl);
+  if (impl_->file < 0) {
+    delete impl_;
+    throw std::runtime_error("cannot create " + path + ".partial");
+  }
+}
+
+EpisodeWriter::~EpisodeWriter() {
+  if (!impl_->finished) {
+    impl_->closeAll();
+    std::error_code ec;
+    std::filesystem::remove(impl_->partial, ec);
+  }
+  delete impl_;
+}
+
+void EpisodeWriter::attribute(const std::string& name, const std::string& value) {
+  hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, std::max<size_t>(1, value.size()));
+  hid_t space = H5Screate(H5S_SCALAR);
+  hid_t a = H5Acreate2(impl_->file, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT);
+  herr_t r = a < 0 ? -1 : H5Awrite(a, type, value.empty() ? " " : value.c_str());
+  if (a >= 0) H5Aclose(a);
+  H5Sclose(space);
+  H5Tclose(type);
+  check(r, impl_->partial + ": cannot write attribute " + name);
+}
+
+void EpisodeWriter::attribute(const std::string& name, double value) {
+  hid_t space = H5Screate(H5S_SCALAR);
+  hid_t a =
+      H5Acreate2(impl_->file, name.c_str(), H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT);
+  herr_t r = a < 0 ? -1 : H5Awrite(a, H5T_NATIVE_DOUBLE, &value);
+  if (a >= 0) H5Aclose(a);
+  H5Sclose(space);
+  check(r, impl_->partial + ": cannot write attribute " + name);
+}
+
+void EpisodeWriter::attribute(const std::string& name, int64_t value) {
+  hid_t space = H5Screate(H5S_SCALAR);
+  hid_t a =
+      H5Acreate2(impl_->file, name.c_str(), H5T_NATIVE_INT64, space, H5P_DEFAULT, H5P_DEFAULT);
+  herr_t r = a < 0 ? -1 : H5Awrite(a, H5T_NATIVE_INT64, &value);
+  if (a >= 0) H5Aclose(a);
+  H5Sclose(space);
+  check(r, impl_->partial + ": cannot write attribute " + name);
+}
+
+void EpisodeWriter::append(const std::string& name, Dtype type, const std::vector<size_t>& frame,
+                           const void* data) {
+  Impl& I = *impl_;
+  auto it = I.sets.find(name);
+  if (it == I.sets.end()) {
+    std::vector<hsize_t> dims{0}, maxdims{H5S_UNLIMITED}, chunk{1};
+    for (size_t d : frame) {
+      dims.push_back(d);
+      maxdims.push_back(d);
+      chunk.push_back(d);
+    }
+    it = I.sets.emplace(name, Impl::Set{I.create(name, type, dims, maxdims, chunk), type, frame})
+             .first;
+  }
+  Impl::Set& s = it->second;
+  if (s.type != type || s.frame != frame)
+    throw std::invalid_argument(I.partial + ": dataset " + name + " changed its frame shape");
+  std::vector<hsize_t> dims{s.n + 1}, start{s.n}, count{1};
+  for (size_t d : frame) {
+    dims.push_back(d);
+    start.push_back(0);
+    count.push_back(d);
+  }
+  check(H5Dset_extent(s.id, dims.data()), I.partial + ": cannot extend " + name);
+  hid_t space = H5Dget_space(s.id);
+  H5Sselect_hyperslab(space, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+  hid_t mem = H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr);
+  const herr_t r = H5Dwrite(s.id, nativeType(type), mem, space, H5P_DEFAULT, data);
+  H5Sclose(mem);
+  H5Sclose(space);
+  check(r, I.partial + ": cannot write " + name + " (disk full?)");
+  ++s.n;
+}
+
+void EpisodeWriter::constant(const std::string& name, Dtype type, const std::vector<size_t>& dims,
+                             const void* data) {
+  std::vector<hsize_t> d(dims.begin(), dims.end());
+  hid_t id = impl_->create(name, type, d, d, {});
+  const herr_t r = H5Dwrite(id, nativeType(type), H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+  H5Dclose(id);
+  check(r, impl_->partial + ": cannot write " + name);
+}
+
+size_t EpisodeWriter::frames(const std::string& name) const {
+  auto it = impl_->sets.find(name);
+  return it == impl_->sets.end() ? 0 : it->second.n;
+}
+
+void EpisodeWriter::finish() {
+  Impl& I = *impl_;
+  if (I.finished) return;
+  for (auto& [n, s] : I.sets) H5Dclose(s.id);
+  I.sets.clear();
+  const herr_t r = H5Fclose(I.file);
+  I.file = -1;
+  if (r < 0) throw std::runtime_error(I.partial + ": closing failed (disk full?)");
+  std::error_code ec;
+  std::filesystem::rename(I.partial, I.path, ec);
+  if (ec) throw std::runtime_error("cannot rename " + I.partial + ": " + ec.message());
+  I.finished = true;
+}
+
+struct EpisodeReader::Impl {
+  std::string path;
+  hid_t file = -1;
+  hid_t open(const std::string& name) const {
+    return checkId(H5Dopen2(file, name.c_str(), H5P_DEFAULT), path + ": no dataset " + name);
+  }
+};
+
+EpisodeReader::EpisodeReader(const std::string& path) : impl_(new Impl) {
+  quiet();
+  impl_->path = path;
+  impl_->file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (impl_->file < 0) {
+    delete impl_;
+    throw std::runtime_error(path + ": not a readable HDF5 file (truncated or corrupted?)");
+  }
+}
+
+EpisodeReader::~EpisodeReader() {
+  if (impl_->file >= 0) H5Fclose(impl_->file);
+  delete impl_;
+}
+
+std::vector<std::string> EpisodeReader::datasets() const {
+  std::vector<std::string> out;
+  auto visit = [](hid_t, const char* name, const H5O_info_t* info, void* op) -> herr_t {
+    if (info->type == H5O_TYPE_DATASET)
+      static_cast<std::vector<std::string>*>(op)->push_back(std::string("/") + name);
+    return 0;
+  };
+  check(H5Ovisit(impl_->file, H5_INDEX_NAME, H5_ITER_INC, visit, &out),
+        impl_->path + ": cannot list datasets");
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+std::vector<size_t> EpisodeReader::shape(const std::string& name) const {
+  hid_t d = impl_->open(name);
+  hid_t space = H5Dget_space(d);
+  const int n = H5Sget_simple_extent_ndims(space);
+  std::vector<hsize_t> dims(static_cast<size_t>(std::max(n, 0)));
+  H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+  H5Sclose(space);
+  H5Dclose(d);
+  return std::vector<size_t>(dims.begin(), dims.end());
+}
+
+Dtype EpisodeReader::dtype(const std::string& name) const {
+  hid_t d = impl_->open(name);
+  hid_t t = H5Dget_type(d);
+  const H5T_class_t c = H5Tget_class(t);
+  const size_t size = H5Tget_size(t);
+  const H5T_sign_t sign = c == H5T_INTEGER ? H5Tget_sign(t) : H5T_SGN_NONE;
+  H5Tclose(t);
+  H5Dclose(d);
+  if (c == H5T_FLOAT) return size == 4 ? Dtype::F32 : Dtype::F64;
+  if (sign == H5T_SGN_2) return Dtype::I32;
+  return size == 1 ? Dtype::U8 : size == 2 ? Dtype::U16 : Dtype::U32;
+}
+
+std::vector<uint8_t> EpisodeReader::read(const std::string& name) const {
+  const auto dims = shape(name);
+  const Dtype t = dtype(name);
+  std::vector<uint8_t> out(product(dims) * dtypeSize(t));
+  hid_t d = impl_->open(name);
+  const herr_t r = H5Dread(d, nativeType(t), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data());
+  H5Dclose(d);
+  check(r, impl_->path + ": cannot read " + name + " (corrupted?)");
+  return out;
+}
+
+std::vector<uint8_t> EpisodeReader::frame(const std::string& name, size_t index) const {
+  const auto dims = shape(name);
+  if (dims.empty() || index >= dims[0])
+    throw std::out_of_range(impl_->path + ": " + name + " has no frame " + std::to_string(index));
+  const Dtype t = dtype(name);
+  std::vector<hsize_t> start(dims.size(), 0), count(dims.begin(), dims.end());
+  start[0] = index;
+  count[0] = 1;
+  std::vector<uint8_t> out(product(dims) / dims[0] * dtypeSize(t));
+  hid_t d = impl_->open(name);
+  hid_t space = H5Dget_space(d);
+  H5Sselect_hyperslab(space, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+  hid_t mem = H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr);
+  const herr_t r = H5Dread(d, nativeType(t), mem, space, H5P_DEFAULT, out.data());
+  H5Sclose(mem);
+  H5Sclose(space);
+  H5Dclose(d);
+  check(r, impl_->path + ": cannot read " + name + " frame " + std::to_string(index));
+  return out;
+}
+
+std::string EpisodeReader::stringAttribute(const std::string& name) const {
+  hid_t a = checkId(H5Aopen(impl_->file, name.c_str(), H5P_DEFAULT),
+                    impl_->path + ": no attribute " + name);
+  hid_t t = H5Aget_type(a);
+  std::string s(H5Tget_size(t), '\0');
+  const herr_t r = H5Aread(a, t, s.data());
+  H5Tclose(t);
+  H5Aclose(a);
+  check(r, impl_->path + ": cannot read attribute " + name);
+  while (!s.empty() && s.back() == '\0') s.pop_back();
+  return s;
+}
+
+double EpisodeReader::numberAttribute(const std::string& name) const {
+  hid_t a = checkId(H5Aopen(impl_->file, name.c_str(), H5P_DEFAULT),
+                    impl_->path + ": no attribute " + name);
+  double v = 0;
+  const herr_t r = H5Aread(a, H5T_NATIVE_DOUBLE, &v);
+  H5Aclose(a);
+  check(r, impl_->path + ": cannot read attribute " + name);
+  return v;
+}
+
+}  // namespace dt
