@@ -28,6 +28,7 @@ find_package(CLI11 CONFIG QUIET)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenSSL REQUIRED)  # SHA-256 of dataset files
 # HDF5 through pkg-config: FindHDF5 needs the C language enabled.
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5)
 

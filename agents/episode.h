@@ -38,6 +38,7 @@ struct EpisodeResult {
   uint64_t ticks = 0;
   double sim_seconds = 0;
   bool stopped_by_sink = false;
+  double agents_s = 0, physics_s = 0, sinks_s = 0;  // wall time in each phase
 };
 
 // Runs until a sink wants to stop or `max_ticks` pass. The ego acts last so

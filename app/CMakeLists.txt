@@ -1,5 +1,5 @@
 add_executable(dreamtown main.cpp commands.cpp)
-target_link_libraries(dreamtown PRIVATE dreamtown_eval dreamtown_planners dreamtown_bench dreamtown_render spdlog::spdlog nlohmann_json::nlohmann_json)
+target_link_libraries(dreamtown PRIVATE dreamtown_collect dreamtown_eval dreamtown_planners dreamtown_bench dreamtown_render spdlog::spdlog nlohmann_json::nlohmann_json)
 if(TARGET CLI11::CLI11)
   target_link_libraries(dreamtown PRIVATE CLI11::CLI11)
 endif()

@@ -10,6 +10,7 @@
 #include <map>
 #include <sstream>
 
+#include "agents/collect.h"
 #include "bench/sim_bench.h"
 #include "eval/evaluate.h"
 #include "eval/leaderboard.h"
@@ -413,6 +414,54 @@ int scoreCommand(const std::string& log_path, const std::string& json_path) {
       s.route_completion.mean, s.route_completion.std, s.infraction_penalty.mean,
       s.infraction_penalty.std);
   if (!json_path.empty()) writeJson(json_path, j);
+  return 0;
+}
+
+int collectCommand(const CollectArgs& a) {
+  CollectOptions o;
+  o.towns = resolveTowns(a.towns);
+  o.weathers = resolveWeathers(a.weathers);
+  o.episodes = a.episodes;
+  o.out = a.out;
+  o.rig = a.rig;
+  o.planner = a.planner;
+  o.seed = a.seed;
+  o.max_ticks = a.max_ticks;
+  const auto slash = a.shard.find('/');
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument("no /");
+    size_t used = 0;
+    o.shard = std::stoi(a.shard.substr(0, slash), &used);
+    if (used != slash) throw std::invalid_argument("junk");
+    o.shards = std::stoi(a.shard.substr(slash + 1), &used);
+    if (used != a.shard.size() - slash - 1) throw std::invalid_argument("junk");
+  } catch (const std::exception&) {
+    throw InputError("--shard '" + a.shard + "': give I/N, e.g. 0/4");
+  }
+  spdlog::info("collecting {} episode(s) (shard {}/{}) into {}", o.episodes, o.shard, o.shards,
+               o.out);
+  const CollectResult r = collect(o);
+  const double busy = r.physics_s + r.agents_s + r.render_s + r.labels_s + r.write_s;
+  auto share = [&](double x) { return busy > 0 ? x / busy : 0.0; };
+  json j = {{"episodes", r.episodes},
+            {"skipped", r.skipped},
+            {"frames", r.frames},
+            {"ticks_per_s", r.wall_s > 0 ? r.frames / r.wall_s : 0.0},
+            {"bytes_per_frame", r.frames ? static_cast<double>(r.bytes) / r.frames : 0.0},
+            {"physics", share(r.physics_s)},
+            {"agents", share(r.agents_s)},
+            {"render", share(r.render_s)},
+            {"labels", share(r.labels_s)},
+            {"write", share(r.write_s)},
+            {"wall_s", r.wall_s}};
+  std::printf(
+      "collected %d episode(s) (%d already there), %llu frames, %.1f frames/s, %.0f bytes/frame\n"
+      "time: physics %.0f%%, agents %.0f%%, render %.0f%%, labels %.0f%%, write %.0f%%\n",
+      r.episodes, r.skipped, static_cast<unsigned long long>(r.frames),
+      j["ticks_per_s"].get<double>(), j["bytes_per_frame"].get<double>(), 100 * share(r.physics_s),
+      100 * share(r.agents_s), 100 * share(r.render_s), 100 * share(r.labels_s),
+      100 * share(r.write_s));
+  if (!a.json.empty()) writeJson(a.json, j);
   return 0;
 }
 

@@ -35,6 +35,13 @@ struct EvalArgs {
   bool video = false;
 };
 int evalCommand(const EvalArgs& a);
+struct CollectArgs {
+  std::string towns = "train", weathers = "train", out, rig = "front", planner = "rrtconnect",
+              shard = "0/1", json;
+  int episodes = 1;
+  uint64_t seed = 0, max_ticks = 600;
+};
+int collectCommand(const CollectArgs& a);
 int scoreCommand(const std::string& log_path, const std::string& json_path);
 int demo(const std::string& out_dir, double minutes, const std::string& json_path);
 

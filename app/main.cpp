@@ -111,6 +111,28 @@ int main(int argc, char** argv) {
   ev->add_option("--json", ea.json, "write the summary JSON to FILE");
   ev->add_flag("--video", ea.video, "MP4 per episode (arrives with issue #7)");
 
+  // collect
+  auto* col =
+      app.add_subcommand("collect", "record expert episodes (cameras, labels, actions) as HDF5");
+  dt::app::CollectArgs ca;
+  col->add_option("--towns", ca.towns, "comma-separated towns, or train")->capture_default_str();
+  col->add_option("--weathers", ca.weathers, "comma-separated weathers, or train")
+      ->capture_default_str();
+  col->add_option("--episodes", ca.episodes, "episodes in the dataset")
+      ->required()
+      ->check(CLI::Range(1, 10000000));
+  col->add_option("--out", ca.out, "dataset directory")->required();
+  col->add_option("--rig", ca.rig, "camera rig (see `list rigs`)")->capture_default_str();
+  col->add_option("--planner", ca.planner, "the expert's planner (see `list planners`)")
+      ->capture_default_str();
+  col->add_option("--seed", ca.seed, "dataset seed")->capture_default_str();
+  col->add_option("--shard", ca.shard, "I/N: this process takes episodes k with k % N == I")
+      ->capture_default_str();
+  col->add_option("--max-ticks", ca.max_ticks, "ticks per episode at most")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000000));
+  col->add_option("--json", ca.json, "write the figures to FILE");
+
   // score
   auto* score =
       app.add_subcommand("score", "leaderboard figures recomputed from an infraction log (JSONL)");
@@ -150,6 +172,7 @@ int main(int argc, char** argv) {
     if (*render) return dt::app::renderCommand(ra);
     if (*score) return dt::app::scoreCommand(score_log, score_json);
     if (*ev) return dt::app::evalCommand(ea);
+    if (*col) return dt::app::collectCommand(ca);
     if (*demo) return dt::app::demo(demo_out, demo_minutes, demo_json);
   } catch (const dt::InputError& e) {
     std::cerr << "dreamtown: " << e.what() << "\n";

@@ -14,8 +14,8 @@ PACKAGES=(
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
   # neural networks (CPU libtorch), a fast BLAS, distributed training and collection
   libtorch-dev libopenblas0-pthread libgloo-dev libopenmpi-dev openmpi-bin
-  # datasets, and the Python reader the docs show
-  libhdf5-dev python3-h5py
+  # datasets (HDF5; SHA-256 in the manifests) and the Python reader the docs show
+  libhdf5-dev python3-h5py libssl-dev
   # configs, JSON, CLI, logging
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev
   # tests and benchmarks

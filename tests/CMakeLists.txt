@@ -24,4 +24,6 @@ include(GoogleTest)
 gtest_discover_tests(dreamtown_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fast TIMEOUT 120)
 
 add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:dreamtown>)
+add_test(NAME collect COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/collect_test.sh $<TARGET_FILE:dreamtown> ${PROJECT_SOURCE_DIR}/README.md)
 set_tests_properties(cli_errors PROPERTIES LABELS fast TIMEOUT 120)
+set_tests_properties(collect PROPERTIES LABELS fast TIMEOUT 300)

@@ -188,7 +188,11 @@ void EpisodeWriter::append(const std::string& name, Dtype type, const std::vecto
   Impl& I = *impl_;
   auto it = I.sets.find(name);
   if (it == I.sets.end()) {
-    std::vector<hsize_t> dims{0}, maxdims{H5S_UNLIMITED}, chunk{1};
+    // Frames of 16 KB or more (images) get a chunk each; small per-tick values
+    // share chunks of up to 16 KB so that a scalar is not a chunk a tick.
+    const size_t bytes = product(frame) * dtypeSize(type);
+    const hsize_t per_chunk = bytes >= 16384 ? 1 : std::min<size_t>(1024, 16384 / bytes);
+    std::vector<hsize_t> dims{0}, maxdims{H5S_UNLIMITED}, chunk{per_chunk};
     for (size_t d : frame) {
       dims.push_back(d);
       maxdims.push_back(d);

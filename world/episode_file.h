@@ -1,6 +1,7 @@
 // The episode recording format: one HDF5 file per episode, every per-tick
-// quantity a dataset whose first axis is the tick, stored one frame per chunk
-// (deflate-compressed), with the episode's settings as root attributes.
+// quantity a dataset whose first axis is the tick, deflate-compressed, images
+// one frame per chunk (small per-tick values share chunks), with the
+// episode's settings as root attributes.
 // Written to PATH.partial and renamed to PATH by finish(), so a file under its
 // final name is always whole. Object timestamps are off, so identical episodes
 // give identical bytes. Readable with h5py (layout in the README).
@@ -23,7 +24,7 @@ class EpisodeWriter {
  public:
   // Creates PATH.partial (an existing one is replaced). Throws std::runtime_error
   // naming the path on an I/O error.
-  explicit EpisodeWriter(const std::string& path, int deflate_level = 4);
+  explicit EpisodeWriter(const std::string& path, int deflate_level = 1);
   ~EpisodeWriter();  // an unfinished file is removed
   EpisodeWriter(const EpisodeWriter&) = delete;
   EpisodeWriter& operator=(const EpisodeWriter&) = delete;

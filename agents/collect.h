@@ -1,0 +1,84 @@
+// Expert dataset collection (`dreamtown collect`): episodes in the asked towns
+// and weathers, each an Episode of the expert with the Recorder as a sink,
+// written one HDF5 file per episode (world/episode_file.h) and listed in
+// DIR/manifest.json. Episode k of seed s is always the same episode; a rerun
+// skips episodes already whole on disk; --shard I/N takes every N-th.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "agents/episode.h"
+#include "agents/expert.h"
+#include "planners/route.h"
+#include "world/episode_file.h"
+
+namespace dt {
+
+class Renderer;
+class BevRenderer;
+struct Rig;
+class RouteMonitor;
+class RewardMonitor;
+
+// Writes every tick of an episode: the rig's cameras (RGB, depth in mm,
+// semantic, instance), the BEV label (8 bit-packed classes) and instance
+// centre / offset / flow, the route map, the ego's pose, speed and velocity,
+// the expert's action (acceleration, steering), raw control and high-level
+// command, every actor's box, class and velocity, the light states, and the
+// tick's new infractions and reward. Flow needs the next tick, so each frame
+// is written one tick late and the last one in end().
+class Recorder : public EpisodeSink {
+ public:
+  Recorder(EpisodeWriter& out, Renderer& renderer, BevRenderer& bev, const Rig& rig,
+           const Route& route, const RouteMonitor& monitor, const RewardMonitor& reward);
+  void begin(const World& world, int ego) override;
+  void tick(const World& world, int ego, const VehicleControl& applied) override;
+  void end(const World& world, int ego) override;
+  uint64_t frames() const { return frames_; }
+  double renderSeconds() const { return render_s_; }
+  double labelSeconds() const { return label_s_; }
+  double writeSeconds() const { return write_s_; }
+
+ private:
+  struct Pending;
+  void flush(const Snapshot* next);
+  EpisodeWriter& out_;
+  Renderer& renderer_;
+  BevRenderer& bev_;
+  const Rig& rig_;
+  const RouteMonitor& monitor_;
+  const RewardMonitor& reward_;
+  std::vector<Waypoint> waypoints_;
+  size_t wp_ = 0;
+  size_t infractions_seen_ = 0;
+  std::unique_ptr<Pending> pending_;
+  uint64_t frames_ = 0, actor_rows_ = 0;
+  double render_s_ = 0, label_s_ = 0, write_s_ = 0;
+};
+
+struct CollectOptions {
+  std::vector<std::string> towns, weathers;  // names (resolved: "train" expands)
+  int episodes = 1;
+  std::string out, rig = "front", planner = "rrtconnect";
+  uint64_t seed = 0;
+  int shard = 0, shards = 1;
+  uint64_t max_ticks = 600;
+};
+
+struct CollectResult {
+  int episodes = 0, skipped = 0;
+  uint64_t frames = 0, bytes = 0;
+  double wall_s = 0;
+  double physics_s = 0, agents_s = 0, render_s = 0, labels_s = 0, write_s = 0;
+};
+
+// The towns / weathers of a --towns / --weathers value: "train" (the training
+// split), or a comma list of names; throws InputError naming the valid ones.
+std::vector<std::string> resolveTowns(const std::string& spec);
+std::vector<std::string> resolveWeathers(const std::string& spec);
+CollectResult collect(const CollectOptions& opt);
+std::string sha256File(const std::string& path);
+
+}  // namespace dt
