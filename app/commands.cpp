@@ -115,7 +115,10 @@ int listItems(const std::string& what, const std::string& json_path) {
          "OMPL RRT*, Reeds-Shepp SE(2): asymptotically optimal, stops within 20 % of the RS "
          "distance"},
         {"bitstar", "OMPL BIT* (batch informed trees), Reeds-Shepp SE(2)"},
-        {"prmstar", "OMPL PRM*, Reeds-Shepp SE(2)"}};
+        {"prmstar", "OMPL PRM*, Reeds-Shepp SE(2)"},
+        {"sst",
+         "OMPL SST in control space: a kinematic bicycle driven forwards (speed, steering), "
+         "reaches a 1.5 m goal region"}};
     for (const auto& p : motionPlanners())
       items.push_back({{"name", p}, {"split", nullptr}, {"description", about.at(p)}});
   } else if (what == "rigs") {

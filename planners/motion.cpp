@@ -2,6 +2,9 @@
 
 #include <ompl/base/objectives/PathLengthOptimizationObjective.h>
 #include <ompl/base/spaces/ReedsSheppStateSpace.h>
+#include <ompl/control/SimpleSetup.h>
+#include <ompl/control/planners/sst/SST.h>
+#include <ompl/control/spaces/RealVectorControlSpace.h>
 #include <ompl/geometric/SimpleSetup.h>
 #include <ompl/geometric/planners/informedtrees/BITstar.h>
 #include <ompl/geometric/planners/prm/PRMstar.h>
@@ -19,6 +22,7 @@ namespace dt {
 
 namespace ob = ompl::base;
 namespace og = ompl::geometric;
+namespace oc = ompl::control;
 
 namespace {
 
@@ -55,10 +59,24 @@ class SeededSE2Sampler : public ob::StateSampler {
   ob::RealVectorBounds b_{2};
 };
 
+// Uniform controls within the control space's bounds, seeded per plan.
+class SeededControlSampler : public oc::ControlSampler {
+ public:
+  SeededControlSampler(const oc::ControlSpace* space, std::uint_fast32_t seed)
+      : oc::ControlSampler(space) {
+    rng_.setLocalSeed(seed);
+  }
+  void sample(oc::Control* c) override {
+    const auto& b = space_->as<oc::RealVectorControlSpace>()->getBounds();
+    double* u = c->as<oc::RealVectorControlSpace::ControlType>()->values;
+    for (size_t i = 0; i < b.low.size(); ++i) u[i] = rng_.uniformReal(b.low[i], b.high[i]);
+  }
+};
+
 }  // namespace
 
 const std::vector<std::string>& motionPlanners() {
-  static const std::vector<std::string> p{"rrtconnect", "rrtstar", "bitstar", "prmstar"};
+  static const std::vector<std::string> p{"rrtconnect", "rrtstar", "bitstar", "prmstar", "sst"};
   return p;
 }
 
@@ -68,10 +86,96 @@ std::string validMotionPlanners() {
   return s;
 }
 
+namespace {
+
+// SST in control space: a kinematic bicycle (wheelbase from the turning
+// radius at full lock) driven forwards at 1-5 m/s with steering within its
+// lock, each control held for 0.2-1 s. Forward only by construction.
+MotionPlan planSst(const MotionRequest& req) {
+  auto space = std::make_shared<ob::SE2StateSpace>();
+  ob::RealVectorBounds bounds(2);
+  bounds.setLow(0, req.lo.x());
+  bounds.setLow(1, req.lo.y());
+  bounds.setHigh(0, req.hi.x());
+  bounds.setHigh(1, req.hi.y());
+  space->setBounds(bounds);
+  auto cspace = std::make_shared<oc::RealVectorControlSpace>(space, 2);
+  const double lock = 0.45, wheelbase = req.turning_radius * std::tan(lock);
+  ob::RealVectorBounds cb(2);
+  cb.setLow(0, 1.0);
+  cb.setHigh(0, 5.0);
+  cb.setLow(1, -lock);
+  cb.setHigh(1, lock);
+  cspace->setBounds(cb);
+  oc::SimpleSetup ss(cspace);
+  const auto si = ss.getSpaceInformation();
+  auto valid = req.valid;
+  ss.setStateValidityChecker([valid, si](const ob::State* s) {
+    if (!si->satisfiesBounds(s)) return false;
+    const auto* se = s->as<ob::SE2StateSpace::StateType>();
+    return valid(Pose2{Vec2(se->getX(), se->getY()), se->getYaw()});
+  });
+  ss.setStatePropagator(
+      [wheelbase](const ob::State* from, const oc::Control* c, double dt, ob::State* to) {
+        const auto* s = from->as<ob::SE2StateSpace::StateType>();
+        const double* u = c->as<oc::RealVectorControlSpace::ControlType>()->values;
+        double x = s->getX(), y = s->getY(), yaw = s->getYaw();
+        const int steps = std::max(1, static_cast<int>(std::ceil(dt / 0.05)));
+        const double h = dt / steps;
+        for (int i = 0; i < steps; ++i) {
+          x += u[0] * std::cos(yaw) * h;
+          y += u[0] * std::sin(yaw) * h;
+          yaw += u[0] / wheelbase * std::tan(u[1]) * h;
+        }
+        auto* t = to->as<ob::SE2StateSpace::StateType>();
+        t->setXY(x, y);
+        t->setYaw(wrapAngle(yaw));
+      });
+  si->setPropagationStepSize(0.1);
+  si->setMinMaxControlDuration(2, 10);
+  ob::ScopedState<ob::SE2StateSpace> start(space), goal(space);
+  start->setXY(req.start.p.x(), req.start.p.y());
+  start->setYaw(wrapAngle(req.start.yaw));
+  goal->setXY(req.goal.p.x(), req.goal.p.y());
+  goal->setYaw(wrapAngle(req.goal.yaw));
+  // A control planner reaches a region, not a point: 1.5 m (and the heading
+  // through SE(2)'s distance, which weighs yaw like metres).
+  ss.setStartAndGoalStates(start, goal, std::max(req.goal_tolerance, 1.5));
+  auto sst = std::make_shared<oc::SST>(si);
+  ss.setPlanner(sst);
+  // Seeded state and control sampling: the same request plans the same path.
+  const auto seed = static_cast<std::uint_fast32_t>(req.seed);
+  space->setStateSamplerAllocator(
+      [seed](const ob::StateSpace* sp) { return std::make_shared<SeededSE2Sampler>(sp, seed); });
+  cspace->setControlSamplerAllocator([seed](const oc::ControlSpace* cs) {
+    return std::make_shared<SeededControlSampler>(cs, seed + 1);
+  });
+  MotionPlan plan;
+  plan.planner = "sst";
+  const auto t0 = std::chrono::steady_clock::now();
+  const ob::PlannerStatus status = ss.solve(req.time_budget_s);
+  plan.solved = status == ob::PlannerStatus::EXACT_SOLUTION;
+  if (plan.solved) {
+    og::PathGeometric p = ss.getSolutionPath().asGeometric();
+    p.interpolate(std::max<unsigned>(2, static_cast<unsigned>(std::ceil(p.length() / 0.5)) + 1));
+    for (size_t i = 0; i < p.getStateCount(); ++i) {
+      const auto* se = p.getState(i)->as<ob::SE2StateSpace::StateType>();
+      plan.path.push_back({Vec2(se->getX(), se->getY()), se->getYaw()});
+    }
+    plan.length = p.length();
+  }
+  plan.plan_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return plan;
+}
+
+}  // namespace
+
 MotionPlan planMotion(const std::string& planner, const MotionRequest& req) {
   if (std::find(motionPlanners().begin(), motionPlanners().end(), planner) ==
       motionPlanners().end())
     throw InputError("unknown planner '" + planner + "'; valid: " + validMotionPlanners());
+  ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
+  if (planner == "sst") return planSst(req);
   ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
   auto space = std::make_shared<ob::ReedsSheppStateSpace>(req.turning_radius);
   ob::RealVectorBounds bounds(2);

@@ -3,8 +3,9 @@
 // validity predicate (the caller decides what is free: drivable corridor,
 // other actors' predicted footprints), planners chosen by name and a bounded
 // time budget. State sampling is seeded per request: rrtconnect repeats its
-// path for a seed; the optimising planners also draw from OMPL's own
-// generators, so they repeat run to run of a process but not plan to plan.
+// path for a seed; the optimising planners (and sst, which refines until its
+// budget ends) depend on how much they get done in the budget, so they need
+// not repeat.
 #pragma once
 
 #include <functional>
@@ -33,7 +34,8 @@ struct MotionPlan {
   std::string planner;
 };
 
-// Planner names: rrtconnect, rrtstar, bitstar, prmstar.
+// Planner names: rrtconnect, rrtstar, bitstar, prmstar (geometric, Reeds-Shepp), and sst
+// (control space: a kinematic bicycle driven forwards).
 const std::vector<std::string>& motionPlanners();
 std::string validMotionPlanners();
 // Throws InputError for an unknown planner name.

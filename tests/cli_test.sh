@@ -31,6 +31,7 @@ check unknown-rig 2 "valid: front, surround6" "$bin" render --town Harbor --rig 
 check render-bad-weather 2 "unknown weather 'Dusk'" "$bin" render --town Harbor --weather Dusk --out "$tmp/r"
 check render 0 "wrote" "$bin" render --town Maple --weather WetSunset --rig front --ticks 5 --vehicles 5 --walkers 5 --out "$tmp/r"
 check list-rigs 0 "surround6" "$bin" list rigs
+check list-planners 0 "sst" "$bin" list planners
 printf '%s\n' '{"route_length_m": 1000, "distance_completed_m": 1000, "outside_lanes_m": 0, "status": "completed", "infractions": [{"type": "collision_vehicle", "t": 12.5}]}' \
   '{"route_length_m": 800, "distance_completed_m": 200, "outside_lanes_m": 20, "status": "failed", "infractions": [{"type": "route_deviation", "t": 40}]}' >"$tmp/log.jsonl"
 check score 0 "2 routes, 1.20 km" "$bin" score --log "$tmp/log.jsonl" --json "$tmp/score.json"
