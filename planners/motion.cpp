@@ -88,17 +88,40 @@ std::string validMotionPlanners() {
 
 namespace {
 
+ob::RealVectorBounds boundsOf(const MotionRequest& req) {
+  ob::RealVectorBounds b(2);
+  b.setLow(0, req.lo.x());
+  b.setLow(1, req.lo.y());
+  b.setHigh(0, req.hi.x());
+  b.setHigh(1, req.hi.y());
+  return b;
+}
+
+ob::StateValidityCheckerFn validityOf(const MotionRequest& req, const ob::SpaceInformationPtr& si) {
+  auto valid = req.valid;
+  return [valid, si](const ob::State* s) {
+    if (!si->satisfiesBounds(s)) return false;
+    const auto* se = s->as<ob::SE2StateSpace::StateType>();
+    return valid(Pose2{Vec2(se->getX(), se->getY()), se->getYaw()});
+  };
+}
+
+// A solution path as poses every ~0.5 m.
+void takePath(og::PathGeometric& p, MotionPlan& plan) {
+  p.interpolate(std::max<unsigned>(2, static_cast<unsigned>(std::ceil(p.length() / 0.5)) + 1));
+  for (size_t i = 0; i < p.getStateCount(); ++i) {
+    const auto* se = p.getState(i)->as<ob::SE2StateSpace::StateType>();
+    plan.path.push_back({Vec2(se->getX(), se->getY()), se->getYaw()});
+  }
+  plan.length = p.length();
+}
+
 // SST in control space: a kinematic bicycle (wheelbase from the turning
 // radius at full lock) driven forwards at 1-5 m/s with steering within its
 // lock, each control held for 0.2-1 s. Forward only by construction.
 MotionPlan planSst(const MotionRequest& req) {
   auto space = std::make_shared<ob::SE2StateSpace>();
-  ob::RealVectorBounds bounds(2);
-  bounds.setLow(0, req.lo.x());
-  bounds.setLow(1, req.lo.y());
-  bounds.setHigh(0, req.hi.x());
-  bounds.setHigh(1, req.hi.y());
-  space->setBounds(bounds);
+  space->setBounds(boundsOf(req));
   auto cspace = std::make_shared<oc::RealVectorControlSpace>(space, 2);
   const double lock = 0.45, wheelbase = req.turning_radius * std::tan(lock);
   ob::RealVectorBounds cb(2);
@@ -109,12 +132,7 @@ MotionPlan planSst(const MotionRequest& req) {
   cspace->setBounds(cb);
   oc::SimpleSetup ss(cspace);
   const auto si = ss.getSpaceInformation();
-  auto valid = req.valid;
-  ss.setStateValidityChecker([valid, si](const ob::State* s) {
-    if (!si->satisfiesBounds(s)) return false;
-    const auto* se = s->as<ob::SE2StateSpace::StateType>();
-    return valid(Pose2{Vec2(se->getX(), se->getY()), se->getYaw()});
-  });
+  ss.setStateValidityChecker(validityOf(req, si));
   ss.setStatePropagator(
       [wheelbase](const ob::State* from, const oc::Control* c, double dt, ob::State* to) {
         const auto* s = from->as<ob::SE2StateSpace::StateType>();
@@ -157,12 +175,7 @@ MotionPlan planSst(const MotionRequest& req) {
   plan.solved = status == ob::PlannerStatus::EXACT_SOLUTION;
   if (plan.solved) {
     og::PathGeometric p = ss.getSolutionPath().asGeometric();
-    p.interpolate(std::max<unsigned>(2, static_cast<unsigned>(std::ceil(p.length() / 0.5)) + 1));
-    for (size_t i = 0; i < p.getStateCount(); ++i) {
-      const auto* se = p.getState(i)->as<ob::SE2StateSpace::StateType>();
-      plan.path.push_back({Vec2(se->getX(), se->getY()), se->getYaw()});
-    }
-    plan.length = p.length();
+    takePath(p, plan);
   }
   plan.plan_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return plan;
@@ -178,20 +191,10 @@ MotionPlan planMotion(const std::string& planner, const MotionRequest& req) {
   if (planner == "sst") return planSst(req);
   ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
   auto space = std::make_shared<ob::ReedsSheppStateSpace>(req.turning_radius);
-  ob::RealVectorBounds bounds(2);
-  bounds.setLow(0, req.lo.x());
-  bounds.setLow(1, req.lo.y());
-  bounds.setHigh(0, req.hi.x());
-  bounds.setHigh(1, req.hi.y());
-  space->setBounds(bounds);
+  space->setBounds(boundsOf(req));
   og::SimpleSetup ss(space);
   const auto si = ss.getSpaceInformation();
-  auto valid = req.valid;
-  ss.setStateValidityChecker([valid, si](const ob::State* s) {
-    if (!si->satisfiesBounds(s)) return false;
-    const auto* se = s->as<ob::SE2StateSpace::StateType>();
-    return valid(Pose2{Vec2(se->getX(), se->getY()), se->getYaw()});
-  });
+  ss.setStateValidityChecker(validityOf(req, si));
   // Check motions every ~0.25 m of the workspace.
   const double extent = (req.hi - req.lo).norm();
   si->setStateValidityCheckingResolution(std::clamp(0.25 / std::max(extent, 1.0), 1e-4, 0.05));
@@ -236,12 +239,7 @@ MotionPlan planMotion(const std::string& planner, const MotionRequest& req) {
       p.append(raw.getState(j));
       i = j;
     }
-    p.interpolate(std::max<unsigned>(2, static_cast<unsigned>(std::ceil(p.length() / 0.5)) + 1));
-    for (size_t i = 0; i < p.getStateCount(); ++i) {
-      const auto* se = p.getState(i)->as<ob::SE2StateSpace::StateType>();
-      plan.path.push_back({Vec2(se->getX(), se->getY()), se->getYaw()});
-    }
-    plan.length = p.length();
+    takePath(p, plan);
   }
   plan.plan_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return plan;
