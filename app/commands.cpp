@@ -475,8 +475,8 @@ int demo(const std::string& out_dir, double minutes, const std::string& json_pat
   std::cout
       << "dreamtown demo: what exists today is the town generator, the physics world, the sensors\n"
          "(cameras, BEV labels), and the OMPL expert with traffic, walkers and leaderboard\n"
-         "evaluation. Still to come, and not faked here: dataset collection (#5), MILE training\n"
-         "(#6) and the learned driver against the expert (#7).\n\n";
+         "evaluation, and expert dataset collection (`dreamtown collect`). Still to come, and not\n"
+         "faked here: MILE training (#6) and the learned driver against the expert (#7).\n\n";
   json towns = json::array();
   for (const char* name : {"Harbor", "Metro"}) {
     TownPtr t = makeTown(name);
