@@ -151,36 +151,39 @@ EpisodeWriter::~EpisodeWriter() {
   delete impl_;
 }
 
+namespace {
+
+// A scalar attribute on the root group, of any HDF5 type.
+void writeAttribute(hid_t file, const std::string& where, const std::string& name, hid_t type,
+                    const void* value) {
+  hid_t space = H5Screate(H5S_SCALAR);
+  hid_t a = H5Acreate2(file, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT);
+  herr_t r = a < 0 ? -1 : H5Awrite(a, type, value);
+  if (a >= 0) H5Aclose(a);
+  H5Sclose(space);
+  check(r, where + ": cannot write attribute " + name);
+}
+
+}  // namespace
+
 void EpisodeWriter::attribute(const std::string& name, const std::string& value) {
   hid_t type = H5Tcopy(H5T_C_S1);
   H5Tset_size(type, std::max<size_t>(1, value.size()));
-  hid_t space = H5Screate(H5S_SCALAR);
-  hid_t a = H5Acreate2(impl_->file, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT);
-  herr_t r = a < 0 ? -1 : H5Awrite(a, type, value.empty() ? " " : value.c_str());
-  if (a >= 0) H5Aclose(a);
-  H5Sclose(space);
+  try {
+    writeAttribute(impl_->file, impl_->partial, name, type, value.empty() ? " " : value.c_str());
+  } catch (...) {
+    H5Tclose(type);
+    throw;
+  }
   H5Tclose(type);
-  check(r, impl_->partial + ": cannot write attribute " + name);
 }
 
 void EpisodeWriter::attribute(const std::string& name, double value) {
-  hid_t space = H5Screate(H5S_SCALAR);
-  hid_t a =
-      H5Acreate2(impl_->file, name.c_str(), H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT);
-  herr_t r = a < 0 ? -1 : H5Awrite(a, H5T_NATIVE_DOUBLE, &value);
-  if (a >= 0) H5Aclose(a);
-  H5Sclose(space);
-  check(r, impl_->partial + ": cannot write attribute " + name);
+  writeAttribute(impl_->file, impl_->partial, name, H5T_NATIVE_DOUBLE, &value);
 }
 
 void EpisodeWriter::attribute(const std::string& name, int64_t value) {
-  hid_t space = H5Screate(H5S_SCALAR);
-  hid_t a =
-      H5Acreate2(impl_->file, name.c_str(), H5T_NATIVE_INT64, space, H5P_DEFAULT, H5P_DEFAULT);
-  herr_t r = a < 0 ? -1 : H5Awrite(a, H5T_NATIVE_INT64, &value);
-  if (a >= 0) H5Aclose(a);
-  H5Sclose(space);
-  check(r, impl_->partial + ": cannot write attribute " + name);
+  writeAttribute(impl_->file, impl_->partial, name, H5T_NATIVE_INT64, &value);
 }
 
 void EpisodeWriter::append(const std::string& name, Dtype type, const std::vector<size_t>& frame,
