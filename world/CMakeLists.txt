@@ -12,6 +12,7 @@ add_library(dreamtown_world
   world.cpp
   bev.cpp
   episode_file.cpp
+  plot.cpp
 )
 target_include_directories(dreamtown_world PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dreamtown_world

@@ -31,7 +31,17 @@ hid_t nativeType(Dtype t) {
 }
 
 // Errors come back as return codes; HDF5's own printing to stderr is off.
-void quiet() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+// HDF5's exit handler is off too: after a write error (disk full) a file that
+// failed to close stays in HDF5's tables, and closing it again at exit
+// crashes. Every file we open is closed explicitly.
+void quiet() {
+  static const bool once = [] {
+    H5dont_atexit();
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    return true;
+  }();
+  (void)once;
+}
 
 void check(herr_t r, const std::string& what) {
   if (r < 0) throw std::runtime_error(what);
@@ -354,6 +364,7 @@ std::string EpisodeReader::stringAttribute(const std::string& name) const {
   H5Aclose(a);
   check(r, impl_->path + ": cannot read attribute " + name);
   while (!s.empty() && s.back() == '\0') s.pop_back();
+  if (s == " ") s.clear();  // how the writer stores an empty string
   return s;
 }
 
