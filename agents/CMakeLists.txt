@@ -5,7 +5,7 @@ target_link_libraries(dreamtown_agents PUBLIC dreamtown_planners)
 target_compile_options(dreamtown_agents PRIVATE ${DT_WARNINGS})
 
 # Dataset collection: the expert with the Recorder sink (cameras, labels, HDF5).
-add_library(dreamtown_collect collect.cpp)
+add_library(dreamtown_collect collect.cpp dataset.cpp)
 target_link_libraries(dreamtown_collect PUBLIC dreamtown_agents dreamtown_render dreamtown_eval
   PRIVATE OpenSSL::Crypto spdlog::spdlog)
 target_compile_options(dreamtown_collect PRIVATE ${DT_WARNINGS})

@@ -2,6 +2,7 @@
 
 #include <openssl/evp.h>
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -11,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "agents/dataset.h"
 #include "agents/scenario.h"
 #include "eval/monitors.h"
 #include "eval/reward.h"
@@ -173,6 +175,7 @@ void Recorder::tick(const World& world, int ego, const VehicleControl& applied) 
 }
 
 void Recorder::end(const World& /*world*/, int /*ego*/) { flush(nullptr); }
+void Recorder::finish() { flush(nullptr); }
 
 void Recorder::flush(const Snapshot* next) {
   if (!pending_) return;
@@ -256,10 +259,63 @@ void Recorder::flush(const Snapshot* next) {
 
 namespace {
 
+// A progress bar with frames/s and ETA on a terminal; nothing otherwise (the
+// per-episode log lines are the plain progress).
+class Progress : public EpisodeSink {
+ public:
+  Progress(int episodes, uint64_t max_ticks)
+      : tty_(isatty(fileno(stderr)) != 0), todo_(episodes), max_ticks_(max_ticks) {}
+  void tick(const World&, int, const VehicleControl&) override {
+    ++ticks_;
+    if (!tty_ || since(last_) < 0.25) return;
+    last_ = clk::now();
+    draw();
+  }
+  void episodeDone(uint64_t ticks) {
+    ++done_;
+    done_ticks_ += ticks;
+    ticks_ = 0;
+  }
+  void clear() const {
+    if (tty_) std::fprintf(stderr, "\r\033[K");
+  }
+  ~Progress() override { clear(); }
+
+ private:
+  void draw() const {
+    const double wall = since(t0_);
+    const double fps = static_cast<double>(done_ticks_ + ticks_) / std::max(wall, 1e-9);
+    const double per_ep = done_ ? static_cast<double>(done_ticks_) / done_ : double(max_ticks_);
+    const double left =
+        std::max(0.0, per_ep * (todo_ - done_) - static_cast<double>(ticks_)) / std::max(fps, 1e-9);
+    const int width = 24;
+    const double frac = std::min(
+        1.0, (done_ + std::min(1.0, static_cast<double>(ticks_) / per_ep)) / std::max(1, todo_));
+    std::string bar(static_cast<size_t>(width), '.');
+    for (int i = 0; i < static_cast<int>(frac * width); ++i) bar[static_cast<size_t>(i)] = '#';
+    std::fprintf(stderr, "\r\033[K[%s] episode %d/%d, %llu frames, %.1f frames/s, ETA %dm%02ds",
+                 bar.c_str(), std::min(done_ + 1, todo_), todo_,
+                 static_cast<unsigned long long>(done_ticks_ + ticks_), fps,
+                 static_cast<int>(left) / 60, static_cast<int>(left) % 60);
+    std::fflush(stderr);
+  }
+  bool tty_;
+  int todo_, done_ = 0;
+  uint64_t max_ticks_, ticks_ = 0, done_ticks_ = 0;
+  clk::time_point t0_ = clk::now(), last_ = clk::now();
+};
+
 json settingsOf(const CollectOptions& o) {
-  return {
-      {"towns", o.towns},     {"weathers", o.weathers}, {"episodes", o.episodes},  {"rig", o.rig},
-      {"planner", o.planner}, {"seed", o.seed},         {"max_ticks", o.max_ticks}};
+  // Not the episode count: a rerun with more episodes extends the dataset
+  // (episode k is the same episode whatever the count).
+  return {{"towns", o.towns},
+          {"weathers", o.weathers},
+          {"rig", o.rig},
+          {"planner", o.planner},
+          {"seed", o.seed},
+          {"max_ticks", o.max_ticks},
+          {"min_usable_s", o.min_usable_s},
+          {"all_agents", o.all_agents}};
 }
 
 struct EpisodePlan {
@@ -289,7 +345,221 @@ EpisodePlan planEpisode(const CollectOptions& o, int k) {
   return e;
 }
 
+json cleaningJson(const CleaningRule& c) {
+  return {{"before_violation_s", c.before_violation_s},
+          {"after_violation_s", c.after_violation_s},
+          {"blocked_s", c.blocked_s},
+          {"min_usable_s", c.min_usable_s}};
+}
+
 }  // namespace
+
+namespace {
+
+// What every recording of one episode shares.
+struct Context {
+  const CollectOptions& o;
+  const EpisodePlan& ep;
+  const Rig& rig;
+  Renderer& renderer;
+  BevRenderer& bev;
+  Scenario& sc;
+  double hz;
+};
+
+// One vehicle's demonstration in one file: its route's monitor and reward,
+// the Recorder, and the cleaning rule applied when it closes.
+struct Recording : EpisodeSink {
+  Recording(const Context& cx, std::string file_path, int vehicle, const std::string& role,
+            int route_index, const Route& route)
+      : path(std::move(file_path)),
+        id(vehicle),
+        hz(cx.hz),
+        mon(cx.sc.world().town(), route),
+        rew(cx.sc.world().town(), route, mon),
+        out(path),
+        rec(out, cx.renderer, cx.bev, cx.rig, route, mon, rew) {
+    rule.min_usable_s = cx.o.min_usable_s;
+    out.attribute("town", cx.ep.town);
+    out.attribute("weather", cx.ep.weather);
+    out.attribute("seed", static_cast<int64_t>(cx.o.seed));
+    out.attribute("episode", static_cast<int64_t>(cx.ep.index));
+    out.attribute("route_seed", static_cast<int64_t>(cx.ep.spec.route_seed));
+    out.attribute("rig", cx.rig.name);
+    out.attribute("planner", cx.o.planner);
+    out.attribute("hz", cx.hz);
+    out.attribute("dreamtown_version", std::string(DT_VERSION));
+    out.attribute("schema_version", static_cast<int64_t>(kEpisodeSchemaVersion));
+    out.attribute("traffic_vehicles", static_cast<int64_t>(cx.sc.trafficVehicles()));
+    out.attribute("walkers", static_cast<int64_t>(cx.ep.spec.walkers));
+    out.attribute("role", role);  // "ego", or "traffic" (--all-agents)
+    out.attribute("vehicle", static_cast<int64_t>(vehicle));
+    out.attribute("vehicle_route", static_cast<int64_t>(route_index));
+  }
+  void begin(const World& w, int) override {
+    mon.begin(w, id);
+    rew.begin(w, id);
+    rec.begin(w, id);
+  }
+  // Every recorded vehicle is ticked with its own id and the control it applied.
+  void tick(const World& w, int, const VehicleControl&) override {
+    const VehicleControl c = w.actor(id).control;
+    mon.tick(w, id, c);
+    rew.tick(w, id, c);
+    rec.tick(w, id, c);
+  }
+  bool wantsStop() const override { return mon.wantsStop(); }
+  std::string endReason() const {
+    return mon.endReason().empty() ? std::string("tick limit") : mon.endReason();
+  }
+  // Ends the file: the last frame, the cleaning rule's verdict, the rename.
+  Cleaning close() {
+    rec.finish();
+    out.attribute("end_reason", endReason());
+    const Cleaning clean = cleanEpisode(rec.frames(), hz, mon.log().infractions, endReason(), rule);
+    out.constant("usable", Dtype::U8, {clean.usable.size()}, clean.usable.data());
+    json dropped = json::array();
+    for (const DroppedSpan& d : clean.dropped)
+      dropped.push_back({{"from", d.from}, {"to", d.to}, {"reason", d.reason}});
+    out.attribute("dropped", dropped.dump());
+    out.attribute("discarded", clean.discarded);
+    out.finish();
+    return clean;
+  }
+
+  std::string path;
+  int id;
+  double hz;
+  CleaningRule rule;
+  RouteMonitor mon;
+  RewardMonitor rew;
+  EpisodeWriter out;
+  Recorder rec;
+};
+
+// --all-agents: every traffic vehicle that can carry the rig as the ego does
+// (roof below the lowest camera, so the cameras see what the ego's would: a
+// van's or a bus's would be inside its body) is recorded as well, each with
+// its own rig, one file per route it drives (a traffic vehicle takes a new
+// random route when one ends or when it is unjammed), named
+// epKKKKKK_<town>_<weather>_v<vehicle>_r<route>.h5.
+class FleetRecorder : public EpisodeSink {
+ public:
+  explicit FleetRecorder(const Context& cx) : cx_(cx) {
+    double lowest = 1e9;
+    for (const CameraSpec& cam : cx.rig.cameras) lowest = std::min(lowest, cam.z);
+    for (int id : cx.sc.traffic().vehicleIds())
+      if (2.0 * cx.sc.world().actor(id).extent[2] < lowest - 0.1) carriers_.push_back(id);
+  }
+  void tick(const World& w, int, const VehicleControl& c) override {
+    for (int id : carriers_) {
+      const TrafficDriver& d = cx_.sc.traffic().driver(id);
+      auto it = open_.find(id);
+      if (it != open_.end() && (d.routes() != it->second.route || !d.route())) {
+        closeOne(it->second.rec);
+        open_.erase(it);
+        it = open_.end();
+      }
+      if (it == open_.end()) {
+        if (!d.route() || done_[id] == d.routes()) continue;
+        char name[160];
+        std::snprintf(name, sizeof name, "%s_v%d_r%d.h5",
+                      fs::path(cx_.ep.file).stem().string().c_str(), id, d.routes());
+        const std::string path = (fs::path(cx_.o.out) / name).string();
+        Open o{d.routes(),
+               std::make_unique<Recording>(cx_, path, id, "traffic", d.routes(), *d.route())};
+        o.rec->begin(w, id);
+        it = open_.emplace(id, std::move(o)).first;
+      }
+      it->second.rec->tick(w, id, c);
+      if (it->second.rec->wantsStop()) {  // its route is done (or failed): close it now
+        done_[id] = d.routes();
+        closeOne(it->second.rec);
+        open_.erase(it);
+      }
+    }
+  }
+  void end(const World&, int) override {
+    for (auto& [id, o] : open_) closeOne(o.rec);
+    open_.clear();
+  }
+  const std::vector<std::pair<std::unique_ptr<Recording>, Cleaning>>& closed() const {
+    return closed_;
+  }
+  uint64_t frames() const {
+    uint64_t n = 0;
+    for (const auto& [rc, c] : closed_) n += rc->rec.frames();
+    return n;
+  }
+
+ private:
+  struct Open {
+    int route;
+    std::unique_ptr<Recording> rec;
+  };
+  void closeOne(std::unique_ptr<Recording>& rc) {
+    Cleaning c = rc->close();
+    closed_.emplace_back(std::move(rc), std::move(c));
+  }
+  const Context& cx_;
+  std::vector<int> carriers_;  // the traffic vehicles recorded
+  std::map<int, Open> open_;
+  std::map<int, int> done_;  // vehicle -> the route whose recording ended early
+  std::vector<std::pair<std::unique_ptr<Recording>, Cleaning>> closed_;
+};
+
+}  // namespace
+
+void writeCollectManifest(const CollectOptions& o) {
+  // The manifest lists every whole episode of the list on disk, so shards
+  // written into one directory add up to the unsharded dataset. An entry
+  // already listed is kept as it was (its hash stays the one taken when the
+  // file was new, so later damage shows in `dataset verify`).
+  const std::string manifest_path = (fs::path(o.out) / "manifest.json").string();
+  std::map<std::string, json> old;
+  if (fs::exists(manifest_path)) {
+    json j;
+    std::ifstream(manifest_path) >> j;
+    for (const json& e : j.value("episodes", json::array())) old[e.value("file", "")] = e;
+  }
+  json eps = json::array();
+  uint64_t frames = 0, ticks = 0;
+  int discarded = 0;
+  // Every whole episode file of these settings in the directory, in episode order.
+  // With --all-agents an episode's traffic recordings follow its ego file.
+  std::map<std::pair<int, std::string>, std::string> files;
+  for (const auto& entry : fs::directory_iterator(o.out)) {
+    const std::string name = entry.path().filename().string();
+    int k = -1;
+    if (std::sscanf(name.c_str(), "ep%d_", &k) != 1 || k < 0) continue;
+    const std::string own = planEpisode(o, k).file;
+    const std::string fleet = fs::path(own).stem().string() + "_v";
+    if (name == own)
+      files[{k, ""}] = name;
+    else if (o.all_agents && name.rfind(fleet, 0) == 0 && fs::path(name).extension() == ".h5")
+      files[{k, name}] = name;
+  }
+  for (const auto& [key, file] : files) {
+    json e = old.count(file) ? old[file] : manifestEntry(o.out, file, key.first);
+    ticks += e.at("ticks").get<uint64_t>();
+    if (e.at("discarded").is_null())
+      frames += e.at("usable_frames").get<uint64_t>();
+    else
+      ++discarded;
+    eps.push_back(std::move(e));
+  }
+  CleaningRule rule;
+  rule.min_usable_s = o.min_usable_s;
+  const json manifest = {{"version", kEpisodeSchemaVersion},
+                         {"dreamtown_version", DT_VERSION},
+                         {"settings", settingsOf(o)},
+                         {"cleaning", cleaningJson(rule)},
+                         {"episodes", eps},
+                         {"ticks", ticks},
+                         {"discarded", discarded},
+                         {"frames", frames}};
+  writeFileAtomic(manifest_path, manifest.dump(2) + "\n");
+}
 
 CollectResult collect(const CollectOptions& o) {
   if (o.shards < 1 || o.shard < 0 || o.shard >= o.shards)
@@ -316,91 +586,79 @@ CollectResult collect(const CollectOptions& o) {
   }
   CollectResult res;
   const auto t_all = clk::now();
+  std::vector<EpisodePlan> todo;
+  for (int k = o.shard; k < o.episodes; k += o.shards) {
+    EpisodePlan ep = planEpisode(o, k);
+    if (fs::exists(fs::path(o.out) / ep.file))
+      ++res.skipped;  // whole (files get their name only when complete)
+    else
+      todo.push_back(std::move(ep));
+  }
   GlContext ctx;
   std::map<std::string, TownPtr> towns;
   std::map<std::string, std::unique_ptr<Renderer>> renderers;
   std::map<std::string, std::unique_ptr<BevRenderer>> bevs;
-  for (int k = o.shard; k < o.episodes; k += o.shards) {
-    const EpisodePlan ep = planEpisode(o, k);
-    const std::string path = (fs::path(o.out) / ep.file).string();
-    if (fs::exists(path)) {
-      ++res.skipped;
-      continue;  // whole (files get their name only when complete)
+  Progress progress(static_cast<int>(todo.size()), o.max_ticks);
+  try {
+    for (const EpisodePlan& ep : todo) {
+      const int k = ep.index;
+      const std::string path = (fs::path(o.out) / ep.file).string();
+      if (!towns.count(ep.town)) {
+        towns[ep.town] = makeTown(ep.town);
+        renderers[ep.town] = std::make_unique<Renderer>(ctx, towns[ep.town]);
+        bevs[ep.town] = std::make_unique<BevRenderer>(towns[ep.town]);
+      }
+      const TownPtr town = towns[ep.town];
+      Scenario sc(town, ep.spec);
+      ExpertOptions eo;
+      eo.planner = o.planner;
+      eo.follow.arbiter = sc.arbiter();
+      Expert expert(*town, sc.route(), eo);
+      const double hz = 1.0 / sc.world().config().tick_s;
+      const Context cx{o, ep, rig, *renderers[ep.town], *bevs[ep.town], sc, hz};
+      Recording ego(cx, path, sc.ego(), "ego", 0, sc.route());
+      FleetRecorder fleet(cx);
+      std::vector<EpisodeSink*> sinks = {&ego, &progress};
+      if (o.all_agents) sinks.push_back(&fleet);
+      const auto t0 = clk::now();
+      const EpisodeResult r = runEpisode(sc.world(), {sc.ego(), &expert}, sc.others(), sinks,
+                                         o.max_ticks, sc.controllers());
+      const Cleaning clean = ego.close();
+      const double wall = since(t0);
+      progress.episodeDone(ego.rec.frames());
+      auto add = [&](const Recording& rc, const Cleaning& c) {
+        res.frames += rc.rec.frames();
+        res.usable_frames += c.usableFrames();
+        res.discarded += c.discarded.empty() ? 0 : 1;
+        res.bytes += fs::file_size(rc.path);
+        res.render_s += rc.rec.renderSeconds();
+        res.labels_s += rc.rec.labelSeconds();
+        res.write_s += rc.rec.writeSeconds();
+        ++res.files;
+      };
+      add(ego, clean);
+      for (const auto& [rc, c] : fleet.closed()) add(*rc, c);
+      res.physics_s += r.physics_s;
+      res.agents_s += r.agents_s;
+      ++res.episodes;
+      progress.clear();
+      spdlog::info("episode {} ({} / {}): {} frames in {:.1f} s ({:.1f} frames/s), {}; {}{}", k,
+                   ep.town, ep.weather, ego.rec.frames(), wall,
+                   (ego.rec.frames() + fleet.frames()) / std::max(wall, 1e-9), ego.endReason(),
+                   clean.discarded.empty() ? std::to_string(clean.usableFrames()) + " usable"
+                                           : "discarded: " + clean.discarded,
+                   o.all_agents ? fmt::format("; {} traffic recordings, {} frames",
+                                              fleet.closed().size(), fleet.frames())
+                                : std::string());
     }
-    if (!towns.count(ep.town)) {
-      towns[ep.town] = makeTown(ep.town);
-      renderers[ep.town] = std::make_unique<Renderer>(ctx, towns[ep.town]);
-      bevs[ep.town] = std::make_unique<BevRenderer>(towns[ep.town]);
-    }
-    const TownPtr town = towns[ep.town];
-    Scenario sc(town, ep.spec);
-    ExpertOptions eo;
-    eo.planner = o.planner;
-    eo.follow.arbiter = sc.arbiter();
-    Expert expert(*town, sc.route(), eo);
-    RouteMonitor mon(*town, sc.route());
-    RewardMonitor rew(*town, sc.route(), mon);
-    EpisodeWriter out(path);
-    out.attribute("town", ep.town);
-    out.attribute("weather", ep.weather);
-    out.attribute("seed", static_cast<int64_t>(o.seed));
-    out.attribute("episode", static_cast<int64_t>(k));
-    out.attribute("route_seed", static_cast<int64_t>(ep.spec.route_seed));
-    out.attribute("rig", rig.name);
-    out.attribute("planner", o.planner);
-    out.attribute("hz", 1.0 / sc.world().config().tick_s);
-    out.attribute("dreamtown_version", std::string(DT_VERSION));
-    out.attribute("schema_version", static_cast<int64_t>(kEpisodeSchemaVersion));
-    out.attribute("traffic_vehicles", static_cast<int64_t>(sc.trafficVehicles()));
-    out.attribute("walkers", static_cast<int64_t>(ep.spec.walkers));
-    Recorder rec(out, *renderers[ep.town], *bevs[ep.town], rig, sc.route(), mon, rew);
-    const auto t0 = clk::now();
-    const EpisodeResult r = runEpisode(sc.world(), {sc.ego(), &expert}, sc.others(),
-                                       {&mon, &rew, &rec}, o.max_ticks, sc.controllers());
-    out.attribute("end_reason",
-                  mon.endReason().empty() ? std::string("tick limit") : mon.endReason());
-    out.finish();
-    const double wall = since(t0);
-    res.frames += rec.frames();
-    res.bytes += fs::file_size(path);
-    res.render_s += rec.renderSeconds();
-    res.labels_s += rec.labelSeconds();
-    res.write_s += rec.writeSeconds();
-    res.physics_s += r.physics_s;
-    res.agents_s += r.agents_s;
-    ++res.episodes;
-    spdlog::info("episode {} ({} / {}): {} frames in {:.1f} s ({:.1f} frames/s), {}", k, ep.town,
-                 ep.weather, rec.frames(), wall, rec.frames() / std::max(wall, 1e-9),
-                 mon.endReason().empty() ? "tick limit" : mon.endReason());
+  } catch (...) {
+    // The episode in flight is gone with its .partial (~EpisodeWriter); the
+    // whole ones stay listed.
+    progress.clear();
+    if (o.write_manifest) writeCollectManifest(o);
+    throw;
   }
-  // The manifest lists every whole episode of the list on disk, so shards
-  // written into one directory add up to the unsharded dataset.
-  json eps = json::array();
-  uint64_t frames = 0;
-  for (int k = 0; k < o.episodes; ++k) {
-    const EpisodePlan ep = planEpisode(o, k);
-    const std::string path = (fs::path(o.out) / ep.file).string();
-    if (!fs::exists(path)) continue;
-    EpisodeReader r(path);
-    const uint64_t ticks = r.shape("/ego/speed").at(0);
-    frames += ticks;
-    eps.push_back({{"file", ep.file},
-                   {"town", ep.town},
-                   {"weather", ep.weather},
-                   {"seed", ep.spec.route_seed},
-                   {"episode", k},
-                   {"ticks", ticks},
-                   {"hz", r.numberAttribute("hz")},
-                   {"rig", rig.name},
-                   {"planner", o.planner},
-                   {"sha256", sha256File(path)}});
-  }
-  const json manifest = {{"version", kEpisodeSchemaVersion},
-                         {"dreamtown_version", DT_VERSION},
-                         {"settings", settings},
-                         {"episodes", eps},
-                         {"frames", frames}};
-  writeFileAtomic(manifest_path, manifest.dump(2) + "\n");
+  if (o.write_manifest) writeCollectManifest(o);
   res.wall_s = since(t_all);
   return res;
 }

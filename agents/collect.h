@@ -36,6 +36,7 @@ class Recorder : public EpisodeSink {
   void begin(const World& world, int ego) override;
   void tick(const World& world, int ego, const VehicleControl& applied) override;
   void end(const World& world, int ego) override;
+  void finish();  // writes the last frame (what end() does, without a World)
   uint64_t frames() const { return frames_; }
   double renderSeconds() const { return render_s_; }
   double labelSeconds() const { return label_s_; }
@@ -65,11 +66,17 @@ struct CollectOptions {
   uint64_t seed = 0;
   int shard = 0, shards = 1;
   uint64_t max_ticks = 600;
+  double min_usable_s = 12.0;  // CleaningRule::min_usable_s (agents/dataset.h)
+  bool all_agents = false;     // also record every traffic vehicle, each with its own rig
+  // Off on all but one of several processes sharing one directory (MPI ranks):
+  // that one writes the manifest once the others are done.
+  bool write_manifest = true;
 };
 
 struct CollectResult {
-  int episodes = 0, skipped = 0;
-  uint64_t frames = 0, bytes = 0;
+  int episodes = 0, skipped = 0, files = 0;
+  int discarded = 0;
+  uint64_t frames = 0, usable_frames = 0, bytes = 0;
   double wall_s = 0;
   double physics_s = 0, agents_s = 0, render_s = 0, labels_s = 0, write_s = 0;
 };
@@ -79,6 +86,9 @@ struct CollectResult {
 std::vector<std::string> resolveTowns(const std::string& spec);
 std::vector<std::string> resolveWeathers(const std::string& spec);
 CollectResult collect(const CollectOptions& opt);
+// Rebuilds DIR/manifest.json from the whole episodes on disk (collect() calls
+// it at the end unless told not to).
+void writeCollectManifest(const CollectOptions& opt);
 std::string sha256File(const std::string& path);
 
 }  // namespace dt

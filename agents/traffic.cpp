@@ -80,9 +80,9 @@ VehicleControl TrafficDriver::act(const World& world, int vehicle) {
     if (opt_.follow.arbiter) opt_.follow.arbiter->release(vehicle);
     try {
       if (f.lane == kNone) throw NoRoute("off the lanes");
-      Route r = RoutePlanner(town_).randomFrom(f.lane, f.s, 300.0, 1500.0,
-                                               seed_ * 1000003 + static_cast<uint64_t>(routes_));
-      expert_ = std::make_unique<Expert>(town_, r, opt_);
+      route_ = RoutePlanner(town_).randomFrom(f.lane, f.s, 300.0, 1500.0,
+                                              seed_ * 1000003 + static_cast<uint64_t>(routes_));
+      expert_ = std::make_unique<Expert>(town_, route_, opt_);
       ++routes_;
     } catch (const NoRoute&) {
       return {0, 1, 0};  // nowhere to go from here: stand
@@ -175,6 +175,12 @@ void Traffic::Unjam::control(World& world) {
       break;
     }
   }
+}
+
+const TrafficDriver& Traffic::driver(int id) const {
+  for (size_t i = 0; i < vehicles_.size(); ++i)
+    if (vehicles_[i] == id) return *agents_[i];
+  throw std::out_of_range("Traffic::driver: vehicle " + std::to_string(id) + " is not traffic");
 }
 
 std::vector<Driver> Traffic::drivers() {

@@ -47,13 +47,15 @@ class TrafficDriver : public Agent {
   std::string name() const override { return "traffic"; }
   VehicleControl act(const World& world, int vehicle) override;
   int routes() const { return routes_; }
-  const Expert* expert() const { return expert_.get(); }  // the current route's
+  const Expert* expert() const { return expert_.get(); }              // the current route's
+  const Route* route() const { return expert_ ? &route_ : nullptr; }  // the current one
   void reset() { expert_.reset(); }  // plan a new route from wherever it is next tick
 
  private:
   const Town& town_;
   uint64_t seed_;
   ExpertOptions opt_;
+  Route route_;
   std::unique_ptr<Expert> expert_;
   int routes_ = 0;
 };
@@ -82,6 +84,8 @@ class Traffic {
   int teleports() const { return unjam_.teleports; }
   JunctionArbiter* arbiter() { return &arbiter_; }
   const std::vector<int>& vehicleIds() const { return vehicles_; }
+  // The driver of traffic vehicle `id` (one of vehicleIds()).
+  const TrafficDriver& driver(int id) const;
 
  private:
   struct Unjam : WorldController {

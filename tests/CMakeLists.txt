@@ -11,8 +11,9 @@ add_executable(dreamtown_tests
   test_expert.cpp
   test_traffic.cpp
   test_episode_file.cpp
+  test_dataset.cpp
 )
-target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_planners dreamtown_agents dreamtown_eval dreamtown_bench GTest::gtest_main)
+target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_planners dreamtown_agents dreamtown_eval dreamtown_collect dreamtown_bench GTest::gtest_main)
 
 # Rendering needs an EGL device (Mesa's llvmpipe on CPU): its own binary.
 add_executable(dreamtown_render_tests test_render.cpp)
@@ -27,3 +28,7 @@ add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<
 add_test(NAME collect COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/collect_test.sh $<TARGET_FILE:dreamtown> ${PROJECT_SOURCE_DIR}/README.md)
 set_tests_properties(cli_errors PROPERTIES LABELS fast TIMEOUT 120)
 set_tests_properties(collect PROPERTIES LABELS fast TIMEOUT 300)
+# OpenMPI on localhost: slow-labelled (ctest -L slow), it needs mpirun to work in the sandbox.
+add_test(NAME collect_mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/collect_mpi_test.sh $<TARGET_FILE:dreamtown>)
+set_tests_properties(collect_mpi PROPERTIES LABELS slow TIMEOUT 300)
+add_subdirectory(learning)

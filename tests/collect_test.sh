@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# `dreamtown collect`: determinism, shards, resume after a kill, settings
-# guard, bad input, and the README's h5py snippet on a fresh episode.
+# `dreamtown collect` and `dataset verify | stats`: determinism, shards,
+# resume after a kill, settings guard, bad input, a full disk, verify naming
+# damaged files, stats, and the README's h5py snippet on a fresh episode.
 set -u
 bin="$1"
 readme="$2"
@@ -9,7 +10,7 @@ trap 'rm -rf "$tmp"' EXIT
 fail=0
 ok() { echo "ok   $1"; }
 bad() { echo "FAIL $1"; fail=$((fail + 1)); }
-run() { "$bin" collect --towns Maple,Harbor --weathers ClearNoon,WetSunset --episodes 3 --max-ticks 25 "$@" >"$tmp/log" 2>&1; }
+run() { "$bin" collect --towns Maple,Harbor --weathers ClearNoon,WetSunset --episodes 3 --max-ticks 25 --min-usable-s 1 "$@" >"$tmp/log" 2>&1; }
 
 run --out "$tmp/a" && ok "collect" || { bad "collect"; cat "$tmp/log"; }
 [ "$(ls "$tmp/a"/*.h5 | wc -l)" -eq 3 ] && ok "three episodes" || bad "three episodes"
@@ -39,7 +40,8 @@ cmp -s "$victim" "$tmp/a/$(basename "$victim")" && ok "redone episode identical"
 import hashlib, json, os, sys
 d = sys.argv[1]
 m = json.load(open(os.path.join(d, "manifest.json")))
-assert len(m["episodes"]) == 3 and m["frames"] == sum(e["ticks"] for e in m["episodes"])
+assert len(m["episodes"]) == 3 and m["frames"] == sum(e["usable_frames"] for e in m["episodes"])
+assert all(e["ticks"] == 25 and e["discarded"] is None for e in m["episodes"])
 for e in m["episodes"]:
     assert hashlib.sha256(open(os.path.join(d, e["file"]), "rb").read()).hexdigest() == e["sha256"], e["file"]
 PY
@@ -58,6 +60,86 @@ expect2 "unknown weather" "valid: ClearNoon" --weathers Foggy --episodes 1 --out
 expect2 "unknown rig" "valid: front, surround6" --rig fisheye --episodes 1 --out "$tmp/x"
 expect2 "unknown planner" "valid: rrtconnect" --planner astar --episodes 1 --out "$tmp/x"
 expect2 "bad shard" "give I/N" --shard 3/2 --episodes 1 --out "$tmp/x"
+
+# More episodes extend a dataset: the first three are kept as they are.
+"$bin" collect --towns Maple,Harbor --weathers ClearNoon,WetSunset --episodes 4 --max-ticks 25 --min-usable-s 1 --out "$tmp/b" >"$tmp/log" 2>&1
+grep -q "1 episode(s) (3 already there)" "$tmp/log" && ok "more episodes extend the dataset" || { bad "more episodes extend the dataset"; cat "$tmp/log"; }
+[ "$(/usr/bin/python3 -c "import json,sys; print(len(json.load(open(sys.argv[1]))['episodes']))" "$tmp/b/manifest.json")" = 4 ] && ok "manifest lists four" || bad "manifest lists four"
+
+# A full disk (here: a file size limit) loses only the episode in flight.
+cp -r "$tmp/a" "$tmp/full"
+( trap '' XFSZ; ulimit -f 1500; exec "$bin" collect --towns Maple,Harbor --weathers ClearNoon,WetSunset --episodes 4 --max-ticks 25 --min-usable-s 1 --out "$tmp/full" ) >"$tmp/out" 2>&1
+rc=$?
+[ $rc -eq 1 ] && grep -q "ep000003.*cannot write" "$tmp/out" && ok "full disk: clear error, exit 1" || { bad "full disk: clear error, exit 1 (rc $rc)"; cat "$tmp/out"; }
+ls "$tmp/full"/*.partial >/dev/null 2>&1 && bad "full disk: partial removed" || ok "full disk: partial removed"
+"$bin" dataset verify "$tmp/full" >"$tmp/out" 2>&1 && grep -q "3 episode(s)" "$tmp/out" && ok "full disk: earlier episodes intact" || { bad "full disk: earlier episodes intact"; cat "$tmp/out"; }
+
+# verify passes a fresh dataset and names every damaged file with its reason.
+"$bin" dataset verify "$tmp/a" --json "$tmp/v.json" >"$tmp/out" 2>&1 && grep -q '"ok": true' "$tmp/v.json" && ok "verify: fresh dataset ok" || { bad "verify: fresh dataset ok"; cat "$tmp/out"; }
+cp -r "$tmp/a" "$tmp/e"
+files=($(ls "$tmp/e"/*.h5))
+truncate -s 50000 "${files[0]}"
+printf 'garbage!' | dd of="${files[1]}" bs=1 seek=300000 conv=notrunc 2>/dev/null
+/usr/bin/python3 - "$tmp/e" "${files[2]}" <<'PY'
+import h5py, hashlib, json, os, sys
+d, path = sys.argv[1], sys.argv[2]
+with h5py.File(path, "r+") as f:
+    f["ego/speed"][7] = float("nan")
+m = json.load(open(os.path.join(d, "manifest.json")))
+for e in m["episodes"]:  # a NaN is caught even when the hash was taken after it
+    if e["file"] == os.path.basename(path):
+        e["sha256"] = hashlib.sha256(open(path, "rb").read()).hexdigest()
+json.dump(m, open(os.path.join(d, "manifest.json"), "w"))
+PY
+cp "${files[0]}" "$tmp/e/stray.h5"
+"$bin" dataset verify "$tmp/e" --json "$tmp/v.json" >"$tmp/out" 2>&1
+rc=$?
+/usr/bin/python3 - "$tmp/v.json" "$(basename "${files[0]}")" "$(basename "${files[1]}")" "$(basename "${files[2]}")" <<'PY' && [ $rc -eq 1 ] && ok "verify: names truncated, corrupted, NaN and stray files" || { bad "verify: names damaged files (rc $rc)"; cat "$tmp/out"; }
+import json, sys
+v = json.load(open(sys.argv[1]))
+bad = {b["file"]: b["reason"] for b in v["bad"]}
+assert not v["ok"] and len(bad) == 4, bad
+assert "sha256" in bad[sys.argv[2]] and "not a readable HDF5" in bad[sys.argv[2]], bad
+assert "sha256" in bad[sys.argv[3]], bad
+assert "NaN" in bad[sys.argv[4]] and "/ego/speed frame 7" in bad[sys.argv[4]], bad
+assert "not in the manifest" in bad["stray.h5"], bad
+PY
+"$bin" dataset verify "$tmp/nothing" >"$tmp/out" 2>&1
+[ $? -eq 2 ] && grep -q "no manifest" "$tmp/out" && ok "verify: not a dataset, exit 2" || bad "verify: not a dataset, exit 2"
+
+# stats: frames per town / weather, BEV classes, histograms, a PNG.
+"$bin" dataset stats "$tmp/a" --json "$tmp/s.json" --plots "$tmp/plots" >"$tmp/out" 2>&1
+/usr/bin/python3 - "$tmp/s.json" <<'PY' && [ -s "$tmp/plots/stats.png" ] && ok "stats" || { bad "stats"; cat "$tmp/out"; }
+import json, sys
+s = json.load(open(sys.argv[1]))
+assert s["frames"] == 75 and sum(s["frames_per_town"].values()) == 75, s
+assert s["frames_per_weather"] == {"ClearNoon": 50, "WetSunset": 25}, s["frames_per_weather"]
+assert sum(s["speed"]["counts"]) == 75 and sum(s["commands"].values()) == 75
+assert 0.05 < s["bev_class_frequency"]["road"] < 0.9, s["bev_class_frequency"]
+assert abs(sum(s["bev_class_frequency"][k] for k in ("background", "road")) - 1) < 0.35
+PY
+
+# --all-agents: traffic vehicles that carry the rig are recorded too, each
+# file from its own vehicle (its first pose is where the ego's file saw it).
+"$bin" collect --towns Maple --weathers ClearNoon --episodes 1 --max-ticks 8 --min-usable-s 0.5 --all-agents --out "$tmp/fleet" >"$tmp/log" 2>&1 &&
+  "$bin" dataset verify "$tmp/fleet" >>"$tmp/log" 2>&1 &&
+  /usr/bin/python3 - "$tmp/fleet" <<'PY' && ok "all agents" || { bad "all agents"; tail -5 "$tmp/log"; }
+import glob, h5py, json, os, sys
+d = sys.argv[1]
+m = json.load(open(os.path.join(d, "manifest.json")))
+roles = [e["role"] for e in m["episodes"]]
+assert roles[0] == "ego" and roles.count("ego") == 1 and len(roles) > 5, roles
+ego = h5py.File(os.path.join(d, m["episodes"][0]["file"]), "r")
+n0 = ego["actors/count"][0]
+rows = {int(r[0]): r for r in ego["actors/rows"][0:n0]}
+for e in m["episodes"][1:]:
+    f = h5py.File(os.path.join(d, e["file"]), "r")
+    v = int(f.attrs["vehicle"])
+    assert e["vehicle"] == v and v != int(ego.attrs["vehicle"]) and e["file"].endswith("_r1.h5")
+    assert 2 * rows[v][8] < 1.9, ("a vehicle too tall for the rig was recorded", v, rows[v][8])
+    assert abs(f["ego/pose"][0][0] - rows[v][2]) < 1e-3 and abs(f["ego/pose"][0][1] - rows[v][3]) < 1e-3
+    assert f["cameras/front/rgb"].shape[0] == 8
+PY
 
 # The README's snippet reads a collected episode with Debian's h5py.
 sed -n '/<!-- snippet: load_episode -->/,/<!-- \/snippet -->/p' "$readme" | sed '1,2d;$d' | sed '$d' >"$tmp/snippet.py"

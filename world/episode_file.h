@@ -14,7 +14,7 @@
 
 namespace dt {
 
-constexpr int kEpisodeSchemaVersion = 1;
+constexpr int kEpisodeSchemaVersion = 2;  // 2: usable frames, dropped, discarded
 
 // Element types a dataset may hold.
 enum class Dtype { U8, U16, U32, I32, F32, F64 };
