@@ -11,6 +11,8 @@
 #include <sstream>
 
 #include "agents/collect.h"
+#include "agents/dataset.h"
+#include "app/mpi.h"
 #include "bench/sim_bench.h"
 #include "eval/evaluate.h"
 #include "eval/leaderboard.h"
@@ -430,6 +432,8 @@ int collectCommand(const CollectArgs& a) {
   o.planner = a.planner;
   o.seed = a.seed;
   o.max_ticks = a.max_ticks;
+  o.min_usable_s = a.min_usable_s;
+  o.all_agents = a.all_agents;
   const auto slash = a.shard.find('/');
   try {
     if (slash == std::string::npos) throw std::invalid_argument("no /");
@@ -441,14 +445,42 @@ int collectCommand(const CollectArgs& a) {
   } catch (const std::exception&) {
     throw InputError("--shard '" + a.shard + "': give I/N, e.g. 0/4");
   }
+  // Under mpirun each rank takes its share of this shard: episodes k with
+  // k % (N K) == I K + rank. Rank 0 writes the manifest once all are done.
+  MpiSession mpi;
+  if (mpi.size() > 1) {
+    o.shard = o.shard * mpi.size() + mpi.rank();
+    o.shards *= mpi.size();
+    o.write_manifest = false;
+    spdlog::set_pattern("[%H:%M:%S.%e] [rank " + std::to_string(mpi.rank()) + "] [%^%l%$] %v");
+  }
   spdlog::info("collecting {} episode(s) (shard {}/{}) into {}", o.episodes, o.shard, o.shards,
                o.out);
-  const CollectResult r = collect(o);
+  CollectResult r;
+  std::exception_ptr failed;
+  bool bad_input = false;  // refused before anything was written: leave the manifest alone
+  try {
+    r = collect(o);
+  } catch (const InputError&) {
+    failed = std::current_exception();
+    bad_input = true;
+  } catch (...) {
+    failed = std::current_exception();
+  }
+  if (mpi.size() > 1) {
+    const int any_failed = mpi.maxOverRanks(failed ? 1 : 0);  // every rank is done here
+    if (mpi.rank() == 0 && !bad_input) writeCollectManifest(o);
+    if (!failed && any_failed) throw std::runtime_error("another MPI rank failed (see its log)");
+  }
+  if (failed) std::rethrow_exception(failed);
   const double busy = r.physics_s + r.agents_s + r.render_s + r.labels_s + r.write_s;
   auto share = [&](double x) { return busy > 0 ? x / busy : 0.0; };
   json j = {{"episodes", r.episodes},
+            {"files", r.files},
             {"skipped", r.skipped},
+            {"discarded", r.discarded},
             {"frames", r.frames},
+            {"usable_frames", r.usable_frames},
             {"ticks_per_s", r.wall_s > 0 ? r.frames / r.wall_s : 0.0},
             {"bytes_per_frame", r.frames ? static_cast<double>(r.bytes) / r.frames : 0.0},
             {"physics", share(r.physics_s)},
@@ -458,13 +490,47 @@ int collectCommand(const CollectArgs& a) {
             {"write", share(r.write_s)},
             {"wall_s", r.wall_s}};
   std::printf(
-      "collected %d episode(s) (%d already there), %llu frames, %.1f frames/s, %.0f bytes/frame\n"
+      "collected %d episode(s) (%d already there), %llu frames (%llu usable, %d of %d file(s) "
+      "discarded), %.1f frames/s, %.0f bytes/frame\n"
       "time: physics %.0f%%, agents %.0f%%, render %.0f%%, labels %.0f%%, write %.0f%%\n",
       r.episodes, r.skipped, static_cast<unsigned long long>(r.frames),
+      static_cast<unsigned long long>(r.usable_frames), r.discarded, r.files,
       j["ticks_per_s"].get<double>(), j["bytes_per_frame"].get<double>(), 100 * share(r.physics_s),
       100 * share(r.agents_s), 100 * share(r.render_s), 100 * share(r.labels_s),
       100 * share(r.write_s));
   if (!a.json.empty()) writeJson(a.json, j);
+  return 0;
+}
+
+int datasetVerify(const std::string& dir, const std::string& json_path) {
+  const VerifyResult v = verifyDataset(dir);
+  json bad = json::array();
+  for (const auto& [file, why] : v.bad) {
+    bad.push_back({{"file", file}, {"reason", why}});
+    std::printf("BAD %s: %s\n", file.c_str(), why.c_str());
+  }
+  std::printf("%s: %d episode(s), %llu usable frames, %zu bad\n", dir.c_str(), v.episodes,
+              static_cast<unsigned long long>(v.frames), v.bad.size());
+  if (!json_path.empty())
+    writeJson(json_path,
+              {{"ok", v.ok()}, {"episodes", v.episodes}, {"frames", v.frames}, {"bad", bad}});
+  return v.ok() ? 0 : 1;
+}
+
+int datasetStatsCommand(const std::string& dir, const std::string& json_path,
+                        const std::string& plots_dir) {
+  const json j = datasetStats(dir, plots_dir);
+  std::printf("%s: %d episode(s) (%zu discarded), %llu usable frames of %llu\n", dir.c_str(),
+              j["episodes"].get<int>(), j["discarded"].size(),
+              static_cast<unsigned long long>(j["frames"].get<uint64_t>()),
+              static_cast<unsigned long long>(j["ticks"].get<uint64_t>()));
+  for (const char* k : {"frames_per_town", "frames_per_weather", "bev_class_frequency", "commands"})
+    std::printf("  %s: %s\n", k, j[k].dump().c_str());
+  std::printf("  mean speed %.2f m/s, mean steering %.3f, mean acceleration %.3f\n",
+              j["speed"]["mean"].get<double>(), j["steering"]["mean"].get<double>(),
+              j["acceleration"]["mean"].get<double>());
+  if (j.contains("plots")) std::printf("  plots: %s\n", j["plots"].get<std::string>().c_str());
+  if (!json_path.empty()) writeJson(json_path, j);
   return 0;
 }
 

@@ -40,8 +40,13 @@ struct CollectArgs {
               shard = "0/1", json;
   int episodes = 1;
   uint64_t seed = 0, max_ticks = 600;
+  double min_usable_s = 12.0;
+  bool all_agents = false;
 };
 int collectCommand(const CollectArgs& a);
+int datasetVerify(const std::string& dir, const std::string& json_path);
+int datasetStatsCommand(const std::string& dir, const std::string& json_path,
+                        const std::string& plots_dir);
 int scoreCommand(const std::string& log_path, const std::string& json_path);
 int demo(const std::string& out_dir, double minutes, const std::string& json_path);
 

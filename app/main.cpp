@@ -131,7 +131,28 @@ int main(int argc, char** argv) {
   col->add_option("--max-ticks", ca.max_ticks, "ticks per episode at most")
       ->capture_default_str()
       ->check(CLI::Range(1, 10000000));
+  col->add_flag("--all-agents", ca.all_agents,
+                "also record every traffic vehicle (an expert) with its own rig, one file per "
+                "route");
+  col->add_option("--min-usable-s", ca.min_usable_s,
+                  "discard an episode with fewer usable seconds after cleaning")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1e6));
   col->add_option("--json", ca.json, "write the figures to FILE");
+
+  // dataset
+  auto* ds = app.add_subcommand("dataset", "check or describe a collected dataset");
+  ds->require_subcommand(1);
+  std::string ds_dir, ds_json, ds_plots;
+  auto* dverify = ds->add_subcommand(
+      "verify", "open every episode: hashes, schema, shapes, NaN (exit 1 when any is bad)");
+  dverify->add_option("dir", ds_dir, "dataset directory (holds manifest.json)")->required();
+  dverify->add_option("--json", ds_json, "write {ok, episodes, frames, bad} to FILE");
+  auto* dstats = ds->add_subcommand(
+      "stats", "frames per town / weather, BEV class frequencies, action histograms");
+  dstats->add_option("dir", ds_dir, "dataset directory (holds manifest.json)")->required();
+  dstats->add_option("--json", ds_json, "write the figures to FILE");
+  dstats->add_option("--plots", ds_plots, "write stats.png into DIR");
 
   // score
   auto* score =
@@ -173,6 +194,8 @@ int main(int argc, char** argv) {
     if (*score) return dt::app::scoreCommand(score_log, score_json);
     if (*ev) return dt::app::evalCommand(ea);
     if (*col) return dt::app::collectCommand(ca);
+    if (*dverify) return dt::app::datasetVerify(ds_dir, ds_json);
+    if (*dstats) return dt::app::datasetStatsCommand(ds_dir, ds_json, ds_plots);
     if (*demo) return dt::app::demo(demo_out, demo_minutes, demo_json);
   } catch (const dt::InputError& e) {
     std::cerr << "dreamtown: " << e.what() << "\n";
