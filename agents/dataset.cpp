@@ -201,24 +201,28 @@ std::string shapeText(const std::vector<size_t>& s) {
   return out + ")";
 }
 
-// The first non-finite value of a float dataset, as "frame F", or "".
-std::string firstNonFinite(const EpisodeReader& r, const std::string& name) {
+// Reads every frame of a per-tick dataset (so every chunk is decoded) in
+// blocks, and names the first non-finite value of a float one ("frame F").
+std::string readAllFrames(const EpisodeReader& r, const std::string& name) {
   const Dtype t = r.dtype(name);
-  if (t != Dtype::F32 && t != Dtype::F64) return "";
   const size_t n = r.shape(name).at(0);
-  for (size_t f = 0; f < n; ++f) {
-    const std::vector<uint8_t> b = r.frame(name, f);
+  constexpr size_t kBlock = 32;
+  for (size_t f0 = 0; f0 < n; f0 += kBlock) {
+    const size_t k = std::min(kBlock, n - f0);
+    const std::vector<uint8_t> b = r.frames(name, f0, k);
+    const size_t per = b.size() / k;
+    auto bad = [&](size_t byte) { return "frame " + std::to_string(f0 + byte / per); };
     if (t == Dtype::F32) {
       for (size_t i = 0; i + 4 <= b.size(); i += 4) {
         float v;
         std::memcpy(&v, b.data() + i, 4);
-        if (!std::isfinite(v)) return "frame " + std::to_string(f);
+        if (!std::isfinite(v)) return bad(i);
       }
-    } else {
+    } else if (t == Dtype::F64) {
       for (size_t i = 0; i + 8 <= b.size(); i += 8) {
         double v;
         std::memcpy(&v, b.data() + i, 8);
-        if (!std::isfinite(v)) return "frame " + std::to_string(f);
+        if (!std::isfinite(v)) return bad(i);
       }
     }
   }
@@ -288,13 +292,9 @@ std::string checkEpisode(const std::string& path, const ManifestEpisode& m) {
                                " rows, the counts say " + std::to_string(rows));
     // Every chunk decodes, and no float is NaN or infinite.
     for (const std::string& n : names) {
-      if (r.dtype(n) == Dtype::F32 || r.dtype(n) == Dtype::F64) {
-        if (r.shape(n).empty()) continue;
-        const std::string at = firstNonFinite(r, n);
-        if (!at.empty()) throw std::runtime_error("NaN or infinity in " + n + " " + at);
-      } else if (!r.shape(n).empty() && r.shape(n)[0] == T) {
-        for (size_t f = 0; f < T; ++f) r.frame(n, f);
-      }
+      if (r.shape(n).empty() || r.shape(n)[0] == 0) continue;
+      const std::string at = readAllFrames(r, n);
+      if (!at.empty()) throw std::runtime_error("NaN or infinity in " + n + " " + at);
     }
     const std::vector<uint8_t> usable = r.read("/usable");
     const uint64_t n = r.stringAttribute("discarded").empty()
@@ -431,9 +431,15 @@ json datasetStats(const std::string& dir, const std::string& plots_dir) {
         steer.add(at<float>(act, 2 * f + 1));
         const uint8_t c = cmd[f];
         if (c < commands.size()) ++commands[c];
-        const std::vector<uint8_t> bits = r.frame("/bev/label", f);
-        for (uint8_t b : bits)
-          for (int k = 0; k < kBevClasses; ++k) class_px[static_cast<size_t>(k)] += (b >> k) & 1;
+      }
+      for (uint64_t f0 = from; f0 < to; f0 += 64) {
+        const std::vector<uint8_t> bits =
+            r.frames("/bev/label", f0, std::min<uint64_t>(64, to - f0));
+        uint64_t count[256] = {};
+        for (uint8_t b : bits) ++count[b];
+        for (int v = 0; v < 256; ++v)
+          for (int k = 0; k < kBevClasses; ++k)
+            if ((v >> k) & 1) class_px[static_cast<size_t>(k)] += static_cast<double>(count[v]);
         bev_px += static_cast<double>(bits.size());
       }
     }

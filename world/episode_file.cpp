@@ -334,23 +334,30 @@ std::vector<uint8_t> EpisodeReader::read(const std::string& name) const {
 }
 
 std::vector<uint8_t> EpisodeReader::frame(const std::string& name, size_t index) const {
+  return frames(name, index, 1);
+}
+
+std::vector<uint8_t> EpisodeReader::frames(const std::string& name, size_t first,
+                                           size_t count) const {
   const auto dims = shape(name);
-  if (dims.empty() || index >= dims[0])
-    throw std::out_of_range(impl_->path + ": " + name + " has no frame " + std::to_string(index));
+  if (dims.empty() || count == 0 || first + count > dims[0])
+    throw std::out_of_range(impl_->path + ": " + name + " has no frames " + std::to_string(first) +
+                            ".." + std::to_string(first + count - 1));
   const Dtype t = dtype(name);
-  std::vector<hsize_t> start(dims.size(), 0), count(dims.begin(), dims.end());
-  start[0] = index;
-  count[0] = 1;
-  std::vector<uint8_t> out(product(dims) / dims[0] * dtypeSize(t));
+  std::vector<hsize_t> start(dims.size(), 0), n(dims.begin(), dims.end());
+  start[0] = first;
+  n[0] = count;
+  std::vector<uint8_t> out(product(dims) / dims[0] * count * dtypeSize(t));
   hid_t d = impl_->open(name);
   hid_t space = H5Dget_space(d);
-  H5Sselect_hyperslab(space, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
-  hid_t mem = H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr);
+  H5Sselect_hyperslab(space, H5S_SELECT_SET, start.data(), nullptr, n.data(), nullptr);
+  hid_t mem = H5Screate_simple(static_cast<int>(n.size()), n.data(), nullptr);
   const herr_t r = H5Dread(d, nativeType(t), mem, space, H5P_DEFAULT, out.data());
   H5Sclose(mem);
   H5Sclose(space);
   H5Dclose(d);
-  check(r, impl_->path + ": cannot read " + name + " frame " + std::to_string(index));
+  check(r, impl_->path + ": cannot read " + name + " frames " + std::to_string(first) + ".." +
+               std::to_string(first + count - 1) + " (corrupted?)");
   return out;
 }
 

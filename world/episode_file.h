@@ -63,6 +63,8 @@ class EpisodeReader {
   std::vector<uint8_t> read(const std::string& name) const;
   // One frame (index along the first axis).
   std::vector<uint8_t> frame(const std::string& name, size_t index) const;
+  // Frames [first, first + count), contiguous (one read: faster than frame by frame).
+  std::vector<uint8_t> frames(const std::string& name, size_t first, size_t count) const;
   std::string stringAttribute(const std::string& name) const;
   double numberAttribute(const std::string& name) const;
 
