@@ -12,8 +12,9 @@ add_executable(dreamtown_tests
   test_traffic.cpp
   test_episode_file.cpp
   test_dataset.cpp
+  test_sequences.cpp
 )
-target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_planners dreamtown_agents dreamtown_eval dreamtown_collect dreamtown_bench GTest::gtest_main)
+target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_planners dreamtown_agents dreamtown_eval dreamtown_collect dreamtown_sequences dreamtown_bench GTest::gtest_main)
 
 # Rendering needs an EGL device (Mesa's llvmpipe on CPU): its own binary.
 add_executable(dreamtown_render_tests test_render.cpp)

@@ -1,0 +1,284 @@
+#include "learning/sequences.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <numeric>
+#include <opencv2/imgproc.hpp>
+#include <random>
+#include <stdexcept>
+
+#include "world/bev.h"
+#include "world/episode_file.h"
+
+namespace dt {
+
+namespace fs = std::filesystem;
+
+// ---------------------------------------------------------------------------
+// Sampler
+
+namespace {
+
+int strideOf(const Manifest& m, const SequenceSpec& spec) {
+  if (m.episodes.empty()) throw std::invalid_argument("the dataset has no episodes");
+  const double hz = m.episodes.front().hz;
+  const double r = hz / spec.frequency_hz;
+  if (spec.frequency_hz <= 0 || std::abs(r - std::round(r)) > 1e-6 || r < 1)
+    throw std::invalid_argument("sequence.frequency_hz " + std::to_string(spec.frequency_hz) +
+                                " does not divide the dataset's " + std::to_string(hz) + " Hz");
+  for (const ManifestEpisode& e : m.episodes)
+    if (std::abs(e.hz - hz) > 1e-9)
+      throw std::invalid_argument(e.file + ": recorded at " + std::to_string(e.hz) +
+                                  " Hz, the others at " + std::to_string(hz));
+  return static_cast<int>(std::lround(r));
+}
+
+}  // namespace
+
+SequenceSampler::SequenceSampler(const Manifest& m, const SequenceSpec& spec, uint64_t seed)
+    : seed_(seed), stride_(strideOf(m, spec)) {
+  const uint64_t reach = static_cast<uint64_t>(spec.length - 1) * static_cast<uint64_t>(stride_);
+  for (size_t e = 0; e < m.episodes.size(); ++e) {
+    if (!m.episodes[e].discarded.empty()) continue;
+    for (const auto& [from, to] : m.episodes[e].usable)
+      for (uint64_t s = from; s + reach < to; ++s)
+        windows_.push_back({static_cast<uint32_t>(e), static_cast<uint32_t>(s)});
+  }
+  if (windows_.empty())
+    throw std::invalid_argument("no usable window of " + std::to_string(spec.length) +
+                                " frames at stride " + std::to_string(stride_) +
+                                " in the dataset (episodes too short, or all discarded)");
+  shuffle();
+}
+
+void SequenceSampler::shuffle() {
+  order_.resize(windows_.size());
+  std::iota(order_.begin(), order_.end(), 0u);
+  std::mt19937_64 rng(seed_ * 0x9e3779b97f4a7c15ull + state_.epoch);
+  std::shuffle(order_.begin(), order_.end(), rng);
+}
+
+Window SequenceSampler::next() {
+  if (state_.cursor >= order_.size()) {
+    ++state_.epoch;
+    state_.cursor = 0;
+    shuffle();
+  }
+  return windows_[order_[state_.cursor++]];
+}
+
+void SequenceSampler::restore(const State& s) {
+  state_ = s;
+  shuffle();
+}
+
+// ---------------------------------------------------------------------------
+// Reading one window
+
+namespace {
+
+// A few open files per thread: opening is cheap, reopening for every window is not free.
+EpisodeReader& readerFor(const std::string& path) {
+  thread_local std::map<std::string, std::unique_ptr<EpisodeReader>> open;
+  auto it = open.find(path);
+  if (it != open.end()) return *it->second;
+  if (open.size() >= 16) open.clear();
+  return *open.emplace(path, std::make_unique<EpisodeReader>(path)).first->second;
+}
+
+std::vector<std::string> cameraNames(const EpisodeReader& r) {
+  std::vector<std::string> out;
+  const std::string suffix = "/rgb";
+  for (const std::string& n : r.datasets())
+    if (n.rfind("/cameras/", 0) == 0 && n.size() > suffix.size() &&
+        n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0)
+      out.push_back(n.substr(9, n.size() - 9 - suffix.size()));
+  return out;  // datasets() is sorted, so the order is the same in every file
+}
+
+template <typename T>
+T load(const std::vector<uint8_t>& b, size_t i) {
+  T v;
+  std::memcpy(&v, b.data() + i * sizeof(T), sizeof(T));
+  return v;
+}
+
+}  // namespace
+
+void readWindow(const std::string& dir, const ManifestEpisode& ep, int stride, uint32_t start,
+                SequenceBatch& out, int b) {
+  const std::string path = (fs::path(dir) / ep.file).string();
+  EpisodeReader& r = readerFor(path);
+  const std::vector<std::string> cams = cameraNames(r);
+  const int T = out.T, N = out.N, H = out.H, W = out.W, G = out.bev, R = out.route;
+  if (static_cast<int>(cams.size()) != N)
+    throw std::runtime_error(path + ": " + std::to_string(cams.size()) + " cameras, expected " +
+                             std::to_string(N));
+  const size_t bs = static_cast<size_t>(b);
+  for (int c = 0; c < N; ++c) {
+    const std::string base = "/cameras/" + cams[static_cast<size_t>(c)];
+    const std::vector<size_t> shape = r.shape(base + "/rgb");
+    const double sy = static_cast<double>(H) / static_cast<double>(shape[1]);
+    const double sx = static_cast<double>(W) / static_cast<double>(shape[2]);
+    const std::vector<uint8_t> kb = r.read(base + "/intrinsics"), eb = r.read(base + "/extrinsics");
+    float* K = &out.intrinsics[(bs * N + c) * 9];
+    for (int i = 0; i < 9; ++i) K[i] = static_cast<float>(load<double>(kb, i));
+    K[0] *= sx, K[1] *= sx, K[2] *= sx;  // row 0: u scales with the width
+    K[3] *= sy, K[4] *= sy, K[5] *= sy;  // row 1: v with the height
+    float* E = &out.extrinsics[(bs * N + c) * 16];
+    for (int i = 0; i < 16; ++i) E[i] = static_cast<float>(load<double>(eb, i));
+    for (int t = 0; t < T; ++t) {
+      const size_t f = start + static_cast<size_t>(t * stride);
+      std::vector<uint8_t> rgb = r.frame(base + "/rgb", f);
+      cv::Mat src(static_cast<int>(shape[1]), static_cast<int>(shape[2]), CV_8UC3, rgb.data());
+      cv::Mat dst;
+      cv::resize(src, dst, cv::Size(W, H), 0, 0, cv::INTER_AREA);
+      float* img = &out.image[(((bs * T + t) * N + c) * 3) * H * W];
+      for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x)
+          for (int ch = 0; ch < 3; ++ch)
+            img[(static_cast<size_t>(ch) * H + y) * W + x] = dst.at<cv::Vec3b>(y, x)[ch] / 255.0f;
+    }
+  }
+  const uint32_t span = static_cast<uint32_t>((T - 1) * stride + 1);
+  const std::vector<uint8_t> speed = r.frames("/ego/speed", start, span),
+                             action = r.frames("/expert/action", start, span);
+  for (int t = 0; t < T; ++t) {
+    const size_t i = static_cast<size_t>(t * stride), o = bs * T + t;
+    const size_t f = start + i;
+    out.speed[o] = load<float>(speed, i);
+    out.action[o * 2] = load<float>(action, 2 * i);
+    out.action[o * 2 + 1] = load<float>(action, 2 * i + 1);
+    const std::vector<uint8_t> route = r.frame("/route_map", f);
+    for (int p = 0; p < R * R; ++p) out.route_map[o * R * R + p] = route[p] / 255.0f;
+    const std::vector<uint8_t> bits = r.frame("/bev/label", f);
+    std::memcpy(&out.bev_bits[o * G * G], bits.data(), static_cast<size_t>(G * G));
+    const std::vector<uint8_t> centre = r.frame("/bev/centre", f);
+    std::memcpy(&out.centre[o * G * G], centre.data(), centre.size());
+    const std::vector<uint8_t> off = r.frame("/bev/offset", f);  // (G, G, 2) -> (2, G, G)
+    for (int p = 0; p < G * G; ++p)
+      for (int ch = 0; ch < 2; ++ch)
+        out.offset[(o * 2 + ch) * G * G + p] = load<float>(off, static_cast<size_t>(p * 2 + ch));
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Loader
+
+struct SequenceLoader::Job {
+  uint64_t index = 0;
+  std::vector<Window> windows;
+  SequenceBatch batch;
+  bool done = false;
+  std::string error;
+};
+
+SequenceLoader::SequenceLoader(const std::string& dir, const SequenceSpec& spec, int batch_size,
+                               uint64_t seed, int workers, int prefetch)
+    : dir_(dir),
+      manifest_(readManifest(dir)),
+      spec_(spec),
+      batch_(batch_size),
+      prefetch_(std::max(1, prefetch)),
+      sampler_(manifest_, spec, seed) {
+  if (batch_size < 1) throw std::invalid_argument("batch size must be at least 1");
+  for (const ManifestEpisode& e : manifest_.episodes)
+    if (e.discarded.empty()) {
+      cameras_ = static_cast<int>(cameraNames(readerFor((fs::path(dir) / e.file).string())).size());
+      break;
+    }
+  for (int i = 0; i < std::max(1, workers); ++i) threads_.emplace_back([this] { work(); });
+}
+
+SequenceLoader::~SequenceLoader() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  for (std::thread& t : threads_) t.join();
+}
+
+SequenceSampler::State SequenceLoader::state() const {
+  return returned_ ? returned_state_ : sampler_.state();
+}
+
+void SequenceLoader::restore(const SequenceSampler::State& s) {
+  if (submitted_) throw std::logic_error("SequenceLoader::restore after the first batch");
+  sampler_.restore(s);
+}
+
+void SequenceLoader::submit() {
+  auto job = std::make_shared<Job>();
+  job->index = submitted_++;
+  for (int b = 0; b < batch_; ++b) job->windows.push_back(sampler_.next());
+  states_.push_back(sampler_.state());
+  std::lock_guard<std::mutex> lock(mu_);
+  in_flight_[job->index] = job;
+  queue_.push_back(job);
+  cv_.notify_all();
+}
+
+void SequenceLoader::work() {
+  for (;;) {
+    std::shared_ptr<Job> job;
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      cv_.wait(lock, [&] { return stop_ || !queue_.empty(); });
+      if (stop_) return;
+      job = queue_.front();
+      queue_.pop_front();
+    }
+    SequenceBatch& o = job->batch;
+    o.B = batch_, o.T = spec_.length, o.N = cameras_, o.H = spec_.height, o.W = spec_.width;
+    o.bev = kBevSize, o.route = kRouteSize;
+    const size_t B = static_cast<size_t>(o.B), T = static_cast<size_t>(o.T),
+                 N = static_cast<size_t>(o.N), G = static_cast<size_t>(o.bev);
+    o.image.assign(B * T * N * 3 * static_cast<size_t>(o.H * o.W), 0.f);
+    o.intrinsics.assign(B * N * 9, 0.f);
+    o.extrinsics.assign(B * N * 16, 0.f);
+    o.route_map.assign(B * T * static_cast<size_t>(o.route * o.route), 0.f);
+    o.speed.assign(B * T, 0.f);
+    o.action.assign(B * T * 2, 0.f);
+    o.bev_bits.assign(B * T * G * G, 0);
+    o.centre.assign(B * T * G * G, 0.f);
+    o.offset.assign(B * T * 2 * G * G, 0.f);
+    o.windows.assign(B, {});
+    std::string error;
+    try {
+      for (size_t b = 0; b < B; ++b) {
+        const Window w = job->windows[b];
+        readWindow(dir_, manifest_.episodes[w.episode], sampler_.stride(), w.start, o,
+                   static_cast<int>(b));
+        o.windows[b] = w;
+      }
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      job->error = error;
+      job->done = true;
+    }
+    cv_.notify_all();
+  }
+}
+
+SequenceBatch SequenceLoader::next() {
+  while (submitted_ < returned_ + static_cast<uint64_t>(prefetch_)) submit();
+  std::shared_ptr<Job> job;
+  {
+    std::unique_lock<std::mutex> lock(mu_);
+    job = in_flight_.at(returned_);
+    cv_.wait(lock, [&] { return job->done; });
+    in_flight_.erase(returned_);
+  }
+  returned_state_ = states_[returned_];
+  ++returned_;
+  if (!job->error.empty()) throw std::runtime_error("loading a training batch: " + job->error);
+  return std::move(job->batch);
+}
+
+}  // namespace dt

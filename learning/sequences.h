@@ -1,0 +1,113 @@
+// Training sequences from a collected dataset (docs/datasets.md): windows of
+// T frames at the model's stride inside the cleaning rule's usable spans, in a
+// seeded order that a checkpoint can resume, read by background threads into
+// plain arrays the trainer wraps as tensors. Torch-free.
+#pragma once
+
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "agents/dataset.h"
+
+namespace dt {
+
+struct SequenceSpec {
+  int length = 12;                // T frames
+  double frequency_hz = 5;        // the model's rate; the dataset's hz must be a multiple
+  int height = 320, width = 832;  // images are resized to this (cv::INTER_AREA)
+};
+
+// One sequence window: frames start, start + stride, ... of one episode file.
+struct Window {
+  uint32_t episode = 0;  // index into the manifest's episodes
+  uint32_t start = 0;
+};
+
+// The order sequences are drawn in: every window once per epoch, shuffled
+// with (seed, epoch). The state is two numbers, saved with a checkpoint.
+class SequenceSampler {
+ public:
+  struct State {
+    uint64_t epoch = 0, cursor = 0;
+  };
+  SequenceSampler(const Manifest& m, const SequenceSpec& spec, uint64_t seed);
+  Window next();
+  size_t windows() const { return windows_.size(); }
+  int stride() const { return stride_; }
+  const State& state() const { return state_; }
+  void restore(const State& s);
+
+ private:
+  void shuffle();
+  std::vector<Window> windows_;
+  std::vector<uint32_t> order_;
+  uint64_t seed_;
+  int stride_ = 1;
+  State state_;
+};
+
+// B sequences, row-major arrays with leading (B, T); N cameras of the rig.
+struct SequenceBatch {
+  int B = 0, T = 0, N = 0, H = 0, W = 0, bev = 0, route = 0;
+  std::vector<float> image;       // (B, T, N, 3, H, W) RGB in [0, 1]
+  std::vector<float> intrinsics;  // (B, N, 3, 3) of the resized images
+  std::vector<float> extrinsics;  // (B, N, 4, 4) camera to ego
+  std::vector<float> route_map;   // (B, T, 1, route, route) in [0, 1]
+  std::vector<float> speed;       // (B, T, 1) m/s
+  std::vector<float> action;      // (B, T, 2) the expert's (acceleration, steering)
+  std::vector<uint8_t> bev_bits;  // (B, T, bev, bev) bit k = class k
+  std::vector<float> centre;      // (B, T, 1, bev, bev)
+  std::vector<float> offset;      // (B, T, 2, bev, bev) pixels (row, col as stored)
+  std::vector<Window> windows;    // where each sequence came from
+};
+
+// Reads one window (tests and the loader's threads). Throws naming the file.
+void readWindow(const std::string& dir, const ManifestEpisode& ep, int stride, uint32_t start,
+                SequenceBatch& into, int b);
+
+// Batches in sampler order whatever the threads' timing: batch k is always
+// the same. `workers` threads read ahead up to `prefetch` batches.
+class SequenceLoader {
+ public:
+  SequenceLoader(const std::string& dir, const SequenceSpec& spec, int batch_size, uint64_t seed,
+                 int workers = 2, int prefetch = 4);
+  ~SequenceLoader();
+  SequenceLoader(const SequenceLoader&) = delete;
+  SequenceLoader& operator=(const SequenceLoader&) = delete;
+  SequenceBatch next();
+  // The sampler state after the last batch next() returned (for a checkpoint),
+  // and where to continue from (before the first next()).
+  SequenceSampler::State state() const;
+  void restore(const SequenceSampler::State& s);
+  const Manifest& manifest() const { return manifest_; }
+  size_t windows() const { return sampler_.windows(); }
+  int cameras() const { return cameras_; }
+
+ private:
+  struct Job;
+  void work();
+  void submit();
+  std::string dir_;
+  Manifest manifest_;
+  SequenceSpec spec_;
+  int batch_ = 0, cameras_ = 0, prefetch_ = 0;
+  SequenceSampler sampler_;
+  std::vector<SequenceSampler::State> states_;  // the sampler state after each submitted batch
+  uint64_t submitted_ = 0, returned_ = 0;
+  SequenceSampler::State returned_state_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<std::shared_ptr<Job>> queue_;              // waiting for a worker
+  std::map<uint64_t, std::shared_ptr<Job>> in_flight_;  // by batch index
+  bool stop_ = false;
+  std::vector<std::thread> threads_;
+};
+
+}  // namespace dt

@@ -1,0 +1,154 @@
+// Training sequences (learning/sequences.h) from a freshly collected dataset:
+// windows inside usable spans at the model's stride, what each array holds,
+// the same batches whatever the threads, resume, and bad settings.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <filesystem>
+
+#include "agents/collect.h"
+#include "learning/sequences.h"
+#include "world/episode_file.h"
+#include "world/town_catalog.h"
+
+namespace dt {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string& dataset() {
+  // One per process (ctest runs each test in its own, maybe two at once), removed at exit.
+  struct Dir {
+    std::string path;
+    ~Dir() {
+      std::error_code ec;
+      fs::remove_all(path, ec);
+    }
+  };
+  static const Dir dir{[] {
+    const std::string d =
+        (fs::temp_directory_path() / ("dt_sequences_test_" + std::to_string(::getpid()))).string();
+    fs::remove_all(d);
+    CollectOptions o;
+    o.towns = {"Maple"};
+    o.weathers = {"ClearNoon"};
+    o.episodes = 2;
+    o.max_ticks = 30;
+    o.min_usable_s = 1;
+    o.out = d;
+    collect(o);
+    return d;
+  }()};
+  return dir.path;
+}
+
+SequenceSpec spec() {
+  SequenceSpec s;
+  s.length = 4;
+  s.frequency_hz = 5;  // stride 2 at 10 Hz
+  s.height = 40;
+  s.width = 104;
+  return s;
+}
+
+TEST(Sequences, WindowsLieInsideUsableSpansAtTheModelStride) {
+  const Manifest m = readManifest(dataset());
+  SequenceSampler s(m, spec(), 1);
+  EXPECT_EQ(s.stride(), 2);
+  // 30 frames, a window reaches 6 frames on: starts 0..23 in each episode.
+  EXPECT_EQ(s.windows(), 2u * 24u);
+  for (size_t i = 0; i < s.windows(); ++i) {
+    const Window w = s.next();
+    EXPECT_LT(w.episode, 2u);
+    EXPECT_LE(w.start + 6u, 29u);
+  }
+  EXPECT_EQ(s.state().epoch, 0u);
+  s.next();
+  EXPECT_EQ(s.state().epoch, 1u);  // every window once an epoch, then a new order
+}
+
+TEST(Sequences, BatchHoldsTheEpisodesFramesResizedWithScaledIntrinsics) {
+  SequenceLoader loader(dataset(), spec(), 3, 7, 2, 2);
+  const SequenceBatch b = loader.next();
+  ASSERT_EQ(b.B, 3);
+  ASSERT_EQ(b.N, 1);
+  EXPECT_EQ(b.image.size(), 3u * 4 * 1 * 3 * 40 * 104);
+  const Window w = b.windows[1];
+  const ManifestEpisode& ep = loader.manifest().episodes[w.episode];
+  EpisodeReader r((fs::path(dataset()) / ep.file).string());
+  for (int t = 0; t < 4; ++t) {
+    float speed, action[2];
+    std::memcpy(&speed, r.frame("/ego/speed", w.start + 2 * t).data(), 4);
+    std::memcpy(action, r.frame("/expert/action", w.start + 2 * t).data(), 8);
+    EXPECT_FLOAT_EQ(b.speed[4 + t], speed);
+    EXPECT_FLOAT_EQ(b.action[(4 + t) * 2], action[0]);
+    EXPECT_FLOAT_EQ(b.action[(4 + t) * 2 + 1], action[1]);
+    const std::vector<uint8_t> bits = r.frame("/bev/label", w.start + 2 * t);
+    EXPECT_EQ(0, std::memcmp(&b.bev_bits[(4 + t) * 192 * 192], bits.data(), bits.size()));
+  }
+  // 832x320 -> 104x40 is 1/8: the focal length and principal point scale with it.
+  double K[9];
+  std::memcpy(K, r.read("/cameras/front/intrinsics").data(), sizeof K);
+  EXPECT_NEAR(b.intrinsics[9 + 0], K[0] / 8, 1e-3);
+  EXPECT_NEAR(b.intrinsics[9 + 2], K[2] / 8, 1e-3);
+  EXPECT_NEAR(b.intrinsics[9 + 5], K[5] / 8, 1e-3);
+  EXPECT_FLOAT_EQ(b.intrinsics[9 + 8], 1.0f);
+  // Images in [0, 1] and not blank; the route map is on somewhere.
+  float lo = 1, hi = 0;
+  for (float v : b.image) lo = std::min(lo, v), hi = std::max(hi, v);
+  EXPECT_GE(lo, 0.0f);
+  EXPECT_LE(hi, 1.0f);
+  EXPECT_GT(hi - lo, 0.3f);
+  float route = 0;
+  for (float v : b.route_map) route += v;
+  EXPECT_GT(route, 10.0f);
+}
+
+TEST(Sequences, SameSeedSameBatchesWhateverTheThreads) {
+  SequenceLoader a(dataset(), spec(), 2, 3, 1, 1), b(dataset(), spec(), 2, 3, 2, 4);
+  for (int i = 0; i < 4; ++i) {
+    const SequenceBatch x = a.next(), y = b.next();
+    ASSERT_EQ(x.windows.size(), y.windows.size());
+    for (size_t k = 0; k < x.windows.size(); ++k) {
+      EXPECT_EQ(x.windows[k].episode, y.windows[k].episode);
+      EXPECT_EQ(x.windows[k].start, y.windows[k].start);
+    }
+    EXPECT_EQ(x.image, y.image);
+    EXPECT_EQ(x.offset, y.offset);
+  }
+}
+
+TEST(Sequences, ResumeContinuesWithTheNextBatch) {
+  SequenceLoader a(dataset(), spec(), 5, 11);
+  for (int i = 0; i < 12; ++i) a.next();  // past an epoch boundary (48 windows)
+  const SequenceSampler::State s = a.state();
+  EXPECT_EQ(s.epoch, 1u);
+  const SequenceBatch want = a.next();
+  SequenceLoader b(dataset(), spec(), 5, 11);
+  b.restore(s);
+  const SequenceBatch got = b.next();
+  for (size_t k = 0; k < want.windows.size(); ++k) {
+    EXPECT_EQ(want.windows[k].episode, got.windows[k].episode);
+    EXPECT_EQ(want.windows[k].start, got.windows[k].start);
+  }
+  EXPECT_THROW(b.restore(s), std::logic_error);
+}
+
+TEST(Sequences, BadSettingsAreNamed) {
+  SequenceSpec odd = spec();
+  odd.frequency_hz = 3;
+  try {
+    SequenceLoader l(dataset(), odd, 2, 0);
+    FAIL() << "3 Hz through a 10 Hz dataset was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("frequency_hz"), std::string::npos);
+  }
+  SequenceSpec longer = spec();
+  longer.length = 40;  // 79 frames: longer than any episode
+  EXPECT_THROW(SequenceLoader(dataset(), longer, 2, 0), std::invalid_argument);
+  EXPECT_THROW(SequenceLoader("/nonexistent/dataset", spec(), 2, 0), InputError);
+}
+
+}  // namespace
+}  // namespace dt
