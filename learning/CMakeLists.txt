@@ -1,7 +1,40 @@
-# learning/: dataset sampler, MILE model, losses, trainer (issue #6). The only
-# layer that includes libtorch.
-add_library(dreamtown_learning INTERFACE)
-target_link_libraries(dreamtown_learning INTERFACE dreamtown_agents)
+# learning/: MILE's world model, losses and (next) trainer and MilePolicy (issue #6).
+# The only layer that includes libtorch. Its torch-free headers (mile_config.h)
+# are for the rest of the project; mile_modules.h, mile_model.h and losses.h
+# include torch and are for learning/ and its tests only. Torch is linked
+# PRIVATE, so targets that link dreamtown_learning get torch's libraries but
+# not its include paths: a TU outside learning/ cannot include torch by accident.
+find_package(Torch REQUIRED)
+
+# configs/mile.yaml compiled in, so the presets need no source tree.
+set(DT_MILE_YAML_FILE ${PROJECT_SOURCE_DIR}/configs/mile.yaml)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${DT_MILE_YAML_FILE})
+file(READ ${DT_MILE_YAML_FILE} DT_MILE_YAML)
+if(DT_MILE_YAML MATCHES "\\)dt_mile_yaml\"")
+  message(FATAL_ERROR "configs/mile.yaml must not contain the raw-string end )dt_mile_yaml\"")
+endif()
+configure_file(mile_config_yaml.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/mile_config_yaml.cpp @ONLY)
+
+add_library(dreamtown_learning
+  mile_config.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/mile_config_yaml.cpp
+  mile_modules.cpp
+  mile_model.cpp
+  losses.cpp
+)
+target_link_libraries(dreamtown_learning PUBLIC dreamtown_agents PRIVATE yaml-cpp ${TORCH_LIBRARIES})
+target_include_directories(dreamtown_learning SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+target_compile_options(dreamtown_learning PRIVATE ${DT_WARNINGS})
+# torch/torch.h costs about 30 s a TU: parse it once, in a target with torch's
+# flags alone (GCC rejects a PCH built with a definition the TU lacks, and
+# rebuilds it whenever a target's own flags change). The torch-free sources skip it.
+add_library(dreamtown_torch_pch OBJECT torch_pch.cpp)
+target_link_libraries(dreamtown_torch_pch PRIVATE ${TORCH_LIBRARIES})
+target_compile_options(dreamtown_torch_pch PRIVATE ${DT_WARNINGS})
+target_precompile_headers(dreamtown_torch_pch PRIVATE <torch/torch.h>)
+target_precompile_headers(dreamtown_learning REUSE_FROM dreamtown_torch_pch)
+set_source_files_properties(mile_config.cpp ${CMAKE_CURRENT_BINARY_DIR}/mile_config_yaml.cpp
+  PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
 # Training sequences from a dataset: torch-free (the trainer wraps the arrays as tensors).
 add_library(dreamtown_sequences sequences.cpp)

@@ -1,0 +1,118 @@
+# MILE (Hu et al., NeurIPS 2022) in dreamtown: every setting of the world model,
+# its losses and its optimiser, with named presets, DreamerV3 style.
+#
+# `defaults` holds every key; a preset overrides some of them. Presets and files
+# apply left to right (`--preset tiny,no_3d`, `--preset tiny,my.yaml`), then each
+# `--set key=value` (dotted keys, e.g. `--set encoder.features=32`; values are
+# YAML, e.g. `--set encoder.widths=[16,32,64,128]`). A file holds the same keys,
+# nested as here or dotted. An unknown key or a bad value is an error.
+#
+# This file is compiled into the binary: the presets need no source tree.
+
+# The thesis's sizes (its appendix tables); `full` is `defaults` itself.
+defaults:
+  image:
+    height: 320         # the front camera's 832x320 crop
+    width: 832
+  sequence:
+    length: 12          # T
+    frequency_hz: 5.0   # the model's stride through 10 Hz datasets
+  batch_size: 64
+  encoder:
+    widths: [64, 128, 256, 512]  # ResNet-18 stages, strides 4, 8, 16, 32
+    features: 64                 # C_e: strides 8/16/32 aggregated at 1/8 resolution
+  depth:
+    bins: 37            # D, 1 m apart from `min`: 1, 2, ..., 37 m
+    min: 1.0
+    max: 38.0
+  bev:                  # the label grid (world/bev.h) and the lifted feature grid
+    size: 192           # pixels, square
+    resolution: 0.2     # m / pixel
+    ego_row: 160.0      # the ego's centre, pixel-centre coordinates, forward = up
+    ego_col: 96.0
+    feature_downsample: 4  # lifted features on a 48x48 grid of 0.8 m cells
+    z_min: -10.0        # metres, ego frame: lifted points outside are dropped
+    z_max: 10.0
+  route:
+    size: 64            # the 64x64 greyscale route map
+    widths: [64, 128, 256, 512]
+    features: 16
+  speed:
+    features: 16
+    normalisation: 5.0  # m/s: the speed encoder reads speed / this
+  compress:
+    widths: [64, 128, 256, 512]  # BEV features + route + speed -> x_t
+  embedding: 512        # x_t
+  rssm:
+    hidden: 1024        # h_t, GRU cell
+    state: 512          # s_t, diagonal Gaussian
+    action_latent: 64   # the action layer
+    min_std: 0.1        # sigma = softplus(.) + min_std
+    observation_dropout: 0.25  # p: s_t from the prior instead of the posterior
+  bev_decoder:          # StyleGAN-like: learned constant, AdaIN of [h_t, s_t]
+    constant_size: 3    # constant: widths[0] x 3 x 3
+    widths: [512, 512, 512, 512, 256, 128, 64]  # then one x2 upsampling per further width
+  image_decoder:        # built only when loss.image > 0; decodes camera 0
+    widths: [512, 512, 256, 128, 64, 32, 16]   # constant at image size / 2^(n - 1)
+  policy:
+    widths: [1536, 1536, 768]  # hidden layers; input [h_t, s_t], output tanh (accel, steer)
+  imagination:
+    steps: 10           # futures rolled out with the policy's own actions
+    samples: 3
+  loss:
+    action: 1.0         # L1 (Laplace)
+    segmentation: 0.1   # top-k cross-entropy
+    top_k: 0.25         # the hardest 25 % of pixels of each frame
+    class_weights: [1.0, 1.0, 1.0, 2.0, 3.0, 1.0, 1.0, 1.0]
+    instance: 0.1       # multiplies centre and offset
+    centre: 200.0       # L2
+    offset: 0.1         # L1
+    kl: 0.001
+    kl_balancing: 0.75  # share of the KL gradient that trains the prior
+    image: 0.0          # image reconstruction (L1)
+  optimiser:
+    lr: 0.0001          # AdamW
+    weight_decay: 0.01
+    beta1: 0.9
+    beta2: 0.999
+    eps: 1.0e-8
+    pct_start: 0.2      # OneCycle
+    grad_clip: 5.0      # global gradient norm
+    steps: 50000
+  ablation:
+    single_frame: false     # no RSSM: policy and decoder read x_t of one frame
+    no_3d: false            # no lifting: image features compressed directly
+    no_kl: false            # no prior/posterior matching (no KL, no observation dropout)
+    no_segmentation: false  # no BEV decoder or its losses
+  seed: 0
+
+full: {}
+
+# A CPU preset: the same structure, narrower and smaller, to train on 2 cores.
+tiny:
+  image: {height: 80, width: 208}    # the 832x320 crop at 1/4
+  sequence: {length: 6}
+  batch_size: 8
+  encoder: {widths: [16, 32, 64, 128], features: 16}
+  route: {widths: [8, 16, 32, 64], features: 8}
+  speed: {features: 8}
+  compress: {widths: [16, 32, 64, 128]}
+  embedding: 128
+  rssm: {hidden: 256, state: 64, action_latent: 16}
+  # 96 x 96 out (0.4 m / pixel): the loss max-pools the 192 x 192 labels to it.
+  # A 192 x 192 stage of a handful of channels costs more than the rest of the model.
+  bev_decoder: {widths: [64, 64, 64, 32, 16, 8]}
+  image_decoder: {widths: [64, 64, 32, 16, 8]}
+  policy: {widths: [320, 320, 160]}
+  optimiser: {steps: 3000}
+
+# The thesis's ablations; combine with a size, e.g. `tiny,no_3d`.
+single_frame:
+  ablation: {single_frame: true}
+  sequence: {length: 1}
+no_3d:
+  ablation: {no_3d: true}
+no_kl:
+  ablation: {no_kl: true}
+no_segmentation:
+  ablation: {no_segmentation: true}

@@ -1,0 +1,109 @@
+#include "learning/losses.h"
+
+#include <algorithm>
+
+namespace dt::mile {
+
+namespace F = torch::nn::functional;
+
+const LossTerm* Losses::find(const std::string& name) const {
+  for (const auto& t : terms)
+    if (t.name == name) return &t;
+  return nullptr;
+}
+
+Tensor bevClassFromBits(const Tensor& bits) {
+  const Tensor b = bits.to(torch::kLong);
+  Tensor cls = torch::zeros_like(b);
+  for (int k = 1; k < 8; ++k)
+    cls = torch::where(torch::bitwise_and(torch::bitwise_right_shift(b, k), 1).to(torch::kBool), k,
+                       cls);
+  return cls;
+}
+
+Targets downsampleTargets(const Targets& t, int f) {
+  if (f == 1) return t;
+  const auto pool = [f](const Tensor& x, bool max) {
+    // (B, T, [C,] S, S) -> (B, T, [C,] S / f, S / f)
+    const Tensor flat = x.flatten(0, x.dim() - 3);
+    const Tensor p = max ? F::max_pool2d(flat, F::MaxPool2dFuncOptions(f))
+                         : F::avg_pool2d(flat, F::AvgPool2dFuncOptions(f));
+    std::vector<int64_t> shape(x.sizes().begin(), x.sizes().end() - 2);
+    shape.push_back(p.size(-2));
+    shape.push_back(p.size(-1));
+    return p.reshape(shape);
+  };
+  Targets d = t;
+  d.bev = pool(t.bev.to(torch::kFloat).unsqueeze(2), true).squeeze(2).to(torch::kLong);
+  d.centre = pool(t.centre, true);
+  d.instance_mask = pool(t.instance_mask, true);
+  const Tensor share = pool(t.instance_mask, false);
+  const Tensor mean = pool(t.offset * t.instance_mask, false) / share.clamp_min(1e-6);
+  d.offset = torch::where(share > 0, mean / f, torch::zeros_like(mean));
+  return d;
+}
+
+Tensor actionLoss(const Tensor& pred, const Tensor& target) {
+  return (pred - target).abs().sum(-1).mean();
+}
+
+Tensor topKCrossEntropy(const Tensor& logits, const Tensor& target,
+                        const std::vector<double>& class_weights, double top_k) {
+  const int64_t M = logits.size(0), pixels = logits.size(2) * logits.size(3);
+  const Tensor nll = -logits.log_softmax(1).gather(1, target.unsqueeze(1)).squeeze(1);
+  const Tensor w = torch::tensor(std::vector<float>(class_weights.begin(), class_weights.end()),
+                                 logits.options())
+                       .index_select(0, target.reshape({-1}))
+                       .view_as(nll);
+  const int64_t k = std::max<int64_t>(1, static_cast<int64_t>(top_k * pixels));
+  return std::get<0>((w * nll).view({M, pixels}).topk(k, 1)).mean();
+}
+
+Tensor centreLoss(const Tensor& pred, const Tensor& target) {
+  return (pred - target).pow(2).sum(-3).mean();
+}
+
+Tensor offsetLoss(const Tensor& pred, const Tensor& target, const Tensor& mask) {
+  const Tensor m = mask.to(pred.dtype());
+  const Tensor n = m.sum();
+  const Tensor err = ((pred - target).abs().sum(-3, true) * m).sum();
+  return torch::where(n > 0, err / n.clamp_min(1), err * 0);
+}
+
+Tensor gaussianKl(const Gaussian& q, const Gaussian& p) {
+  return torch::log(p.sigma / q.sigma) +
+         (q.sigma.pow(2) + (q.mu - p.mu).pow(2)) / (2 * p.sigma.pow(2)) - 0.5;
+}
+
+Tensor balancedKl(const Gaussian& q, const Gaussian& p, double alpha) {
+  const Gaussian q_stop{q.mu.detach(), q.sigma.detach()}, p_stop{p.mu.detach(), p.sigma.detach()};
+  const Tensor kl = alpha * gaussianKl(q_stop, p) + (1 - alpha) * gaussianKl(q, p_stop);
+  return kl.sum(-1).mean();
+}
+
+Tensor imageLoss(const Tensor& pred, const Tensor& target) { return (pred - target).abs().mean(); }
+
+Losses mileLosses(const MileConfig& c, const MileOutput& out, const Targets& targets) {
+  Losses L;
+  L.terms.push_back({"action", c.loss.action, actionLoss(out.action, targets.action)});
+  if (out.bev.logits.defined()) {
+    const int factor = static_cast<int>(targets.bev.size(-1) / out.bev.logits.size(-1));
+    const Targets t = downsampleTargets(targets, factor);
+    L.terms.push_back({"bev_segmentation", c.loss.segmentation,
+                       topKCrossEntropy(out.bev.logits.flatten(0, 1), t.bev.flatten(0, 1),
+                                        c.loss.class_weights, c.loss.top_k)});
+    L.terms.push_back(
+        {"bev_centre", c.loss.instance * c.loss.centre, centreLoss(out.bev.centre, t.centre)});
+    L.terms.push_back({"bev_offset", c.loss.instance * c.loss.offset,
+                       offsetLoss(out.bev.offset, t.offset, t.instance_mask)});
+  }
+  if (out.prior.mu.defined() && !c.ablation.no_kl)
+    L.terms.push_back({"kl", c.loss.kl, balancedKl(out.post, out.prior, c.loss.kl_balancing)});
+  if (out.image.defined())
+    L.terms.push_back({"image", c.loss.image, imageLoss(out.image, targets.image)});
+  L.total = torch::zeros({}, out.action.options());
+  for (const auto& t : L.terms) L.total = L.total + t.weight * t.value;
+  return L;
+}
+
+}  // namespace dt::mile

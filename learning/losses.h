@@ -1,0 +1,82 @@
+// Every MILE loss, in one place, with the thesis's weights from MileConfig.loss:
+//   action           L1 (Laplace) of (acceleration, steering), weight loss.action
+//   bev_segmentation top-k weighted cross-entropy, weight loss.segmentation
+//   bev_centre       L2 of the instance centre heatmap, weight loss.instance * loss.centre
+//   bev_offset       L1 of the offsets inside instances, weight loss.instance * loss.offset
+//   kl               KL(posterior || prior) with KL balancing, weight loss.kl
+//   image            L1 of camera 0's reconstruction, weight loss.image (0: not built)
+// Each term is returned unweighted with its weight; total = sum of weight * value.
+//
+// BEV labels are bit-packed (bit k = class k, classes overlap, world/bev.h);
+// the segmentation loss is a softmax over one class per pixel: the highest set
+// bit (so red light > ... > pedestrian > vehicle > lane marking > road >
+// background), the order in which MILE paints its labels.
+//
+// Internal to learning/: includes libtorch (see mile_modules.h).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "learning/mile_model.h"
+
+namespace dt::mile {
+
+// Targets at the label's resolution (bev.size), leading dimensions (B, T).
+struct Targets {
+  Tensor action;         // (B, T, 2)
+  Tensor bev;            // (B, T, S, S) int64 class per pixel (bevClassFromBits)
+  Tensor centre;         // (B, T, 1, S, S) in [0, 1]
+  Tensor offset;         // (B, T, 2, S, S) label pixels
+  Tensor instance_mask;  // (B, T, 1, S, S) 1 inside an instance, else 0
+  Tensor image;          // (B, T, 3, H, W) camera 0 in [0, 1]; only for the image loss
+};
+
+struct LossTerm {
+  std::string name;
+  double weight = 0;
+  Tensor value;  // scalar, unweighted
+};
+
+struct Losses {
+  std::vector<LossTerm> terms;
+  Tensor total;
+  const LossTerm* find(const std::string& name) const;
+};
+
+// All terms the configuration builds (no_segmentation drops the BEV terms;
+// single_frame and no_kl the KL). Targets larger than the decoder's output are
+// downsampled to it (downsampleTargets).
+Losses mileLosses(const MileConfig& c, const MileOutput& out, const Targets& targets);
+
+// uint8 bit-packed labels (any shape) -> int64 class of the highest set bit.
+Tensor bevClassFromBits(const Tensor& bits);
+
+// Labels of S x S pixels to (S / factor) x (S / factor): class = the highest
+// in each block (max pool, the same rule as bevClassFromBits), centre = the
+// block's peak, mask = any pixel of an instance, offset = the mean over the
+// block's instance pixels, in the coarse pixels.
+Targets downsampleTargets(const Targets& t, int factor);
+
+// The parts. Reductions: mean over every leading dimension.
+// L1 summed over the action's 2 components.
+Tensor actionLoss(const Tensor& pred, const Tensor& target);
+// logits (M, C, H, W), target (M, H, W): per pixel w[y] * -log softmax_y, then
+// the mean of each frame's top `top_k` fraction of pixels (at least one).
+Tensor topKCrossEntropy(const Tensor& logits, const Tensor& target,
+                        const std::vector<double>& class_weights, double top_k);
+// Squared error summed over channels, mean over pixels.
+Tensor centreLoss(const Tensor& pred, const Tensor& target);
+// Absolute error summed over channels, mean over the pixels where mask is 1
+// (0 when there are none).
+Tensor offsetLoss(const Tensor& pred, const Tensor& target, const Tensor& mask);
+// Elementwise KL(q || p) of diagonal Gaussians.
+Tensor gaussianKl(const Gaussian& q, const Gaussian& p);
+// DreamerV2's balancing: alpha KL(sg(q) || p) + (1 - alpha) KL(q || sg(p)),
+// summed over the state, mean over (B, T). Its value is KL(q || p); alpha
+// splits the gradient between the prior (alpha) and the posterior.
+Tensor balancedKl(const Gaussian& posterior, const Gaussian& prior, double alpha);
+// Mean absolute error.
+Tensor imageLoss(const Tensor& pred, const Tensor& target);
+
+}  // namespace dt::mile

@@ -1,0 +1,107 @@
+// MILE's settings: the model's sizes, the losses' weights, the optimiser and
+// the ablations, read from configs/mile.yaml (compiled in) by preset name, from
+// files with the same keys, and from `key=value` overrides. Torch-free: the CLI
+// and eval/ include this header.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace dt {
+
+struct MileConfig {
+  std::vector<std::string> applied;  // presets and files, in the order they were applied
+
+  struct Image {
+    int height = 0, width = 0;  // the model's input; cameras are resized to it
+  } image;
+  struct Sequence {
+    int length = 0;  // T
+    double frequency_hz = 0;
+  } sequence;
+  int batch_size = 0;
+  struct Encoder {
+    std::vector<int> widths;  // 4 ResNet-18 stage widths
+    int features = 0;         // C_e
+  } encoder;
+  struct Depth {
+    int bins = 0;  // D; bin k at min + k (max - min) / bins metres
+    double min = 0, max = 0;
+  } depth;
+  struct Bev {
+    int size = 0;  // label pixels, square
+    double resolution = 0;
+    double ego_row = 0, ego_col = 0;  // pixel-centre coordinates of the ego
+    int feature_downsample = 0;       // lifted grid = size / feature_downsample
+    double z_min = 0, z_max = 0;
+    int featureSize() const { return size / feature_downsample; }
+  } bev;
+  struct Route {
+    int size = 0;
+    std::vector<int> widths;
+    int features = 0;
+  } route;
+  struct Speed {
+    int features = 0;
+    double normalisation = 0;
+  } speed;
+  struct Compress {
+    std::vector<int> widths;
+  } compress;
+  int embedding = 0;  // x_t
+  struct Rssm {
+    int hidden = 0, state = 0, action_latent = 0;
+    double min_std = 0, observation_dropout = 0;
+  } rssm;
+  struct BevDecoder {
+    int constant_size = 0;
+    std::vector<int> widths;  // widths[0]: the constant; one x2 upsampling per further width
+    int outputSize() const { return constant_size << (widths.size() - 1); }
+  } bev_decoder;
+  struct ImageDecoder {
+    std::vector<int> widths;
+  } image_decoder;
+  struct Policy {
+    std::vector<int> widths;
+  } policy;
+  struct Imagination {
+    int steps = 0, samples = 0;
+  } imagination;
+  struct Loss {
+    double action = 0, segmentation = 0, top_k = 0;
+    std::vector<double> class_weights;  // one per BEV class
+    double instance = 0, centre = 0, offset = 0;
+    double kl = 0, kl_balancing = 0, image = 0;
+  } loss;
+  struct Optimiser {
+    double lr = 0, weight_decay = 0, beta1 = 0, beta2 = 0, eps = 0, pct_start = 0, grad_clip = 0;
+    int steps = 0;
+  } optimiser;
+  struct Ablation {
+    bool single_frame = false, no_3d = false, no_kl = false, no_segmentation = false;
+  } ablation;
+  int seed = 0;
+
+  // Derived: what the model builds.
+  bool hasRssm() const { return !ablation.single_frame; }
+  bool hasBevDecoder() const { return !ablation.no_segmentation; }
+  bool hasImageDecoder() const { return loss.image > 0; }
+  int stateSize() const { return hasRssm() ? rssm.hidden + rssm.state : embedding; }
+};
+
+// `spec`: comma-separated preset names and YAML files, applied left to right
+// over `defaults` ("tiny", "tiny,no_3d", "full,run.yaml"); then `overrides`,
+// each "dotted.key=value" with a YAML value. Throws std::invalid_argument
+// naming the key, preset or file and what would be valid.
+MileConfig loadMileConfig(const std::string& spec = "full",
+                          const std::vector<std::string>& overrides = {});
+
+// The resolved settings as YAML with every key (a run's config.yaml); loading
+// it as a file over any preset gives the same config back.
+std::string mileConfigYaml(const MileConfig& config);
+
+// The compiled-in configs/mile.yaml, and its preset names (full, tiny, the ablations).
+const std::string& mileConfigText();
+std::vector<std::string> milePresetNames();
+
+}  // namespace dt

@@ -1,0 +1,177 @@
+#include "learning/mile_model.h"
+
+#include "world/bev.h"
+
+namespace dt::mile {
+
+namespace {
+
+// (B, T, ...) -> (B T, ...).
+Tensor frames(const Tensor& x) { return x.flatten(0, 1); }
+// (B T, ...) -> (B, T, ...).
+Tensor unframe(const Tensor& x, int64_t B) {
+  std::vector<int64_t> shape{B, x.size(0) / B};
+  for (int64_t d = 1; d < x.dim(); ++d) shape.push_back(x.size(d));
+  return x.view(shape);
+}
+
+BevPrediction unframe(const BevPrediction& p, int64_t B) {
+  return {unframe(p.logits, B), unframe(p.centre, B), unframe(p.offset, B)};
+}
+
+}  // namespace
+
+Observation flattenTime(const Observation& obs) {
+  const int64_t T = obs.image.size(1);
+  const auto geometry = [&](const Tensor& g) {
+    // (B, N, r, c): one per sequence; (B, T, N, r, c): one per frame.
+    if (g.dim() == 4) return frames(g.unsqueeze(1).expand({g.size(0), T, -1, -1, -1}));
+    return frames(g);
+  };
+  return {frames(obs.image), geometry(obs.intrinsics), geometry(obs.extrinsics), frames(obs.route),
+          frames(obs.speed)};
+}
+
+MileModelImpl::MileModelImpl(const MileConfig& c) : config_(c) {
+  encoder = register_module("encoder", ObservationEncoder(c));
+  if (c.hasRssm()) rssm = register_module("rssm", Rssm(c));
+  const int latent = c.stateSize();
+  if (c.hasBevDecoder())
+    bev_decoder = register_module(
+        "bev_decoder",
+        StyleDecoder(latent, c.bev_decoder.widths, c.bev_decoder.constant_size,
+                     c.bev_decoder.constant_size, std::vector<int>{kBevClasses, 1, 2}));
+  if (c.hasImageDecoder()) {
+    const int up = 1 << (c.image_decoder.widths.size() - 1);
+    image_decoder = register_module(
+        "image_decoder", StyleDecoder(latent, c.image_decoder.widths, c.image.height / up,
+                                      c.image.width / up, std::vector<int>{3}));
+  }
+  policy = register_module("policy", Policy(latent, c.policy.widths));
+}
+
+BevPrediction MileModelImpl::decodeBev(const Tensor& latent) {
+  auto out = bev_decoder(latent);
+  return {out[0], torch::sigmoid(out[1]), out[2]};
+}
+
+MileOutput MileModelImpl::forward(const Observation& obs, const Tensor& action) {
+  const int64_t B = obs.image.size(0), T = obs.image.size(1);
+  const Tensor x = unframe(encoder(flattenTime(obs)), B);  // (B, T, embedding)
+  MileOutput out;
+  Tensor latent;
+  if (!rssm) {
+    latent = x;
+  } else {
+    const auto& r = config_.rssm;
+    Tensor h = x.new_zeros({B, r.hidden}), s = x.new_zeros({B, r.state});
+    Tensor a = x.new_zeros({B, 2});
+    std::vector<Tensor> hs, ss, prior_mu, prior_sigma, post_mu, post_sigma;
+    const bool dropout = is_training() && !config_.ablation.no_kl && r.observation_dropout > 0;
+    for (int64_t t = 0; t < T; ++t) {
+      h = rssm->transition(h, s, a);
+      const Gaussian prior = rssm->prior(h);
+      const Gaussian post = rssm->posterior(h, x.select(1, t));
+      // One draw for the whole batch, as MILE; the first frame always observes.
+      if (dropout && t > 0 && torch::rand({1}).item<double>() < r.observation_dropout)
+        s = prior.sample();
+      else
+        s = is_training() ? post.sample() : post.mu;
+      hs.push_back(h);
+      ss.push_back(s);
+      prior_mu.push_back(prior.mu);
+      prior_sigma.push_back(prior.sigma);
+      post_mu.push_back(post.mu);
+      post_sigma.push_back(post.sigma);
+      a = action.select(1, t);
+    }
+    out.h = torch::stack(hs, 1);
+    out.s = torch::stack(ss, 1);
+    out.prior = {torch::stack(prior_mu, 1), torch::stack(prior_sigma, 1)};
+    out.post = {torch::stack(post_mu, 1), torch::stack(post_sigma, 1)};
+    latent = torch::cat({out.h, out.s}, -1);
+  }
+  out.action = policy(latent);
+  if (bev_decoder) out.bev = unframe(decodeBev(frames(latent)), B);
+  if (image_decoder) out.image = torch::sigmoid(unframe(image_decoder(frames(latent))[0], B));
+  return out;
+}
+
+Tensor MileModelImpl::step(const Observation& obs, MileState& state) {
+  const Tensor x = encoder(obs);
+  const int64_t B = x.size(0);
+  if (!rssm) return policy(x);
+  if (!state.h.defined()) {
+    state.h = x.new_zeros({B, config_.rssm.hidden});
+    state.s = x.new_zeros({B, config_.rssm.state});
+    state.action = x.new_zeros({B, 2});
+  }
+  state.h = rssm->transition(state.h, state.s, state.action);
+  const Gaussian post = rssm->posterior(state.h, x);
+  state.s = is_training() ? post.sample() : post.mu;
+  state.action = policy(torch::cat({state.h, state.s}, -1));
+  return state.action;
+}
+
+Imagination MileModelImpl::imagine(const Tensor& h0, const Tensor& s0, int steps, int samples) {
+  TORCH_CHECK(rssm, "imagination needs the RSSM (not with single_frame)");
+  const int64_t B = h0.size(0);
+  Tensor h = h0.repeat_interleave(samples, 0), s = s0.repeat_interleave(samples, 0);
+  std::vector<Tensor> hs, ss, as;
+  for (int i = 0; i < steps; ++i) {
+    const Tensor a = policy(torch::cat({h, s}, -1));
+    h = rssm->transition(h, s, a);
+    s = rssm->prior(h).sample();
+    hs.push_back(h);
+    ss.push_back(s);
+    as.push_back(a);
+  }
+  Imagination out;
+  if (steps == 0) return out;
+  const auto shape = [&](const Tensor& x) {
+    std::vector<int64_t> d{B, samples, steps};
+    for (int64_t k = 2; k < x.dim(); ++k) d.push_back(x.size(k));
+    return x.reshape(d);
+  };
+  out.action = shape(torch::stack(as, 1));
+  if (bev_decoder) {
+    const Tensor latent = torch::cat({torch::stack(hs, 1), torch::stack(ss, 1)}, -1);
+    const BevPrediction p = decodeBev(latent.flatten(0, 1));  // (B samples steps, ...)
+    const auto back = [&](const Tensor& x) {
+      std::vector<int64_t> d{B, samples, steps};
+      for (int64_t k = 1; k < x.dim(); ++k) d.push_back(x.size(k));
+      return x.view(d);
+    };
+    out.bev = {back(p.logits), back(p.centre), back(p.offset)};
+  }
+  return out;
+}
+
+std::vector<std::pair<std::string, int64_t>> MileModelImpl::parameterCounts() const {
+  std::vector<std::pair<std::string, int64_t>> n;
+  const auto& e = *encoder;
+  int64_t image_depth = 0;
+  if (e.image->depth)
+    image_depth = parameterCount(*e.image->depth) + parameterCount(*e.image->depth_head);
+  n.emplace_back("encoder.image_backbone", parameterCount(*e.image->backbone));
+  n.emplace_back("encoder.feature_aggregation", parameterCount(*e.image->features));
+  n.emplace_back("encoder.depth", image_depth);
+  n.emplace_back("encoder.route", parameterCount(*e.route));
+  n.emplace_back("encoder.speed", parameterCount(*e.speed));
+  n.emplace_back("encoder.compress",
+                 parameterCount(*e.compress) + (e.project ? parameterCount(*e.project) : 0));
+  n.emplace_back("encoder", parameterCount(e));
+  if (rssm) {
+    n.emplace_back("posterior", parameterCount(*rssm->posterior_head));
+    n.emplace_back("prior", parameterCount(*rssm->prior_head));
+    n.emplace_back("recurrent", parameterCount(*rssm->action_layer) +
+                                    parameterCount(*rssm->pre_gru) + parameterCount(*rssm->gru));
+  }
+  if (bev_decoder) n.emplace_back("bev_decoder", parameterCount(*bev_decoder));
+  if (image_decoder) n.emplace_back("image_decoder", parameterCount(*image_decoder));
+  n.emplace_back("policy", parameterCount(*policy));
+  n.emplace_back("total", parameterCount(*this));
+  return n;
+}
+
+}  // namespace dt::mile

@@ -1,0 +1,83 @@
+// The MILE model: observation encoder, RSSM, BEV (and optional image)
+// decoder and policy, wired as the thesis's chapter "Learning a World Model and
+// a Driving Policy": trained on sequences, run one recurrent step at a time when
+// driving, and rolled forward on its own actions to imagine futures.
+//
+// Internal to learning/: includes libtorch (see mile_modules.h).
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "learning/mile_modules.h"
+
+namespace dt::mile {
+
+// BEV decoder heads at bev_decoder.outputSize(): class logits (8), the
+// instance centre heatmap (1, sigmoid) and offsets to it (2, label pixels).
+struct BevPrediction {
+  Tensor logits, centre, offset;
+};
+
+// Everything one sequence gives the losses; leading dimensions (B, T).
+struct MileOutput {
+  Tensor action;         // (B, T, 2) in [-1, 1]: acceleration, steering
+  BevPrediction bev;     // undefined with no_segmentation
+  Tensor image;          // (B, T, 3, H, W) of camera 0; only with an image decoder
+  Gaussian prior, post;  // (B, T, state); undefined with single_frame
+  Tensor h, s;           // (B, T, hidden) and (B, T, state), the states the heads read
+};
+
+// The recurrent state carried from one control step to the next.
+struct MileState {
+  Tensor h, s, action;  // (B, hidden), (B, state), (B, 2); undefined before the first step
+};
+
+// Futures imagined from a state: (B, samples, steps, ...).
+struct Imagination {
+  Tensor action;
+  BevPrediction bev;
+};
+
+class MileModelImpl : public torch::nn::Module {
+ public:
+  explicit MileModelImpl(const MileConfig& c);
+
+  // obs with leading dimensions (B, T) (intrinsics and extrinsics may be
+  // (B, N, ...) for the whole sequence), the expert's actions (B, T, 2).
+  // Training mode samples s_t from the posterior, or with observation dropout
+  // from the prior; eval mode takes the posterior mean.
+  MileOutput forward(const Observation& obs, const Tensor& action);
+
+  // One control step from observations with leading dimension B: updates
+  // `state` (zeros before the first step) and returns its action (B, 2).
+  Tensor step(const Observation& obs, MileState& state);
+
+  // From the states (B, hidden) and (B, state): `samples` futures of `steps`,
+  // each action from the policy and each s from the prior.
+  Imagination imagine(const Tensor& h, const Tensor& s, int steps, int samples);
+
+  BevPrediction decodeBev(const Tensor& latent);  // (M, L) -> (M, ...)
+
+  // Parameters per component, the thesis's table order, then "total".
+  std::vector<std::pair<std::string, int64_t>> parameterCounts() const;
+
+  const MileConfig& config() const { return config_; }
+
+  ObservationEncoder encoder{nullptr};
+  Rssm rssm{nullptr};                 // not with single_frame
+  StyleDecoder bev_decoder{nullptr};  // not with no_segmentation
+  StyleDecoder image_decoder{nullptr};
+  Policy policy{nullptr};
+
+ private:
+  MileConfig config_;
+};
+TORCH_MODULE(MileModel);
+
+// Flattens the leading (B, T) of a sequence's observation into B T frames;
+// intrinsics/extrinsics given per sequence (B, N, ...) are repeated over T.
+Observation flattenTime(const Observation& obs);
+
+}  // namespace dt::mile

@@ -1,0 +1,305 @@
+#include "learning/mile_modules.h"
+
+namespace dt::mile {
+
+namespace nn = torch::nn;
+namespace F = torch::nn::functional;
+
+namespace {
+
+nn::Conv2d conv(int in, int out, int k, int stride = 1, int pad = 0, bool bias = false) {
+  return nn::Conv2d(nn::Conv2dOptions(in, out, k).stride(stride).padding(pad).bias(bias));
+}
+
+nn::Sequential stage(int in, int out, int stride) {
+  return nn::Sequential(BasicBlock(in, out, stride), BasicBlock(out, out, 1));
+}
+
+nn::Sequential convBnRelu(int in, int out) {
+  return nn::Sequential(conv(in, out, 3, 1, 1), nn::BatchNorm2d(out), nn::ReLU());
+}
+
+Tensor leaky(const Tensor& x) { return F::leaky_relu(x, F::LeakyReLUFuncOptions()); }
+
+Tensor resize(const Tensor& x, const Tensor& like) {
+  return F::interpolate(x, F::InterpolateFuncOptions()
+                               .size(std::vector<int64_t>{like.size(-2), like.size(-1)})
+                               .mode(torch::kBilinear)
+                               .align_corners(false));
+}
+
+}  // namespace
+
+BasicBlockImpl::BasicBlockImpl(int in, int out, int stride)
+    : conv1(register_module("conv1", conv(in, out, 3, stride, 1))),
+      conv2(register_module("conv2", conv(out, out, 3, 1, 1))),
+      bn1(register_module("bn1", nn::BatchNorm2d(out))),
+      bn2(register_module("bn2", nn::BatchNorm2d(out))) {
+  if (stride != 1 || in != out)
+    downsample = register_module("downsample",
+                                 nn::Sequential(conv(in, out, 1, stride), nn::BatchNorm2d(out)));
+}
+
+Tensor BasicBlockImpl::forward(const Tensor& x) {
+  Tensor y = torch::relu(bn1(conv1(x)));
+  y = bn2(conv2(y));
+  return torch::relu(y + (downsample ? downsample->forward(x) : x));
+}
+
+ResNet18Impl::ResNet18Impl(int in_channels, const std::vector<int>& w)
+    : conv1(register_module("conv1", conv(in_channels, w.at(0), 7, 2, 3))),
+      bn1(register_module("bn1", nn::BatchNorm2d(w.at(0)))),
+      layer1(register_module("layer1", stage(w.at(0), w.at(0), 1))),
+      layer2(register_module("layer2", stage(w.at(0), w.at(1), 2))),
+      layer3(register_module("layer3", stage(w.at(1), w.at(2), 2))),
+      layer4(register_module("layer4", stage(w.at(2), w.at(3), 2))) {}
+
+std::vector<Tensor> ResNet18Impl::forward(const Tensor& x) {
+  Tensor y = torch::relu(bn1(conv1(x.contiguous(torch::MemoryFormat::ChannelsLast))));
+  y = F::max_pool2d(y, F::MaxPool2dFuncOptions(3).stride(2).padding(1));
+  std::vector<Tensor> out;
+  out.push_back(y = layer1->forward(y));
+  out.push_back(y = layer2->forward(y));
+  out.push_back(y = layer3->forward(y));
+  out.push_back(layer4->forward(y));
+  return out;
+}
+
+AggregationImpl::AggregationImpl(const std::vector<int>& in, int out)
+    : top(register_module("top", convBnRelu(in.at(2), out))),
+      skip16(register_module("skip16", convBnRelu(in.at(1), out))),
+      skip8(register_module("skip8", convBnRelu(in.at(0), out))) {}
+
+Tensor AggregationImpl::forward(const Tensor& s8, const Tensor& s16, const Tensor& s32) {
+  Tensor x = top->forward(s32);
+  x = skip16->forward(s16) + resize(x, s16);
+  return skip8->forward(s8) + resize(x, s8);
+}
+
+ImageEncoderImpl::ImageEncoderImpl(const MileConfig& c, bool lift) {
+  const auto& w = c.encoder.widths;
+  const std::vector<int> in{w.at(1), w.at(2), w.at(3)};
+  backbone = register_module("backbone", ResNet18(3, w));
+  features = register_module("features", Aggregation(in, c.encoder.features));
+  if (lift) {
+    depth = register_module("depth", Aggregation(in, c.encoder.features));
+    depth_head =
+        register_module("depth_head", conv(c.encoder.features, c.depth.bins, 1, 1, 0, true));
+  }
+  mean = register_buffer("mean", torch::tensor({0.485f, 0.456f, 0.406f}).view({1, 3, 1, 1}));
+  std = register_buffer("std", torch::tensor({0.229f, 0.224f, 0.225f}).view({1, 3, 1, 1}));
+}
+
+std::pair<Tensor, Tensor> ImageEncoderImpl::forward(const Tensor& images) {
+  const auto s = backbone->forward((images - mean) / std);
+  Tensor f = features->forward(s[1], s[2], s[3]);
+  Tensor d;
+  if (depth) d = depth_head->forward(depth->forward(s[1], s[2], s[3]));
+  return {f, d};
+}
+
+Tensor depthBins(const MileConfig& c) {
+  const double step = (c.depth.max - c.depth.min) / c.depth.bins;
+  return torch::arange(c.depth.bins, torch::kDouble) * step + c.depth.min;
+}
+
+Tensor frustumCells(const MileConfig& c, const Tensor& intrinsics, const Tensor& extrinsics,
+                    int64_t n_cameras, int64_t image_h, int64_t image_w, int64_t feature_h,
+                    int64_t feature_w) {
+  torch::NoGradGuard no_grad;
+  const auto dbl = torch::TensorOptions().dtype(torch::kDouble).device(intrinsics.device());
+  const Tensor K = intrinsics.to(dbl), M = extrinsics.to(dbl);
+  const int64_t cams = K.size(0);
+  // Feature cell centres in input pixels: cell j spans [j, j + 1) * W / Wf.
+  const Tensor u = (torch::arange(feature_w, dbl) + 0.5) * (double(image_w) / feature_w);
+  const Tensor v = (torch::arange(feature_h, dbl) + 0.5) * (double(image_h) / feature_h);
+  const auto grid = torch::meshgrid({v, u}, "ij");
+  const Tensor pix =
+      torch::stack({grid[1], grid[0], torch::ones_like(grid[0])}, -1);  // (Hf, Wf, 3)
+  // Rays with unit depth: K^-1 (u, v, 1), per camera: (cams, Hf, Wf, 3).
+  const Tensor rays = torch::einsum("nij,hwj->nhwi", {torch::inverse(K), pix});
+  const Tensor depths = depthBins(c).to(dbl.device());
+  const Tensor cam = rays.unsqueeze(1) * depths.view({1, -1, 1, 1, 1});  // (cams, D, Hf, Wf, 3)
+  const Tensor R = M.slice(1, 0, 3).slice(2, 0, 3), t = M.slice(1, 0, 3).select(2, 3);
+  const Tensor ego = torch::einsum("nij,ndhwj->ndhwi", {R, cam}) + t.view({cams, 1, 1, 1, 3});
+  const Tensor x = ego.select(-1, 0), y = ego.select(-1, 1), z = ego.select(-1, 2);
+  const double ds = c.bev.feature_downsample;
+  const int64_t G = c.bev.featureSize();
+  const Tensor row = torch::floor((c.bev.ego_row - x / c.bev.resolution + 0.5) / ds);
+  const Tensor col = torch::floor((c.bev.ego_col - y / c.bev.resolution + 0.5) / ds);
+  const Tensor inside =
+      (row >= 0) & (row < G) & (col >= 0) & (col < G) & (z >= c.bev.z_min) & (z < c.bev.z_max);
+  const Tensor frame = torch::div(torch::arange(cams, dbl.dtype(torch::kLong)), n_cameras, "floor")
+                           .view({-1, 1, 1, 1});
+  const Tensor cell = frame * (G * G) + row.to(torch::kLong) * G + col.to(torch::kLong);
+  return torch::where(inside, cell, torch::full_like(cell, -1));
+}
+
+Tensor splat(const Tensor& features, const Tensor& depth_probs, const Tensor& cells, int64_t frames,
+             int64_t grid) {
+  const int64_t C = features.size(1), cells_n = frames * grid * grid;
+  // One row of C per frustum point, (M n, D, Hf, Wf, C) as the product lays it out.
+  const Tensor lifted =
+      (depth_probs.unsqueeze(-1) * features.permute({0, 2, 3, 1}).unsqueeze(1)).reshape({-1, C});
+  // Points outside the grid go to one extra row, dropped after: no compaction copy.
+  const Tensor flat =
+      torch::where(cells >= 0, cells, torch::full_like(cells, cells_n)).reshape({-1});
+  const Tensor pooled =
+      torch::zeros({cells_n + 1, C}, features.options()).index_add(0, flat, lifted);
+  return pooled.slice(0, 0, cells_n).view({frames, grid, grid, C}).permute({0, 3, 1, 2});
+}
+
+RouteEncoderImpl::RouteEncoderImpl(const MileConfig& c)
+    : backbone(register_module("backbone", ResNet18(1, c.route.widths))),
+      fc(register_module("fc", nn::Linear(c.route.widths.at(3), c.route.features))) {}
+
+Tensor RouteEncoderImpl::forward(const Tensor& route) {
+  return fc(backbone->forward(route).back().mean({2, 3}));
+}
+
+ObservationEncoderImpl::ObservationEncoderImpl(const MileConfig& c) : config(c) {
+  image = register_module("image", ImageEncoder(c, !c.ablation.no_3d));
+  route = register_module("route", RouteEncoder(c));
+  speed = register_module(
+      "speed", nn::Sequential(nn::Linear(1, c.speed.features), nn::ReLU(),
+                              nn::Linear(c.speed.features, c.speed.features), nn::ReLU()));
+  const int in = c.encoder.features + c.route.features + c.speed.features;
+  compress = register_module("compress", ResNet18(in, c.compress.widths));
+  if (c.compress.widths.at(3) != c.embedding)
+    project = register_module("project", nn::Linear(c.compress.widths.at(3), c.embedding));
+}
+
+Tensor ObservationEncoderImpl::forward(const Observation& obs, Tensor* bev_features) {
+  const int64_t M = obs.image.size(0), N = obs.image.size(1);
+  auto [feat, depth] = image->forward(obs.image.flatten(0, 1));
+  const int64_t C = feat.size(1), Hf = feat.size(2), Wf = feat.size(3);
+  Tensor bev;
+  if (config.ablation.no_3d) {
+    // Cameras side by side: (M, C, Hf, N Wf).
+    bev = feat.view({M, N, C, Hf, Wf}).permute({0, 2, 3, 1, 4}).reshape({M, C, Hf, N * Wf});
+  } else {
+    const Tensor K = obs.intrinsics.flatten(0, 1), E = obs.extrinsics.flatten(0, 1);
+    // A rig's geometry rarely changes: reuse the cells while it does not.
+    if (!cells_.defined() || cells_.size(0) != K.size(0) || cells_.size(2) != Hf ||
+        cells_.size(3) != Wf || !torch::equal(K, cells_K_) || !torch::equal(E, cells_E_)) {
+      cells_ = frustumCells(config, K, E, N, obs.image.size(-2), obs.image.size(-1), Hf, Wf);
+      cells_K_ = K.clone();
+      cells_E_ = E.clone();
+    }
+    bev = splat(feat, depth.softmax(1), cells_, M, config.bev.featureSize());
+  }
+  if (bev_features) *bev_features = bev;
+  const Tensor r = route->forward(obs.route);
+  const Tensor m = speed->forward(obs.speed / config.speed.normalisation);
+  const auto spread = [&](const Tensor& v) {
+    return v.view({M, -1, 1, 1}).expand({M, v.size(1), bev.size(2), bev.size(3)});
+  };
+  Tensor x = compress->forward(torch::cat({bev, spread(r), spread(m)}, 1)).back().mean({2, 3});
+  return project ? project(x) : x;
+}
+
+GaussianHeadImpl::GaussianHeadImpl(int in, int state, double min_std_)
+    : fc1(register_module("fc1", nn::Linear(in, in))),
+      fc2(register_module("fc2", nn::Linear(in, 2 * state))),
+      min_std(min_std_) {}
+
+Gaussian GaussianHeadImpl::forward(const Tensor& x) {
+  const auto parts = fc2(leaky(fc1(x))).chunk(2, -1);
+  return {parts[0], F::softplus(parts[1]) + min_std};
+}
+
+RssmImpl::RssmImpl(const MileConfig& c)
+    : action_layer(register_module("action_layer", nn::Linear(2, c.rssm.action_latent))),
+      pre_gru(register_module("pre_gru",
+                              nn::Linear(c.rssm.state + c.rssm.action_latent, c.rssm.hidden))),
+      gru(register_module("gru", nn::GRUCell(c.rssm.hidden, c.rssm.hidden))),
+      prior_head(
+          register_module("prior", GaussianHead(c.rssm.hidden, c.rssm.state, c.rssm.min_std))),
+      posterior_head(register_module(
+          "posterior", GaussianHead(c.rssm.hidden + c.embedding, c.rssm.state, c.rssm.min_std))) {}
+
+Tensor RssmImpl::transition(const Tensor& h, const Tensor& s, const Tensor& action) {
+  const Tensor a = leaky(action_layer(action));
+  return gru(leaky(pre_gru(torch::cat({s, a}, -1))), h);
+}
+
+AdaInImpl::AdaInImpl(int latent, int channels_)
+    : affine(register_module("affine", nn::Linear(latent, 2 * channels_))), channels(channels_) {}
+
+Tensor AdaInImpl::forward(const Tensor& x, const Tensor& latent) {
+  // scale (x - mean) / std + bias, as one multiply-add per element with
+  // per-channel coefficients (MILE's epsilon); keeps channels-last memory,
+  // which torch::instance_norm does not.
+  const auto [var, mean] = torch::var_mean(x, {-2, -1}, /*unbiased=*/false, /*keepdim=*/true);
+  const auto style = affine(latent).view({latent.size(0), 2 * channels, 1, 1}).chunk(2, 1);
+  const Tensor a = style[0] * torch::rsqrt(var + 1e-8);
+  return torch::addcmul(style[1] - mean * a, x, a);
+}
+
+ConvAdaInImpl::ConvAdaInImpl(int in, int out, int latent)
+    : conv(register_module("conv", dt::mile::conv(in, out, 3, 1, 1))),
+      norm(register_module("norm", AdaIn(latent, out))) {}
+
+Tensor ConvAdaInImpl::forward(const Tensor& x, const Tensor& latent) {
+  return norm(F::leaky_relu(conv(x), F::LeakyReLUFuncOptions().inplace(true)), latent);
+}
+
+StyleDecoderImpl::StyleDecoderImpl(int latent, const std::vector<int>& widths, int rows, int cols,
+                                   const std::vector<int>& head_channels) {
+  const int w0 = widths.at(0);
+  constant = register_parameter("constant", torch::randn({w0, rows, cols}));
+  first_norm = register_module("first_norm", AdaIn(latent, w0));
+  first_conv = register_module("first_conv", ConvAdaIn(w0, w0, latent));
+  for (size_t i = 1; i < widths.size(); ++i) {
+    const std::string n = "block" + std::to_string(i);
+    blocks.emplace_back(register_module(n + "_conv1", ConvAdaIn(widths[i - 1], widths[i], latent)),
+                        register_module(n + "_conv2", ConvAdaIn(widths[i], widths[i], latent)));
+  }
+  int outputs = 0;
+  for (int c : head_channels) outputs += c;
+  head = register_module("head", conv(widths.back(), outputs, 1, 1, 0, true));
+  split = std::vector<int64_t>(head_channels.begin(), head_channels.end());
+}
+
+std::vector<Tensor> StyleDecoderImpl::forward(const Tensor& latent) {
+  // Channels-last: oneDNN's convolutions with few channels are many times faster so.
+  Tensor x = constant.unsqueeze(0)
+                 .expand({latent.size(0), -1, -1, -1})
+                 .contiguous(torch::MemoryFormat::ChannelsLast);
+  x = first_conv(first_norm(x, latent), latent);
+  for (auto& [a, b] : blocks) {
+    x = F::interpolate(x, F::InterpolateFuncOptions()
+                              .scale_factor(std::vector<double>{2.0, 2.0})
+                              .mode(torch::kBilinear)
+                              .align_corners(false));
+    x = b(a(x, latent), latent);
+  }
+  // The 1x1 heads as one matrix product over channels-last pixels: oneDNN's
+  // 1x1 convolutions with a handful of channels are slow.
+  const Tensor w = head->weight.view({head->weight.size(0), head->weight.size(1)});
+  const Tensor y = torch::linear(x.permute({0, 2, 3, 1}), w, head->bias).permute({0, 3, 1, 2});
+  return y.split_with_sizes(split, 1);
+}
+
+PolicyImpl::PolicyImpl(int in, const std::vector<int>& widths) {
+  net = nn::Sequential();
+  int prev = in;
+  for (int w : widths) {
+    net->push_back(nn::Linear(prev, w));
+    net->push_back(nn::ReLU());
+    prev = w;
+  }
+  net->push_back(nn::Linear(prev, 2));
+  net->push_back(nn::Tanh());
+  register_module("net", net);
+}
+
+Tensor PolicyImpl::forward(const Tensor& x) { return net->forward(x); }
+
+int64_t parameterCount(const nn::Module& m) {
+  int64_t n = 0;
+  for (const auto& p : m.parameters()) n += p.numel();
+  return n;
+}
+
+}  // namespace dt::mile

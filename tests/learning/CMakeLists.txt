@@ -1,0 +1,24 @@
+# learning/'s tests: MILE's config, model, Lift-Splat geometry and losses. They
+# include torch (the internal headers of learning/), so they take torch's
+# include paths themselves and reuse learning/'s precompiled torch header
+# (dreamtown_torch_pch: torch's flags alone, so gtest's definitions do not matter).
+# Torch's imported targets are directory-scoped: find it here too.
+find_package(Torch REQUIRED QUIET)
+add_executable(dreamtown_learning_tests
+  test_mile_config.cpp
+  test_mile_model.cpp
+  test_losses.cpp
+)
+target_link_libraries(dreamtown_learning_tests PRIVATE
+  dreamtown_learning dreamtown_render ${TORCH_LIBRARIES} GTest::gtest_main)
+target_include_directories(dreamtown_learning_tests SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+target_compile_options(dreamtown_learning_tests PRIVATE ${DT_WARNINGS})
+target_precompile_headers(dreamtown_learning_tests REUSE_FROM dreamtown_torch_pch)
+set_source_files_properties(test_mile_config.cpp PROPERTIES
+  SKIP_PRECOMPILE_HEADERS ON
+  COMPILE_DEFINITIONS DT_MILE_YAML_PATH="${PROJECT_SOURCE_DIR}/configs/mile.yaml")
+include(GoogleTest)
+# OpenMP's threads spin while they wait: on a machine busy with other work
+# (a build) every small op then waits for a descheduled thread, 10-100x slower.
+gtest_discover_tests(dreamtown_learning_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS fast TIMEOUT 120 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)

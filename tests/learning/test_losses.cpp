@@ -1,0 +1,216 @@
+// MILE's losses against hand-computed values, the KL against a Monte-Carlo
+// estimate, and a tiny model overfitting one micro batch.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "tests/learning/mile_support.h"
+
+using namespace dt;
+using namespace dt::mile;
+
+namespace {
+
+Tensor t1(std::vector<float> v, std::vector<int64_t> shape) {
+  return torch::tensor(v).view(shape).clone();
+}
+
+double value(const Tensor& t) { return t.item<double>(); }
+
+}  // namespace
+
+TEST(MileLosses, ActionIsL1SummedOverComponents) {
+  const Tensor pred = t1({0.5f, -0.5f, 0.2f, 0.1f}, {1, 2, 2});
+  const Tensor target = t1({0, 0, 0, 0.3f}, {1, 2, 2});
+  EXPECT_NEAR(value(actionLoss(pred, target)), (1.0 + 0.4) / 2, 1e-6);
+}
+
+// Four pixels of one frame: 0 confidently right, 1 and 2 uniform over the 8
+// classes (targets vehicle and pedestrian, weights 2 and 3), 3 confidently wrong.
+TEST(MileLosses, TopKCrossEntropyTakesTheHardestPixels) {
+  const std::vector<double> w{1, 1, 1, 2, 3, 1, 1, 1};
+  Tensor logits = torch::zeros({1, 8, 1, 4});
+  logits[0][0][0][0] = 2;   // target 0
+  logits[0][1][0][3] = -1;  // target 1
+  logits.requires_grad_(true);
+  const Tensor target = torch::tensor({0, 3, 4, 1}, torch::kLong).view({1, 1, 4});
+  const double l8 = std::log(8.0);
+  const double p0 = std::log(1 + 7 * std::exp(-2.0)), p1 = 2 * l8, p2 = 3 * l8;
+  const double p3 = std::log(1 + 7 * std::exp(1.0));
+  EXPECT_NEAR(value(topKCrossEntropy(logits, target, w, 1.0)), (p0 + p1 + p2 + p3) / 4, 1e-5);
+  EXPECT_NEAR(value(topKCrossEntropy(logits, target, w, 0.25)), p2, 1e-5);
+  EXPECT_NEAR(value(topKCrossEntropy(logits, target, w, 0.1)), p2, 1e-5);  // at least one
+  const Tensor half = topKCrossEntropy(logits, target, w, 0.5);
+  EXPECT_NEAR(value(half), (p1 + p2) / 2, 1e-5);
+  // Only the two hardest pixels get a gradient.
+  half.backward();
+  const Tensor g = logits.grad().abs().sum(1).view({4});
+  EXPECT_EQ(g[0].item<float>(), 0.0f);
+  EXPECT_GT(g[1].item<float>(), 0.0f);
+  EXPECT_GT(g[2].item<float>(), 0.0f);
+  EXPECT_EQ(g[3].item<float>(), 0.0f);
+}
+
+TEST(MileLosses, TopKIsPerFrame) {
+  // Frame 0 is easy everywhere, frame 1 uniform: each frame keeps its own hardest pixel.
+  Tensor logits = torch::zeros({2, 8, 1, 2});
+  logits[0][0] = 5;
+  const Tensor target = torch::zeros({2, 1, 2}, torch::kLong);
+  const double easy = std::log(1 + 7 * std::exp(-5.0)), uniform = std::log(8.0);
+  EXPECT_NEAR(value(topKCrossEntropy(logits, target, std::vector<double>(8, 1.0), 0.5)),
+              (easy + uniform) / 2, 1e-5);
+}
+
+TEST(MileLosses, CentreIsL2AndOffsetIsMaskedL1) {
+  const Tensor centre = torch::full({1, 1, 1, 2, 2}, 0.5f);
+  EXPECT_NEAR(value(centreLoss(centre, t1({1, 0, 0.5f, 0}, {1, 1, 1, 2, 2}))), 0.75 / 4, 1e-6);
+  const Tensor target = t1({1, 2, 0, 0, -1, 0, 0, 3}, {1, 1, 2, 2, 2});
+  const Tensor mask = t1({1, 0, 0, 1}, {1, 1, 1, 2, 2});
+  Tensor pred = torch::zeros({1, 1, 2, 2, 2}, torch::requires_grad());
+  EXPECT_NEAR(value(offsetLoss(pred, target, mask)), (2.0 + 3.0) / 2, 1e-6);
+  // No instance pixels: zero, and still differentiable.
+  const Tensor none = offsetLoss(pred, target, torch::zeros_like(mask));
+  EXPECT_EQ(value(none), 0.0);
+  none.backward();
+  EXPECT_EQ(pred.grad().abs().sum().item<float>(), 0.0f);
+}
+
+TEST(MileLosses, GaussianKlMatchesMonteCarlo) {
+  const Gaussian q{torch::tensor({0.3, -1.0}, torch::kDouble),
+                   torch::tensor({0.5, 2.0}, torch::kDouble)};
+  const Gaussian p{torch::tensor({-0.2, 0.5}, torch::kDouble),
+                   torch::tensor({1.2, 0.7}, torch::kDouble)};
+  torch::manual_seed(3);
+  const Tensor x = q.mu + q.sigma * torch::randn({400000, 2}, torch::kDouble);
+  const auto logpdf = [](const Gaussian& g, const Tensor& v) {
+    return -torch::log(g.sigma) - 0.5 * std::log(2 * M_PI) - 0.5 * ((v - g.mu) / g.sigma).pow(2);
+  };
+  const Tensor mc = (logpdf(q, x) - logpdf(p, x)).mean(0);
+  const Tensor closed = gaussianKl(q, p);
+  EXPECT_NEAR(closed[0].item<double>(), std::log(1.2 / 0.5) + (0.25 + 0.25) / (2 * 1.44) - 0.5,
+              1e-12);
+  for (int d = 0; d < 2; ++d)
+    EXPECT_NEAR(closed[d].item<double>(), mc[d].item<double>(), 0.01) << d;
+}
+
+// KL balancing: the value is the plain KL; alpha of its gradient reaches the
+// prior and 1 - alpha the posterior.
+TEST(MileLosses, BalancedKlSplitsTheGradient) {
+  const auto leaf = [](Tensor t) { return t.to(torch::kDouble).requires_grad_(true); };
+  const Tensor qm = leaf(torch::randn({2, 3, 4})), qs = leaf(torch::rand({2, 3, 4}) + 0.5);
+  const Tensor pm = leaf(torch::randn({2, 3, 4})), ps = leaf(torch::rand({2, 3, 4}) + 0.5);
+  const double alpha = 0.75;
+  const Tensor plain = gaussianKl({qm, qs}, {pm, ps}).sum(-1).mean();
+  const auto grads = torch::autograd::grad({plain}, {qm, pm});
+  const Tensor bal = balancedKl({qm, qs}, {pm, ps}, alpha);
+  EXPECT_NEAR(value(bal), value(plain), 1e-12);
+  const auto bg = torch::autograd::grad({bal}, {qm, pm});
+  EXPECT_TRUE(torch::allclose(bg[0], (1 - alpha) * grads[0]));
+  EXPECT_TRUE(torch::allclose(bg[1], alpha * grads[1]));
+}
+
+TEST(MileLosses, BevClassIsTheHighestSetBit) {
+  const Tensor bits =
+      torch::tensor({0, 1, 0b10, 0b110, 0b1010, 0b11010, 0b10000010, 0xFF}, torch::kUInt8);
+  const Tensor cls = bevClassFromBits(bits);
+  EXPECT_EQ(cls.scalar_type(), torch::kLong);
+  const std::vector<int64_t> got(cls.data_ptr<int64_t>(), cls.data_ptr<int64_t>() + 8);
+  EXPECT_EQ(got, (std::vector<int64_t>{0, 0, 1, 2, 3, 4, 7, 7}));
+}
+
+TEST(MileLosses, DownsampledTargets) {
+  Targets t;
+  t.action = torch::zeros({1, 1, 2});
+  t.bev = torch::tensor({1, 1, 0, 0,  //
+                         1, 3, 0, 0,  //
+                         2, 2, 1, 1,  //
+                         2, 2, 1, 7},
+                        torch::kLong)
+              .view({1, 1, 4, 4});
+  t.centre = torch::zeros({1, 1, 1, 4, 4});
+  t.centre[0][0][0][1][1] = 0.9;
+  t.instance_mask = torch::zeros({1, 1, 1, 4, 4});
+  t.instance_mask[0][0][0][0][0] = t.instance_mask[0][0][0][0][1] = 1;
+  t.offset = torch::zeros({1, 1, 2, 4, 4});
+  t.offset[0][0][0][0][0] = 2;  // d_row of the two instance pixels: 2 and 4
+  t.offset[0][0][0][0][1] = 4;
+  const Targets d = downsampleTargets(t, 2);
+  EXPECT_EQ(d.bev.sizes().vec(), (std::vector<int64_t>{1, 1, 2, 2}));
+  const Tensor cls = d.bev.view({4});
+  EXPECT_EQ(cls[0].item<int64_t>(), 3);
+  EXPECT_EQ(cls[1].item<int64_t>(), 0);
+  EXPECT_EQ(cls[2].item<int64_t>(), 2);
+  EXPECT_EQ(cls[3].item<int64_t>(), 7);
+  EXPECT_FLOAT_EQ(d.centre[0][0][0][0][0].item<float>(), 0.9f);
+  EXPECT_FLOAT_EQ(d.instance_mask.sum().item<float>(), 1.0f);
+  // Mean over the block's instance pixels, in coarse pixels: (2 + 4) / 2 / 2.
+  EXPECT_FLOAT_EQ(d.offset[0][0][0][0][0].item<float>(), 1.5f);
+  EXPECT_FLOAT_EQ(d.offset.abs().sum().item<float>(), 1.5f);
+}
+
+TEST(MileLosses, EveryTermByNameWithTheThesisWeights) {
+  const auto check = [](const MileConfig& c, std::vector<std::pair<std::string, double>> want) {
+    MileModel model(c);
+    const MileOutput out =
+        model->forward(test::randomObservation(c, 1, 2), torch::zeros({1, 2, 2}));
+    const Losses L = mileLosses(c, out, test::randomTargets(c, 1, 2));
+    ASSERT_EQ(L.terms.size(), want.size());
+    double total = 0;
+    for (size_t i = 0; i < want.size(); ++i) {
+      EXPECT_EQ(L.terms[i].name, want[i].first);
+      EXPECT_DOUBLE_EQ(L.terms[i].weight, want[i].second) << want[i].first;
+      EXPECT_EQ(L.terms[i].value.dim(), 0) << want[i].first;
+      total += L.terms[i].weight * value(L.terms[i].value);
+      EXPECT_EQ(L.find(want[i].first), &L.terms[i]);
+    }
+    EXPECT_NEAR(value(L.total), total, 1e-4 * std::abs(total));
+  };
+  check(loadMileConfig("tiny"), {{"action", 1.0},
+                                 {"bev_segmentation", 0.1},
+                                 {"bev_centre", 0.1 * 200},
+                                 {"bev_offset", 0.1 * 0.1},
+                                 {"kl", 1e-3}});
+  check(loadMileConfig("tiny,no_segmentation"), {{"action", 1.0}, {"kl", 1e-3}});
+  check(loadMileConfig("tiny,no_kl", {"loss.image=0.5"}), {{"action", 1.0},
+                                                           {"bev_segmentation", 0.1},
+                                                           {"bev_centre", 20},
+                                                           {"bev_offset", 0.01},
+                                                           {"image", 0.5}});
+  check(loadMileConfig("tiny,single_frame"),
+        {{"action", 1.0}, {"bev_segmentation", 0.1}, {"bev_centre", 20}, {"bev_offset", 0.01}});
+}
+
+// A small tiny model learns one micro batch: the total loss falls.
+TEST(MileLosses, OptimiserStepsOverfitAMicroBatch) {
+  torch::manual_seed(1);
+  const MileConfig c = loadMileConfig("tiny", {"image.height=32", "image.width=64"});
+  MileModel model(c);
+  model->train();
+  const int64_t B = 2, T = 2, S = c.bev.size;
+  const Observation obs = test::randomObservation(c, B, T);
+  // Structured labels: a road band, a vehicle on it with its centre and offsets.
+  Targets t;
+  t.action = torch::tensor({0.5f, -0.2f}).expand({B, T, 2}).contiguous();
+  t.bev = torch::zeros({B, T, S, S}, torch::kLong);
+  t.bev.slice(3, 70, 122).fill_(1);
+  t.bev.slice(2, 100, 120).slice(3, 86, 96).fill_(3);
+  t.instance_mask = (t.bev == 3).to(torch::kFloat).unsqueeze(2);
+  const Tensor rows = torch::arange(S).view({S, 1}).expand({S, S}).to(torch::kFloat);
+  const Tensor cols = torch::arange(S).view({1, S}).expand({S, S}).to(torch::kFloat);
+  t.centre = torch::exp(-((rows - 110).pow(2) + (cols - 91).pow(2)) / 18).expand({B, T, 1, S, S});
+  t.offset = torch::stack({110 - rows, 91 - cols}).expand({B, T, 2, S, S}) * t.instance_mask;
+  torch::optim::AdamW opt(model->parameters(), torch::optim::AdamWOptions(1e-3));
+  std::vector<double> totals;
+  for (int step = 0; step < 25; ++step) {
+    const Losses L = mileLosses(c, model->forward(obs, t.action), t);
+    opt.zero_grad();
+    L.total.backward();
+    opt.step();
+    totals.push_back(value(L.total));
+  }
+  std::printf("overfit: total loss %.3f -> %.3f\n", totals.front(), totals.back());
+  const double first = (totals[0] + totals[1]) / 2;
+  const double last = (totals[totals.size() - 1] + totals[totals.size() - 2]) / 2;
+  EXPECT_LT(last, 0.5 * first);
+}

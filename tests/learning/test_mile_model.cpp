@@ -1,0 +1,324 @@
+// The MILE model: shapes for one and six cameras and the ablations, parameter
+// counts against the thesis, Lift-Splat geometry against world/bev.h, the
+// recurrent step against the sequence, imagination and observation dropout.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include "tests/learning/mile_support.h"
+#include "world/bev.h"
+
+using namespace dt;
+using namespace dt::mile;
+using dt::test::randomObservation;
+using dt::test::randomTargets;
+using dt::test::rigGeometry;
+using dt::test::toTensor;
+
+namespace {
+
+struct TorchSetup : ::testing::Environment {
+  void SetUp() override {
+    torch::set_num_threads(2);
+    torch::manual_seed(0);
+  }
+};
+[[maybe_unused]] auto* const kTorchSetup = ::testing::AddGlobalTestEnvironment(new TorchSetup);
+
+MileConfig tiny(const std::vector<std::string>& overrides = {}, const std::string& spec = "tiny") {
+  return loadMileConfig(spec, overrides);
+}
+
+void expectShape(const Tensor& t, std::vector<int64_t> shape, const char* what) {
+  ASSERT_TRUE(t.defined()) << what;
+  EXPECT_EQ(t.sizes().vec(), shape) << what;
+  EXPECT_TRUE(torch::isfinite(t).all().item<bool>()) << what;
+}
+
+void expectForwardShapes(const MileConfig& c, int64_t B, int64_t T, const std::string& rig) {
+  MileModel model(c);
+  const Observation obs = randomObservation(c, B, T, rig);
+  const MileOutput out = model->forward(obs, torch::rand({B, T, 2}) * 2 - 1);
+  const int64_t S = c.bev_decoder.outputSize();
+  expectShape(out.action, {B, T, 2}, "action");
+  EXPECT_LE(out.action.abs().max().item<float>(), 1.0f);
+  if (c.hasBevDecoder()) {
+    expectShape(out.bev.logits, {B, T, 8, S, S}, "bev logits");
+    expectShape(out.bev.centre, {B, T, 1, S, S}, "bev centre");
+    expectShape(out.bev.offset, {B, T, 2, S, S}, "bev offset");
+    EXPECT_GE(out.bev.centre.min().item<float>(), 0.0f);
+    EXPECT_LE(out.bev.centre.max().item<float>(), 1.0f);
+  } else {
+    EXPECT_FALSE(out.bev.logits.defined());
+  }
+  if (c.hasRssm()) {
+    expectShape(out.prior.mu, {B, T, c.rssm.state}, "prior mu");
+    expectShape(out.post.sigma, {B, T, c.rssm.state}, "posterior sigma");
+    EXPECT_GE(out.post.sigma.min().item<float>(), c.rssm.min_std - 1e-6);
+    expectShape(out.h, {B, T, c.rssm.hidden}, "h");
+  } else {
+    EXPECT_FALSE(out.prior.mu.defined());
+  }
+  if (c.hasImageDecoder())
+    expectShape(out.image, {B, T, 3, c.image.height, c.image.width}, "image");
+  // The losses accept every output the model gives.
+  const Losses L = mileLosses(c, out, randomTargets(c, B, T));
+  EXPECT_TRUE(std::isfinite(L.total.item<double>()));
+}
+
+}  // namespace
+
+TEST(MileModel, TinyShapesOneCamera) { expectForwardShapes(tiny(), 2, 3, "front"); }
+
+TEST(MileModel, TinyShapesSixCameras) { expectForwardShapes(tiny(), 1, 2, "surround6"); }
+
+TEST(MileModel, AblationShapes) {
+  expectForwardShapes(tiny({}, "tiny,single_frame"), 2, 1, "front");
+  expectForwardShapes(tiny({}, "tiny,no_3d"), 1, 2, "surround6");
+  expectForwardShapes(tiny({}, "tiny,no_kl"), 1, 2, "front");
+  expectForwardShapes(tiny({}, "tiny,no_segmentation"), 1, 2, "front");
+  expectForwardShapes(tiny({"loss.image=1"}), 1, 2, "front");
+  // tiny decodes at half the label's resolution; a narrow decoder at the full one.
+  EXPECT_EQ(tiny().bev_decoder.outputSize(), 96);
+  expectForwardShapes(tiny({"bev_decoder.widths=[8, 8, 8, 8, 8, 8, 8]"}), 1, 2, "front");
+}
+
+// The thesis's table of parameters (appendix, "Network Description") against
+// ours for `full`; its per-layer tables give the same figures.
+TEST(MileModel, FullParameterCountsMatchTheThesis) {
+  MileModel model(loadMileConfig("full"));
+  std::map<std::string, int64_t> n;
+  std::printf("MILE full parameters:\n");
+  for (const auto& [name, count] : model->parameterCounts()) {
+    n[name] = count;
+    std::printf("  %-28s %11lld  %6.2f M\n", name.c_str(), static_cast<long long>(count),
+                count / 1e6);
+  }
+  const std::map<std::string, double> thesis = {
+      {"encoder", 34.9e6},     {"posterior", 3.9e6}, {"prior", 2.1e6},  {"recurrent", 6.9e6},
+      {"bev_decoder", 34.2e6}, {"policy", 5.9e6},    {"total", 87.9e6},  // the six rows' sum; the
+                                                                         // text says "about 90 M"
+  };
+  for (const auto& [name, want] : thesis) {
+    ASSERT_TRUE(n.count(name)) << name;
+    EXPECT_NEAR(n[name] / want, 1.0, 0.1) << name << ": " << n[name];
+  }
+  // The sub-rows of the encoder's table.
+  EXPECT_NEAR(n["encoder.image_backbone"] / 11.2e6, 1.0, 0.02);
+  EXPECT_NEAR(n["encoder.feature_aggregation"] / 0.5e6, 1.0, 0.1);
+  EXPECT_NEAR(n["encoder.depth"] / 0.5e6, 1.0, 0.1);
+  EXPECT_NEAR(n["encoder.route"] / 11.2e6, 1.0, 0.02);
+  EXPECT_EQ(n["encoder.speed"], 304);
+  EXPECT_NEAR(n["encoder.compress"] / 11.5e6, 1.0, 0.02);
+
+  MileModel small(loadMileConfig("tiny"));
+  std::printf("MILE tiny parameters:\n");
+  for (const auto& [name, count] : small->parameterCounts())
+    std::printf("  %-28s %11lld  %6.3f M\n", name.c_str(), static_cast<long long>(count),
+                count / 1e6);
+}
+
+namespace {
+
+CameraSpec camera(double x, double y, double z, double yaw, int size, double hfov = 90) {
+  CameraSpec c;
+  c.x = x;
+  c.y = y;
+  c.z = z;
+  c.yaw_deg = yaw;
+  c.hfov_deg = hfov;
+  c.sensor_width = c.width = c.sensor_height = c.height = size;
+  return c;
+}
+
+struct Cell {
+  int row, col;
+  float value;
+};
+
+// One feature (channel 0, value 1) at feature cell (i, j) of camera `which`,
+// with all its depth mass in bin k: the BEV cells that receive it.
+std::vector<Cell> landing(const MileConfig& c, const std::vector<CameraSpec>& cams, int which,
+                          int i, int j, int k) {
+  std::vector<Tensor> K, E;
+  for (const auto& cam : cams) {
+    K.push_back(toTensor(cam.intrinsics()));
+    E.push_back(toTensor(cam.extrinsics()));
+  }
+  const int64_t n = cams.size(), H = cams[0].height, W = cams[0].width;
+  const int64_t Hf = H / 8, Wf = W / 8, G = c.bev.featureSize();
+  Tensor feat = torch::zeros({n, 2, Hf, Wf}), depth = torch::zeros({n, c.depth.bins, Hf, Wf});
+  feat[which][0][i][j] = 1;
+  depth[which][k][i][j] = 1;
+  const Tensor cells = frustumCells(c, torch::stack(K), torch::stack(E), n, H, W, Hf, Wf);
+  const Tensor bev = splat(feat, depth, cells, 1, G);
+  EXPECT_EQ(bev.sizes().vec(), (std::vector<int64_t>{1, 2, G, G}));
+  EXPECT_EQ(bev[0][1].abs().sum().item<float>(), 0.0f);  // channel 1 was empty
+  std::vector<Cell> out;
+  const Tensor nz = torch::nonzero(bev[0][0]);
+  for (int64_t r = 0; r < nz.size(0); ++r) {
+    const int row = nz[r][0].item<int>(), col = nz[r][1].item<int>();
+    out.push_back({row, col, bev[0][0][row][col].item<float>()});
+  }
+  return out;
+}
+
+// The feature cell world/bev.h puts an ego point in.
+Cell expected(const MileConfig& c, double x, double y) {
+  const BevPoint p = egoToBev({x, y});
+  const int ds = c.bev.feature_downsample;
+  return {static_cast<int>(std::floor((p.row + 0.5) / ds)),
+          static_cast<int>(std::floor((p.col + 0.5) / ds)), 1};
+}
+
+void expectLanding(const std::vector<Cell>& got, const Cell& want, const char* what) {
+  ASSERT_EQ(got.size(), 1u) << what;
+  EXPECT_EQ(got[0].row, want.row) << what;
+  EXPECT_EQ(got[0].col, want.col) << what;
+  EXPECT_FLOAT_EQ(got[0].value, 1.0f) << what;
+}
+
+}  // namespace
+
+// 72 x 72 pinhole cameras, 90 deg: f = 36 px and the principal point (36, 36)
+// is the centre of feature cell (4, 4) at stride 8. Bin k is k + 1 metres away.
+TEST(MileLift, FeatureLandsWhereTheCameraModelPutsIt) {
+  const MileConfig c = loadMileConfig("full");
+  ASSERT_EQ(c.bev.featureSize(), 48);
+  const CameraSpec front = camera(0, 0, 1.5, 0, 72), left = camera(0, 0.5, 1.5, 90, 72);
+  const CameraSpec back = camera(-1, 0, 1.5, 180, 72);
+  // On the optical axis, 10 m ahead: ego (10, 0), label pixel (110, 96), cell (27, 24).
+  expectLanding(landing(c, {front}, 0, 4, 4, 9), {27, 24, 1}, "front, on axis");
+  expectLanding(landing(c, {front}, 0, 4, 4, 9), expected(c, 10, 0), "front, on axis");
+  // Feature column 8 is 32 px right of the centre: 10 m ahead, 8.9 m to the right.
+  expectLanding(landing(c, {front}, 0, 4, 8, 9), expected(c, 10, -10 * 32.0 / 36), "front, right");
+  // Feature row 8 is below the centre: 8.9 m lower, in the same BEV cell (depth is along the axis).
+  expectLanding(landing(c, {front}, 0, 8, 4, 9), expected(c, 10, 0), "front, below");
+  // Looking left from y = 0.5: 10 m away is ego (0, 10.5).
+  expectLanding(landing(c, {left}, 0, 4, 4, 9), expected(c, 0, 10.5), "left camera");
+  // Looking back from x = -1: 3 m away is ego (-4, 0), 20 pixels below the ego.
+  expectLanding(landing(c, {back}, 0, 4, 4, 2), expected(c, -4, 0), "back camera");
+  // 37 m ahead is off the 32 m the grid sees forwards.
+  EXPECT_TRUE(landing(c, {front}, 0, 4, 4, 36).empty());
+  // Several cameras pool into one grid: camera 1 of a front + left pair.
+  expectLanding(landing(c, {front, left}, 1, 4, 4, 9), expected(c, 0, 10.5), "pair, left");
+}
+
+// The built-in rigs at a model resolution: a point projected into a camera
+// with its intrinsics and extrinsics is lifted back to within a cell of it.
+TEST(MileLift, RigProjectionsRoundTrip) {
+  const MileConfig c = loadMileConfig("tiny", {"image.height=112", "image.width=240"});
+  for (const std::string rig : {"front", "surround6"}) {
+    const auto [K, E] = rigGeometry(c, rig);
+    const int64_t n = K.size(0), Hf = c.image.height / 8, Wf = c.image.width / 8;
+    const Tensor cells = frustumCells(c, K, E, n, c.image.height, c.image.width, Hf, Wf);
+    for (int64_t cam = 0; cam < n; ++cam) {
+      // Along the camera's heading and to its left, half a metre below it:
+      // 12 m ahead, or 4 m when it looks back (the grid sees 6.4 m behind).
+      const auto& spec = loadRig(rig).cameras[cam];
+      const double yaw = spec.yaw_deg * M_PI / 180;
+      const double ahead = std::cos(yaw) < -0.1 ? 4 : 12, left = ahead / 6;
+      const double px = spec.x + ahead * std::cos(yaw) - left * std::sin(yaw);
+      const double py = spec.y + ahead * std::sin(yaw) + left * std::cos(yaw);
+      const Tensor ego = torch::tensor({px, py, spec.z - 0.5, 1.0}, torch::kDouble);
+      const Tensor p_cam = torch::inverse(E[cam].to(torch::kDouble)).matmul(ego).slice(0, 0, 3);
+      const Tensor uvw = K[cam].to(torch::kDouble).matmul(p_cam);
+      const double depth = uvw[2].item<double>();
+      const double u = uvw[0].item<double>() / depth, v = uvw[1].item<double>() / depth;
+      ASSERT_GT(depth, 0) << rig << " " << cam;
+      ASSERT_TRUE(u >= 0 && u < c.image.width && v >= 0 && v < c.image.height)
+          << rig << " " << cam << ": (" << u << ", " << v << ")";
+      const int64_t i = static_cast<int64_t>(v / 8), j = static_cast<int64_t>(u / 8);
+      const int64_t k = std::lround(depth - c.depth.min);
+      const int64_t cell = cells[cam][k][i][j].item<int64_t>();
+      const int G = c.bev.featureSize();
+      const Cell want = expected(c, px, py);
+      ASSERT_GE(cell, 0) << rig << " " << cam;
+      EXPECT_LE(std::abs(cell / G - want.row), 1) << rig << " " << cam;
+      EXPECT_LE(std::abs(cell % G - want.col), 1) << rig << " " << cam;
+    }
+  }
+}
+
+TEST(MileModel, RecurrentStepsMatchTheSequence) {
+  const MileConfig c = tiny();
+  MileModel model(c);
+  model->eval();
+  torch::NoGradGuard no_grad;
+  const int64_t B = 2, T = 3;
+  const Observation obs = randomObservation(c, B, T);
+  const Tensor actions = torch::rand({B, T, 2}) * 2 - 1;
+  const MileOutput seq = model->forward(obs, actions);
+  MileState state;
+  for (int64_t t = 0; t < T; ++t) {
+    Observation o{obs.image.select(1, t), obs.intrinsics, obs.extrinsics, obs.route.select(1, t),
+                  obs.speed.select(1, t)};
+    const Tensor a = model->step(o, state);
+    EXPECT_TRUE(torch::allclose(a, seq.action.select(1, t), 1e-4, 1e-5)) << t;
+    EXPECT_TRUE(torch::allclose(state.h, seq.h.select(1, t), 1e-4, 1e-5)) << t;
+    // The sequence is fed the expert's actions; the recurrent step its own.
+    state.action = actions.select(1, t);
+  }
+}
+
+TEST(MileModel, ImaginationRollsOutSeveralFutures) {
+  const MileConfig c = tiny();
+  MileModel model(c);
+  model->eval();
+  torch::NoGradGuard no_grad;
+  const int64_t B = 2;
+  const MileOutput out = model->forward(randomObservation(c, B, 2), torch::zeros({B, 2, 2}));
+  const Imagination im = model->imagine(out.h.select(1, 1), out.s.select(1, 1), 4, 3);
+  const int64_t S = c.bev_decoder.outputSize();
+  expectShape(im.action, {B, 3, 4, 2}, "imagined actions");
+  expectShape(im.bev.logits, {B, 3, 4, 8, S, S}, "imagined bev");
+  expectShape(im.bev.offset, {B, 3, 4, 2, S, S}, "imagined offsets");
+  // Samples from the prior differ.
+  EXPECT_GT((im.bev.logits.select(1, 0) - im.bev.logits.select(1, 1)).abs().max().item<float>(),
+            0.0f);
+}
+
+// With observation dropout near 1, s_1 comes from the prior and cannot see frame 1.
+TEST(MileModel, ObservationDropoutSamplesThePrior) {
+  for (const double p : {0.0, 0.999}) {
+    const MileConfig c = tiny({"rssm.observation_dropout=" + std::to_string(p)});
+    MileModel model(c);
+    model->train();
+    model->encoder->eval();  // batch statistics would mix the frames
+    const Observation a = randomObservation(c, 1, 2);
+    Observation b = a;
+    b.image = a.image.clone();
+    b.image.select(1, 1).uniform_();
+    const Tensor act = torch::zeros({1, 2, 2});
+    torch::manual_seed(7);
+    const Tensor sa = model->forward(a, act).s.select(1, 1);
+    torch::manual_seed(7);
+    const Tensor sb = model->forward(b, act).s.select(1, 1);
+    EXPECT_EQ(torch::equal(sa, sb), p > 0.5) << "dropout " << p;
+  }
+}
+
+TEST(MileModel, TinyBatchTiming) {
+  const MileConfig c = tiny();
+  MileModel model(c);
+  model->train();
+  const int64_t B = c.batch_size, T = c.sequence.length;
+  const Observation obs = randomObservation(c, B, T);
+  const Targets targets = randomTargets(c, B, T);
+  const auto now = [] { return std::chrono::steady_clock::now(); };
+  const auto t0 = now();
+  const MileOutput out = model->forward(obs, targets.action);
+  const auto t1 = now();
+  const Losses L = mileLosses(c, out, targets);
+  L.total.backward();
+  const auto t2 = now();
+  const double fwd = std::chrono::duration<double>(t1 - t0).count();
+  const double all = std::chrono::duration<double>(t2 - t0).count();
+  std::printf("tiny, batch %lld x T %lld, %d threads: forward %.2f s, forward + backward %.2f s\n",
+              static_cast<long long>(B), static_cast<long long>(T), torch::get_num_threads(), fwd,
+              all);
+  EXPECT_TRUE(std::isfinite(L.total.item<double>()));
+}
