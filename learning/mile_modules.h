@@ -112,7 +112,8 @@ struct Observation {
 
 // e_phi: images lifted and pooled to BEV (or, with no_3d, image features side
 // by side), route and speed features broadcast over it, a ResNet-18 down to
-// x_t (M, embedding).
+// x_t (M, embedding). forward() caches the frustum cells of the last camera
+// geometry: one encoder serves one thread at a time.
 struct ObservationEncoderImpl : torch::nn::Module {
   explicit ObservationEncoderImpl(const MileConfig& c);
   // `bev_features`: when given, receives the pooled (M, C_e, G, G) grid (or the

@@ -2,10 +2,12 @@
 // counts against the thesis, Lift-Splat geometry against world/bev.h, the
 // recurrent step against the sequence, imagination and observation dropout.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 
 #include "tests/learning/mile_support.h"
@@ -301,6 +303,27 @@ TEST(MileModel, ObservationDropoutSamplesThePrior) {
   }
 }
 
+TEST(MileModel, SaveThenLoadGivesTheSameOutputs) {
+  const MileConfig c = tiny();
+  MileModel a(c), b(c);
+  a->eval();
+  b->eval();
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("dt_mile_" + std::to_string(::getpid()) + "_model.pt");
+  torch::save(a, path.string());
+  torch::load(b, path.string());
+  std::filesystem::remove(path);
+  torch::NoGradGuard no_grad;
+  const Observation obs = randomObservation(c, 1, 2);
+  const MileOutput oa = a->forward(obs, torch::zeros({1, 2, 2}));
+  const MileOutput ob = b->forward(obs, torch::zeros({1, 2, 2}));
+  EXPECT_TRUE(torch::equal(oa.action, ob.action));
+  EXPECT_TRUE(torch::equal(oa.bev.logits, ob.bev.logits));
+  EXPECT_TRUE(torch::equal(oa.post.mu, ob.post.mu));
+}
+
+// One training step of tiny at its batch size, after a first one that pays
+// for the allocations; prints the times (the machine may be busy).
 TEST(MileModel, TinyBatchTiming) {
   const MileConfig c = tiny();
   MileModel model(c);
@@ -309,16 +332,20 @@ TEST(MileModel, TinyBatchTiming) {
   const Observation obs = randomObservation(c, B, T);
   const Targets targets = randomTargets(c, B, T);
   const auto now = [] { return std::chrono::steady_clock::now(); };
-  const auto t0 = now();
-  const MileOutput out = model->forward(obs, targets.action);
-  const auto t1 = now();
-  const Losses L = mileLosses(c, out, targets);
-  L.total.backward();
-  const auto t2 = now();
-  const double fwd = std::chrono::duration<double>(t1 - t0).count();
-  const double all = std::chrono::duration<double>(t2 - t0).count();
+  double fwd = 0, all = 0;
+  for (int pass = 0; pass < 2; ++pass) {
+    model->zero_grad();
+    const auto t0 = now();
+    const MileOutput out = model->forward(obs, targets.action);
+    const auto t1 = now();
+    const Losses L = mileLosses(c, out, targets);
+    L.total.backward();
+    const auto t2 = now();
+    fwd = std::chrono::duration<double>(t1 - t0).count();
+    all = std::chrono::duration<double>(t2 - t0).count();
+    EXPECT_TRUE(std::isfinite(L.total.item<double>()));
+  }
   std::printf("tiny, batch %lld x T %lld, %d threads: forward %.2f s, forward + backward %.2f s\n",
               static_cast<long long>(B), static_cast<long long>(T), torch::get_num_threads(), fwd,
               all);
-  EXPECT_TRUE(std::isfinite(L.total.item<double>()));
 }
