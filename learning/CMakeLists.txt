@@ -21,9 +21,11 @@ add_library(dreamtown_learning
   mile_modules.cpp
   mile_model.cpp
   losses.cpp
+  trainer.cpp
 )
-target_link_libraries(dreamtown_learning PUBLIC dreamtown_agents PRIVATE yaml-cpp ${TORCH_LIBRARIES})
-target_include_directories(dreamtown_learning SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+target_link_libraries(dreamtown_learning PUBLIC dreamtown_agents dreamtown_sequences
+  PRIVATE yaml-cpp ${TORCH_LIBRARIES} ${OpenCV_LIBS} spdlog::spdlog)
+target_include_directories(dreamtown_learning SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 target_compile_options(dreamtown_learning PRIVATE ${DT_WARNINGS})
 # torch/torch.h costs about 30 s a TU: parse it once, in a target with torch's
 # flags alone (GCC rejects a PCH built with a definition the TU lacks, and

@@ -1,0 +1,395 @@
+#include "learning/trainer.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <thread>
+
+#include "learning/losses.h"
+#include "learning/mile_config.h"
+#include "learning/mile_model.h"
+#include "learning/sequences.h"
+#include "world/io.h"
+#include "world/plot.h"
+#include "world/town_catalog.h"
+
+namespace dt {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using clk = std::chrono::steady_clock;
+using mile::Tensor;
+
+namespace {
+
+double since(clk::time_point t0) { return std::chrono::duration<double>(clk::now() - t0).count(); }
+
+// PyTorch's OneCycleLR (cosine, div_factor 25, final_div_factor 1e4).
+double oneCycle(double max_lr, double pct_start, int64_t step, int64_t total) {
+  const double initial = max_lr / 25.0, final_lr = initial / 1e4;
+  const double warm = std::max(1.0, pct_start * static_cast<double>(total) - 1.0);
+  const double s = static_cast<double>(step);
+  auto cosine = [](double a, double b, double pct) {
+    return b + (a - b) / 2.0 * (std::cos(M_PI * std::clamp(pct, 0.0, 1.0)) + 1.0);
+  };
+  if (s <= warm) return cosine(initial, max_lr, s / warm);
+  return cosine(max_lr, final_lr,
+                (s - warm) / std::max(1.0, static_cast<double>(total) - 1 - warm));
+}
+
+Tensor wrap(const std::vector<float>& v, std::vector<int64_t> shape) {
+  return torch::from_blob(const_cast<float*>(v.data()), shape, torch::kFloat32).clone();
+}
+
+struct Batch {
+  mile::Observation obs;
+  mile::Targets targets;
+};
+
+Batch toTensors(const SequenceBatch& b) {
+  const int64_t B = b.B, T = b.T, N = b.N, H = b.H, W = b.W, G = b.bev, R = b.route;
+  Batch out;
+  out.obs.image = wrap(b.image, {B, T, N, 3, H, W});
+  out.obs.intrinsics = wrap(b.intrinsics, {B, N, 3, 3});
+  out.obs.extrinsics = wrap(b.extrinsics, {B, N, 4, 4});
+  out.obs.route = wrap(b.route_map, {B, T, 1, R, R});
+  out.obs.speed = wrap(b.speed, {B, T, 1});
+  out.targets.action = wrap(b.action, {B, T, 2});
+  const Tensor bits =
+      torch::from_blob(const_cast<uint8_t*>(b.bev_bits.data()), {B, T, G, G}, torch::kUInt8)
+          .clone();
+  out.targets.bev = mile::bevClassFromBits(bits);
+  out.targets.centre = wrap(b.centre, {B, T, 1, G, G});
+  out.targets.offset = wrap(b.offset, {B, T, 2, G, G});
+  // Instances are vehicles (bit 3) and pedestrians (bit 4).
+  const Tensor inst = bits.bitwise_and(static_cast<int64_t>((1 << 3) | (1 << 4))).ne(0);
+  out.targets.instance_mask = inst.unsqueeze(2).to(torch::kFloat32);
+  out.targets.image = out.obs.image.select(2, 0);
+  return out;
+}
+
+// Classes as colours (CARLA-like): background, road, lane marking, vehicle,
+// pedestrian, green, yellow, red.
+const cv::Vec3b kClassBgr[8] = {{30, 30, 30},  {128, 128, 128}, {255, 255, 255}, {255, 120, 30},
+                                {60, 20, 220}, {60, 200, 60},   {0, 220, 255},   {0, 0, 230}};
+
+cv::Mat classImage(const Tensor& cls /* (S, S) int64 */) {
+  const Tensor c = cls.to(torch::kInt64).contiguous();
+  const int S = static_cast<int>(c.size(0));
+  cv::Mat img(S, S, CV_8UC3);
+  const int64_t* p = c.data_ptr<int64_t>();
+  for (int y = 0; y < S; ++y)
+    for (int x = 0; x < S; ++x)
+      img.at<cv::Vec3b>(y, x) = kClassBgr[std::clamp<int64_t>(p[y * S + x], 0, 7)];
+  return img;
+}
+
+void label(cv::Mat& img, const std::string& s) {
+  cv::putText(img, s, {4, 14}, cv::FONT_HERSHEY_SIMPLEX, 0.4, {255, 255, 255}, 1, cv::LINE_AA);
+}
+
+// Ground truth, prediction (posterior) and imagination (prior + own actions from
+// the middle of the sequence) for the first sequence of a batch.
+void writePictures(mile::MileModel& model, const Batch& batch, const std::string& path) {
+  fs::create_directories(fs::path(path).parent_path());
+  torch::NoGradGuard ng;
+  model->eval();
+  const mile::MileOutput out = model->forward(batch.obs, batch.targets.action);
+  model->train();
+  if (!out.bev.logits.defined()) return;
+  const int64_t T = out.bev.logits.size(1);
+  const int64_t S = batch.targets.bev.size(2);
+  auto up = [&](const Tensor& logits /* (C, s, s) */) {
+    Tensor cls = logits.argmax(0);
+    if (cls.size(0) != S)
+      cls = torch::nn::functional::interpolate(cls.to(torch::kFloat32).unsqueeze(0).unsqueeze(0),
+                                               torch::nn::functional::InterpolateFuncOptions()
+                                                   .size(std::vector<int64_t>{S, S})
+                                                   .mode(torch::kNearest))
+                .squeeze()
+                .to(torch::kInt64);
+    return classImage(cls);
+  };
+  std::vector<cv::Mat> row_gt, row_pred, row_imag;
+  const int64_t t0 = std::max<int64_t>(0, T / 2 - 1);
+  mile::Imagination im;
+  bool imagined = false;
+  if (out.h.defined() && T > 1) {
+    im = model->imagine(out.h.select(1, t0).slice(0, 0, 1), out.s.select(1, t0).slice(0, 0, 1),
+                        static_cast<int>(T - 1 - t0), 1);
+    imagined = true;
+  }
+  for (int64_t t = 0; t < T; ++t) {
+    cv::Mat gt = classImage(batch.targets.bev[0][t]), pr = up(out.bev.logits[0][t]);
+    label(gt, "GT t" + std::to_string(t));
+    label(pr, "pred");
+    row_gt.push_back(gt);
+    row_pred.push_back(pr);
+    cv::Mat ig(static_cast<int>(S), static_cast<int>(S), CV_8UC3, cv::Scalar(0, 0, 0));
+    if (imagined && t > t0) {
+      ig = up(im.bev.logits[0][0][t - t0 - 1]);
+      label(ig, "imagined");
+    }
+    row_imag.push_back(ig);
+  }
+  cv::Mat a, b, c, sheet;
+  cv::hconcat(row_gt, a);
+  cv::hconcat(row_pred, b);
+  cv::hconcat(row_imag, c);
+  cv::vconcat(std::vector<cv::Mat>{a, b, c}, sheet);
+  std::vector<uchar> png;
+  cv::imencode(".png", sheet, png);
+  writeFileAtomic(path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+}
+
+void writeCurves(const std::string& run) {
+  std::ifstream in((fs::path(run) / "metrics.jsonl").string());
+  std::map<std::string, PlotSeries> terms;
+  PlotSeries lr{"lr", {}, {}}, total{"loss", {}, {}};
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    const json j = json::parse(line);
+    const double step = j.at("step").get<double>();
+    total.x.push_back(step);
+    total.y.push_back(j.at("loss").get<double>());
+    lr.x.push_back(step);
+    lr.y.push_back(j.at("lr").get<double>());
+    for (const auto& [k, v] : j.at("terms").items()) {
+      PlotSeries& s = terms[k];
+      s.name = k;
+      s.x.push_back(step);
+      s.y.push_back(v.get<double>());
+    }
+  }
+  if (total.x.empty()) return;
+  PlotPanel p1{PlotPanel::Kind::Lines, "total loss (weighted)", "step", "loss", {total}, {}, true};
+  PlotPanel p2{PlotPanel::Kind::Lines, "loss terms (unweighted)", "step", "value", {}, {}, true};
+  for (auto& [k, s] : terms) p2.series.push_back(s);
+  PlotPanel p3{PlotPanel::Kind::Lines, "learning rate (OneCycle)", "step", "lr", {lr}, {}, false};
+  writePlots((fs::path(run) / "curves.png").string(), {p1, p2, p3}, 3);
+}
+
+struct Checkpoint {
+  int64_t step = 0, total = 0;
+  SequenceSampler::State sampler;
+};
+
+void saveCheckpoint(const std::string& path, mile::MileModel& model, torch::optim::AdamW& opt,
+                    const Checkpoint& c) {
+  torch::serialize::OutputArchive root, m, o;
+  model->save(m);
+  opt.save(o);
+  root.write("model", m);
+  root.write("optimiser", o);
+  root.write("step", torch::tensor(c.step, torch::kInt64));
+  root.write("total_steps", torch::tensor(c.total, torch::kInt64));
+  root.write("sampler_epoch", torch::tensor(static_cast<int64_t>(c.sampler.epoch), torch::kInt64));
+  root.write("sampler_cursor",
+             torch::tensor(static_cast<int64_t>(c.sampler.cursor), torch::kInt64));
+  {
+    at::Generator gen = at::detail::getDefaultCPUGenerator();
+    std::lock_guard<std::mutex> lock(gen.mutex());
+    root.write("rng", gen.get_state());
+  }
+  fs::create_directories(fs::path(path).parent_path());
+  const std::string partial = path + ".partial";
+  root.save_to(partial);
+  fs::rename(partial, path);
+}
+
+Checkpoint loadCheckpoint(const std::string& path, mile::MileModel& model,
+                          torch::optim::AdamW& opt) {
+  torch::serialize::InputArchive root, m, o;
+  try {
+    root.load_from(path);
+  } catch (const std::exception& e) {
+    throw InputError(path + ": not a readable checkpoint (" + std::string(e.what()).substr(0, 200) +
+                     ")");
+  }
+  root.read("model", m);
+  root.read("optimiser", o);
+  model->load(m);
+  opt.load(o);
+  auto number = [&](const char* key) {
+    Tensor t;  // a fresh tensor each time: read() fills the one it is given
+    root.read(key, t);
+    return t.item<int64_t>();
+  };
+  Checkpoint c;
+  c.step = number("step");
+  c.total = number("total_steps");
+  c.sampler.epoch = static_cast<uint64_t>(number("sampler_epoch"));
+  c.sampler.cursor = static_cast<uint64_t>(number("sampler_cursor"));
+  Tensor t;
+  root.read("rng", t);
+  {
+    at::Generator gen = at::detail::getDefaultCPUGenerator();
+    std::lock_guard<std::mutex> lock(gen.mutex());
+    gen.set_state(t);
+  }
+  return c;
+}
+
+// Keeps the metrics lines up to `step` (a resumed run logs the rest again).
+void truncateMetrics(const std::string& path, int64_t step) {
+  std::ifstream in(path);
+  std::string line, kept;
+  while (std::getline(in, line))
+    if (!line.empty() && json::parse(line).at("step").get<int64_t>() <= step) kept += line + "\n";
+  writeFileAtomic(path, kept);
+}
+
+}  // namespace
+
+TrainResult train(const TrainOptions& opt) {
+  MileConfig cfg;
+  try {
+    cfg = loadMileConfig(opt.preset, opt.overrides);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(e.what());
+  }
+  if (opt.steps < 0) throw InputError("--steps must be positive");
+  fs::create_directories(opt.out);
+  const std::string config_path = (fs::path(opt.out) / "config.yaml").string();
+  const std::string ckpt = (fs::path(opt.out) / "checkpoints" / "last.pt").string();
+  const std::string metrics = (fs::path(opt.out) / "metrics.jsonl").string();
+  const std::string yaml = mileConfigYaml(cfg);
+  if (opt.resume) {
+    if (!fs::exists(ckpt))
+      throw InputError(opt.out + ": nothing to resume (no checkpoints/last.pt)");
+    std::ifstream f(config_path);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    if (ss.str() != yaml)
+      throw InputError(opt.out + "/config.yaml differs from --preset " + opt.preset +
+                       " with these --set values: resume with the run's own settings");
+  } else if (fs::exists(ckpt)) {
+    throw InputError(opt.out +
+                     " already holds a run: pass --resume to continue it, or another --out");
+  }
+  writeFileAtomic(config_path, yaml);
+
+  torch::manual_seed(static_cast<uint64_t>(cfg.seed));
+  torch::set_num_threads(opt.threads > 0 ? opt.threads
+                                         : static_cast<int>(std::thread::hardware_concurrency()));
+  SequenceSpec spec;
+  spec.length = cfg.sequence.length;
+  spec.frequency_hz = cfg.sequence.frequency_hz;
+  spec.height = cfg.image.height;
+  spec.width = cfg.image.width;
+  std::unique_ptr<SequenceLoader> loader_ptr;
+  try {
+    loader_ptr = std::make_unique<SequenceLoader>(
+        opt.data, spec, cfg.batch_size, static_cast<uint64_t>(cfg.seed), opt.loader_workers, 3);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(opt.data + ": " + e.what());
+  }
+  SequenceLoader& loader = *loader_ptr;
+
+  mile::MileModel model(cfg);
+  model->train();
+  torch::optim::AdamW adam(model->parameters(),
+                           torch::optim::AdamWOptions(cfg.optimiser.lr)
+                               .betas({cfg.optimiser.beta1, cfg.optimiser.beta2})
+                               .eps(cfg.optimiser.eps)
+                               .weight_decay(cfg.optimiser.weight_decay));
+  Checkpoint state;
+  state.total = opt.steps > 0 ? opt.steps : cfg.optimiser.steps;
+  if (opt.resume) {
+    state = loadCheckpoint(ckpt, model, adam);
+    if (opt.steps > 0) state.total = opt.steps;  // extend (or cut short) the run's schedule
+    loader.restore(state.sampler);
+    truncateMetrics(metrics, state.step);
+    spdlog::info("resuming {} at step {} of {}", opt.out, state.step, state.total);
+  } else {
+    writeFileAtomic(metrics, "");
+  }
+  const bool fit_to_time = opt.minutes > 0 && opt.steps == 0 && !opt.resume;
+  spdlog::info("training {} on {} ({} windows of {} frames, {} camera(s)): {} steps of {}",
+               opt.preset, opt.data, loader.windows(), spec.length, loader.cameras(),
+               fit_to_time ? std::string("as many as fit") : std::to_string(state.total),
+               cfg.batch_size);
+
+  TrainResult res;
+  const auto t_start = clk::now();
+  auto t_log = clk::now();
+  int64_t logged_samples = 0;
+  double loss_value = 0;
+  std::ofstream log(metrics, std::ios::app);
+  const int64_t first_step = state.step;
+  while (state.step < state.total) {
+    if (opt.minutes > 0 && since(t_start) > opt.minutes * 60) break;
+    if (opt.stop_after > 0 && state.step - first_step >= opt.stop_after) break;
+    const SequenceBatch sb = loader.next();
+    const Batch batch = toTensors(sb);
+    const double lr = oneCycle(cfg.optimiser.lr, cfg.optimiser.pct_start, state.step, state.total);
+    for (auto& g : adam.param_groups())
+      static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr);
+    const mile::MileOutput out = model->forward(batch.obs, batch.targets.action);
+    const mile::Losses losses = mile::mileLosses(cfg, out, batch.targets);
+    adam.zero_grad();
+    losses.total.backward();
+    if (cfg.optimiser.grad_clip > 0)
+      torch::nn::utils::clip_grad_norm_(model->parameters(), cfg.optimiser.grad_clip);
+    adam.step();
+    ++state.step;
+    logged_samples += sb.B;
+    loss_value = losses.total.item<double>();
+    if (!std::isfinite(loss_value))
+      throw std::runtime_error("the loss is " + std::to_string(loss_value) + " at step " +
+                               std::to_string(state.step) + " (lower optimiser.lr?)");
+    if (fit_to_time && state.step == 3) {
+      // The schedule over the steps that fit the time budget, from the first three.
+      const double per_step = since(t_start) / 3.0;
+      state.total = std::max<int64_t>(10, static_cast<int64_t>(opt.minutes * 60 / per_step));
+      spdlog::info("{:.2f} s a step: {} steps fit {} minutes", per_step, state.total, opt.minutes);
+    }
+    if (state.step % opt.log_every == 0 || state.step == state.total) {
+      json terms = json::object();
+      for (const mile::LossTerm& t : losses.terms) terms[t.name] = t.value.item<double>();
+      const double sps = logged_samples / std::max(since(t_log), 1e-9);
+      log << json{{"step", state.step}, {"loss", loss_value},   {"terms", terms},
+                  {"lr", lr},           {"samples_per_s", sps}, {"wall_s", since(t_start)}}
+                 .dump()
+          << "\n";
+      log.flush();
+      spdlog::info("step {}/{}: loss {:.4f} ({}), lr {:.2e}, {:.1f} samples/s", state.step,
+                   state.total, loss_value, terms.dump(), lr, sps);
+      t_log = clk::now();
+      logged_samples = 0;
+    }
+    if (opt.picture_every > 0 && state.step % opt.picture_every == 0)
+      writePictures(
+          model, batch,
+          (fs::path(opt.out) / "pictures" / ("bev_" + std::to_string(state.step) + ".png"))
+              .string());
+    if (state.step % opt.checkpoint_every == 0) {
+      state.sampler = loader.state();
+      saveCheckpoint(ckpt, model, adam, state);
+      writeCurves(opt.out);
+    }
+    if (state.step == state.total && opt.picture_every > 0) {
+      writePictures(model, batch, (fs::path(opt.out) / "pictures" / "last.png").string());
+    }
+  }
+  state.sampler = loader.state();
+  saveCheckpoint(ckpt, model, adam, state);
+  writeCurves(opt.out);
+  res.steps = state.step;
+  res.total_steps = state.total;
+  res.wall_s = since(t_start);
+  res.samples_per_s = static_cast<double>(res.steps) * cfg.batch_size / std::max(res.wall_s, 1e-9);
+  res.loss = loss_value;
+  res.checkpoint = ckpt;
+  return res;
+}
+
+}  // namespace dt

@@ -1,0 +1,37 @@
+// `dreamtown train`: MILE trained offline on a collected dataset. A run
+// directory holds config.yaml (every setting, resolved), metrics.jsonl (one
+// line per logged step: step, loss, every loss term, lr, samples_per_s),
+// checkpoints/last.pt (model, optimiser, schedule, sampler state, step),
+// curves.png and pictures/ (BEV: ground truth, prediction, imagination).
+// --resume continues the same run from its last checkpoint. Torch-free header.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace dt {
+
+struct TrainOptions {
+  std::string data, preset = "tiny", out;
+  std::vector<std::string> overrides;  // "dotted.key=value"
+  int64_t steps = 0;                   // 0: the config's optimiser.steps (or --minutes)
+  double minutes = 0;                  // > 0: stop after this long (the schedule fits it)
+  int64_t stop_after = 0;  // > 0: checkpoint and stop after this many steps (a time slice)
+  bool resume = false;
+  int threads = 0;  // torch intra-op threads; 0 = every core
+  int log_every = 10, checkpoint_every = 200, picture_every = 500;
+  int loader_workers = 1;
+};
+
+struct TrainResult {
+  int64_t steps = 0, total_steps = 0;
+  double wall_s = 0, samples_per_s = 0, loss = 0;
+  std::string checkpoint;
+};
+
+// Throws InputError (bad preset, key, data directory, or a run made with other
+// settings) and std::runtime_error (I/O).
+TrainResult train(const TrainOptions& opt);
+
+}  // namespace dt

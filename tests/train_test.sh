@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# `dreamtown train` on a micro dataset with a micro model: the run directory's
+# files, metrics per logged step, a checkpoint that --resume continues from
+# (the same numbers as one uninterrupted run), and bad input.
+set -u
+bin="$1"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail=0
+ok() { echo "ok   $1"; }
+bad() { echo "FAIL $1"; fail=$((fail + 1)); }
+"$bin" collect --towns Maple --weathers ClearNoon --episodes 2 --max-ticks 30 --min-usable-s 1 --out "$tmp/data" >/dev/null 2>&1 || { echo "FAIL collect"; exit 1; }
+micro=(--preset tiny --set image.height=40 --set image.width=104 --set sequence.length=3 --set batch_size=2
+  --set encoder.widths=[8,8,16,16] --set encoder.features=8 --set route.widths=[4,4,8,8] --set route.features=4
+  --set compress.widths=[8,8,16,16] --set embedding=16 --set rssm.hidden=16 --set rssm.state=8 --set rssm.action_latent=4
+  --set bev_decoder.widths=[16,16,8,8,8,8,8] --set policy.widths=[16,16,16] --log-every 1 --checkpoint-every 2 --picture-every 3)
+"$bin" train --data "$tmp/data" --out "$tmp/one" --steps 6 "${micro[@]}" >"$tmp/log" 2>&1 && ok "train" || { bad "train"; tail -5 "$tmp/log"; }
+for f in config.yaml metrics.jsonl checkpoints/last.pt curves.png pictures/bev_3.png pictures/last.png; do
+  [ -s "$tmp/one/$f" ] && ok "run has $f" || bad "run has $f"
+done
+/usr/bin/python3 - "$tmp/one/metrics.jsonl" <<'PY' && ok "metrics lines" || bad "metrics lines"
+import json, math, sys
+lines = [json.loads(l) for l in open(sys.argv[1])]
+assert [l["step"] for l in lines] == [1, 2, 3, 4, 5, 6], [l["step"] for l in lines]
+for l in lines:
+    assert math.isfinite(l["loss"]) and l["samples_per_s"] > 0 and l["lr"] > 0
+    assert {"action", "bev_segmentation", "bev_centre", "bev_offset", "kl"} <= set(l["terms"]), l["terms"]
+PY
+# Stopped after 4 steps (as if killed after the checkpoint at 4), then resumed to 6: same numbers.
+"$bin" train --data "$tmp/data" --out "$tmp/two" --steps 6 "${micro[@]}" --minutes 1000 >/dev/null 2>&1
+rc=$?
+[ $rc -eq 2 ] && ok "--steps with --minutes refused" || bad "--steps with --minutes refused (rc $rc)"
+"$bin" train --data "$tmp/data" --out "$tmp/two" --steps 6 --stop-after 4 "${micro[@]}" >/dev/null 2>&1
+"$bin" train --data "$tmp/data" --out "$tmp/two" "${micro[@]}" --resume >"$tmp/log" 2>&1 && grep -q "resuming .* at step 4 of 6" "$tmp/log" && ok "resume" || { bad "resume"; tail -3 "$tmp/log"; }
+/usr/bin/python3 - "$tmp/one/metrics.jsonl" "$tmp/two/metrics.jsonl" <<'PY' && ok "resumed run = uninterrupted run" || bad "resumed run = uninterrupted run"
+import json, sys
+a = [json.loads(l) for l in open(sys.argv[1])]
+b = [json.loads(l) for l in open(sys.argv[2])]
+assert [l["step"] for l in b] == [1, 2, 3, 4, 5, 6], [l["step"] for l in b]
+for x, y in zip(a, b):
+    assert abs(x["loss"] - y["loss"]) <= 1e-4 * max(1, abs(x["loss"])), (x["step"], x["loss"], y["loss"])
+    assert x["lr"] == y["lr"]
+PY
+"$bin" train --data "$tmp/data" --out "$tmp/two" --steps 6 "${micro[@]}" >"$tmp/out" 2>&1
+[ $? -eq 2 ] && grep -q "already holds a run" "$tmp/out" && ok "existing run refused without --resume" || bad "existing run refused without --resume"
+"$bin" train --data "$tmp/data" --out "$tmp/three" --preset huge >"$tmp/out" 2>&1
+[ $? -eq 2 ] && grep -q "tiny" "$tmp/out" && ok "unknown preset names the valid ones" || { bad "unknown preset"; cat "$tmp/out"; }
+"$bin" train --data "$tmp/nothing" --out "$tmp/three" >"$tmp/out" 2>&1
+[ $? -eq 2 ] && grep -q "no manifest" "$tmp/out" && ok "not a dataset" || { bad "not a dataset"; cat "$tmp/out"; }
+[ $fail -eq 0 ] && echo "train: all checks passed" || echo "train: $fail check(s) failed"
+exit $fail
