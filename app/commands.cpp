@@ -16,6 +16,7 @@
 #include "bench/sim_bench.h"
 #include "eval/evaluate.h"
 #include "eval/leaderboard.h"
+#include "learning/trainer.h"
 #include "planners/motion.h"
 #include "world/bev.h"
 #include "world/io.h"
@@ -499,6 +500,26 @@ int collectCommand(const CollectArgs& a) {
       100 * share(r.agents_s), 100 * share(r.render_s), 100 * share(r.labels_s),
       100 * share(r.write_s));
   if (!a.json.empty()) writeJson(a.json, j);
+  return 0;
+}
+
+int trainCommand(const TrainArgs& a) {
+  TrainOptions o;
+  o.data = a.data;
+  o.preset = a.preset;
+  o.out = a.out;
+  o.overrides = a.set;
+  o.steps = a.steps;
+  o.minutes = a.minutes;
+  o.resume = a.resume;
+  o.stop_after = a.stop_after;
+  o.log_every = a.log_every;
+  o.checkpoint_every = a.checkpoint_every;
+  o.picture_every = a.picture_every;
+  const TrainResult r = train(o);
+  std::printf("trained %lld of %lld steps in %.1f s (%.1f samples/s), last loss %.4f -> %s\n",
+              static_cast<long long>(r.steps), static_cast<long long>(r.total_steps), r.wall_s,
+              r.samples_per_s, r.loss, r.checkpoint.c_str());
   return 0;
 }
 

@@ -140,6 +140,35 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1e6));
   col->add_option("--json", ca.json, "write the figures to FILE");
 
+  // train
+  auto* tr = app.add_subcommand("train", "train MILE offline on a collected dataset");
+  dt::app::TrainArgs ta;
+  tr->add_option("--data", ta.data, "dataset directory (holds manifest.json)")->required();
+  tr->add_option("--preset", ta.preset,
+                 "tiny, full, an ablation (single_frame, no_3d, no_kl, no_segmentation), a YAML "
+                 "file, or a comma list applied left to right")
+      ->capture_default_str();
+  tr->add_option("--out", ta.out, "run directory")->required();
+  auto* tsteps = tr->add_option("--steps", ta.steps, "optimiser steps (default: the preset's)")
+                     ->check(CLI::Range(int64_t{1}, int64_t{1} << 40));
+  tr->add_option("--minutes", ta.minutes, "wall-clock budget; the schedule fits it")
+      ->check(CLI::PositiveNumber)
+      ->excludes(tsteps);
+  tr->add_option("--stop-after", ta.stop_after,
+                 "checkpoint and stop after this many steps (a time slice; --resume goes on)")
+      ->check(CLI::Range(int64_t{1}, int64_t{1} << 40));
+  tr->add_flag("--resume", ta.resume, "continue the run in --out from its last checkpoint");
+  tr->add_option("--set", ta.set, "key=value override of the config (repeatable)");
+  tr->add_option("--log-every", ta.log_every, "steps between metrics lines")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
+  tr->add_option("--checkpoint-every", ta.checkpoint_every, "steps between checkpoints")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
+  tr->add_option("--picture-every", ta.picture_every, "steps between BEV pictures (0: none)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000000));
+
   // dataset
   auto* ds = app.add_subcommand("dataset", "check or describe a collected dataset");
   ds->require_subcommand(1);
@@ -194,6 +223,7 @@ int main(int argc, char** argv) {
     if (*score) return dt::app::scoreCommand(score_log, score_json);
     if (*ev) return dt::app::evalCommand(ea);
     if (*col) return dt::app::collectCommand(ca);
+    if (*tr) return dt::app::trainCommand(ta);
     if (*dverify) return dt::app::datasetVerify(ds_dir, ds_json);
     if (*dstats) return dt::app::datasetStatsCommand(ds_dir, ds_json, ds_plots);
     if (*demo) return dt::app::demo(demo_out, demo_minutes, demo_json);
