@@ -16,6 +16,7 @@
 #include "bench/sim_bench.h"
 #include "eval/evaluate.h"
 #include "eval/leaderboard.h"
+#include "learning/mile_config.h"
 #include "learning/trainer.h"
 #include "planners/motion.h"
 #include "world/bev.h"
@@ -35,14 +36,6 @@ using nlohmann::json;
 void writeJson(const std::string& path, const json& j) { writeFileAtomic(path, j.dump(2) + "\n"); }
 
 namespace {
-
-// Registries that later parts of the chain fill. Listing them is honest: empty, with where they
-// come from.
-struct Pending {
-  const char* what;
-  const char* arrives;
-};
-const Pending kPending[] = {{"presets", "model presets arrive with MILE training (issue #6)"}};
 
 json townJson(const Town& t) {
   const auto s = t.stats();
@@ -124,6 +117,19 @@ int listItems(const std::string& what, const std::string& json_path) {
          "reaches a 1.5 m goal region"}};
     for (const auto& p : motionPlanners())
       items.push_back({{"name", p}, {"split", nullptr}, {"description", about.at(p)}});
+  } else if (what == "presets") {
+    const std::map<std::string, std::string> about{
+        {"full",
+         "the thesis's sizes: 320x832 images, T = 12 at 5 Hz, batch 64 (87.9 M parameters)"},
+        {"tiny", "a CPU preset: 80x208 images, T = 6, batch 8, BEV decoded at 96x96"},
+        {"single_frame", "ablation: no RSSM, one frame"},
+        {"no_3d", "ablation: image features compressed without lifting to BEV"},
+        {"no_kl", "ablation: no prior / posterior matching"},
+        {"no_segmentation", "ablation: no BEV decoder"}};
+    for (const std::string& p : milePresetNames())
+      items.push_back({{"name", p},
+                       {"split", nullptr},
+                       {"description", about.count(p) ? about.at(p) : "configs/mile.yaml"}});
   } else if (what == "rigs") {
     for (const auto& r : builtinRigs())
       items.push_back({{"name", r.name}, {"split", nullptr}, {"description", r.description}});
@@ -135,16 +141,9 @@ int listItems(const std::string& what, const std::string& json_path) {
       items.push_back({{"name", b.name}, {"split", nullptr}, {"description", buf}});
     }
   } else {
-    bool pending = false;
-    for (const auto& p : kPending)
-      if (what == p.what) {
-        std::cerr << "dreamtown: no " << p.what << " yet: " << p.arrives << "\n";
-        pending = true;
-      }
-    if (!pending)
-      throw InputError(
-          "list: unknown registry '" + what +
-          "'; valid: towns, weathers, styles, blueprints, rigs, planners, agents, suites, presets");
+    throw InputError(
+        "list: unknown registry '" + what +
+        "'; valid: towns, weathers, styles, blueprints, rigs, planners, agents, suites, presets");
   }
   for (const auto& it : items) {
     std::string split = it["split"].is_null() ? "" : it["split"].get<std::string>();
