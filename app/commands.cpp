@@ -502,19 +502,7 @@ int collectCommand(const CollectArgs& a) {
   return 0;
 }
 
-int trainCommand(const TrainArgs& a) {
-  TrainOptions o;
-  o.data = a.data;
-  o.preset = a.preset;
-  o.out = a.out;
-  o.overrides = a.set;
-  o.steps = a.steps;
-  o.minutes = a.minutes;
-  o.resume = a.resume;
-  o.stop_after = a.stop_after;
-  o.log_every = a.log_every;
-  o.checkpoint_every = a.checkpoint_every;
-  o.picture_every = a.picture_every;
+int trainCommand(const TrainOptions& o) {
   const TrainResult r = train(o);
   std::printf("trained %lld of %lld steps in %.1f s (%.1f samples/s), last loss %.4f -> %s\n",
               static_cast<long long>(r.steps), static_cast<long long>(r.total_steps), r.wall_s,

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "learning/trainer.h"
 #include "world/town_map.h"
 
 namespace dt::app {
@@ -47,15 +48,7 @@ int collectCommand(const CollectArgs& a);
 int datasetVerify(const std::string& dir, const std::string& json_path);
 int datasetStatsCommand(const std::string& dir, const std::string& json_path,
                         const std::string& plots_dir);
-struct TrainArgs {
-  std::string data, preset = "tiny", out;
-  std::vector<std::string> set;
-  int64_t steps = 0, stop_after = 0;
-  double minutes = 0;
-  bool resume = false;
-  int log_every = 10, checkpoint_every = 200, picture_every = 500;
-};
-int trainCommand(const TrainArgs& a);
+int trainCommand(const TrainOptions& o);  // the CLI fills TrainOptions directly
 int scoreCommand(const std::string& log_path, const std::string& json_path);
 int demo(const std::string& out_dir, double minutes, const std::string& json_path);
 

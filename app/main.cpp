@@ -142,7 +142,7 @@ int main(int argc, char** argv) {
 
   // train
   auto* tr = app.add_subcommand("train", "train MILE offline on a collected dataset");
-  dt::app::TrainArgs ta;
+  dt::TrainOptions ta;
   tr->add_option("--data", ta.data, "dataset directory (holds manifest.json)")->required();
   tr->add_option("--preset", ta.preset,
                  "tiny, full, an ablation (single_frame, no_3d, no_kl, no_segmentation), a YAML "
@@ -158,7 +158,7 @@ int main(int argc, char** argv) {
                  "checkpoint and stop after this many steps (a time slice; --resume goes on)")
       ->check(CLI::Range(int64_t{1}, int64_t{1} << 40));
   tr->add_flag("--resume", ta.resume, "continue the run in --out from its last checkpoint");
-  tr->add_option("--set", ta.set, "key=value override of the config (repeatable)");
+  tr->add_option("--set", ta.overrides, "key=value override of the config (repeatable)");
   tr->add_option("--log-every", ta.log_every, "steps between metrics lines")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000000));
