@@ -16,6 +16,7 @@
 #include "bench/sim_bench.h"
 #include "eval/evaluate.h"
 #include "eval/leaderboard.h"
+#include "learning/bench_learning.h"
 #include "learning/mile_config.h"
 #include "learning/trainer.h"
 #include "planners/motion.h"
@@ -502,6 +503,42 @@ int collectCommand(const CollectArgs& a) {
   return 0;
 }
 
+int benchTrainCommand(const std::string& preset, const std::string& json_path) {
+  const TrainBench r = benchTrain(preset);
+  std::printf(
+      "bench train %s: %.2f samples/s (batch %d x %d frames, %.2f M parameters); model %.2f "
+      "GFLOP/s (3 x %.2f GFLOP forward a batch) against a 2048^3 matmul at %.2f GFLOP/s: ratio "
+      "%.3f\n",
+      preset.c_str(), r.samples_per_s, r.batch, r.length, r.parameters / 1e6,
+      r.model_flops_per_s / 1e9, r.forward_flops / 1e9, r.gemm_flops_per_s / 1e9, r.ratio);
+  if (!json_path.empty())
+    writeJson(json_path, {{"preset", preset},
+                          {"samples_per_s", r.samples_per_s},
+                          {"model_flops_per_s", r.model_flops_per_s},
+                          {"gemm_flops_per_s", r.gemm_flops_per_s},
+                          {"ratio", r.ratio},
+                          {"forward_flops_per_batch", r.forward_flops},
+                          {"batch", r.batch},
+                          {"sequence_length", r.length},
+                          {"parameters", r.parameters}});
+  return 0;
+}
+
+int benchInferCommand(const std::string& preset, const std::string& json_path) {
+  const InferBench r = benchInfer(preset);
+  std::printf(
+      "bench infer %s: recurrent step %.1f Hz, reset (recompute %d frames) %.1f Hz, speedup "
+      "%.1fx\n",
+      preset.c_str(), r.recurrent_hz, r.length, r.reset_hz, r.speedup);
+  if (!json_path.empty())
+    writeJson(json_path, {{"preset", preset},
+                          {"recurrent_hz", r.recurrent_hz},
+                          {"reset_hz", r.reset_hz},
+                          {"speedup", r.speedup},
+                          {"sequence_length", r.length}});
+  return 0;
+}
+
 int trainCommand(const TrainOptions& o) {
   const TrainResult r = train(o);
   std::printf("trained %lld of %lld steps in %.1f s (%.1f samples/s), last loss %.4f -> %s\n",
@@ -548,9 +585,11 @@ int demo(const std::string& out_dir, double minutes, const std::string& json_pat
   (void)minutes;  // every part that exists today finishes in well under a minute
   std::cout
       << "dreamtown demo: what exists today is the town generator, the physics world, the sensors\n"
-         "(cameras, BEV labels), and the OMPL expert with traffic, walkers and leaderboard\n"
-         "evaluation, and expert dataset collection (`dreamtown collect`). Still to come, and not\n"
-         "faked here: MILE training (#6) and the learned driver against the expert (#7).\n\n";
+         "(cameras, BEV labels), the OMPL expert with traffic, walkers and leaderboard "
+         "evaluation,\n"
+         "expert dataset collection (`dreamtown collect`, `dataset verify|stats`) and MILE\n"
+         "training (`dreamtown train`). Still to come, and not faked here: the learned driver\n"
+         "against the expert (#7), which is when this demo will collect, train and compare.\n\n";
   json towns = json::array();
   for (const char* name : {"Harbor", "Metro"}) {
     TownPtr t = makeTown(name);
@@ -599,8 +638,8 @@ int demo(const std::string& out_dir, double minutes, const std::string& json_pat
   evalCommand(ea);
   json summary = {
       {"status",
-       "partial: towns, world, sensors, expert, traffic and eval; datasets, training and the "
-       "learned driver to come"},
+       "partial: towns, world, sensors, expert, traffic, eval, datasets and training exist; "
+       "the learned driver and this demo's collect-train-compare come with issue #7"},
       {"eval", ea.out + "/summary.json"},
       {"towns", towns},
       {"bench_sim", benchJson(r)},

@@ -97,6 +97,18 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1000000));
   brender->add_option("--json", br.json, "write the figures to FILE");
 
+  std::string bl_preset = "tiny", bl_json;
+  auto* btrain = bench->add_subcommand(
+      "train", "training samples/s and model FLOP/s against a large matmul in the same run");
+  btrain->add_option("--preset", bl_preset, "model preset (see `list presets`)")
+      ->capture_default_str();
+  btrain->add_option("--json", bl_json, "write the figures to FILE");
+  auto* binfer = bench->add_subcommand(
+      "infer", "one recurrent step against recomputing the sequence (reset), batch 1");
+  binfer->add_option("--preset", bl_preset, "model preset (see `list presets`)")
+      ->capture_default_str();
+  binfer->add_option("--json", bl_json, "write the figures to FILE");
+
   // eval
   auto* ev =
       app.add_subcommand("eval", "drive agents over a suite, scored like CARLA's leaderboard");
@@ -219,6 +231,8 @@ int main(int argc, char** argv) {
     if (*town) return dt::app::townCommand(town_name, town_seed, town_map, town_json, map_opt);
     if (*bsim) return dt::app::benchSim(bs);
     if (*brender) return dt::app::benchRender(br);
+    if (*btrain) return dt::app::benchTrainCommand(bl_preset, bl_json);
+    if (*binfer) return dt::app::benchInferCommand(bl_preset, bl_json);
     if (*render) return dt::app::renderCommand(ra);
     if (*score) return dt::app::scoreCommand(score_log, score_json);
     if (*ev) return dt::app::evalCommand(ea);

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -97,8 +98,25 @@ void label(cv::Mat& img, const std::string& s) {
 
 // Ground truth, prediction (posterior) and imagination (prior + own actions from
 // the middle of the sequence) for the first sequence of a batch.
+// Restores torch's RNG when it goes out of scope: pictures (imagination
+// samples the prior) must not change what training draws next.
+struct RngFork {
+  Tensor saved;
+  RngFork() {
+    at::Generator gen = at::detail::getDefaultCPUGenerator();
+    std::lock_guard<std::mutex> lock(gen.mutex());
+    saved = gen.get_state();
+  }
+  ~RngFork() {
+    at::Generator gen = at::detail::getDefaultCPUGenerator();
+    std::lock_guard<std::mutex> lock(gen.mutex());
+    gen.set_state(saved);
+  }
+};
+
 void writePictures(mile::MileModel& model, const Batch& batch, const std::string& path) {
   fs::create_directories(fs::path(path).parent_path());
+  const RngFork fork;
   torch::NoGradGuard ng;
   model->eval();
   const mile::MileOutput out = model->forward(batch.obs, batch.targets.action);
@@ -324,6 +342,7 @@ TrainResult train(const TrainOptions& opt) {
   int64_t logged_samples = 0;
   double loss_value = 0;
   std::ofstream log(metrics, std::ios::app);
+  std::optional<Batch> last_batch;
   const int64_t first_step = state.step;
   while (state.step < state.total) {
     if (opt.minutes > 0 && since(t_start) > opt.minutes * 60) break;
@@ -376,10 +395,11 @@ TrainResult train(const TrainOptions& opt) {
       saveCheckpoint(ckpt, model, adam, state);
       writeCurves(opt.out);
     }
-    if (state.step == state.total && opt.picture_every > 0) {
-      writePictures(model, batch, (fs::path(opt.out) / "pictures" / "last.png").string());
-    }
+    if (opt.picture_every > 0) last_batch = batch;
   }
+  // The last batch's pictures, however the run ended (steps done, time up, sliced).
+  if (opt.picture_every > 0 && last_batch)
+    writePictures(model, *last_batch, (fs::path(opt.out) / "pictures" / "last.png").string());
   state.sampler = loader.state();
   saveCheckpoint(ckpt, model, adam, state);
   writeCurves(opt.out);

@@ -47,5 +47,18 @@ PY
 [ $? -eq 2 ] && grep -q "tiny" "$tmp/out" && ok "unknown preset names the valid ones" || { bad "unknown preset"; cat "$tmp/out"; }
 "$bin" train --data "$tmp/nothing" --out "$tmp/three" >"$tmp/out" 2>&1
 [ $? -eq 2 ] && grep -q "no manifest" "$tmp/out" && ok "not a dataset" || { bad "not a dataset"; cat "$tmp/out"; }
+# bench train | infer: figures with their baselines, finite and positive.
+OMP_WAIT_POLICY=PASSIVE "$bin" bench infer --json "$tmp/bi.json" >"$tmp/out" 2>&1 &&
+  OMP_WAIT_POLICY=PASSIVE "$bin" bench train --json "$tmp/bt.json" >>"$tmp/out" 2>&1 &&
+  /usr/bin/python3 - "$tmp/bi.json" "$tmp/bt.json" <<'PY' && ok "bench infer and train" || { bad "bench infer and train"; cat "$tmp/out"; }
+import json, math, sys
+i, t = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+assert all(math.isfinite(i[k]) and i[k] > 0 for k in ("recurrent_hz", "reset_hz", "speedup")), i
+assert abs(i["speedup"] - i["recurrent_hz"] / i["reset_hz"]) < 1e-6 * i["speedup"]
+assert all(math.isfinite(t[k]) and t[k] > 0 for k in ("samples_per_s", "model_flops_per_s", "gemm_flops_per_s", "ratio")), t
+assert t["forward_flops_per_batch"] > 1e9 and t["ratio"] < 1.5, t
+PY
+"$bin" bench infer --preset huge >"$tmp/out" 2>&1
+[ $? -eq 2 ] && grep -q "tiny" "$tmp/out" && ok "bench: unknown preset" || { bad "bench: unknown preset"; cat "$tmp/out"; }
 [ $fail -eq 0 ] && echo "train: all checks passed" || echo "train: $fail check(s) failed"
 exit $fail
