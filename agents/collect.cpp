@@ -345,6 +345,13 @@ EpisodePlan planEpisode(const CollectOptions& o, int k) {
   return e;
 }
 
+// The cleaning rule of a collection: the defaults, with its --min-usable-s.
+CleaningRule cleaningRuleOf(const CollectOptions& o) {
+  CleaningRule rule;
+  rule.min_usable_s = o.min_usable_s;
+  return rule;
+}
+
 json cleaningJson(const CleaningRule& c) {
   return {{"before_violation_s", c.before_violation_s},
           {"after_violation_s", c.after_violation_s},
@@ -375,11 +382,11 @@ struct Recording : EpisodeSink {
       : path(std::move(file_path)),
         id(vehicle),
         hz(cx.hz),
+        rule(cleaningRuleOf(cx.o)),
         mon(cx.sc.world().town(), route),
         rew(cx.sc.world().town(), route, mon),
         out(path),
         rec(out, cx.renderer, cx.bev, cx.rig, route, mon, rew) {
-    rule.min_usable_s = cx.o.min_usable_s;
     out.attribute("town", cx.ep.town);
     out.attribute("weather", cx.ep.weather);
     out.attribute("seed", static_cast<int64_t>(cx.o.seed));
@@ -548,12 +555,10 @@ void writeCollectManifest(const CollectOptions& o) {
       ++discarded;
     eps.push_back(std::move(e));
   }
-  CleaningRule rule;
-  rule.min_usable_s = o.min_usable_s;
   const json manifest = {{"version", kEpisodeSchemaVersion},
                          {"dreamtown_version", DT_VERSION},
                          {"settings", settingsOf(o)},
-                         {"cleaning", cleaningJson(rule)},
+                         {"cleaning", cleaningJson(cleaningRuleOf(o))},
                          {"episodes", eps},
                          {"ticks", ticks},
                          {"discarded", discarded},

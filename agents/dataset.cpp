@@ -94,21 +94,13 @@ json manifestEntry(const std::string& dir, const std::string& file, int episode)
   const std::string path = (fs::path(dir) / file).string();
   EpisodeReader r(path);
   const uint64_t ticks = r.shape("/ego/speed").at(0);
-  std::vector<uint8_t> usable = r.read("/usable");
+  // The file's verdict as a Cleaning, so the spans and counts are its own.
+  Cleaning clean;
+  clean.usable = r.read("/usable");
+  clean.discarded = r.stringAttribute("discarded");
   json spans = json::array();
-  uint64_t n = 0;
-  const std::string discarded = r.stringAttribute("discarded");
-  for (uint64_t i = 0; discarded.empty() && i < usable.size();) {
-    if (!usable[i]) {
-      ++i;
-      continue;
-    }
-    uint64_t j = i;
-    while (j < usable.size() && usable[j]) ++j;
-    spans.push_back({i, j});
-    n += j - i;
-    i = j;
-  }
+  for (const auto& [from, to] : clean.spans()) spans.push_back({from, to});
+  const uint64_t n = clean.usableFrames();
   return {{"file", file},
           {"town", r.stringAttribute("town")},
           {"weather", r.stringAttribute("weather")},
@@ -123,7 +115,7 @@ json manifestEntry(const std::string& dir, const std::string& file, int episode)
           {"usable_frames", n},
           {"usable", spans},
           {"dropped", json::parse(r.stringAttribute("dropped"))},
-          {"discarded", discarded.empty() ? json(nullptr) : json(discarded)},
+          {"discarded", clean.discarded.empty() ? json(nullptr) : json(clean.discarded)},
           {"sha256", sha256File(path)}};
 }
 
@@ -296,10 +288,10 @@ std::string checkEpisode(const std::string& path, const ManifestEpisode& m) {
       const std::string at = readAllFrames(r, n);
       if (!at.empty()) throw std::runtime_error("NaN or infinity in " + n + " " + at);
     }
-    const std::vector<uint8_t> usable = r.read("/usable");
-    const uint64_t n = r.stringAttribute("discarded").empty()
-                           ? static_cast<uint64_t>(std::count(usable.begin(), usable.end(), 1))
-                           : 0;
+    Cleaning clean;
+    clean.usable = r.read("/usable");
+    clean.discarded = r.stringAttribute("discarded");
+    const uint64_t n = clean.usableFrames();
     if (n != m.usable_frames)
       throw std::runtime_error(std::to_string(n) + " usable frames, the manifest says " +
                                std::to_string(m.usable_frames));
