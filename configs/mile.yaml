@@ -104,6 +104,11 @@ tiny:
   bev_decoder: {widths: [64, 64, 64, 32, 16, 8]}
   image_decoder: {widths: [64, 64, 32, 16, 8]}
   policy: {widths: [320, 320, 160]}
+  # Plain cross-entropy: with the hardest 25 % (or 50 %) alone, a CPU-sized run
+  # never learns the road's layout. Overfitting one real batch of 8 sequences
+  # for 120 steps gives road IoU 0.19 with top_k 0.25, 0.12 at step 60 with
+  # 0.5, and 0.59 with 1.0 (docs/training.md).
+  loss: {top_k: 1.0}
   optimiser: {steps: 3000}
 
 # The thesis's ablations; combine with a size, e.g. `tiny,no_3d`.

@@ -22,6 +22,7 @@ add_library(dreamtown_learning
   mile_model.cpp
   losses.cpp
   trainer.cpp
+  distributed.cpp
   bench_learning.cpp
 )
 target_link_libraries(dreamtown_learning PUBLIC dreamtown_agents dreamtown_sequences

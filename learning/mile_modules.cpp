@@ -16,7 +16,7 @@ nn::Sequential stage(int in, int out, int stride) {
 }
 
 nn::Sequential convBnRelu(int in, int out) {
-  return nn::Sequential(conv(in, out, 3, 1, 1), nn::BatchNorm2d(out), nn::ReLU());
+  return nn::Sequential(conv(in, out, 3, 1, 1), BatchNorm(out), nn::ReLU());
 }
 
 Tensor leaky(const Tensor& x) { return F::leaky_relu(x, F::LeakyReLUFuncOptions()); }
@@ -30,14 +30,62 @@ Tensor resize(const Tensor& x, const Tensor& like) {
 
 }  // namespace
 
+namespace {
+RankSum& batchNormSync() {
+  static RankSum sum;
+  return sum;
+}
+}  // namespace
+
+void setBatchNormSync(RankSum sum) { batchNormSync() = std::move(sum); }
+
+BatchNormImpl::BatchNormImpl(int channels)
+    : weight(register_parameter("weight", torch::ones({channels}))),
+      bias(register_parameter("bias", torch::zeros({channels}))),
+      running_mean(register_buffer("running_mean", torch::zeros({channels}))),
+      running_var(register_buffer("running_var", torch::ones({channels}))),
+      num_batches_tracked(register_buffer("num_batches_tracked", torch::zeros({}, torch::kLong))) {}
+
+Tensor BatchNormImpl::forward(const Tensor& x) {
+  const RankSum& sum = batchNormSync();
+  if (is_training()) {
+    torch::NoGradGuard ng;
+    num_batches_tracked += 1;
+  }
+  if (!is_training() || !sum)
+    return F::batch_norm(x, running_mean, running_var,
+                         F::BatchNormFuncOptions()
+                             .weight(weight)
+                             .bias(bias)
+                             .training(is_training())
+                             .momentum(momentum)
+                             .eps(eps));
+  // Every rank's sums of x and x^2 and its count, summed: the statistics of
+  // the whole global batch, with gradients through them to every rank's x.
+  const int64_t C = x.size(1);
+  const Tensor count = torch::full({1}, static_cast<double>(x.numel() / C), x.options());
+  const Tensor local = torch::cat({x.sum({0, 2, 3}), x.pow(2).sum({0, 2, 3}), count});
+  const Tensor all = sum(local);
+  const Tensor n = all[2 * C];
+  const Tensor mean = all.slice(0, 0, C) / n;
+  const Tensor var = (all.slice(0, C, 2 * C) / n - mean.pow(2)).clamp_min(0);
+  {
+    torch::NoGradGuard ng;
+    running_mean.mul_(1 - momentum).add_(mean.detach() * momentum);
+    running_var.mul_(1 - momentum).add_(var.detach() * (n / (n - 1).clamp_min(1)) * momentum);
+  }
+  const Tensor scale = (torch::rsqrt(var + eps) * weight).view({1, C, 1, 1});
+  return (x - mean.view({1, C, 1, 1})) * scale + bias.view({1, C, 1, 1});
+}
+
 BasicBlockImpl::BasicBlockImpl(int in, int out, int stride)
     : conv1(register_module("conv1", conv(in, out, 3, stride, 1))),
       conv2(register_module("conv2", conv(out, out, 3, 1, 1))),
-      bn1(register_module("bn1", nn::BatchNorm2d(out))),
-      bn2(register_module("bn2", nn::BatchNorm2d(out))) {
+      bn1(register_module("bn1", BatchNorm(out))),
+      bn2(register_module("bn2", BatchNorm(out))) {
   if (stride != 1 || in != out)
-    downsample = register_module("downsample",
-                                 nn::Sequential(conv(in, out, 1, stride), nn::BatchNorm2d(out)));
+    downsample =
+        register_module("downsample", nn::Sequential(conv(in, out, 1, stride), BatchNorm(out)));
 }
 
 Tensor BasicBlockImpl::forward(const Tensor& x) {
@@ -48,7 +96,7 @@ Tensor BasicBlockImpl::forward(const Tensor& x) {
 
 ResNet18Impl::ResNet18Impl(int in_channels, const std::vector<int>& w)
     : conv1(register_module("conv1", conv(in_channels, w.at(0), 7, 2, 3))),
-      bn1(register_module("bn1", nn::BatchNorm2d(w.at(0)))),
+      bn1(register_module("bn1", BatchNorm(w.at(0)))),
       layer1(register_module("layer1", stage(w.at(0), w.at(0), 1))),
       layer2(register_module("layer2", stage(w.at(0), w.at(1), 2))),
       layer3(register_module("layer3", stage(w.at(1), w.at(2), 2))),

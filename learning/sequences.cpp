@@ -39,7 +39,9 @@ int strideOf(const Manifest& m, const SequenceSpec& spec) {
 
 SequenceSampler::SequenceSampler(const Manifest& m, const SequenceSpec& spec, uint64_t seed)
     : seed_(seed), stride_(strideOf(m, spec)) {
-  const uint64_t reach = static_cast<uint64_t>(spec.length - 1) * static_cast<uint64_t>(stride_);
+  // + 1: a frame's action target is the control of the next tick (readWindow).
+  const uint64_t reach =
+      static_cast<uint64_t>(spec.length - 1) * static_cast<uint64_t>(stride_) + 1;
   for (size_t e = 0; e < m.episodes.size(); ++e) {
     if (!m.episodes[e].discarded.empty()) continue;
     for (const auto& [from, to] : m.episodes[e].usable)
@@ -143,8 +145,11 @@ void readWindow(const std::string& dir, const ManifestEpisode& ep, int stride, u
     }
   }
   const uint32_t span = static_cast<uint32_t>((T - 1) * stride + 1);
+  // Frame f holds the observation after tick f and the control applied *for*
+  // tick f, which the expert chose from frame f - 1. The action to learn from
+  // observation f is the one chosen from it: frame f + 1's.
   const std::vector<uint8_t> speed = r.frames("/ego/speed", start, span),
-                             action = r.frames("/expert/action", start, span);
+                             action = r.frames("/expert/action", start + 1, span);
   for (int t = 0; t < T; ++t) {
     const size_t i = static_cast<size_t>(t * stride), o = bs * T + t;
     const size_t f = start + i;
@@ -176,14 +181,18 @@ struct SequenceLoader::Job {
 };
 
 SequenceLoader::SequenceLoader(const std::string& dir, const SequenceSpec& spec, int batch_size,
-                               uint64_t seed, int workers, int prefetch)
+                               uint64_t seed, int workers, int prefetch, int shard, int shards)
     : dir_(dir),
       manifest_(readManifest(dir)),
       spec_(spec),
       batch_(batch_size),
       prefetch_(std::max(1, prefetch)),
+      shard_(shard),
+      shards_(shards),
       sampler_(manifest_, spec, seed) {
   if (batch_size < 1) throw std::invalid_argument("batch size must be at least 1");
+  if (shards < 1 || shard < 0 || shard >= shards)
+    throw std::invalid_argument("shard " + std::to_string(shard) + " of " + std::to_string(shards));
   for (const ManifestEpisode& e : manifest_.episodes)
     if (e.discarded.empty()) {
       cameras_ = static_cast<int>(cameraNames(readerFor((fs::path(dir) / e.file).string())).size());
@@ -213,7 +222,11 @@ void SequenceLoader::restore(const SequenceSampler::State& s) {
 void SequenceLoader::submit() {
   auto job = std::make_shared<Job>();
   job->index = submitted_++;
-  for (int b = 0; b < batch_; ++b) job->windows.push_back(sampler_.next());
+  for (int r = 0; r < shards_; ++r)
+    for (int b = 0; b < batch_; ++b) {
+      const Window w = sampler_.next();
+      if (r == shard_) job->windows.push_back(w);
+    }
   states_.push_back(sampler_.state());
   std::lock_guard<std::mutex> lock(mu_);
   in_flight_[job->index] = job;

@@ -61,7 +61,7 @@ struct SequenceBatch {
   std::vector<float> extrinsics;  // (B, N, 4, 4) camera to ego
   std::vector<float> route_map;   // (B, T, 1, route, route) in [0, 1]
   std::vector<float> speed;       // (B, T, 1) m/s
-  std::vector<float> action;      // (B, T, 2) the expert's (acceleration, steering)
+  std::vector<float> action;  // (B, T, 2) the expert's (acceleration, steering) chosen from frame t
   std::vector<uint8_t> bev_bits;  // (B, T, bev, bev) bit k = class k
   std::vector<float> centre;      // (B, T, 1, bev, bev)
   std::vector<float> offset;      // (B, T, 2, bev, bev) pixels (row, col as stored)
@@ -76,8 +76,11 @@ void readWindow(const std::string& dir, const ManifestEpisode& ep, int stride, u
 // the same. `workers` threads read ahead up to `prefetch` batches.
 class SequenceLoader {
  public:
+  // With `shards` > 1 (data-parallel ranks) the sampler draws batch_size x
+  // shards windows per batch and this loader reads only its `shard`'s slice,
+  // so the ranks' batches together are one rank's batch of batch_size x shards.
   SequenceLoader(const std::string& dir, const SequenceSpec& spec, int batch_size, uint64_t seed,
-                 int workers = 2, int prefetch = 4);
+                 int workers = 2, int prefetch = 4, int shard = 0, int shards = 1);
   ~SequenceLoader();
   SequenceLoader(const SequenceLoader&) = delete;
   SequenceLoader& operator=(const SequenceLoader&) = delete;
@@ -97,7 +100,7 @@ class SequenceLoader {
   std::string dir_;
   Manifest manifest_;
   SequenceSpec spec_;
-  int batch_ = 0, cameras_ = 0, prefetch_ = 0;
+  int batch_ = 0, cameras_ = 0, prefetch_ = 0, shard_ = 0, shards_ = 1;
   SequenceSampler sampler_;
   std::vector<SequenceSampler::State> states_;  // the sampler state after each submitted batch
   uint64_t submitted_ = 0, returned_ = 0;

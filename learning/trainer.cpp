@@ -13,6 +13,8 @@
 #include <sstream>
 #include <thread>
 
+#include "learning/distributed.h"
+#include "learning/distributed_impl.h"
 #include "learning/losses.h"
 #include "learning/mile_config.h"
 #include "learning/mile_model.h"
@@ -200,6 +202,48 @@ struct Checkpoint {
   SequenceSampler::State sampler;
 };
 
+Tensor rngState() {
+  at::Generator gen = at::detail::getDefaultCPUGenerator();
+  std::lock_guard<std::mutex> lock(gen.mutex());
+  return gen.get_state();
+}
+
+void setRngState(const Tensor& t) {
+  at::Generator gen = at::detail::getDefaultCPUGenerator();
+  std::lock_guard<std::mutex> lock(gen.mutex());
+  gen.set_state(t);
+}
+
+// Data-parallel ranks draw their own noise: rank r > 0 keeps its RNG state
+// beside the checkpoint (rank 0's is inside it).
+std::string rankRngPath(const std::string& ckpt, int rank) {
+  return (fs::path(ckpt).parent_path() / ("rng.rank" + std::to_string(rank) + ".pt")).string();
+}
+
+void saveRankRng(const std::string& ckpt, int rank) {
+  torch::serialize::OutputArchive a;
+  a.write("rng", rngState());
+  const std::string path = rankRngPath(ckpt, rank), partial = path + ".partial";
+  fs::create_directories(fs::path(path).parent_path());
+  a.save_to(partial);
+  fs::rename(partial, path);
+}
+
+void loadRankRng(const std::string& ckpt, int rank) {
+  torch::serialize::InputArchive a;
+  const std::string path = rankRngPath(ckpt, rank);
+  try {
+    a.load_from(path);
+  } catch (const std::exception& e) {
+    throw InputError(
+        path + ": rank " + std::to_string(rank) +
+        "'s RNG state is missing or unreadable: resume with the run's number of ranks");
+  }
+  Tensor t;
+  a.read("rng", t);
+  setRngState(t);
+}
+
 void saveCheckpoint(const std::string& path, mile::MileModel& model, torch::optim::AdamW& opt,
                     const Checkpoint& c) {
   torch::serialize::OutputArchive root, m, o;
@@ -212,11 +256,7 @@ void saveCheckpoint(const std::string& path, mile::MileModel& model, torch::opti
   root.write("sampler_epoch", torch::tensor(static_cast<int64_t>(c.sampler.epoch), torch::kInt64));
   root.write("sampler_cursor",
              torch::tensor(static_cast<int64_t>(c.sampler.cursor), torch::kInt64));
-  {
-    at::Generator gen = at::detail::getDefaultCPUGenerator();
-    std::lock_guard<std::mutex> lock(gen.mutex());
-    root.write("rng", gen.get_state());
-  }
+  root.write("rng", rngState());
   fs::create_directories(fs::path(path).parent_path());
   const std::string partial = path + ".partial";
   root.save_to(partial);
@@ -248,11 +288,7 @@ Checkpoint loadCheckpoint(const std::string& path, mile::MileModel& model,
   c.sampler.cursor = static_cast<uint64_t>(number("sampler_cursor"));
   Tensor t;
   root.read("rng", t);
-  {
-    at::Generator gen = at::detail::getDefaultCPUGenerator();
-    std::lock_guard<std::mutex> lock(gen.mutex());
-    gen.set_state(t);
-  }
+  setRngState(t);
   return c;
 }
 
@@ -293,11 +329,21 @@ TrainResult train(const TrainOptions& opt) {
     throw InputError(opt.out +
                      " already holds a run: pass --resume to continue it, or another --out");
   }
-  writeFileAtomic(config_path, yaml);
+  // Data-parallel ranks (env or mpirun); rank 0 alone writes the run's files.
+  const mile::WorldInfo world = mile::worldFromEnv();
+  std::unique_ptr<mile::DataParallel> dp;
+  if (world.size > 1) {
+    spdlog::info("rank {} of {}: rendezvous at {}:{}", world.rank, world.size, world.master_addr,
+                 world.master_port);
+    dp = std::make_unique<mile::DataParallel>(world);
+  }
+  const bool lead = world.rank == 0;
+  if (!lead) spdlog::set_level(spdlog::level::warn);  // one log: rank 0's
+  if (lead) writeFileAtomic(config_path, yaml);
 
   torch::manual_seed(static_cast<uint64_t>(cfg.seed));
-  torch::set_num_threads(opt.threads > 0 ? opt.threads
-                                         : static_cast<int>(std::thread::hardware_concurrency()));
+  const int cores = static_cast<int>(std::thread::hardware_concurrency());
+  torch::set_num_threads(opt.threads > 0 ? opt.threads : std::max(1, cores / world.size));
   SequenceSpec spec;
   spec.length = cfg.sequence.length;
   spec.frequency_hz = cfg.sequence.frequency_hz;
@@ -305,8 +351,9 @@ TrainResult train(const TrainOptions& opt) {
   spec.width = cfg.image.width;
   std::unique_ptr<SequenceLoader> loader_ptr;
   try {
-    loader_ptr = std::make_unique<SequenceLoader>(
-        opt.data, spec, cfg.batch_size, static_cast<uint64_t>(cfg.seed), opt.loader_workers, 3);
+    loader_ptr = std::make_unique<SequenceLoader>(opt.data, spec, cfg.batch_size,
+                                                  static_cast<uint64_t>(cfg.seed),
+                                                  opt.loader_workers, 3, world.rank, world.size);
   } catch (const std::invalid_argument& e) {
     throw InputError(opt.data + ": " + e.what());
   }
@@ -319,33 +366,54 @@ TrainResult train(const TrainOptions& opt) {
                                .betas({cfg.optimiser.beta1, cfg.optimiser.beta2})
                                .eps(cfg.optimiser.eps)
                                .weight_decay(cfg.optimiser.weight_decay));
+  if (dp) {
+    // The same initial weights everywhere (they are seeded alike; this makes
+    // it so whatever the seed), then each rank its own noise.
+    dp->impl().broadcast(model->parameters());
+    dp->impl().broadcast(model->buffers());
+    torch::manual_seed(static_cast<uint64_t>(cfg.seed) + 1000003ull * world.rank);
+    mile::setBatchNormSync([&dp](const Tensor& t) { return dp->impl().sumAcrossRanks(t); });
+  }
+  struct SyncOff {  // before dp goes
+    ~SyncOff() { mile::setBatchNormSync({}); }
+  } sync_off;
   Checkpoint state;
   state.total = opt.steps > 0 ? opt.steps : cfg.optimiser.steps;
   if (opt.resume) {
     state = loadCheckpoint(ckpt, model, adam);
+    if (!lead) loadRankRng(ckpt, world.rank);
     if (opt.steps > 0) state.total = opt.steps;  // extend (or cut short) the run's schedule
     loader.restore(state.sampler);
-    truncateMetrics(metrics, state.step);
+    if (lead) truncateMetrics(metrics, state.step);
     spdlog::info("resuming {} at step {} of {}", opt.out, state.step, state.total);
-  } else {
+  } else if (lead) {
     writeFileAtomic(metrics, "");
   }
   const bool fit_to_time = opt.minutes > 0 && opt.steps == 0 && !opt.resume;
-  spdlog::info("training {} on {} ({} windows of {} frames, {} camera(s)): {} steps of {}",
+  const int64_t global_batch = static_cast<int64_t>(cfg.batch_size) * world.size;
+  spdlog::info("training {} on {} ({} windows of {} frames, {} camera(s)): {} steps of {}{}",
                opt.preset, opt.data, loader.windows(), spec.length, loader.cameras(),
                fit_to_time ? std::string("as many as fit") : std::to_string(state.total),
-               cfg.batch_size);
+               global_batch,
+               dp ? fmt::format(" ({} ranks of {})", world.size, cfg.batch_size) : std::string());
 
   TrainResult res;
   const auto t_start = clk::now();
   auto t_log = clk::now();
   int64_t logged_samples = 0;
   double loss_value = 0;
-  std::ofstream log(metrics, std::ios::app);
+  std::ofstream log;
+  if (lead) log.open(metrics, std::ios::app);
   std::optional<Batch> last_batch;
   const int64_t first_step = state.step;
   while (state.step < state.total) {
-    if (opt.minutes > 0 && since(t_start) > opt.minutes * 60) break;
+    bool time_up = opt.minutes > 0 && since(t_start) > opt.minutes * 60;
+    if (dp && opt.minutes > 0) {  // rank 0's clock decides for every rank
+      Tensor flag = torch::tensor({lead && time_up ? static_cast<float>(world.size) : 0.0f});
+      dp->impl().average(flag);
+      time_up = flag.item<float>() > 0.5f;
+    }
+    if (time_up) break;
     if (opt.stop_after > 0 && state.step - first_step >= opt.stop_after) break;
     const SequenceBatch sb = loader.next();
     const Batch batch = toTensors(sb);
@@ -356,12 +424,18 @@ TrainResult train(const TrainOptions& opt) {
     const mile::Losses losses = mile::mileLosses(cfg, out, batch.targets);
     adam.zero_grad();
     losses.total.backward();
+    if (dp) dp->impl().averageGradients(model->parameters());
     if (cfg.optimiser.grad_clip > 0)
       torch::nn::utils::clip_grad_norm_(model->parameters(), cfg.optimiser.grad_clip);
     adam.step();
     ++state.step;
-    logged_samples += sb.B;
-    loss_value = losses.total.item<double>();
+    logged_samples += static_cast<int64_t>(sb.B) * world.size;
+    // The logged losses: every rank's mean (one small allreduce).
+    std::vector<Tensor> values{losses.total.detach()};
+    for (const mile::LossTerm& t : losses.terms) values.push_back(t.value.detach());
+    Tensor logged = torch::stack(values).to(torch::kFloat64);
+    if (dp) dp->impl().average(logged);
+    loss_value = logged[0].item<double>();
     if (!std::isfinite(loss_value))
       throw std::runtime_error("the loss is " + std::to_string(loss_value) + " at step " +
                                std::to_string(state.step) + " (lower optimiser.lr?)");
@@ -369,44 +443,61 @@ TrainResult train(const TrainOptions& opt) {
       // The schedule over the steps that fit the time budget, from the first three.
       const double per_step = since(t_start) / 3.0;
       state.total = std::max<int64_t>(10, static_cast<int64_t>(opt.minutes * 60 / per_step));
+      if (dp) {  // rank 0's estimate for every rank
+        Tensor t = torch::tensor({lead ? static_cast<double>(state.total) * world.size : 0.0});
+        dp->impl().average(t);
+        state.total = static_cast<int64_t>(std::llround(t.item<double>()));
+      }
       spdlog::info("{:.2f} s a step: {} steps fit {} minutes", per_step, state.total, opt.minutes);
     }
     if (state.step % opt.log_every == 0 || state.step == state.total) {
       json terms = json::object();
-      for (const mile::LossTerm& t : losses.terms) terms[t.name] = t.value.item<double>();
+      for (size_t i = 0; i < losses.terms.size(); ++i)
+        terms[losses.terms[i].name] = logged[static_cast<int64_t>(i) + 1].item<double>();
       const double sps = logged_samples / std::max(since(t_log), 1e-9);
-      log << json{{"step", state.step}, {"loss", loss_value},   {"terms", terms},
-                  {"lr", lr},           {"samples_per_s", sps}, {"wall_s", since(t_start)}}
-                 .dump()
-          << "\n";
+      if (lead)
+        log << json{{"step", state.step}, {"loss", loss_value},   {"terms", terms},
+                    {"lr", lr},           {"samples_per_s", sps}, {"wall_s", since(t_start)}}
+                   .dump()
+            << "\n";
       log.flush();
       spdlog::info("step {}/{}: loss {:.4f} ({}), lr {:.2e}, {:.1f} samples/s", state.step,
                    state.total, loss_value, terms.dump(), lr, sps);
       t_log = clk::now();
       logged_samples = 0;
     }
-    if (opt.picture_every > 0 && state.step % opt.picture_every == 0)
+    if (lead && opt.picture_every > 0 && state.step % opt.picture_every == 0)
       writePictures(
           model, batch,
           (fs::path(opt.out) / "pictures" / ("bev_" + std::to_string(state.step) + ".png"))
               .string());
     if (state.step % opt.checkpoint_every == 0) {
       state.sampler = loader.state();
-      saveCheckpoint(ckpt, model, adam, state);
-      writeCurves(opt.out);
+      if (lead) {
+        saveCheckpoint(ckpt, model, adam, state);
+        writeCurves(opt.out);
+      } else {
+        saveRankRng(ckpt, world.rank);
+      }
     }
     if (opt.picture_every > 0) last_batch = batch;
   }
   // The last batch's pictures, however the run ended (steps done, time up, sliced).
-  if (opt.picture_every > 0 && last_batch)
+  if (lead && opt.picture_every > 0 && last_batch)
     writePictures(model, *last_batch, (fs::path(opt.out) / "pictures" / "last.png").string());
   state.sampler = loader.state();
-  saveCheckpoint(ckpt, model, adam, state);
-  writeCurves(opt.out);
+  if (lead) {
+    saveCheckpoint(ckpt, model, adam, state);
+    writeCurves(opt.out);
+  } else {
+    saveRankRng(ckpt, world.rank);
+  }
+  if (dp) dp->impl().barrier();  // rank 0's checkpoint is complete when any rank returns
   res.steps = state.step;
   res.total_steps = state.total;
   res.wall_s = since(t_start);
-  res.samples_per_s = static_cast<double>(res.steps) * cfg.batch_size / std::max(res.wall_s, 1e-9);
+  res.samples_per_s =
+      static_cast<double>(res.steps - first_step) * global_batch / std::max(res.wall_s, 1e-9);
   res.loss = loss_value;
   res.checkpoint = ckpt;
   return res;

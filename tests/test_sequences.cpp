@@ -56,12 +56,13 @@ TEST(Sequences, WindowsLieInsideUsableSpansAtTheModelStride) {
   const Manifest m = readManifest(dataset());
   SequenceSampler s(m, spec(), 1);
   EXPECT_EQ(s.stride(), 2);
-  // 30 frames, a window reaches 6 frames on: starts 0..23 in each episode.
-  EXPECT_EQ(s.windows(), 2u * 24u);
+  // 30 frames, a window reaches 6 frames on and its last action target one
+  // more (the next frame's control): starts 0..22 in each episode.
+  EXPECT_EQ(s.windows(), 2u * 23u);
   for (size_t i = 0; i < s.windows(); ++i) {
     const Window w = s.next();
     EXPECT_LT(w.episode, 2u);
-    EXPECT_LE(w.start + 6u, 29u);
+    EXPECT_LE(w.start + 7u, 29u);
   }
   EXPECT_EQ(s.state().epoch, 0u);
   s.next();
@@ -80,7 +81,8 @@ TEST(Sequences, BatchHoldsTheEpisodesFramesResizedWithScaledIntrinsics) {
   for (int t = 0; t < 4; ++t) {
     float speed, action[2];
     std::memcpy(&speed, r.frame("/ego/speed", w.start + 2 * t).data(), 4);
-    std::memcpy(action, r.frame("/expert/action", w.start + 2 * t).data(), 8);
+    // The action chosen from frame f is stored with frame f + 1 (the tick it drove).
+    std::memcpy(action, r.frame("/expert/action", w.start + 2 * t + 1).data(), 8);
     EXPECT_FLOAT_EQ(b.speed[4 + t], speed);
     EXPECT_FLOAT_EQ(b.action[(4 + t) * 2], action[0]);
     EXPECT_FLOAT_EQ(b.action[(4 + t) * 2 + 1], action[1]);
@@ -119,9 +121,29 @@ TEST(Sequences, SameSeedSameBatchesWhateverTheThreads) {
   }
 }
 
+// Data-parallel ranks: shard r of K reads the r-th slice of one loader's
+// batch of K x B, and every shard keeps the same sampler state.
+TEST(Sequences, ShardsSplitTheDoubledBatch) {
+  SequenceLoader whole(dataset(), spec(), 6, 5, 1, 1);
+  SequenceLoader s0(dataset(), spec(), 3, 5, 1, 2, 0, 2), s1(dataset(), spec(), 3, 5, 1, 2, 1, 2);
+  for (int i = 0; i < 3; ++i) {
+    const SequenceBatch w = whole.next(), a = s0.next(), b = s1.next();
+    ASSERT_EQ(a.windows.size(), 3u);
+    for (size_t k = 0; k < 3; ++k) {
+      EXPECT_EQ(a.windows[k].episode, w.windows[k].episode);
+      EXPECT_EQ(a.windows[k].start, w.windows[k].start);
+      EXPECT_EQ(b.windows[k].episode, w.windows[k + 3].episode);
+      EXPECT_EQ(b.windows[k].start, w.windows[k + 3].start);
+    }
+    EXPECT_EQ(s0.state().cursor, whole.state().cursor);
+    EXPECT_EQ(s1.state().epoch, whole.state().epoch);
+  }
+  EXPECT_THROW(SequenceLoader(dataset(), spec(), 3, 5, 1, 1, 2, 2), std::invalid_argument);
+}
+
 TEST(Sequences, ResumeContinuesWithTheNextBatch) {
   SequenceLoader a(dataset(), spec(), 5, 11);
-  for (int i = 0; i < 12; ++i) a.next();  // past an epoch boundary (48 windows)
+  for (int i = 0; i < 12; ++i) a.next();  // past an epoch boundary (46 windows)
   const SequenceSampler::State s = a.state();
   EXPECT_EQ(s.epoch, 1u);
   const SequenceBatch want = a.next();

@@ -8,6 +8,7 @@ add_executable(dreamtown_learning_tests
   test_mile_config.cpp
   test_mile_model.cpp
   test_losses.cpp
+  test_distributed.cpp
 )
 target_link_libraries(dreamtown_learning_tests PRIVATE
   dreamtown_learning dreamtown_render ${TORCH_LIBRARIES} GTest::gtest_main)
@@ -17,6 +18,9 @@ target_precompile_headers(dreamtown_learning_tests REUSE_FROM dreamtown_torch_pc
 set_source_files_properties(test_mile_config.cpp PROPERTIES
   SKIP_PRECOMPILE_HEADERS ON
   COMPILE_DEFINITIONS DT_MILE_YAML_PATH="${PROJECT_SOURCE_DIR}/configs/mile.yaml")
+# The data-parallel test runs `dreamtown train` as two ranks.
+target_compile_definitions(dreamtown_learning_tests PRIVATE DT_BINARY="$<TARGET_FILE:dreamtown>")
+add_dependencies(dreamtown_learning_tests dreamtown)
 include(GoogleTest)
 # OpenMP's threads spin while they wait: on a machine busy with other work
 # (a build) every small op then waits for a descheduled thread, 10-100x slower.

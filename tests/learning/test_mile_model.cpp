@@ -349,3 +349,32 @@ TEST(MileModel, TinyBatchTiming) {
               static_cast<long long>(B), static_cast<long long>(T), torch::get_num_threads(), fwd,
               all);
 }
+
+// The decoder alone carries spatial structure from its constant to the
+// output: two latents, each with its own half-plane label, are learnt within
+// a few hundred steps (a check made while finding why tiny's BEV predictions
+// were one class: the cause was the top-k loss, docs/training.md).
+TEST(MileDecoder, LearnsSpatialLabelsFromTheLatent) {
+  torch::manual_seed(3);
+  const int latent = 16;
+  StyleDecoder dec(latent, std::vector<int>{16, 16, 16, 8, 8}, 3, 3, std::vector<int>{3});
+  const Tensor z = torch::randn({2, latent});
+  const int64_t S = 48;
+  const Tensor row = torch::arange(S).view({S, 1}).expand({S, S});
+  const Tensor col = torch::arange(S).view({1, S}).expand({S, S});
+  // sample 0: class 1 in the top half; sample 1: class 2 in the left half.
+  const Tensor target =
+      torch::stack({torch::where(row < S / 2, 1, 0), torch::where(col < S / 2, 2, 0)});
+  torch::optim::Adam opt(dec->parameters(), torch::optim::AdamOptions(3e-3));
+  double accuracy = 0;
+  for (int step = 0; step < 300; ++step) {
+    const Tensor logits = dec->forward(z)[0];
+    ASSERT_EQ(logits.size(-1), S);
+    const Tensor loss = torch::nn::functional::cross_entropy(logits, target);
+    opt.zero_grad();
+    loss.backward();
+    opt.step();
+    accuracy = logits.argmax(1).eq(target).to(torch::kFloat).mean().item<double>();
+  }
+  EXPECT_GT(accuracy, 0.95);
+}
