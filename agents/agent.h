@@ -3,12 +3,22 @@
 // state directly; a learned agent will read only its sensors.
 #pragma once
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "world/vehicle.h"
 #include "world/world.h"
 
 namespace dt {
+
+// What an agent believes, for evaluation videos: a learned agent's decoded
+// BEV (classes, size x size, ego-centred like the label) at its last step.
+struct AgentView {
+  int bev_size = 0;
+  std::vector<uint8_t> bev_classes;
+  bool imagined = false;  // that step had no observation
+};
 
 class Agent {
  public:
@@ -16,6 +26,9 @@ class Agent {
   virtual std::string name() const = 0;
   // Called once per tick before World::tick(); must not change the World.
   virtual VehicleControl act(const World& world, int vehicle) = 0;
+  // Asks the agent to keep an AgentView (belief()) from now on; it may cost time.
+  virtual void keepView() {}
+  virtual const AgentView* belief() const { return nullptr; }
 };
 
 }  // namespace dt

@@ -133,7 +133,7 @@ Recorder::Recorder(EpisodeWriter& out, Renderer& renderer, BevRenderer& bev, con
       rig_(rig),
       monitor_(monitor),
       reward_(reward),
-      waypoints_(route.waypoints(bev.town(), 1.0)) {}
+      route_(route, bev.town()) {}
 
 void Recorder::begin(const World& /*world*/, int /*ego*/) {
   for (const CameraSpec& c : rig_.cameras) {
@@ -158,14 +158,8 @@ void Recorder::tick(const World& world, int ego, const VehicleControl& applied) 
   p->images = renderer_.render(world, ego, rig_, world.config().weather, world.tickIndex());
   render_s_ += since(t0);
   // The high-level command of the nearest waypoint ahead.
-  const Vec2 q(p->ego.position[0], p->ego.position[1]);
-  double best = 1e18;
-  const size_t hi = std::min(waypoints_.size(), wp_ + 40);
-  for (size_t i = wp_; i < hi; ++i) {
-    const double d = (waypoints_[i].pose.p - q).norm();
-    if (d < best) best = d, wp_ = i;
-  }
-  if (!waypoints_.empty()) p->command = static_cast<uint8_t>(waypoints_[wp_].command);
+  route_.update(Vec2(p->ego.position[0], p->ego.position[1]));
+  if (!route_.empty()) p->command = static_cast<uint8_t>(route_.command());
   const size_t n = monitor_.log().infractions.size();
   p->infractions = static_cast<uint8_t>(std::min<size_t>(255, n - infractions_seen_));
   infractions_seen_ = n;
@@ -181,9 +175,7 @@ void Recorder::flush(const Snapshot* next) {
   if (!pending_) return;
   const Pending& p = *pending_;
   auto t0 = clk::now();
-  std::vector<Vec2> route_pts;
-  for (size_t i = wp_ > 20 ? wp_ - 20 : 0; i < std::min(waypoints_.size(), wp_ + 80); ++i)
-    route_pts.push_back(waypoints_[i].pose.p);
+  const std::vector<Vec2> route_pts = route_.mapPoints();
   const BevFrame f = bev_.frame(p.snap, next, p.ego, route_pts);
   label_s_ += since(t0);
   t0 = clk::now();

@@ -11,6 +11,7 @@
 
 #include "agents/episode.h"
 #include "agents/expert.h"
+#include "agents/route_cursor.h"
 #include "planners/route.h"
 #include "world/episode_file.h"
 
@@ -51,8 +52,7 @@ class Recorder : public EpisodeSink {
   const Rig& rig_;
   const RouteMonitor& monitor_;
   const RewardMonitor& reward_;
-  std::vector<Waypoint> waypoints_;
-  size_t wp_ = 0;
+  RouteCursor route_;
   size_t infractions_seen_ = 0;
   std::unique_ptr<Pending> pending_;
   uint64_t frames_ = 0, actor_rows_ = 0;

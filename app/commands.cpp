@@ -18,6 +18,7 @@
 #include "eval/leaderboard.h"
 #include "learning/bench_learning.h"
 #include "learning/mile_config.h"
+#include "learning/mile_policy.h"
 #include "learning/trainer.h"
 #include "planners/motion.h"
 #include "world/bev.h"
@@ -367,17 +368,32 @@ int benchRender(const BenchRenderArgs& a) {
   return 0;
 }
 
+// mile:RUN/checkpoints/last.pt[?mode=..&imagine=..]: one loaded model per spec.
+LearnedAgents mileAgents(std::map<std::string, std::unique_ptr<MileDriver>>& drivers) {
+  LearnedAgents l;
+  l.prefix = "mile:";
+  l.check = [](const std::string& spec) { parseMileSpec(spec); };
+  l.make = [&drivers](const std::string& spec, const TownPtr& town, const Route& route) {
+    auto& d = drivers[spec];
+    if (!d) d = std::make_unique<MileDriver>(parseMileSpec(spec));
+    return d->agent(town, route);
+  };
+  return l;
+}
+
 int evalCommand(const EvalArgs& a) {
   namespace fs = std::filesystem;
-  const auto agents = parseAgentSpecs(a.agents);
+  std::map<std::string, std::unique_ptr<MileDriver>> drivers;
+  const LearnedAgents learned = mileAgents(drivers);
+  const auto agents = parseAgentSpecs(a.agents, learned);
   const Suite suite = loadSuite(a.suite);
   if (a.repetitions < 1) throw InputError("--repetitions must be >= 1");
-  if (a.video)
-    throw InputError(
-        "--video: episode videos arrive with the learned agent (issue #7); run without it");
+  if (a.video && a.out.empty())
+    throw InputError("--video needs --out DIR (videos go to DIR/videos)");
   spdlog::info("evaluating {} agent(s) on suite {}: {} route(s) x {} repetition(s)", agents.size(),
                suite.name, suite.entries.size(), a.repetitions);
-  const auto eps = evaluate(suite, agents, a.repetitions);
+  const auto eps = evaluate(suite, agents, a.repetitions, learned,
+                            a.video ? (fs::path(a.out) / "videos").string() : std::string());
   const auto sum = summariseAgents(eps, a.repetitions);
   const json j = summaryJson(suite.name, sum);
   const std::string md = summaryMarkdown(suite.name, sum);

@@ -121,7 +121,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 100));
   ev->add_option("--out", ea.out, "write episodes.jsonl, summary.json and summary.md to DIR");
   ev->add_option("--json", ea.json, "write the summary JSON to FILE");
-  ev->add_flag("--video", ea.video, "MP4 per episode (arrives with issue #7)");
+  ev->add_flag("--video", ea.video,
+               "an MP4 per episode in --out DIR/videos (cameras, BEV, belief, route, control)");
 
   // collect
   auto* col =

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <random>
 #include <sstream>
@@ -11,12 +12,13 @@
 #include "agents/scenario.h"
 #include "eval/monitors.h"
 #include "eval/reward.h"
+#include "eval/video.h"
 #include "world/town_catalog.h"
 #include "world/weather.h"
 
 namespace dt {
 
-std::vector<std::string> parseAgentSpecs(const std::string& specs) {
+std::vector<std::string> parseAgentSpecs(const std::string& specs, const LearnedAgents& learned) {
   std::vector<std::string> out;
   std::stringstream ss(specs);
   std::string spec;
@@ -27,15 +29,14 @@ std::vector<std::string> parseAgentSpecs(const std::string& specs) {
       if (std::find(names.begin(), names.end(), planner) == names.end())
         throw InputError("--agent " + spec + ": unknown planner '" + planner +
                          "'; valid: " + validMotionPlanners());
-    } else if (spec.rfind("mile:", 0) == 0) {
-      throw InputError(
-          "--agent " + spec +
-          ": learned agents arrive with MILE training (issues #6, #7); valid now: expert:<" +
-          validMotionPlanners() + ">");
+    } else if (!learned.prefix.empty() && spec.rfind(learned.prefix, 0) == 0) {
+      learned.check(spec);
     } else {
-      throw InputError("--agent '" + spec +
-                       "': valid agents are expert:<planner> with planner one of " +
-                       validMotionPlanners());
+      throw InputError(
+          "--agent '" + spec + "': valid agents are expert:<planner> with planner one of " +
+          validMotionPlanners() +
+          (learned.prefix.empty() ? std::string()
+                                  : ", or " + learned.prefix + "RUN/checkpoints/last.pt"));
     }
     out.push_back(spec);
   }
@@ -44,14 +45,18 @@ std::vector<std::string> parseAgentSpecs(const std::string& specs) {
 }
 
 std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::string>& agents,
-                                    int repetitions) {
+                                    int repetitions, const LearnedAgents& learned,
+                                    const std::string& video_dir) {
   std::map<std::string, TownPtr> towns;
   std::vector<EpisodeRecord> out;
+  std::map<std::string, int> routes_seen;
   for (const SuiteEntry& e : suite.entries) {
+    const int route_index = routes_seen[e.town + "_" + e.weather]++;
     if (!towns.count(e.town)) towns[e.town] = makeTown(e.town);
     const TownPtr town = towns[e.town];
     for (int rep = 0; rep < repetitions; ++rep)
-      for (const std::string& spec : agents) {
+      for (size_t ai = 0; ai < agents.size(); ++ai) {
+        const std::string& spec = agents[ai];
         // Every agent meets the identical episode: same route, same seeds.
         ScenarioSpec ss;
         ss.weather = e.weather;
@@ -66,17 +71,39 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
         Scenario sc(town, ss);
         World& w = sc.world();
         const Route& route = sc.route();
-        ExpertOptions opt;
-        opt.planner = spec.substr(7);
-        opt.follow.arbiter = sc.arbiter();
-        Expert agent(*town, route, opt);
+        std::unique_ptr<Agent> agent;
+        Expert* expert = nullptr;
+        if (spec.rfind("expert:", 0) == 0) {
+          ExpertOptions opt;
+          opt.planner = spec.substr(7);
+          opt.follow.arbiter = sc.arbiter();
+          auto e = std::make_unique<Expert>(*town, route, opt);
+          expert = e.get();
+          agent = std::move(e);
+        } else {
+          agent = learned.make(spec, town, route);
+        }
         RouteMonitor mon(*town, route);
         RewardMonitor rew(*town, route, mon);
-        const uint64_t max_ticks =
+        uint64_t max_ticks =
             static_cast<uint64_t>((0.8 * mon.log().route_length_m + 5.0) / w.config().tick_s) + 10;
+        if (suite.max_seconds > 0)
+          max_ticks =
+              std::min(max_ticks, static_cast<uint64_t>(suite.max_seconds / w.config().tick_s));
+        std::vector<EpisodeSink*> sinks{&mon, &rew};
+        std::unique_ptr<VideoSink> video;
+        std::string video_path;
+        if (!video_dir.empty()) {
+          video_path = (std::filesystem::path(video_dir) /
+                        (std::to_string(ai) + "_" + e.town + "_" + e.weather + "_r" +
+                         std::to_string(rep) + "_" + std::to_string(route_index) + ".mp4"))
+                           .string();
+          video = std::make_unique<VideoSink>(video_path, town, route, *agent);
+          sinks.push_back(video.get());
+        }
         const auto t0 = std::chrono::steady_clock::now();
-        const EpisodeResult r = runEpisode(w, {sc.ego(), &agent}, sc.others(), {&mon, &rew},
-                                           max_ticks, sc.controllers());
+        const EpisodeResult r =
+            runEpisode(w, {sc.ego(), agent.get()}, sc.others(), sinks, max_ticks, sc.controllers());
         EpisodeRecord rec;
         rec.agent = spec;
         rec.town = e.town;
@@ -93,7 +120,8 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
         rec.parked = sc.parkedCars();
         rec.vehicles = sc.trafficVehicles();
         rec.walkers = suite.walkers;
-        rec.plan_times = agent.planTimes();
+        if (expert) rec.plan_times = expert->planTimes();
+        rec.video = video_path;
         out.push_back(std::move(rec));
       }
   }
@@ -180,6 +208,7 @@ nlohmann::json episodeJson(const EpisodeRecord& e) {
           {"traffic_vehicles", e.vehicles},
           {"walkers", e.walkers},
           {"plans", e.plan_times.size()},
+          {"video", e.video},
           {"plan_ms", [&] {
              std::vector<double> ms;
              for (double t : e.plan_times) ms.push_back(1000 * t);

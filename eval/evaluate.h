@@ -3,12 +3,16 @@
 // through the one Episode loop with the route monitor and the reward as sinks.
 #pragma once
 
+#include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "agents/agent.h"
 #include "eval/leaderboard.h"
 #include "eval/suites.h"
+#include "planners/route.h"
 
 namespace dt {
 
@@ -25,6 +29,7 @@ struct EpisodeRecord {
   int parked = 0;                  // standing cars placed on the route
   int vehicles = 0, walkers = 0;   // traffic
   std::vector<double> plan_times;  // s, each OMPL plan the agent made
+  std::string video;               // the episode's MP4 (--video)
 };
 
 struct AgentSummary {
@@ -36,10 +41,25 @@ struct AgentSummary {
   double km_driven = 0, step_hz = 0;
 };
 
-// Agent specs: expert:<planner>. Throws InputError for unknown specs.
-std::vector<std::string> parseAgentSpecs(const std::string& specs);
+// Learned agents come from outside eval/ (learning/ holds torch): `check`
+// validates a spec (throws InputError), `make` builds its agent for one episode.
+struct LearnedAgents {
+  std::string prefix;  // "mile:"
+  std::function<void(const std::string& spec)> check;
+  std::function<std::unique_ptr<Agent>(const std::string& spec, const TownPtr& town,
+                                       const Route& route)>
+      make;
+};
+
+// Agent specs: expert:<planner>, or a learned agent's prefix. Throws
+// InputError for unknown specs.
+std::vector<std::string> parseAgentSpecs(const std::string& specs,
+                                         const LearnedAgents& learned = {});
+// With a `video_dir`, each episode also becomes an MP4 there (eval/video.h),
+// named <agent index>_<town>_<weather>_r<repetition>_<route>.mp4.
 std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::string>& agents,
-                                    int repetitions);
+                                    int repetitions, const LearnedAgents& learned = {},
+                                    const std::string& video_dir = "");
 std::vector<AgentSummary> summariseAgents(const std::vector<EpisodeRecord>& eps, int repetitions);
 
 nlohmann::json episodeJson(const EpisodeRecord& e);

@@ -115,6 +115,11 @@ Suite loadSuite(const std::string& spec) {
       if (!(s.jaywalkers >= 0 && s.jaywalkers <= 1))
         throw InputError("suite file " + spec + ": jaywalkers must be a fraction in [0, 1]");
     }
+    if (n["max_seconds"]) {
+      s.max_seconds = n["max_seconds"].as<double>();
+      if (!(s.max_seconds > 0 && s.max_seconds <= 36000))
+        throw InputError("suite file " + spec + ": max_seconds must be in (0, 36000]");
+    }
     if (n["parked_per_km"]) {
       s.parked_per_km = n["parked_per_km"].as<int>();
       if (s.parked_per_km < 0 || s.parked_per_km > 50)

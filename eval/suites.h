@@ -20,12 +20,14 @@ struct Suite {
   double min_route_m = 500, max_route_m = 2000;
   int vehicles = 0, walkers = 0;  // traffic: roaming vehicles and walkers in the town
   double jaywalkers = 0.1;        // fraction of walkers that cross away from crosswalks
-  int parked_per_km = 0;  // standing cars in the route's lanes, which the expert must go round
+  int parked_per_km = 0;   // standing cars in the route's lanes, which the expert must go round
+  double max_seconds = 0;  // > 0: an episode ends after this long (scored as it stands)
 };
 
 const std::vector<Suite>& builtinSuites();
 // A built-in suite by name or a YAML file (towns, weathers, routes_per_pair,
-// route_length_m: [min, max], seed). Throws InputError naming what is wrong.
+// route_length_m: [min, max], seed, vehicles, walkers, jaywalkers, parked_per_km,
+// max_seconds). Throws InputError naming what is wrong.
 Suite loadSuite(const std::string& name_or_file);
 
 }  // namespace dt

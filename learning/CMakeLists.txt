@@ -23,6 +23,7 @@ add_library(dreamtown_learning
   losses.cpp
   trainer.cpp
   distributed.cpp
+  mile_policy.cpp
   bench_learning.cpp
 )
 target_link_libraries(dreamtown_learning PUBLIC dreamtown_agents dreamtown_sequences

@@ -113,6 +113,15 @@ Tensor MileModelImpl::step(const Observation& obs, MileState& state) {
   return state.action;
 }
 
+Tensor MileModelImpl::imagineStep(MileState& state) {
+  if (!rssm || !state.h.defined())
+    throw std::logic_error("imagineStep needs the RSSM and a state from step()");
+  state.h = rssm->transition(state.h, state.s, state.action);
+  state.s = rssm->prior(state.h).mu;
+  state.action = policy(torch::cat({state.h, state.s}, -1));
+  return state.action;
+}
+
 Imagination MileModelImpl::imagine(const Tensor& h0, const Tensor& s0, int steps, int samples) {
   TORCH_CHECK(rssm, "imagination needs the RSSM (not with single_frame)");
   const int64_t B = h0.size(0);

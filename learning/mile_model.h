@@ -54,6 +54,10 @@ class MileModelImpl : public torch::nn::Module {
   // `state` (zeros before the first step) and returns its action (B, 2).
   Tensor step(const Observation& obs, MileState& state);
 
+  // One control step without an observation: s from the prior's mean (driving
+  // in imagination). `state` must have seen a step() before.
+  Tensor imagineStep(MileState& state);
+
   // From the states (B, hidden) and (B, state): `samples` futures of `steps`,
   // each action from the policy and each s from the prior.
   Imagination imagine(const Tensor& h, const Tensor& s, int steps, int samples);

@@ -109,6 +109,23 @@ T load(const std::vector<uint8_t>& b, size_t i) {
 
 }  // namespace
 
+void modelImage(const uint8_t* rgb, int height, int width, int H, int W, float* out) {
+  const cv::Mat src(height, width, CV_8UC3, const_cast<uint8_t*>(rgb));
+  cv::Mat dst;
+  cv::resize(src, dst, cv::Size(W, H), 0, 0, cv::INTER_AREA);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x)
+      for (int ch = 0; ch < 3; ++ch)
+        out[(static_cast<size_t>(ch) * H + y) * W + x] = dst.at<cv::Vec3b>(y, x)[ch] / 255.0f;
+}
+
+void scaleIntrinsics(float* K, double sx, double sy) {
+  for (int i = 0; i < 3; ++i) {
+    K[i] = static_cast<float>(K[i] * sx);          // row 0: u scales with the width
+    K[3 + i] = static_cast<float>(K[3 + i] * sy);  // row 1: v with the height
+  }
+}
+
 void readWindow(const std::string& dir, const ManifestEpisode& ep, int stride, uint32_t start,
                 SequenceBatch& out, int b) {
   const std::string path = (fs::path(dir) / ep.file).string();
@@ -127,21 +144,14 @@ void readWindow(const std::string& dir, const ManifestEpisode& ep, int stride, u
     const std::vector<uint8_t> kb = r.read(base + "/intrinsics"), eb = r.read(base + "/extrinsics");
     float* K = &out.intrinsics[(bs * N + c) * 9];
     for (int i = 0; i < 9; ++i) K[i] = static_cast<float>(load<double>(kb, i));
-    K[0] *= sx, K[1] *= sx, K[2] *= sx;  // row 0: u scales with the width
-    K[3] *= sy, K[4] *= sy, K[5] *= sy;  // row 1: v with the height
+    scaleIntrinsics(K, sx, sy);
     float* E = &out.extrinsics[(bs * N + c) * 16];
     for (int i = 0; i < 16; ++i) E[i] = static_cast<float>(load<double>(eb, i));
     for (int t = 0; t < T; ++t) {
       const size_t f = start + static_cast<size_t>(t * stride);
-      std::vector<uint8_t> rgb = r.frame(base + "/rgb", f);
-      cv::Mat src(static_cast<int>(shape[1]), static_cast<int>(shape[2]), CV_8UC3, rgb.data());
-      cv::Mat dst;
-      cv::resize(src, dst, cv::Size(W, H), 0, 0, cv::INTER_AREA);
-      float* img = &out.image[(((bs * T + t) * N + c) * 3) * H * W];
-      for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x)
-          for (int ch = 0; ch < 3; ++ch)
-            img[(static_cast<size_t>(ch) * H + y) * W + x] = dst.at<cv::Vec3b>(y, x)[ch] / 255.0f;
+      const std::vector<uint8_t> rgb = r.frame(base + "/rgb", f);
+      modelImage(rgb.data(), static_cast<int>(shape[1]), static_cast<int>(shape[2]), H, W,
+                 &out.image[(((bs * T + t) * N + c) * 3) * H * W]);
     }
   }
   const uint32_t span = static_cast<uint32_t>((T - 1) * stride + 1);

@@ -68,6 +68,12 @@ struct SequenceBatch {
   std::vector<Window> windows;    // where each sequence came from
 };
 
+// A camera's RGB (height x width x 3, 8-bit) as the model reads it: resized to
+// H x W (INTER_AREA), planar (3, H, W) in [0, 1]. Training and driving share it.
+void modelImage(const uint8_t* rgb, int height, int width, int H, int W, float* out);
+// A row-major 3x3 K for the image scaled by sx (width) and sy (height).
+void scaleIntrinsics(float* K, double sx, double sy);
+
 // Reads one window (tests and the loader's threads). Throws naming the file.
 void readWindow(const std::string& dir, const ManifestEpisode& ep, int stride, uint32_t start,
                 SequenceBatch& into, int b);

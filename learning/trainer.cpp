@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -390,6 +391,27 @@ TrainResult train(const TrainOptions& opt) {
     writeFileAtomic(metrics, "");
   }
   const bool fit_to_time = opt.minutes > 0 && opt.steps == 0 && !opt.resume;
+  if (lead) {  // what the run learnt from: MilePolicy drives with the same rig
+    const Manifest& m = loader.manifest();
+    std::set<std::string> towns, weathers, rigs;
+    double hz = 0;
+    for (const ManifestEpisode& e : m.episodes)
+      if (e.discarded.empty()) {
+        towns.insert(e.town), weathers.insert(e.weather), rigs.insert(e.rig);
+        hz = e.hz;
+      }
+    if (rigs.size() != 1)
+      throw InputError(opt.data + ": episodes of " + std::to_string(rigs.size()) +
+                       " camera rigs; train on one rig at a time");
+    writeFileAtomic((fs::path(opt.out) / "dataset.json").string(),
+                    json{{"data", fs::absolute(opt.data).string()},
+                         {"rig", *rigs.begin()},
+                         {"hz", hz},
+                         {"towns", towns},
+                         {"weathers", weathers},
+                         {"frames", m.frames}}
+                        .dump(2));
+  }
   const int64_t global_batch = static_cast<int64_t>(cfg.batch_size) * world.size;
   spdlog::info("training {} on {} ({} windows of {} frames, {} camera(s)): {} steps of {}{}",
                opt.preset, opt.data, loader.windows(), spec.length, loader.cameras(),

@@ -30,7 +30,8 @@ add_test(NAME collect COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/collect_test.sh $
 set_tests_properties(cli_errors PROPERTIES LABELS fast TIMEOUT 120)
 set_tests_properties(collect PROPERTIES LABELS fast TIMEOUT 300)
 add_test(NAME train COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/train_test.sh $<TARGET_FILE:dreamtown>)
-set_tests_properties(train PROPERTIES LABELS fast TIMEOUT 300)
+add_test(NAME mile_eval COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mile_eval_test.sh $<TARGET_FILE:dreamtown>)
+set_tests_properties(train mile_eval PROPERTIES LABELS fast TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
 # OpenMPI on localhost: slow-labelled (ctest -L slow), it needs mpirun to work in the sandbox.
 add_test(NAME collect_mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/collect_mpi_test.sh $<TARGET_FILE:dreamtown>)
 set_tests_properties(collect_mpi PROPERTIES LABELS slow TIMEOUT 300)

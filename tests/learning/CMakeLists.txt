@@ -9,6 +9,7 @@ add_executable(dreamtown_learning_tests
   test_mile_model.cpp
   test_losses.cpp
   test_distributed.cpp
+  test_mile_policy.cpp
 )
 target_link_libraries(dreamtown_learning_tests PRIVATE
   dreamtown_learning dreamtown_render ${TORCH_LIBRARIES} GTest::gtest_main)

@@ -714,4 +714,14 @@ void Renderer::renderBare(const World& world, const CameraSpec& cam,
   glFinish();
 }
 
+Renderer& sharedRenderer(const TownPtr& town) {
+  static std::unique_ptr<GlContext> gl;
+  static std::map<const Town*, std::pair<TownPtr, std::unique_ptr<Renderer>>> renderers;
+  if (!gl) gl = std::make_unique<GlContext>();
+  gl->makeCurrent();
+  auto& r = renderers[town.get()];
+  if (!r.second) r = {town, std::make_unique<Renderer>(*gl, town)};
+  return *r.second;
+}
+
 }  // namespace dt

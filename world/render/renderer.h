@@ -67,6 +67,11 @@ class Renderer {
   RenderStats stats_;
 };
 
+// One EGL context for the process and one Renderer per town on it, made on
+// first use: for what renders beside an Episode (a learned agent's cameras,
+// evaluation videos). The context is made current on every call.
+Renderer& sharedRenderer(const TownPtr& town);
+
 // Camera-to-world pose of a camera mounted on an actor.
 Eigen::Matrix4d cameraToWorld(const ActorState& ego, const CameraSpec& cam);
 

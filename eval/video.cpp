@@ -1,0 +1,133 @@
+#include "eval/video.h"
+
+#include <filesystem>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <stdexcept>
+
+#include "agents/route_cursor.h"
+#include "world/bev.h"
+#include "world/render/renderer.h"
+#include "world/render/rig.h"
+
+namespace dt {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kWidth = 832, kCamHeight = 320, kTile = 256;
+
+cv::Mat rgbToBgr(const uint8_t* rgb, int rows, int cols) {
+  cv::Mat m(rows, cols, CV_8UC3, const_cast<uint8_t*>(rgb)), bgr;
+  cv::cvtColor(m, bgr, cv::COLOR_RGB2BGR);
+  return bgr;
+}
+
+cv::Mat tile(const cv::Mat& img) {
+  cv::Mat out;
+  cv::resize(img, out, cv::Size(kTile, kTile), 0, 0, cv::INTER_NEAREST);
+  return out;
+}
+
+void text(cv::Mat& img, const std::string& s, int row) {
+  cv::putText(img, s, {6, 16 + 18 * row}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {255, 255, 255}, 1,
+              cv::LINE_AA);
+}
+
+}  // namespace
+
+struct VideoSink::Impl {
+  std::string path, partial;
+  TownPtr town;
+  Agent& agent;
+  RouteCursor cursor;
+  BevRenderer bev;
+  Rig rig = loadRig("front");
+  cv::VideoWriter writer;
+  uint64_t frames = 0;
+  Impl(const std::string& p, const TownPtr& t, const Route& r, Agent& a)
+      : path(p), town(t), agent(a), cursor(r, *t), bev(t) {}
+};
+
+VideoSink::VideoSink(const std::string& path, const TownPtr& town, const Route& route, Agent& agent)
+    : impl_(std::make_unique<Impl>(path, town, route, agent)) {
+  const fs::path p(path);
+  if (p.extension() != ".mp4") throw std::invalid_argument("video path must end in .mp4: " + path);
+  impl_->partial = (p.parent_path() / (p.stem().string() + ".partial.mp4")).string();
+  agent.keepView();
+}
+
+VideoSink::~VideoSink() {
+  if (impl_->writer.isOpened()) {  // an episode that never ended: leave no half file
+    impl_->writer.release();
+    std::error_code ec;
+    fs::remove(impl_->partial, ec);
+  }
+}
+
+uint64_t VideoSink::frames() const { return impl_->frames; }
+
+void VideoSink::tick(const World& world, int ego, const VehicleControl& applied) {
+  Impl& d = *impl_;
+  if (!d.writer.isOpened()) {
+    fs::create_directories(fs::path(d.partial).parent_path());
+    const double fps = 1.0 / world.config().tick_s;
+    if (!d.writer.open(d.partial, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps,
+                       cv::Size(kWidth, kCamHeight + kTile)))
+      throw std::runtime_error(d.partial + ": OpenCV cannot write MP4 here");
+  }
+  const ActorState& e = world.actor(ego);
+  d.cursor.update(Vec2(e.position[0], e.position[1]));
+  const std::vector<CameraImage> cams =
+      sharedRenderer(d.town).render(world, ego, d.rig, world.config().weather, world.tickIndex());
+  cv::Mat cam = rgbToBgr(cams.front().rgb.data(), cams.front().height, cams.front().width);
+  cv::resize(cam, cam, cv::Size(kWidth, kCamHeight), 0, 0, cv::INTER_AREA);
+  const Pose2 pose = poseOf(e);
+  const BevLabel label = d.bev.label(world.snapshot(), pose, ego);
+  cv::Mat gt = tile(rgbToBgr(bevToRgb(label).data(), kBevSize, kBevSize));
+  text(gt, "ground truth", 0);
+  cv::Mat belief(kTile, kTile, CV_8UC3, cv::Scalar(0, 0, 0));
+  const AgentView* v = d.agent.belief();
+  if (v && v->bev_size > 0) {
+    const int S = v->bev_size;
+    cv::Mat m(S, S, CV_8UC3);
+    for (int i = 0; i < S * S; ++i) {
+      const BevColour c = bevPalette(std::min<int>(v->bev_classes[static_cast<size_t>(i)], 7));
+      m.at<cv::Vec3b>(i / S, i % S) = {c.b, c.g, c.r};
+    }
+    belief = tile(m);
+    text(belief, v->imagined ? "decoded (imagined)" : "decoded", 0);
+  } else {
+    text(belief, "no learned BEV", 0);
+  }
+  cv::Mat panel(kTile, kWidth - 2 * kTile, CV_8UC3, cv::Scalar(30, 30, 30));
+  const std::vector<uint8_t> route = renderRouteMap(d.cursor.mapPoints(), pose);
+  cv::Mat rm(kRouteSize, kRouteSize, CV_8UC1, const_cast<uint8_t*>(route.data())), rmc;
+  cv::cvtColor(rm, rmc, cv::COLOR_GRAY2BGR);
+  cv::resize(rmc, rmc, cv::Size(128, 128), 0, 0, cv::INTER_NEAREST);
+  rmc.copyTo(panel(cv::Rect(panel.cols - 128 - 6, 6, 128, 128)));
+  char buf[160];
+  text(panel, d.agent.name().substr(0, 34), 0);
+  std::snprintf(buf, sizeof buf, "t %.1f s  speed %.1f m/s", world.time(), e.speed);
+  text(panel, buf, 8);
+  std::snprintf(buf, sizeof buf, "throttle %.2f brake %.2f", applied.throttle, applied.brake);
+  text(panel, buf, 9);
+  std::snprintf(buf, sizeof buf, "steer %+.2f", applied.steer);
+  text(panel, buf, 10);
+  text(panel, "route map", 1);
+  cv::Mat bottom, frame;
+  cv::hconcat(std::vector<cv::Mat>{gt, belief, panel}, bottom);
+  cv::vconcat(cam, bottom, frame);
+  d.writer.write(frame);
+  ++d.frames;
+}
+
+void VideoSink::end(const World&, int) {
+  Impl& d = *impl_;
+  if (!d.writer.isOpened()) return;
+  d.writer.release();
+  fs::rename(d.partial, d.path);
+}
+
+}  // namespace dt

@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# The learned agent closed loop: a micro MILE checkpoint trained here drives
+# (recurrent, reset and with imagination) beside the expert in one `eval`
+# run; every agent meets the identical episode; bad mile: specs exit 2.
+set -u
+bin="$1"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail=0
+ok() { echo "ok   $1"; }
+bad() { echo "FAIL $1"; fail=$((fail + 1)); }
+"$bin" collect --towns Maple --weathers ClearNoon --episodes 1 --max-ticks 30 --min-usable-s 1 --out "$tmp/data" >/dev/null 2>&1 || { echo "FAIL collect"; exit 1; }
+micro=(--preset tiny --set image.height=40 --set image.width=104 --set sequence.length=3 --set batch_size=2
+  --set encoder.widths=[8,8,16,16] --set encoder.features=8 --set route.widths=[4,4,8,8] --set route.features=4
+  --set compress.widths=[8,8,16,16] --set embedding=16 --set rssm.hidden=16 --set rssm.state=8 --set rssm.action_latent=4
+  --set bev_decoder.widths=[16,16,8,8,8,8,8] --set policy.widths=[16,16,16] --picture-every 0)
+"$bin" train --data "$tmp/data" --out "$tmp/run" --steps 2 "${micro[@]}" >"$tmp/log" 2>&1 && ok "train micro" || { bad "train micro"; tail -5 "$tmp/log"; }
+[ -s "$tmp/run/dataset.json" ] && grep -q '"rig": "front"' "$tmp/run/dataset.json" && ok "run records its rig" || bad "run records its rig"
+cat >"$tmp/suite.yaml" <<'YAML'
+name: mile_smoke
+towns: [Harbor]
+weathers: [ClearNoon]
+route_length_m: [150, 400]
+max_seconds: 3
+YAML
+ck="$tmp/run/checkpoints/last.pt"
+"$bin" eval --agent "mile:$ck,mile:$ck?mode=reset,mile:$ck?imagine=0.3,expert:rrtconnect" --suite "$tmp/suite.yaml" \
+  --repetitions 1 --out "$tmp/ev" --video >"$tmp/eval.log" 2>&1 && ok "eval mile + expert" || { bad "eval mile + expert"; tail -5 "$tmp/eval.log"; }
+n=$(ls "$tmp/ev/videos"/*.mp4 2>/dev/null | wc -l)
+[ "$n" -eq 4 ] && [ -z "$(ls "$tmp/ev/videos" | grep partial)" ] && ok "one MP4 per episode" || bad "one MP4 per episode ($n)"
+for f in "$tmp/ev/videos"/*.mp4; do [ "$(stat -c %s "$f")" -gt 10000 ] || bad "video $f is empty"; done
+/usr/bin/python3 - "$tmp/ev" <<'PY' && ok "identical episodes, finite scores" || bad "identical episodes, finite scores"
+import json, math, sys
+eps = [json.loads(l) for l in open(sys.argv[1] + "/episodes.jsonl")]
+assert len(eps) == 4, len(eps)
+assert len({(e["town"], e["weather"], e["route_seed"], round(e["route_length_m"], 6), e["traffic_vehicles"]) for e in eps}) == 1, eps
+for e in eps:
+    assert math.isfinite(e["driving_score"]) and math.isfinite(e["reward"]), e
+    assert e["video"].endswith(".mp4"), e["video"]
+    if e["agent"].startswith("mile:"):
+        assert e["ticks"] == 30, e["ticks"]  # max_seconds 3 at 10 Hz
+s = json.load(open(sys.argv[1] + "/summary.json"))
+assert [a["agent"].split("?")[-1][-7:] for a in s["agents"]] == ["last.pt", "e=reset", "ine=0.3", "rrtconnect"[-7:]], [a["agent"] for a in s["agents"]]
+assert all(a["step_hz"] > 0 for a in s["agents"])
+PY
+expect2() {  # name, then the agent spec; exit 2 and the message names the choices
+  local name="$1" spec="$2" want="$3"
+  "$bin" eval --agent "$spec" --suite smoke >"$tmp/err" 2>&1
+  local rc=$?
+  [ $rc -eq 2 ] && grep -q -- "$want" "$tmp/err" && ok "$name" || { bad "$name (rc $rc)"; cat "$tmp/err"; }
+}
+"$bin" eval --agent expert:rrtconnect --suite smoke --video >"$tmp/err" 2>&1
+[ $? -eq 2 ] && grep -q -- "--video needs --out" "$tmp/err" && ok "--video without --out" || bad "--video without --out"
+expect2 "missing checkpoint" "mile:$tmp/nope/checkpoints/last.pt" "does not exist"
+expect2 "unknown mode" "mile:$ck?mode=fast" "valid: recurrent, reset"
+expect2 "imagine out of range" "mile:$ck?imagine=0.9" "\[0, 0.6\]"
+expect2 "unknown option" "mile:$ck?speed=2" "valid: mode, imagine"
+expect2 "imagine with reset" "mile:$ck?mode=reset&imagine=0.2" "needs mode=recurrent"
+echo "$fail failure(s)"
+[ $fail -eq 0 ]
