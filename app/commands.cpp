@@ -597,71 +597,57 @@ int datasetStatsCommand(const std::string& dir, const std::string& json_path,
 
 int demo(const std::string& out_dir, double minutes, const std::string& json_path) {
   namespace fs = std::filesystem;
+  if (!(minutes >= 1 && minutes <= 24 * 60)) throw InputError("--minutes must be in [1, 1440]");
   fs::create_directories(out_dir);
-  (void)minutes;  // every part that exists today finishes in well under a minute
-  std::cout
-      << "dreamtown demo: what exists today is the town generator, the physics world, the sensors\n"
-         "(cameras, BEV labels), the OMPL expert with traffic, walkers and leaderboard "
-         "evaluation,\n"
-         "expert dataset collection (`dreamtown collect`, `dataset verify|stats`) and MILE\n"
-         "training (`dreamtown train`). Still to come, and not faked here: the learned driver\n"
-         "against the expert (#7), which is when this demo will collect, train and compare.\n\n";
-  json towns = json::array();
-  for (const char* name : {"Harbor", "Metro"}) {
-    TownPtr t = makeTown(name);
-    const std::string map = (fs::path(out_dir) / (std::string(name) + ".png")).string();
-    writeTownMap(*t, map);
-    json j = townJson(*t);
-    j["map"] = map;
-    towns.push_back(j);
-    std::printf(
-        "town %-8s (%s): %5.1f km road, %3d lanes, %2d junctions (%d signalised), %d buildings -> "
-        "%s\n",
-        name, j["split"].get<std::string>().c_str(), j["road_length_m"].get<double>() / 1000,
-        j["lanes"].get<int>(), j["junctions"].get<int>(), j["signalized_junctions"].get<int>(),
-        j["buildings"].get<int>(), map.c_str());
-  }
-  SimBenchOptions o;
-  o.ticks = 300;
-  const auto r = runSimBench(o);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / 60;
+  };
+  // The budget: about 15 % collecting, 60 % training, the rest evaluating.
+  const int episodes = std::clamp(static_cast<int>(std::lround(0.4 * minutes)), 2, 16);
+  const uint64_t ticks = minutes >= 10 ? 600 : 150;
   std::printf(
-      "\nworld: %d vehicles + %d walkers in %s: %.0f ticks/s = %.0fx real time (raw Bullet %.0f "
-      "ticks/s, ratio %.2f)\n",
-      r.vehicles, r.walkers, r.town.c_str(), r.ticks_per_s, r.realtime_factor,
-      r.bullet_baseline_ticks_per_s, r.ratio);
-  // One sensor frame in the held-out town and a test weather.
-  RenderArgs ra;
-  ra.town = "Metro";
-  ra.weather = "WetSunset";
-  ra.rig = "surround6";
-  ra.ticks = 30;
-  ra.out = (fs::path(out_dir) / "render").string();
-  std::printf("\n");
-  renderCommand(ra);
-  // The expert on a held-out town in a test weather: the comparison the demo
-  // will print against the learned driver once it exists.
+      "dreamtown demo (%.0f min): collect %d expert episodes in the training towns and weathers, "
+      "train MILE tiny, then drive it and the expert in a held-out town (Metro) in a test "
+      "weather (WetSunset)\n\n",
+      minutes, episodes);
+  CollectArgs ca;
+  ca.episodes = episodes;
+  ca.max_ticks = ticks;
+  ca.min_usable_s = std::min(12.0, 0.08 * static_cast<double>(ticks));
+  ca.out = (fs::path(out_dir) / ("data_" + std::to_string(ticks))).string();
+  collectCommand(ca);
+  std::printf("[%.1f min] dataset: %s\n\n", elapsed(), ca.out.c_str());
+
+  TrainOptions to;
+  to.data = ca.out;
+  to.out = (fs::path(out_dir) / "run").string();
+  fs::remove_all(to.out);  // the demo trains afresh each time
+  to.minutes = std::max(0.5, 0.6 * minutes - elapsed());
+  to.picture_every = 100;
+  to.log_every = 20;
+  trainCommand(to);
+  std::printf("[%.1f min] run: %s (curves.png, pictures/)\n\n", elapsed(), to.out.c_str());
+
+  const double max_s = std::clamp(4.5 * minutes, 10.0, 90.0);
   const std::string suite_file = (fs::path(out_dir) / "demo_suite.yaml").string();
-  writeFileAtomic(suite_file,
-                  "name: demo\ntowns: [Metro]\nweathers: [WetSunset]\nroutes_per_pair: 2\n"
-                  "route_length_m: [400, 900]\nseed: 3\nvehicles: 25\nwalkers: 40\n"
-                  "parked_per_km: 2\n");
+  writeFileAtomic(suite_file, "name: demo\ntowns: [Metro]\nweathers: [WetSunset]\n"
+                              "routes_per_pair: 1\nroute_length_m: [300, 600]\nseed: 3\n"
+                              "vehicles: 15\nwalkers: 20\nmax_seconds: " +
+                                  std::to_string(max_s) + "\n");
   EvalArgs ea;
-  ea.agents = "expert:rrtconnect";
+  ea.agents = "mile:" + to.out + "/checkpoints/last.pt,expert:rrtconnect";
   ea.suite = suite_file;
   ea.repetitions = 1;
   ea.out = (fs::path(out_dir) / "eval").string();
-  std::printf("\n");
+  ea.video = true;
+  ea.json = json_path;
   evalCommand(ea);
-  json summary = {
-      {"status",
-       "partial: towns, world, sensors, expert, traffic, eval, datasets and training exist; "
-       "the learned driver and this demo's collect-train-compare come with issue #7"},
-      {"eval", ea.out + "/summary.json"},
-      {"towns", towns},
-      {"bench_sim", benchJson(r)},
-      {"render", ra.out + "/sheet.png"}};
-  writeJson((fs::path(out_dir) / "summary.json").string(), summary);
-  if (!json_path.empty()) writeJson(json_path, summary);
+  std::printf(
+      "\n[%.1f min] table: %s/summary.md, episodes: %s/episodes.jsonl, videos: %s/videos/\n"
+      "A few minutes of training on 2 cores teach the road's layout, not yet driving: "
+      "docs/results.md has longer runs.\n",
+      elapsed(), ea.out.c_str(), ea.out.c_str(), ea.out.c_str());
   return 0;
 }
 

@@ -204,7 +204,7 @@ int main(int argc, char** argv) {
   score->add_option("--json", score_json, "write the figures to FILE");
 
   // demo
-  auto* demo = app.add_subcommand("demo", "the main job on embedded defaults (what exists so far)");
+  auto* demo = app.add_subcommand("demo", "the main job on embedded defaults: collect, train MILE tiny, evaluate it against the expert");
   std::string demo_out = "out/demo", demo_json;
   double demo_minutes = 20;
   demo->add_option("--out", demo_out, "output directory")->capture_default_str();

@@ -35,4 +35,6 @@ set_tests_properties(train mile_eval PROPERTIES LABELS fast TIMEOUT 300 ENVIRONM
 # OpenMPI on localhost: slow-labelled (ctest -L slow), it needs mpirun to work in the sandbox.
 add_test(NAME collect_mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/collect_mpi_test.sh $<TARGET_FILE:dreamtown>)
 set_tests_properties(collect_mpi PROPERTIES LABELS slow TIMEOUT 300)
+add_test(NAME demo COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh $<TARGET_FILE:dreamtown>)
+set_tests_properties(demo PROPERTIES LABELS slow TIMEOUT 900)
 add_subdirectory(learning)
