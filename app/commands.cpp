@@ -17,12 +17,14 @@
 #include "eval/evaluate.h"
 #include "eval/leaderboard.h"
 #include "learning/bench_learning.h"
+#include "learning/bev_eval.h"
 #include "learning/mile_config.h"
 #include "learning/mile_policy.h"
 #include "learning/trainer.h"
 #include "planners/motion.h"
 #include "world/bev.h"
 #include "world/io.h"
+#include "world/plot.h"
 #include "world/render/outputs.h"
 #include "world/render/renderer.h"
 #include "world/render/rig.h"
@@ -106,6 +108,10 @@ int listItems(const std::string& what, const std::string& json_path) {
                        {"split", nullptr},
                        {"description", "privileged expert: route + OMPL " + p +
                                            " local plan + IDM + pure pursuit"}});
+    items.push_back({{"name", "mile:RUN/checkpoints/last.pt[?mode=recurrent|reset][&imagine=R]"},
+                     {"split", nullptr},
+                     {"description",
+                      "a `dreamtown train` checkpoint on its own cameras, route map and speed"}});
   } else if (what == "planners") {
     const std::map<std::string, std::string> about{
         {"rrtconnect", "OMPL RRT-Connect, Reeds-Shepp SE(2): fast, first solution"},
@@ -381,6 +387,37 @@ LearnedAgents mileAgents(std::map<std::string, std::unique_ptr<MileDriver>>& dri
   return l;
 }
 
+// Driving score against the imagination ratio, one line per checkpoint, when
+// the agents include one checkpoint at several ratios.
+void writeImaginationPlot(const std::vector<AgentSummary>& sum, const std::string& path) {
+  std::map<std::string, PlotSeries> lines;
+  for (const AgentSummary& s : sum) {
+    if (s.agent.rfind("mile:", 0) != 0) continue;
+    const MileSpec m = parseMileSpec(s.agent);
+    if (m.mode != "recurrent") continue;
+    PlotSeries& l = lines[m.checkpoint];
+    l.name = m.checkpoint;
+    l.x.push_back(m.imagine);
+    l.y.push_back(s.driving_score.mean);
+  }
+  PlotPanel p{PlotPanel::Kind::Lines,
+              "driving score against imagination",
+              "share of each 2 s imagined",
+              "driving score",
+              {},
+              {},
+              false};
+  for (auto& [ck, l] : lines) {
+    if (l.x.size() < 2) continue;
+    std::vector<std::pair<double, double>> xy;
+    for (size_t i = 0; i < l.x.size(); ++i) xy.emplace_back(l.x[i], l.y[i]);
+    std::sort(xy.begin(), xy.end());
+    for (size_t i = 0; i < xy.size(); ++i) l.x[i] = xy[i].first, l.y[i] = xy[i].second;
+    p.series.push_back(l);
+  }
+  if (!p.series.empty()) writePlots(path, {p}, 1);
+}
+
 int evalCommand(const EvalArgs& a) {
   namespace fs = std::filesystem;
   std::map<std::string, std::unique_ptr<MileDriver>> drivers;
@@ -406,7 +443,50 @@ int evalCommand(const EvalArgs& a) {
     writeJson((fs::path(a.out) / "summary.json").string(), j);
     writeFileAtomic((fs::path(a.out) / "summary.md").string(), md);
   }
+  if (!a.out.empty()) writeImaginationPlot(sum, (fs::path(a.out) / "imagination.png").string());
   if (!a.json.empty()) writeJson(a.json, j);
+  return 0;
+}
+
+int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string& json_path) {
+  o.checkpoint = parseMileSpec(agent).checkpoint;
+  const BevEvalResult r = evaluateBev(o);
+  std::printf(
+      "BEV IoU of %s on %s: %d sequences, %d observed then %d imagined steps at %.0f Hz, "
+      "%.1f m grid\n",
+      agent.c_str(), o.data.c_str(), r.sequences, o.context, o.horizon, r.model_hz, r.metres);
+  std::printf("| | %s |\n|---|",
+              [&] {
+                std::string h;
+                for (const auto& c : r.classes) h += (h.empty() ? "" : " | ") + c;
+                return h;
+              }()
+                  .c_str());
+  for (size_t k = 0; k < r.classes.size(); ++k) std::printf("---|");
+  auto row = [&](const std::string& name, const std::vector<double>& v) {
+    std::printf("\n| %s |", name.c_str());
+    for (double x : v) std::printf(" %.3f |", x);
+  };
+  row("observed", r.observed);
+  for (size_t s = 0; s < r.future.size(); ++s) {
+    char name[32];
+    std::snprintf(name, sizeof name, "+%.1f s", (s + 1) / r.model_hz);
+    row(name, r.future[s]);
+  }
+  row("imagined mean", r.future_mean);
+  std::printf("\n");
+  json j = {{"agent", agent},
+            {"data", o.data},
+            {"sequences", r.sequences},
+            {"context", o.context},
+            {"horizon", o.horizon},
+            {"model_hz", r.model_hz},
+            {"grid_m", r.metres},
+            {"classes", r.classes},
+            {"observed", r.observed},
+            {"future", r.future},
+            {"future_mean", r.future_mean}};
+  if (!json_path.empty()) writeJson(json_path, j);
   return 0;
 }
 
@@ -631,10 +711,11 @@ int demo(const std::string& out_dir, double minutes, const std::string& json_pat
 
   const double max_s = std::clamp(4.5 * minutes, 10.0, 90.0);
   const std::string suite_file = (fs::path(out_dir) / "demo_suite.yaml").string();
-  writeFileAtomic(suite_file, "name: demo\ntowns: [Metro]\nweathers: [WetSunset]\n"
-                              "routes_per_pair: 1\nroute_length_m: [300, 600]\nseed: 3\n"
-                              "vehicles: 15\nwalkers: 20\nmax_seconds: " +
-                                  std::to_string(max_s) + "\n");
+  writeFileAtomic(suite_file,
+                  "name: demo\ntowns: [Metro]\nweathers: [WetSunset]\n"
+                  "routes_per_pair: 1\nroute_length_m: [300, 600]\nseed: 3\n"
+                  "vehicles: 15\nwalkers: 20\nmax_seconds: " +
+                      std::to_string(max_s) + "\n");
   EvalArgs ea;
   ea.agents = "mile:" + to.out + "/checkpoints/last.pt,expert:rrtconnect";
   ea.suite = suite_file;

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "learning/bev_eval.h"
 #include "learning/trainer.h"
 #include "world/town_map.h"
 
@@ -36,6 +37,7 @@ struct EvalArgs {
   bool video = false;
 };
 int evalCommand(const EvalArgs& a);
+int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string& json_path);
 struct CollectArgs {
   std::string towns = "train", weathers = "train", out, rig = "front", planner = "rrtconnect",
               shard = "0/1", json;

@@ -124,6 +124,24 @@ int main(int argc, char** argv) {
   ev->add_flag("--video", ea.video,
                "an MP4 per episode in --out DIR/videos (cameras, BEV, belief, route, control)");
 
+  // eval-bev
+  auto* evb = app.add_subcommand(
+      "eval-bev", "offline BEV IoU of a run: observed frames, then imagined futures");
+  dt::BevEvalOptions bo;
+  std::string bo_agent, bo_json;
+  evb->add_option("--agent", bo_agent, "mile:RUN/checkpoints/last.pt")->required();
+  evb->add_option("--data", bo.data, "a dataset (held-out towns and weathers)")->required();
+  evb->add_option("--context", bo.context, "observed steps")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
+  evb->add_option("--horizon", bo.horizon, "imagined steps")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
+  evb->add_option("--sequences", bo.max_sequences, "sequences evaluated")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  evb->add_option("--json", bo_json, "write the figures to FILE");
+
   // collect
   auto* col =
       app.add_subcommand("collect", "record expert episodes (cameras, labels, actions) as HDF5");
@@ -204,7 +222,9 @@ int main(int argc, char** argv) {
   score->add_option("--json", score_json, "write the figures to FILE");
 
   // demo
-  auto* demo = app.add_subcommand("demo", "the main job on embedded defaults: collect, train MILE tiny, evaluate it against the expert");
+  auto* demo = app.add_subcommand("demo",
+                                  "the main job on embedded defaults: collect, train MILE tiny, "
+                                  "evaluate it against the expert");
   std::string demo_out = "out/demo", demo_json;
   double demo_minutes = 20;
   demo->add_option("--out", demo_out, "output directory")->capture_default_str();
@@ -237,6 +257,7 @@ int main(int argc, char** argv) {
     if (*render) return dt::app::renderCommand(ra);
     if (*score) return dt::app::scoreCommand(score_log, score_json);
     if (*ev) return dt::app::evalCommand(ea);
+    if (*evb) return dt::app::evalBevCommand(bo_agent, bo, bo_json);
     if (*col) return dt::app::collectCommand(ca);
     if (*tr) return dt::app::trainCommand(ta);
     if (*dverify) return dt::app::datasetVerify(ds_dir, ds_json);

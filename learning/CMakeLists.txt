@@ -24,6 +24,8 @@ add_library(dreamtown_learning
   trainer.cpp
   distributed.cpp
   mile_policy.cpp
+  tensors.cpp
+  bev_eval.cpp
   bench_learning.cpp
 )
 target_link_libraries(dreamtown_learning PUBLIC dreamtown_agents dreamtown_sequences

@@ -11,6 +11,7 @@
 #include "agents/route_cursor.h"
 #include "learning/mile_config.h"
 #include "learning/mile_model.h"
+#include "learning/run_model.h"
 #include "learning/sequences.h"
 #include "world/bev.h"
 #include "world/render/gl_context.h"
@@ -187,35 +188,48 @@ class MilePolicy : public Agent {
 
 }  // namespace
 
-MileDriver::MileDriver(const MileSpec& spec) : impl_(std::make_unique<Impl>()) {
-  Impl& d = *impl_;
-  d.spec = spec;
-  const fs::path run = fs::path(spec.checkpoint).parent_path().parent_path();
+namespace mile {
+
+RunModel loadRunModel(const std::string& checkpoint) {
+  const fs::path run = fs::path(checkpoint).parent_path().parent_path();
+  RunModel r;
   try {
-    d.cfg = loadMileConfig((run / "config.yaml").string(), {});
+    r.cfg = loadMileConfig((run / "config.yaml").string(), {});
   } catch (const std::invalid_argument& e) {
     throw InputError((run / "config.yaml").string() + ": " + e.what());
   }
-  nlohmann::json ds;
   try {
     std::ifstream f(run / "dataset.json");
-    ds = nlohmann::json::parse(f);
-    d.rig = loadRig(ds.at("rig").get<std::string>());
+    const nlohmann::json ds = nlohmann::json::parse(f);
+    r.rig = ds.at("rig").get<std::string>();
+    r.data_hz = ds.at("hz").get<double>();
   } catch (const std::exception& e) {
     throw InputError((run / "dataset.json").string() + ": " + e.what());
   }
-  d.model_hz = d.cfg.sequence.frequency_hz;
-  d.model = mile::MileModel(d.cfg);
+  r.model = MileModel(r.cfg);
   torch::serialize::InputArchive root, m;
   try {
-    root.load_from(spec.checkpoint);
+    root.load_from(checkpoint);
     root.read("model", m);
-    d.model->load(m);
+    r.model->load(m);
   } catch (const c10::Error& e) {
-    throw InputError(spec.checkpoint + ": not a checkpoint of this run's model (" +
+    throw InputError(checkpoint + ": not a checkpoint of this run's model (" +
                      std::string(e.what_without_backtrace()).substr(0, 200) + ")");
   }
-  d.model->eval();
+  r.model->eval();
+  return r;
+}
+
+}  // namespace mile
+
+MileDriver::MileDriver(const MileSpec& spec) : impl_(std::make_unique<Impl>()) {
+  Impl& d = *impl_;
+  d.spec = spec;
+  const mile::RunModel run = mile::loadRunModel(spec.checkpoint);
+  d.cfg = run.cfg;
+  d.model = run.model;
+  d.rig = loadRig(run.rig);
+  d.model_hz = d.cfg.sequence.frequency_hz;
   std::vector<Tensor> K, E;
   for (const CameraSpec& cam : d.rig.cameras) {
     const Eigen::Matrix3d k = cam.intrinsics();

@@ -43,6 +43,15 @@ s = json.load(open(sys.argv[1] + "/summary.json"))
 assert [a["agent"].split("?")[-1][-7:] for a in s["agents"]] == ["last.pt", "e=reset", "ine=0.3", "rrtconnect"[-7:]], [a["agent"] for a in s["agents"]]
 assert all(a["step_hz"] > 0 for a in s["agents"])
 PY
+"$bin" eval-bev --agent "mile:$ck" --data "$tmp/data" --context 1 --horizon 2 --sequences 2 --json "$tmp/bev.json" >"$tmp/bev.log" 2>&1 && ok "eval-bev" || { bad "eval-bev"; tail -3 "$tmp/bev.log"; }
+/usr/bin/python3 - "$tmp/bev.json" <<'PY' && ok "eval-bev JSON" || bad "eval-bev JSON"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["classes"] == ["road", "lane_marking", "vehicle", "pedestrian"], j["classes"]
+assert len(j["future"]) == 2 and all(len(r) == 4 for r in j["future"]) and j["sequences"] >= 2
+assert all(0 <= x <= 1 for x in j["observed"] + j["future_mean"])
+PY
+[ -s "$tmp/ev/imagination.png" ] && ok "imagination plot" || bad "imagination plot"
 expect2() {  # name, then the agent spec; exit 2 and the message names the choices
   local name="$1" spec="$2" want="$3"
   "$bin" eval --agent "$spec" --suite smoke >"$tmp/err" 2>&1

@@ -1,0 +1,84 @@
+#include "learning/bev_eval.h"
+
+#include "learning/losses.h"
+#include "learning/run_model.h"
+#include "learning/tensors.h"
+#include "world/bev.h"
+#include "world/town_catalog.h"
+
+namespace dt {
+
+using mile::Tensor;
+
+BevEvalResult evaluateBev(const BevEvalOptions& o) {
+  if (o.context < 1 || o.horizon < 1 || o.max_sequences < 1 || o.batch < 1)
+    throw InputError("context, horizon, sequences and batch must be at least 1");
+  mile::RunModel run = mile::loadRunModel(o.checkpoint);
+  mile::MileModel& model = run.model;
+  if (!model->rssm || !model->bev_decoder)
+    throw InputError(o.checkpoint + ": imagined BEV needs the RSSM and the BEV decoder " +
+                     "(not single_frame, not no_segmentation)");
+  torch::NoGradGuard ng;
+  SequenceSpec spec;
+  spec.length = o.context + o.horizon;
+  spec.frequency_hz = run.cfg.sequence.frequency_hz;
+  spec.height = run.cfg.image.height;
+  spec.width = run.cfg.image.width;
+  std::unique_ptr<SequenceLoader> loader;
+  try {
+    loader = std::make_unique<SequenceLoader>(o.data, spec, o.batch, 0, 1, 2);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(o.data + ": " + e.what());
+  }
+  const std::vector<int> classes = {kBevRoad, kBevLaneMarking, kBevVehicle, kBevPedestrian};
+  const size_t C = classes.size();
+  std::vector<double> inter_obs(C, 0), union_obs(C, 0);
+  std::vector<std::vector<double>> inter(o.horizon, std::vector<double>(C, 0)),
+      uni(o.horizon, std::vector<double>(C, 0));
+  auto accumulate = [&](const Tensor& pred, const Tensor& gt, std::vector<double>& in,
+                        std::vector<double>& un) {
+    for (size_t k = 0; k < C; ++k) {
+      const Tensor p = pred.eq(classes[k]), g = gt.eq(classes[k]);
+      in[k] += (p & g).sum().item<double>();
+      un[k] += (p | g).sum().item<double>();
+    }
+  };
+  BevEvalResult r;
+  const size_t windows = loader->windows();
+  while (r.sequences < o.max_sequences && static_cast<size_t>(r.sequences) < windows) {
+    const SequenceBatch sb = loader->next();
+    const mile::Batch b = mile::toTensors(sb);
+    mile::Observation ctx = b.obs;
+    ctx.image = ctx.image.slice(1, 0, o.context);
+    ctx.route = ctx.route.slice(1, 0, o.context);
+    ctx.speed = ctx.speed.slice(1, 0, o.context);
+    const mile::MileOutput out =
+        model->forward(ctx, b.targets.action.slice(1, 0, o.context));  // eval: posterior mean
+    const int S = static_cast<int>(out.bev.logits.size(-1));
+    const mile::Targets t = mile::downsampleTargets(b.targets, static_cast<int>(sb.bev / S));
+    accumulate(out.bev.logits.argmax(2), t.bev.slice(1, 0, o.context), inter_obs, union_obs);
+    const mile::Imagination im = model->imagine(out.h.select(1, o.context - 1),
+                                                out.s.select(1, o.context - 1), o.horizon, 1);
+    const Tensor future = im.bev.logits.select(1, 0).argmax(2);  // (B, horizon, S, S)
+    for (int k = 0; k < o.horizon; ++k)
+      accumulate(future.select(1, k), t.bev.select(1, o.context + k), inter[k], uni[k]);
+    r.sequences += sb.B;
+  }
+  auto iou = [](double i, double u) { return u > 0 ? i / u : 0.0; };
+  for (int c : classes) r.classes.push_back(bevClassName(c));
+  for (size_t k = 0; k < C; ++k) r.observed.push_back(iou(inter_obs[k], union_obs[k]));
+  r.future_mean.assign(C, 0);
+  for (int s = 0; s < o.horizon; ++s) {
+    std::vector<double> row;
+    for (size_t k = 0; k < C; ++k) {
+      row.push_back(iou(inter[s][k], uni[s][k]));
+      r.future_mean[k] += row.back() / o.horizon;
+    }
+    r.future.push_back(row);
+  }
+  r.model_hz = spec.frequency_hz;
+  r.metres = run.cfg.bev.size * run.cfg.bev.resolution;
+  return r;
+}
+
+}  // namespace dt

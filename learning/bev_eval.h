@@ -1,0 +1,34 @@
+// Offline BEV prediction quality of a trained run (FIERY-style IoU): on
+// held-out episodes, the model observes `context` frames (posterior mean),
+// then imagines `horizon` steps with the prior and its own actions; each
+// step's decoded classes are compared with the labels (max-pooled to the
+// decoder's resolution, as in the loss). IoU is intersection over union summed
+// over every sequence, per class and per future step. Torch-free header.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace dt {
+
+struct BevEvalOptions {
+  std::string checkpoint, data;
+  int context = 5;         // observed steps at the model's rate (1 s at 5 Hz)
+  int horizon = 10;        // imagined steps (2 s)
+  int max_sequences = 64;  // windows evaluated, in the sampler's seeded order
+  int batch = 4;
+};
+
+struct BevEvalResult {
+  int sequences = 0;
+  double model_hz = 0, metres = 0;          // grid side in metres
+  std::vector<std::string> classes;         // the reported classes
+  std::vector<double> observed;             // IoU per class over the context frames
+  std::vector<std::vector<double>> future;  // [step][class] IoU of the imagined frames
+  std::vector<double> future_mean;          // per class over the horizon
+};
+
+// Throws InputError for a missing run, a dataset without windows long enough.
+BevEvalResult evaluateBev(const BevEvalOptions& o);
+
+}  // namespace dt
