@@ -100,7 +100,8 @@ int listItems(const std::string& what, const std::string& json_path) {
   } else if (what == "suites") {
     for (const auto& su : builtinSuites())
       items.push_back({{"name", su.name},
-                       {"split", su.name == "smoke" ? json(nullptr) : json(su.name)},
+                       {"split", su.name == "smoke" ? json(nullptr)
+                                                    : json(su.name.substr(0, su.name.find('-')))},
                        {"description", su.description}});
   } else if (what == "agents") {
     for (const auto& p : motionPlanners())

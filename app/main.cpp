@@ -115,7 +115,9 @@ int main(int argc, char** argv) {
   dt::app::EvalArgs ea;
   ev->add_option("--agent", ea.agents, "agent spec(s), comma separated (see `list agents`)")
       ->required();
-  ev->add_option("--suite", ea.suite, "smoke, train, test or a suite YAML file")->required();
+  ev->add_option("--suite", ea.suite,
+                 "smoke, train, test, train-short, test-short or a suite YAML file")
+      ->required();
   ev->add_option("--repetitions", ea.repetitions, "repetitions per route")
       ->capture_default_str()
       ->check(CLI::Range(1, 100));

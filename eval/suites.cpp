@@ -63,6 +63,21 @@ const std::vector<Suite>& builtinSuites() {
       v[static_cast<size_t>(i)].walkers = 60;
       v[static_cast<size_t>(i)].parked_per_km = 2;
     }
+    // CPU-sized versions for learned agents (which step at tens of Hz, not
+    // thousands): one short route per pair, lighter traffic, a 120 s cap.
+    for (const char* which : {"train", "test"}) {
+      Suite q = grid(std::string(which) + "-short",
+                     std::string(which == std::string("train") ? "training" : "held-out") +
+                         " towns x " + which +
+                         " weathers, 1 route each, 250-450 m, at most 120 s; 15 vehicles, 20 "
+                         "walkers",
+                     split(which), weathersOf(which), 1, which == std::string("train") ? 300 : 400,
+                     250, 450);
+      q.vehicles = 15;
+      q.walkers = 20;
+      q.max_seconds = 120;
+      v.push_back(q);
+    }
     return v;
   }();
   return s;
@@ -73,7 +88,7 @@ Suite loadSuite(const std::string& spec) {
     if (s.name == spec) return s;
   if (!std::filesystem::exists(spec))
     throw InputError("unknown suite '" + spec +
-                     "'; valid: smoke, train, test, or a suite YAML file");
+                     "'; valid: smoke, train, test, train-short, test-short, or a suite YAML file");
   try {
     YAML::Node n = YAML::LoadFile(spec);
     auto list = [&](const char* key) {
