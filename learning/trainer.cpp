@@ -21,6 +21,7 @@
 #include "learning/mile_model.h"
 #include "learning/sequences.h"
 #include "learning/tensors.h"
+#include "world/bev.h"
 #include "world/io.h"
 #include "world/plot.h"
 #include "world/town_catalog.h"
@@ -51,19 +52,16 @@ double oneCycle(double max_lr, double pct_start, int64_t step, int64_t total) {
                 (s - warm) / std::max(1.0, static_cast<double>(total) - 1 - warm));
 }
 
-// Classes as colours (CARLA-like): background, road, lane marking, vehicle,
-// pedestrian, green, yellow, red.
-const cv::Vec3b kClassBgr[8] = {{30, 30, 30},  {128, 128, 128}, {255, 255, 255}, {255, 120, 30},
-                                {60, 20, 220}, {60, 200, 60},   {0, 220, 255},   {0, 0, 230}};
-
 cv::Mat classImage(const Tensor& cls /* (S, S) int64 */) {
   const Tensor c = cls.to(torch::kInt64).contiguous();
   const int S = static_cast<int>(c.size(0));
   cv::Mat img(S, S, CV_8UC3);
   const int64_t* p = c.data_ptr<int64_t>();
   for (int y = 0; y < S; ++y)
-    for (int x = 0; x < S; ++x)
-      img.at<cv::Vec3b>(y, x) = kClassBgr[std::clamp<int64_t>(p[y * S + x], 0, 7)];
+    for (int x = 0; x < S; ++x) {
+      const BevColour col = bevPalette(static_cast<int>(std::clamp<int64_t>(p[y * S + x], 0, 7)));
+      img.at<cv::Vec3b>(y, x) = {col.b, col.g, col.r};
+    }
   return img;
 }
 
