@@ -16,7 +16,7 @@ build: setup $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j $(JOBS)
 
 demo: build
-	./$(BUILD)/dreamtown demo
+	OMP_WAIT_POLICY=PASSIVE ./$(BUILD)/dreamtown demo
 
 test: build
 	cd $(BUILD) && ctest -LE slow --output-on-failure -j $(JOBS)
