@@ -62,8 +62,17 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
     const Tensor future = im.bev.logits.select(1, 0).argmax(2);  // (B, horizon, S, S)
     for (int k = 0; k < o.horizon; ++k)
       accumulate(future.select(1, k), t.bev.select(1, o.context + k), inter[k], uni[k]);
+    const Tensor err = (out.action - b.targets.action.slice(1, 0, o.context)).abs();
+    r.action_l1_acceleration += err.select(-1, 0).mean().item<double>() * sb.B;
+    r.action_l1_steering += err.select(-1, 1).mean().item<double>() * sb.B;
+    r.mean_acceleration += out.action.select(-1, 0).mean().item<double>() * sb.B;
+    r.expert_mean_acceleration +=
+        b.targets.action.slice(1, 0, o.context).select(-1, 0).mean().item<double>() * sb.B;
     r.sequences += sb.B;
   }
+  for (double* x : {&r.action_l1_acceleration, &r.action_l1_steering, &r.mean_acceleration,
+                    &r.expert_mean_acceleration})
+    *x /= std::max(1, r.sequences);
   auto iou = [](double i, double u) { return u > 0 ? i / u : 0.0; };
   for (int c : classes) r.classes.push_back(bevClassName(c));
   for (size_t k = 0; k < C; ++k) r.observed.push_back(iou(inter_obs[k], union_obs[k]));

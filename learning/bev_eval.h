@@ -26,6 +26,10 @@ struct BevEvalResult {
   std::vector<double> observed;             // IoU per class over the context frames
   std::vector<std::vector<double>> future;  // [step][class] IoU of the imagined frames
   std::vector<double> future_mean;          // per class over the horizon
+  // The policy against the expert over the observed frames: mean |error| of
+  // acceleration and steering, and the mean of each (is it braking?).
+  double action_l1_acceleration = 0, action_l1_steering = 0;
+  double mean_acceleration = 0, expert_mean_acceleration = 0;
 };
 
 // Throws InputError for a missing run, a dataset without windows long enough.
