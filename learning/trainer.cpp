@@ -398,6 +398,16 @@ TrainResult train(const TrainOptions& opt) {
   if (lead) log.open(metrics, std::ios::app);
   std::optional<Batch> last_batch;
   const int64_t first_step = state.step;
+  // Rank 0 the run's checkpoint and curves, every other rank its RNG state.
+  const auto checkpoint = [&] {
+    state.sampler = loader.state();
+    if (lead) {
+      saveCheckpoint(ckpt, model, adam, state);
+      writeCurves(opt.out);
+    } else {
+      saveRankRng(ckpt, world.rank);
+    }
+  };
   while (state.step < state.total) {
     bool time_up = opt.minutes > 0 && since(t_start) > opt.minutes * 60;
     if (dp && opt.minutes > 0) {  // rank 0's clock decides for every rank
@@ -463,27 +473,13 @@ TrainResult train(const TrainOptions& opt) {
           model, batch,
           (fs::path(opt.out) / "pictures" / ("bev_" + std::to_string(state.step) + ".png"))
               .string());
-    if (state.step % opt.checkpoint_every == 0) {
-      state.sampler = loader.state();
-      if (lead) {
-        saveCheckpoint(ckpt, model, adam, state);
-        writeCurves(opt.out);
-      } else {
-        saveRankRng(ckpt, world.rank);
-      }
-    }
+    if (state.step % opt.checkpoint_every == 0) checkpoint();
     if (opt.picture_every > 0) last_batch = batch;
   }
   // The last batch's pictures, however the run ended (steps done, time up, sliced).
   if (lead && opt.picture_every > 0 && last_batch)
     writePictures(model, *last_batch, (fs::path(opt.out) / "pictures" / "last.png").string());
-  state.sampler = loader.state();
-  if (lead) {
-    saveCheckpoint(ckpt, model, adam, state);
-    writeCurves(opt.out);
-  } else {
-    saveRankRng(ckpt, world.rank);
-  }
+  checkpoint();
   if (dp) dp->impl().barrier();  // rank 0's checkpoint is complete when any rank returns
   res.steps = state.step;
   res.total_steps = state.total;

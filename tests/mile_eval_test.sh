@@ -4,16 +4,9 @@
 # run; every agent meets the identical episode; bad mile: specs exit 2.
 set -u
 bin="$1"
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fail=0
-ok() { echo "ok   $1"; }
-bad() { echo "FAIL $1"; fail=$((fail + 1)); }
+source "$(dirname "$0")/micro_model.sh"
 "$bin" collect --towns Maple --weathers ClearNoon --episodes 1 --max-ticks 30 --min-usable-s 1 --out "$tmp/data" >/dev/null 2>&1 || { echo "FAIL collect"; exit 1; }
-micro=(--preset tiny --set image.height=40 --set image.width=104 --set sequence.length=3 --set batch_size=2
-  --set encoder.widths=[8,8,16,16] --set encoder.features=8 --set route.widths=[4,4,8,8] --set route.features=4
-  --set compress.widths=[8,8,16,16] --set embedding=16 --set rssm.hidden=16 --set rssm.state=8 --set rssm.action_latent=4
-  --set bev_decoder.widths=[16,16,8,8,8,8,8] --set policy.widths=[16,16,16] --picture-every 0)
+micro+=(--picture-every 0)
 "$bin" train --data "$tmp/data" --out "$tmp/run" --steps 2 "${micro[@]}" >"$tmp/log" 2>&1 && ok "train micro" || { bad "train micro"; tail -5 "$tmp/log"; }
 [ -s "$tmp/run/dataset.json" ] && grep -q '"rig": "front"' "$tmp/run/dataset.json" && ok "run records its rig" || bad "run records its rig"
 cat >"$tmp/suite.yaml" <<'YAML'

@@ -1,0 +1,172 @@
+// The learning side of the CLI: train, bench train|infer, eval-bev, and the
+// demo that chains collection, training and evaluation.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "app/commands.h"
+#include "learning/bench_learning.h"
+#include "learning/bev_eval.h"
+#include "learning/mile_policy.h"
+#include "learning/trainer.h"
+#include "world/io.h"
+#include "world/town_catalog.h"
+
+namespace dt::app {
+
+using nlohmann::json;
+
+int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string& json_path) {
+  o.checkpoint = parseMileSpec(agent).checkpoint;
+  const BevEvalResult r = evaluateBev(o);
+  std::printf(
+      "BEV IoU of %s on %s: %d sequences, %d observed then %d imagined steps at %.0f Hz, "
+      "%.1f m grid\n",
+      agent.c_str(), o.data.c_str(), r.sequences, o.context, o.horizon, r.model_hz, r.metres);
+  std::printf("| | %s |\n|---|",
+              [&] {
+                std::string h;
+                for (const auto& c : r.classes) h += (h.empty() ? "" : " | ") + c;
+                return h;
+              }()
+                  .c_str());
+  for (size_t k = 0; k < r.classes.size(); ++k) std::printf("---|");
+  auto row = [&](const std::string& name, const std::vector<double>& v) {
+    std::printf("\n| %s |", name.c_str());
+    for (double x : v) std::printf(" %.3f |", x);
+  };
+  row("observed", r.observed);
+  for (size_t s = 0; s < r.future.size(); ++s) {
+    char name[32];
+    std::snprintf(name, sizeof name, "+%.1f s", (s + 1) / r.model_hz);
+    row(name, r.future[s]);
+  }
+  row("imagined mean", r.future_mean);
+  std::printf(
+      "\npolicy on the observed frames: |acceleration error| %.3f, |steering error| %.3f; "
+      "mean acceleration %.3f (expert %.3f)\n",
+      r.action_l1_acceleration, r.action_l1_steering, r.mean_acceleration,
+      r.expert_mean_acceleration);
+  json j = {{"agent", agent},
+            {"data", o.data},
+            {"sequences", r.sequences},
+            {"context", o.context},
+            {"horizon", o.horizon},
+            {"model_hz", r.model_hz},
+            {"grid_m", r.metres},
+            {"classes", r.classes},
+            {"observed", r.observed},
+            {"future", r.future},
+            {"future_mean", r.future_mean},
+            {"action_l1",
+             {{"acceleration", r.action_l1_acceleration}, {"steering", r.action_l1_steering}}},
+            {"mean_acceleration", r.mean_acceleration},
+            {"expert_mean_acceleration", r.expert_mean_acceleration}};
+  if (!json_path.empty()) writeJson(json_path, j);
+  return 0;
+}
+
+int benchTrainCommand(const std::string& preset, const std::string& json_path) {
+  const TrainBench r = benchTrain(preset);
+  std::printf(
+      "bench train %s: %.2f samples/s (batch %d x %d frames, %.2f M parameters); model %.2f "
+      "GFLOP/s (3 x %.2f GFLOP forward a batch) against a 2048^3 matmul at %.2f GFLOP/s: ratio "
+      "%.3f\n",
+      preset.c_str(), r.samples_per_s, r.batch, r.length, r.parameters / 1e6,
+      r.model_flops_per_s / 1e9, r.forward_flops / 1e9, r.gemm_flops_per_s / 1e9, r.ratio);
+  if (!json_path.empty())
+    writeJson(json_path, {{"preset", preset},
+                          {"samples_per_s", r.samples_per_s},
+                          {"model_flops_per_s", r.model_flops_per_s},
+                          {"gemm_flops_per_s", r.gemm_flops_per_s},
+                          {"ratio", r.ratio},
+                          {"forward_flops_per_batch", r.forward_flops},
+                          {"batch", r.batch},
+                          {"sequence_length", r.length},
+                          {"parameters", r.parameters}});
+  return 0;
+}
+
+int benchInferCommand(const std::string& preset, const std::string& json_path) {
+  const InferBench r = benchInfer(preset);
+  std::printf(
+      "bench infer %s: recurrent step %.1f Hz, reset (recompute %d frames) %.1f Hz, speedup "
+      "%.1fx\n",
+      preset.c_str(), r.recurrent_hz, r.length, r.reset_hz, r.speedup);
+  if (!json_path.empty())
+    writeJson(json_path, {{"preset", preset},
+                          {"recurrent_hz", r.recurrent_hz},
+                          {"reset_hz", r.reset_hz},
+                          {"speedup", r.speedup},
+                          {"sequence_length", r.length}});
+  return 0;
+}
+
+int trainCommand(const TrainOptions& o) {
+  const TrainResult r = train(o);
+  std::printf("trained %lld of %lld steps in %.1f s (%.1f samples/s), last loss %.4f -> %s\n",
+              static_cast<long long>(r.steps), static_cast<long long>(r.total_steps), r.wall_s,
+              r.samples_per_s, r.loss, r.checkpoint.c_str());
+  return 0;
+}
+
+int demo(const std::string& out_dir, double minutes, const std::string& json_path) {
+  namespace fs = std::filesystem;
+  if (!(minutes >= 1 && minutes <= 24 * 60)) throw InputError("--minutes must be in [1, 1440]");
+  fs::create_directories(out_dir);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / 60;
+  };
+  // The budget: about 15 % collecting, 60 % training, the rest evaluating.
+  const int episodes = std::clamp(static_cast<int>(std::lround(0.4 * minutes)), 2, 16);
+  const uint64_t ticks = minutes >= 10 ? 600 : 150;
+  std::printf(
+      "dreamtown demo (%.0f min): collect %d expert episodes in the training towns and weathers, "
+      "train MILE tiny, then drive it and the expert in a held-out town (Metro) in a test "
+      "weather (WetSunset)\n\n",
+      minutes, episodes);
+  CollectArgs ca;
+  ca.episodes = episodes;
+  ca.max_ticks = ticks;
+  ca.min_usable_s = std::min(12.0, 0.08 * static_cast<double>(ticks));
+  ca.out = (fs::path(out_dir) / ("data_" + std::to_string(ticks))).string();
+  collectCommand(ca);
+  std::printf("[%.1f min] dataset: %s\n\n", elapsed(), ca.out.c_str());
+
+  TrainOptions to;
+  to.data = ca.out;
+  to.out = (fs::path(out_dir) / "run").string();
+  fs::remove_all(to.out);  // the demo trains afresh each time
+  to.minutes = std::max(0.5, 0.6 * minutes - elapsed());
+  to.picture_every = 100;
+  to.log_every = 20;
+  trainCommand(to);
+  std::printf("[%.1f min] run: %s (curves.png, pictures/)\n\n", elapsed(), to.out.c_str());
+
+  const double max_s = std::clamp(4.5 * minutes, 10.0, 90.0);
+  const std::string suite_file = (fs::path(out_dir) / "demo_suite.yaml").string();
+  writeFileAtomic(suite_file,
+                  "name: demo\ntowns: [Metro]\nweathers: [WetSunset]\n"
+                  "routes_per_pair: 1\nroute_length_m: [300, 600]\nseed: 3\n"
+                  "vehicles: 15\nwalkers: 20\nmax_seconds: " +
+                      std::to_string(max_s) + "\n");
+  EvalArgs ea;
+  ea.agents = "mile:" + to.out + "/checkpoints/last.pt,expert:rrtconnect";
+  ea.suite = suite_file;
+  ea.repetitions = 1;
+  ea.out = (fs::path(out_dir) / "eval").string();
+  ea.video = true;
+  ea.json = json_path;
+  evalCommand(ea);
+  std::printf(
+      "\n[%.1f min] table: %s/summary.md, episodes: %s/episodes.jsonl, videos: %s/videos/\n"
+      "A few minutes of training on 2 cores teach the road's layout, not yet driving: "
+      "docs/results.md has longer runs.\n",
+      elapsed(), ea.out.c_str(), ea.out.c_str(), ea.out.c_str());
+  return 0;
+}
+
+}  // namespace dt::app
