@@ -2,6 +2,6 @@
 # (issues #4, #7). Depends on the layers below.
 add_library(dreamtown_eval leaderboard.cpp monitors.cpp reward.cpp suites.cpp evaluate.cpp video.cpp)
 target_link_libraries(dreamtown_eval PUBLIC dreamtown_learning dreamtown_agents dreamtown_world nlohmann_json::nlohmann_json)
-target_link_libraries(dreamtown_eval PRIVATE yaml-cpp dreamtown_render ${OpenCV_LIBS})
+target_link_libraries(dreamtown_eval PRIVATE yaml-cpp dreamtown_render ${OpenCV_LIBS} spdlog::spdlog)
 target_include_directories(dreamtown_eval SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_options(dreamtown_eval PRIVATE ${DT_WARNINGS})

@@ -1,5 +1,7 @@
 #include "eval/evaluate.h"
 
+#include <spdlog/spdlog.h>
+
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -122,6 +124,11 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
         rec.walkers = suite.walkers;
         if (expert) rec.plan_times = expert->planTimes();
         rec.video = video_path;
+        spdlog::info(
+            "{} in {} at {} (route {}, repetition {}): driving score {:.1f}, route {:.1f} %, "
+            "{}, {} ticks in {:.1f} s",
+            spec, e.town, e.weather, route_index, rep, rec.score.driving_score,
+            rec.score.route_completion, rec.end_reason, rec.ticks, rec.wall_s);
         out.push_back(std::move(rec));
       }
   }

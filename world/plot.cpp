@@ -56,7 +56,10 @@ Axis niceAxis(double lo, double hi) {
 void frame(cv::Mat& img, const PlotPanel& p, const Axis& ya, bool y_log) {
   const int x0 = kLeft, x1 = kW - kRight, y0 = kTop, y1 = kH - kBottom;
   cv::rectangle(img, {x0, y0}, {x1, y1}, {90, 90, 90}, 1);
-  text(img, p.title, {x0, 20}, 0.5, {0, 0, 0});
+  // The y label sits above the axis at the left; the title starts after it.
+  int base = 0;
+  const int ylabel_w = cv::getTextSize(p.ylabel, cv::FONT_HERSHEY_SIMPLEX, 0.4, 1, &base).width;
+  text(img, p.title, {std::max(x0, 4 + ylabel_w + 16), 20}, 0.5, {0, 0, 0});
   text(img, p.xlabel, {x0 + (x1 - x0) / 2 - 4 * static_cast<int>(p.xlabel.size()), kH - 8});
   text(img, p.ylabel, {4, y0 - 8});
   for (int i = 0; i <= 4; ++i) {
