@@ -24,6 +24,7 @@ add_library(dreamtown_learning
   trainer.cpp
   distributed.cpp
   mile_policy.cpp
+  run_model.cpp
   tensors.cpp
   bev_eval.cpp
   bench_learning.cpp

@@ -3,9 +3,6 @@
 #include <cmath>
 #include <deque>
 #include <filesystem>
-#include <fstream>
-#include <map>
-#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "agents/route_cursor.h"
@@ -14,7 +11,6 @@
 #include "learning/run_model.h"
 #include "learning/sequences.h"
 #include "world/bev.h"
-#include "world/render/gl_context.h"
 #include "world/render/renderer.h"
 #include "world/render/rig.h"
 #include "world/town_catalog.h"
@@ -187,40 +183,6 @@ class MilePolicy : public Agent {
 };
 
 }  // namespace
-
-namespace mile {
-
-RunModel loadRunModel(const std::string& checkpoint) {
-  const fs::path run = fs::path(checkpoint).parent_path().parent_path();
-  RunModel r;
-  try {
-    r.cfg = loadMileConfig((run / "config.yaml").string(), {});
-  } catch (const std::invalid_argument& e) {
-    throw InputError((run / "config.yaml").string() + ": " + e.what());
-  }
-  try {
-    std::ifstream f(run / "dataset.json");
-    const nlohmann::json ds = nlohmann::json::parse(f);
-    r.rig = ds.at("rig").get<std::string>();
-    r.data_hz = ds.at("hz").get<double>();
-  } catch (const std::exception& e) {
-    throw InputError((run / "dataset.json").string() + ": " + e.what());
-  }
-  r.model = MileModel(r.cfg);
-  torch::serialize::InputArchive root, m;
-  try {
-    root.load_from(checkpoint);
-    root.read("model", m);
-    r.model->load(m);
-  } catch (const c10::Error& e) {
-    throw InputError(checkpoint + ": not a checkpoint of this run's model (" +
-                     std::string(e.what_without_backtrace()).substr(0, 200) + ")");
-  }
-  r.model->eval();
-  return r;
-}
-
-}  // namespace mile
 
 MileDriver::MileDriver(const MileSpec& spec) : impl_(std::make_unique<Impl>()) {
   Impl& d = *impl_;

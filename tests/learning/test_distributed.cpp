@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "learning/mile_model.h"
+#include "tests/learning/shell.h"
 
 using namespace dt;
 using namespace dt::mile;
@@ -21,10 +22,7 @@ namespace {
 
 const std::string kBin = DT_BINARY;
 
-int sh(const std::string& cmd) {
-  const int rc = std::system(("bash -c '" + cmd + "'").c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
+using dt::test::sh;
 
 std::vector<Tensor> weights(const std::string& run, const MileConfig& c) {
   torch::serialize::InputArchive root, m;

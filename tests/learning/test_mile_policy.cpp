@@ -11,6 +11,7 @@
 #include "agents/episode.h"
 #include "agents/scenario.h"
 #include "learning/mile_policy.h"
+#include "tests/learning/shell.h"
 #include "world/town_catalog.h"
 
 using namespace dt;
@@ -18,10 +19,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-int sh(const std::string& cmd) {
-  const int rc = std::system(("bash -c '" + cmd + "'").c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
+using dt::test::sh;
 
 struct TempDir {
   fs::path path = fs::temp_directory_path() / ("dt_milepolicy_" + std::to_string(getpid()));
