@@ -407,6 +407,9 @@ json datasetStats(const std::string& dir, const std::string& plots_dir) {
   std::vector<double> class_px(kBevClasses, 0);
   double bev_px = 0;
   uint64_t frames = 0, ticks = 0;
+  // Frames with the ego at rest (speed <= 0.5 m/s), and those of them where the
+  // expert's next control accelerates: behaviour cloning's inertia in numbers.
+  uint64_t rest = 0, rest_go = 0;
   for (const ManifestEpisode& e : m.episodes) {
     ticks += e.ticks;
     if (!e.discarded.empty()) {
@@ -423,6 +426,13 @@ json datasetStats(const std::string& dir, const std::string& plots_dir) {
         steer.add(at<float>(act, 2 * f + 1));
         const uint8_t c = cmd[f];
         if (c < commands.size()) ++commands[c];
+        if (at<float>(sp, f) <= 0.5f) {
+          ++rest;
+          // Frame f holds the control applied for tick f; the one chosen from
+          // frame f is stored at f + 1.
+          if (2 * (f + 2) * sizeof(float) <= act.size() && at<float>(act, 2 * (f + 1)) > 0)
+            ++rest_go;
+        }
       }
       for (uint64_t f0 = from; f0 < to; f0 += 64) {
         const std::vector<uint8_t> bits =
@@ -463,7 +473,11 @@ json datasetStats(const std::string& dir, const std::string& plots_dir) {
               {"speed", speed.toJson()},
               {"steering", steer.toJson()},
               {"acceleration", accel.toJson()},
-              {"commands", cmds}};
+              {"commands", cmds},
+              {"at_rest",
+               {{"share", frames ? static_cast<double>(rest) / static_cast<double>(frames) : 0.0},
+                {"frames", rest},
+                {"accelerating", rest_go}}}};
   if (!plots_dir.empty()) {
     fs::create_directories(plots_dir);
     std::vector<PlotPanel> panels = {

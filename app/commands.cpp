@@ -585,6 +585,11 @@ int datasetStatsCommand(const std::string& dir, const std::string& json_path,
   std::printf("  mean speed %.2f m/s, mean steering %.3f, mean acceleration %.3f\n",
               j["speed"]["mean"].get<double>(), j["steering"]["mean"].get<double>(),
               j["acceleration"]["mean"].get<double>());
+  std::printf(
+      "  at rest (<= 0.5 m/s): %.1f %% of frames, the expert accelerates from %llu of %llu\n",
+      100 * j["at_rest"]["share"].get<double>(),
+      static_cast<unsigned long long>(j["at_rest"]["accelerating"].get<uint64_t>()),
+      static_cast<unsigned long long>(j["at_rest"]["frames"].get<uint64_t>()));
   if (j.contains("plots")) std::printf("  plots: %s\n", j["plots"].get<std::string>().c_str());
   if (!json_path.empty()) writeJson(json_path, j);
   return 0;

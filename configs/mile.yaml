@@ -17,6 +17,8 @@ defaults:
   sequence:
     length: 12          # T
     frequency_hz: 5.0   # the model's stride through 10 Hz datasets
+    standstill_keep: 1.0   # share kept of the windows where the ego stays at rest
+    standstill_speed: 0.5  # m/s: "at rest"
   batch_size: 64
   encoder:
     widths: [64, 128, 256, 512]  # ResNet-18 stages, strides 4, 8, 16, 32
@@ -91,7 +93,11 @@ full: {}
 # A CPU preset: the same structure, narrower and smaller, to train on 2 cores.
 tiny:
   image: {height: 80, width: 208}    # the 832x320 crop at 1/4
-  sequence: {length: 6}
+  # Of the windows where the ego waits at rest, keep 1 in 10: at rest the expert
+  # brakes in 3137 of the 3800 frames of a 14,400-frame dataset, so an L1
+  # policy (the median) learns "at rest, brake" and never starts
+  # (docs/results.md). Windows where it starts or stops are all kept.
+  sequence: {length: 6, standstill_keep: 0.1}
   batch_size: 8
   encoder: {widths: [16, 32, 64, 128], features: 16}
   route: {widths: [8, 16, 32, 64], features: 8}

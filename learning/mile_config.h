@@ -18,6 +18,8 @@ struct MileConfig {
   struct Sequence {
     int length = 0;  // T
     double frequency_hz = 0;
+    double standstill_keep = 1;  // share of windows at rest throughout that are trained on
+    double standstill_speed = 0.5;
   } sequence;
   int batch_size = 0;
   struct Encoder {

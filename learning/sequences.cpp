@@ -35,18 +35,47 @@ int strideOf(const Manifest& m, const SequenceSpec& spec) {
   return static_cast<int>(std::lround(r));
 }
 
+// A uniform number in [0, 1) from (seed, episode, start): splitmix64.
+double windowDraw(uint64_t seed, uint64_t episode, uint64_t start) {
+  uint64_t z = seed * 0x9e3779b97f4a7c15ull + (episode << 32) + start + 0x632be59bd9b4e019ull;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  z ^= z >> 31;
+  return static_cast<double>(z >> 11) * 0x1.0p-53;
+}
+
 }  // namespace
 
-SequenceSampler::SequenceSampler(const Manifest& m, const SequenceSpec& spec, uint64_t seed)
+SequenceSampler::SequenceSampler(const Manifest& m, const SequenceSpec& spec, uint64_t seed,
+                                 const std::vector<std::vector<float>>& speeds)
     : seed_(seed), stride_(strideOf(m, spec)) {
+  const bool rebalance = spec.standstill_keep < 1.0;
+  if (rebalance && speeds.size() != m.episodes.size())
+    throw std::logic_error("SequenceSampler: standstill_keep < 1 needs every episode's speeds");
   // + 1: a frame's action target is the control of the next tick (readWindow).
   const uint64_t reach =
       static_cast<uint64_t>(spec.length - 1) * static_cast<uint64_t>(stride_) + 1;
   for (size_t e = 0; e < m.episodes.size(); ++e) {
     if (!m.episodes[e].discarded.empty()) continue;
     for (const auto& [from, to] : m.episodes[e].usable)
-      for (uint64_t s = from; s + reach < to; ++s)
+      for (uint64_t s = from; s + reach < to; ++s) {
+        if (rebalance) {
+          const std::vector<float>& v = speeds[e];
+          if (v.size() < s + reach + 1)
+            throw std::invalid_argument(m.episodes[e].file + ": /ego/speed has " +
+                                        std::to_string(v.size()) + " frames, fewer than used");
+          // Every frame the window reads, the last action target's included.
+          const bool still = std::all_of(v.begin() + static_cast<std::ptrdiff_t>(s),
+                                         v.begin() + static_cast<std::ptrdiff_t>(s + reach + 1),
+                                         [&](float x) { return x <= spec.standstill_speed; });
+          if (still) {
+            ++standstill_seen_;
+            if (windowDraw(seed, e, s) >= spec.standstill_keep) continue;
+            ++standstill_kept_;
+          }
+        }
         windows_.push_back({static_cast<uint32_t>(e), static_cast<uint32_t>(s)});
+      }
   }
   if (windows_.empty())
     throw std::invalid_argument("no usable window of " + std::to_string(spec.length) +
@@ -108,6 +137,18 @@ T load(const std::vector<uint8_t>& b, size_t i) {
 }
 
 }  // namespace
+
+std::vector<std::vector<float>> episodeSpeeds(const std::string& dir, const Manifest& m) {
+  std::vector<std::vector<float>> out(m.episodes.size());
+  for (size_t e = 0; e < m.episodes.size(); ++e) {
+    if (!m.episodes[e].discarded.empty()) continue;
+    const std::vector<uint8_t> b =
+        readerFor((fs::path(dir) / m.episodes[e].file).string()).read("/ego/speed");
+    out[e].resize(b.size() / sizeof(float));
+    std::memcpy(out[e].data(), b.data(), out[e].size() * sizeof(float));
+  }
+  return out;
+}
 
 void modelImage(const uint8_t* rgb, int height, int width, int H, int W, float* out) {
   const cv::Mat src(height, width, CV_8UC3, const_cast<uint8_t*>(rgb));
@@ -199,7 +240,9 @@ SequenceLoader::SequenceLoader(const std::string& dir, const SequenceSpec& spec,
       prefetch_(std::max(1, prefetch)),
       shard_(shard),
       shards_(shards),
-      sampler_(manifest_, spec, seed) {
+      sampler_(manifest_, spec, seed,
+               spec.standstill_keep < 1 ? episodeSpeeds(dir, manifest_)
+                                        : std::vector<std::vector<float>>{}) {
   if (batch_size < 1) throw std::invalid_argument("batch size must be at least 1");
   if (shards < 1 || shard < 0 || shard >= shards)
     throw std::invalid_argument("shard " + std::to_string(shard) + " of " + std::to_string(shards));

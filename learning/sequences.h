@@ -22,6 +22,13 @@ struct SequenceSpec {
   int length = 12;                // T frames
   double frequency_hz = 5;        // the model's rate; the dataset's hz must be a multiple
   int height = 320, width = 832;  // images are resized to this (cv::INTER_AREA)
+  // Behaviour cloning's inertia: a quarter of an expert's frames can be the ego
+  // waiting at rest, where the data say "brake" whatever the scene. Windows in
+  // which the ego never exceeds `standstill_speed` are kept with this
+  // probability (a seeded choice per window); windows where it starts or
+  // stops are always kept. 1 keeps every window.
+  double standstill_keep = 1.0;
+  double standstill_speed = 0.5;  // m/s
 };
 
 // One sequence window: frames start, start + stride, ... of one episode file.
@@ -37,9 +44,15 @@ class SequenceSampler {
   struct State {
     uint64_t epoch = 0, cursor = 0;
   };
-  SequenceSampler(const Manifest& m, const SequenceSpec& spec, uint64_t seed);
+  // `speeds` holds each episode's /ego/speed (episodeSpeeds); needed only
+  // when spec.standstill_keep < 1.
+  SequenceSampler(const Manifest& m, const SequenceSpec& spec, uint64_t seed,
+                  const std::vector<std::vector<float>>& speeds = {});
   Window next();
   size_t windows() const { return windows_.size(); }
+  // Windows at rest throughout, before and after the standstill_keep choice.
+  size_t standstillWindows() const { return standstill_seen_; }
+  size_t standstillKept() const { return standstill_kept_; }
   int stride() const { return stride_; }
   const State& state() const { return state_; }
   void restore(const State& s);
@@ -50,8 +63,12 @@ class SequenceSampler {
   std::vector<uint32_t> order_;
   uint64_t seed_;
   int stride_ = 1;
+  size_t standstill_seen_ = 0, standstill_kept_ = 0;
   State state_;
 };
+
+// Every episode's /ego/speed (m/s per frame), empty for discarded episodes.
+std::vector<std::vector<float>> episodeSpeeds(const std::string& dir, const Manifest& m);
 
 // B sequences, row-major arrays with leading (B, T); N cameras of the rig.
 struct SequenceBatch {
@@ -97,6 +114,7 @@ class SequenceLoader {
   void restore(const SequenceSampler::State& s);
   const Manifest& manifest() const { return manifest_; }
   size_t windows() const { return sampler_.windows(); }
+  const SequenceSampler& sampler() const { return sampler_; }
   int cameras() const { return cameras_; }
 
  private:

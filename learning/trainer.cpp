@@ -318,6 +318,8 @@ TrainResult train(const TrainOptions& opt) {
   SequenceSpec spec;
   spec.length = cfg.sequence.length;
   spec.frequency_hz = cfg.sequence.frequency_hz;
+  spec.standstill_keep = cfg.sequence.standstill_keep;
+  spec.standstill_speed = cfg.sequence.standstill_speed;
   spec.height = cfg.image.height;
   spec.width = cfg.image.width;
   std::unique_ptr<SequenceLoader> loader_ptr;
@@ -388,6 +390,10 @@ TrainResult train(const TrainOptions& opt) {
                fit_to_time ? std::string("as many as fit") : std::to_string(state.total),
                global_batch,
                dp ? fmt::format(" ({} ranks of {})", world.size, cfg.batch_size) : std::string());
+  if (spec.standstill_keep < 1)
+    spdlog::info("standstill: kept {} of {} windows with the ego at rest throughout (keep {})",
+                 loader.sampler().standstillKept(), loader.sampler().standstillWindows(),
+                 spec.standstill_keep);
 
   TrainResult res;
   const auto t_start = clk::now();

@@ -157,6 +157,45 @@ TEST(Sequences, ResumeContinuesWithTheNextBatch) {
   EXPECT_THROW(b.restore(s), std::logic_error);
 }
 
+TEST(Sequences, StandstillWindowsAreThinnedAndStartsKept) {
+  const Manifest m = readManifest(dataset());
+  const std::vector<std::vector<float>> real = episodeSpeeds(dataset(), m);
+  ASSERT_EQ(real.size(), 2u);
+  ASSERT_EQ(real[0].size(), 30u);
+  // Episode 0 waits at rest but for one tick at 1 m/s (frame 12); episode 1 drives.
+  std::vector<std::vector<float>> speeds = {std::vector<float>(30, 0.2f),
+                                            std::vector<float>(30, 5.0f)};
+  speeds[0][12] = 1.0f;
+  SequenceSpec thin = spec();
+  thin.standstill_keep = 0.3;
+  SequenceSampler s(m, thin, 1, speeds);
+  // A window reads frames start .. start + 7: those with start in 5..12 see frame 12.
+  EXPECT_EQ(s.standstillWindows(), 23u - 8u);
+  EXPECT_LT(s.standstillKept(), s.standstillWindows());
+  EXPECT_EQ(s.windows(), 23u + 8u + s.standstillKept());
+  size_t moving = 0, kept_still = 0;
+  for (size_t i = 0; i < s.windows(); ++i) {
+    const Window w = s.next();
+    if (w.episode == 1 || (w.start >= 5 && w.start <= 12))
+      ++moving;
+    else
+      ++kept_still;
+  }
+  EXPECT_EQ(moving, 31u);
+  EXPECT_EQ(kept_still, s.standstillKept());
+  // The same choice for the same seed; every window with keep 1.
+  EXPECT_EQ(SequenceSampler(m, thin, 1, speeds).windows(), s.windows());
+  EXPECT_EQ(SequenceSampler(m, spec(), 1, speeds).windows(), 2u * 23u);
+  // Without the speeds a thinning sampler cannot choose.
+  EXPECT_THROW(SequenceSampler(m, thin, 1), std::logic_error);
+  // The loader reads the speeds itself.
+  SequenceLoader loader(dataset(), thin, 2, 3, 1, 1);
+  EXPECT_LE(loader.windows(), 2u * 23u);
+  EXPECT_EQ(loader.windows() + loader.sampler().standstillWindows() -
+                loader.sampler().standstillKept(),
+            2u * 23u);
+}
+
 TEST(Sequences, BadSettingsAreNamed) {
   SequenceSpec odd = spec();
   odd.frequency_hz = 3;
