@@ -18,6 +18,11 @@ struct AgentView {
   int bev_size = 0;
   std::vector<uint8_t> bev_classes;
   bool imagined = false;  // that step had no observation
+  // Futures imagined `future_age_s` ago (the prior rolled forward on the
+  // agent's own actions, one per sample) for this moment, decoded like
+  // bev_classes: what the model expected, to set beside what happened.
+  std::vector<std::vector<uint8_t>> futures;
+  double future_age_s = 0;
 };
 
 class Agent {

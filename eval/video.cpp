@@ -16,7 +16,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int kWidth = 832, kCamHeight = 320, kTile = 256;
+constexpr int kWidth = 832, kCamHeight = 320, kTile = 256, kFuture = 192, kFutures = 3;
 
 cv::Mat rgbToBgr(const uint8_t* rgb, int rows, int cols) {
   cv::Mat m(rows, cols, CV_8UC3, const_cast<uint8_t*>(rgb)), bgr;
@@ -24,10 +24,20 @@ cv::Mat rgbToBgr(const uint8_t* rgb, int rows, int cols) {
   return bgr;
 }
 
-cv::Mat tile(const cv::Mat& img) {
+cv::Mat tile(const cv::Mat& img, int size = kTile) {
   cv::Mat out;
-  cv::resize(img, out, cv::Size(kTile, kTile), 0, 0, cv::INTER_NEAREST);
+  cv::resize(img, out, cv::Size(size, size), 0, 0, cv::INTER_NEAREST);
   return out;
+}
+
+// A decoded class map (S x S, class per pixel) in the BEV palette, BGR.
+cv::Mat classesToBgr(const std::vector<uint8_t>& classes, int S) {
+  cv::Mat m(S, S, CV_8UC3);
+  for (int i = 0; i < S * S; ++i) {
+    const BevColour c = bevPalette(std::min<int>(classes[static_cast<size_t>(i)], 7));
+    m.at<cv::Vec3b>(i / S, i % S) = {c.b, c.g, c.r};
+  }
+  return m;
 }
 
 void text(cv::Mat& img, const std::string& s, int row) {
@@ -74,7 +84,7 @@ void VideoSink::tick(const World& world, int ego, const VehicleControl& applied)
     fs::create_directories(fs::path(d.partial).parent_path());
     const double fps = 1.0 / world.config().tick_s;
     if (!d.writer.open(d.partial, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps,
-                       cv::Size(kWidth, kCamHeight + kTile)))
+                       cv::Size(kWidth, kCamHeight + kTile + kFuture)))
       throw std::runtime_error(d.partial + ": OpenCV cannot write MP4 here");
   }
   const ActorState& e = world.actor(ego);
@@ -90,13 +100,7 @@ void VideoSink::tick(const World& world, int ego, const VehicleControl& applied)
   cv::Mat belief(kTile, kTile, CV_8UC3, cv::Scalar(0, 0, 0));
   const AgentView* v = d.agent.belief();
   if (v && v->bev_size > 0) {
-    const int S = v->bev_size;
-    cv::Mat m(S, S, CV_8UC3);
-    for (int i = 0; i < S * S; ++i) {
-      const BevColour c = bevPalette(std::min<int>(v->bev_classes[static_cast<size_t>(i)], 7));
-      m.at<cv::Vec3b>(i / S, i % S) = {c.b, c.g, c.r};
-    }
-    belief = tile(m);
+    belief = tile(classesToBgr(v->bev_classes, v->bev_size));
     text(belief, v->imagined ? "decoded (imagined)" : "decoded", 0);
   } else {
     text(belief, "no learned BEV", 0);
@@ -116,9 +120,33 @@ void VideoSink::tick(const World& world, int ego, const VehicleControl& applied)
   std::snprintf(buf, sizeof buf, "steer %+.2f", applied.steer);
   text(panel, buf, 10);
   text(panel, "route map", 1);
-  cv::Mat bottom, frame;
+  // The futures the model imagined a while ago for this moment, beside the
+  // ground truth above: what it expected against what happened.
+  std::vector<cv::Mat> row;
+  const size_t shown = v ? std::min<size_t>(v->futures.size(), kFutures) : 0;
+  for (size_t k = 0; k < kFutures; ++k) {
+    cv::Mat f(kFuture, kFuture, CV_8UC3, cv::Scalar(0, 0, 0));
+    if (k < shown) {
+      f = tile(classesToBgr(v->futures[k], v->bev_size), kFuture);
+      text(f, "future " + std::to_string(k + 1), 0);
+    }
+    row.push_back(f);
+  }
+  cv::Mat info(kFuture, kWidth - kFutures * kFuture, CV_8UC3, cv::Scalar(30, 30, 30));
+  if (shown > 0) {
+    std::snprintf(buf, sizeof buf, "imagined %.1f s ago", v->future_age_s);
+    text(info, buf, 0);
+    text(info, "for now, from the prior", 1);
+    text(info, "on its own actions", 2);
+    text(info, "(compare: ground truth)", 3);
+  } else {
+    text(info, "no imagined futures", 0);
+  }
+  row.push_back(info);
+  cv::Mat bottom, futures, frame;
   cv::hconcat(std::vector<cv::Mat>{gt, belief, panel}, bottom);
-  cv::vconcat(cam, bottom, frame);
+  cv::hconcat(row, futures);
+  cv::vconcat(std::vector<cv::Mat>{cam, bottom, futures}, frame);
   d.writer.write(frame);
   ++d.frames;
 }

@@ -114,6 +114,7 @@ class MilePolicy : public Agent {
       view_.bev_size = static_cast<int>(cls.size(0));
       view_.bev_classes.assign(cls.data_ptr<uint8_t>(), cls.data_ptr<uint8_t>() + cls.numel());
       view_.imagined = imagine;
+      if (d_.model->rssm) updateFutures();
     }
     const Tensor c = a.reshape({-1}).to(torch::kDouble);
     double acc = c[0].item<double>(), steer = c[1].item<double>();
@@ -144,6 +145,33 @@ class MilePolicy : public Agent {
                   .div(255.0);
     o.speed = torch::full({1, 1}, static_cast<float>(ego.speed));
     return o;
+  }
+
+  // Every imagination.steps model steps, roll several futures that long out of
+  // the current state; until the next roll-out, the view shows each future's
+  // prediction for the present step.
+  void updateFutures() {
+    const int steps = std::max(1, d_.cfg.imagination.steps);
+    if (future_step_ > 0) {
+      view_.futures.clear();
+      for (const auto& sample : futures_)
+        view_.futures.push_back(sample[static_cast<size_t>(future_step_ - 1)]);
+      view_.future_age_s = future_step_ / d_.model_hz;
+    }
+    if (future_step_ == 0 || future_step_ >= steps) {
+      const mile::Imagination im =
+          d_.model->imagine(state_.h, state_.s, steps, std::max(1, d_.cfg.imagination.samples));
+      const Tensor cls = im.bev.logits.argmax(3)[0].to(torch::kUInt8).contiguous();  // (S, T, H, W)
+      futures_.assign(static_cast<size_t>(cls.size(0)), {});
+      for (int64_t k = 0; k < cls.size(0); ++k)
+        for (int64_t t = 0; t < cls.size(1); ++t) {
+          const Tensor m = cls[k][t];
+          futures_[static_cast<size_t>(k)].emplace_back(m.data_ptr<uint8_t>(),
+                                                        m.data_ptr<uint8_t>() + m.numel());
+        }
+      future_step_ = 0;
+    }
+    ++future_step_;
   }
 
   // The RSSM from a zero state over the last T observations and the actions
@@ -180,6 +208,8 @@ class MilePolicy : public Agent {
   VehicleControl last_;
   bool keep_view_ = false;
   AgentView view_;
+  std::vector<std::vector<std::vector<uint8_t>>> futures_;  // [sample][step] class maps
+  int future_step_ = 0;  // model steps since the last roll-out; 0 before the first
 };
 
 }  // namespace

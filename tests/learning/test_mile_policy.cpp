@@ -1,6 +1,7 @@
 // MilePolicy on a micro checkpoint trained here (by the dreamtown binary):
 // recurrent and reset deployments choose the same first action from the same
-// state, and the agent drives a few seconds closed loop with finite controls.
+// state, and the agent drives a few seconds closed loop with finite controls
+// while its view holds the futures it imagined for each moment.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -59,6 +60,20 @@ struct Controls : EpisodeSink {
   void tick(const World&, int, const VehicleControl& c) override { applied.push_back(c); }
 };
 
+// What the agent believes after each tick: how many imagined futures, how old.
+struct Beliefs : EpisodeSink {
+  const Agent* agent = nullptr;
+  std::vector<std::pair<size_t, double>> futures;
+  bool sizes_match = true;
+  void tick(const World&, int, const VehicleControl&) override {
+    const AgentView* v = agent->belief();
+    if (!v) return;
+    futures.emplace_back(v->futures.size(), v->future_age_s);
+    for (const auto& f : v->futures)
+      sizes_match = sizes_match && f.size() == static_cast<size_t>(v->bev_size * v->bev_size);
+  }
+};
+
 ScenarioSpec shortRoute() {
   ScenarioSpec ss;
   ss.route_seed = 3;
@@ -91,10 +106,23 @@ TEST(MilePolicy, DrivesClosedLoopWithFiniteControls) {
   const TownPtr town = makeTown("Harbor");
   Scenario sc(town, shortRoute());
   auto agent = driver.agent(town, sc.route());
+  agent->keepView();
   Controls sink;
-  const EpisodeResult r =
-      runEpisode(sc.world(), {sc.ego(), agent.get()}, sc.others(), {&sink}, 30, sc.controllers());
+  Beliefs beliefs;
+  beliefs.agent = agent.get();
+  const EpisodeResult r = runEpisode(sc.world(), {sc.ego(), agent.get()}, sc.others(),
+                                     {&sink, &beliefs}, 30, sc.controllers());
   EXPECT_EQ(r.ticks, 30u);
+  // Imagined futures (3 samples of 10 steps, rolled out every 2 s): none after
+  // the first model step, then the prediction for the present, 0.2 s older
+  // each 5 Hz step, until the next roll-out.
+  ASSERT_EQ(beliefs.futures.size(), 30u);
+  EXPECT_TRUE(beliefs.sizes_match);
+  EXPECT_EQ(beliefs.futures[0].first, 0u);
+  EXPECT_EQ(beliefs.futures[2].first, 3u);
+  EXPECT_NEAR(beliefs.futures[2].second, 0.2, 1e-9);
+  EXPECT_NEAR(beliefs.futures[20].second, 2.0, 1e-9);
+  EXPECT_NEAR(beliefs.futures[22].second, 0.2, 1e-9);
   ASSERT_EQ(sink.applied.size(), 30u);
   for (const VehicleControl& c : sink.applied) {
     EXPECT_TRUE(std::isfinite(c.throttle) && std::isfinite(c.brake) && std::isfinite(c.steer));
