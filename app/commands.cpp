@@ -388,35 +388,49 @@ LearnedAgents mileAgents(std::map<std::string, std::unique_ptr<MileDriver>>& dri
   return l;
 }
 
-// Driving score against the imagination ratio, one line per checkpoint, when
-// the agents include one checkpoint at several ratios.
+// Driving score (and, with --bev-iou, the decoded BEV's IoU) against the
+// imagination ratio, one line per checkpoint (and class), when the agents
+// include one checkpoint at several ratios.
 void writeImaginationPlot(const std::vector<AgentSummary>& sum, const std::string& path) {
-  std::map<std::string, PlotSeries> lines;
+  std::map<std::string, PlotSeries> score, iou;
   for (const AgentSummary& s : sum) {
     if (s.agent.rfind("mile:", 0) != 0) continue;
     const MileSpec m = parseMileSpec(s.agent);
     if (m.mode != "recurrent") continue;
-    PlotSeries& l = lines[m.checkpoint];
+    PlotSeries& l = score[m.checkpoint];
     l.name = m.checkpoint;
     l.x.push_back(m.imagine);
     l.y.push_back(s.driving_score.mean);
+    if (!s.has_bev) continue;
+    const std::vector<double> v = s.bev.iou();
+    for (size_t k = 0; k < v.size(); ++k) {
+      const std::string name = m.checkpoint + " " + bevClassName(bevIouClasses()[k]);
+      PlotSeries& b = iou[name];
+      b.name = name;
+      b.x.push_back(m.imagine);
+      b.y.push_back(v[k]);
+    }
   }
-  PlotPanel p{PlotPanel::Kind::Lines,
-              "driving score against imagination",
-              "share of each 2 s imagined",
-              "driving score",
-              {},
-              {},
-              false};
-  for (auto& [ck, l] : lines) {
-    if (l.x.size() < 2) continue;
-    std::vector<std::pair<double, double>> xy;
-    for (size_t i = 0; i < l.x.size(); ++i) xy.emplace_back(l.x[i], l.y[i]);
-    std::sort(xy.begin(), xy.end());
-    for (size_t i = 0; i < xy.size(); ++i) l.x[i] = xy[i].first, l.y[i] = xy[i].second;
-    p.series.push_back(l);
-  }
-  if (!p.series.empty()) writePlots(path, {p}, 1);
+  const auto panel = [](std::map<std::string, PlotSeries>& lines, const char* title,
+                        const char* ylabel) {
+    PlotPanel p{PlotPanel::Kind::Lines, title, "share of each 2 s imagined", ylabel, {}, {}, false};
+    for (auto& [name, l] : lines) {
+      if (l.x.size() < 2) continue;
+      std::vector<std::pair<double, double>> xy;
+      for (size_t i = 0; i < l.x.size(); ++i) xy.emplace_back(l.x[i], l.y[i]);
+      std::sort(xy.begin(), xy.end());
+      for (size_t i = 0; i < xy.size(); ++i) l.x[i] = xy[i].first, l.y[i] = xy[i].second;
+      p.series.push_back(l);
+    }
+    return p;
+  };
+  std::vector<PlotPanel> panels;
+  PlotPanel p = panel(score, "driving score against imagination", "driving score");
+  if (p.series.empty()) return;
+  panels.push_back(p);
+  PlotPanel b = panel(iou, "decoded BEV IoU against imagination (closed loop)", "IoU");
+  if (!b.series.empty()) panels.push_back(b);
+  writePlots(path, panels, static_cast<int>(panels.size()));
 }
 
 int evalCommand(const EvalArgs& a) {
@@ -430,8 +444,10 @@ int evalCommand(const EvalArgs& a) {
     throw InputError("--video needs --out DIR (videos go to DIR/videos)");
   spdlog::info("evaluating {} agent(s) on suite {}: {} route(s) x {} repetition(s)", agents.size(),
                suite.name, suite.entries.size(), a.repetitions);
-  const auto eps = evaluate(suite, agents, a.repetitions, learned,
-                            a.video ? (fs::path(a.out) / "videos").string() : std::string());
+  EvalOutputs outputs;
+  if (a.video) outputs.video_dir = (fs::path(a.out) / "videos").string();
+  outputs.bev_iou = a.bev_iou;
+  const auto eps = evaluate(suite, agents, a.repetitions, learned, outputs);
   const auto sum = summariseAgents(eps, a.repetitions);
   const json j = summaryJson(suite.name, sum);
   const std::string md = summaryMarkdown(suite.name, sum);

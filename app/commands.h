@@ -35,6 +35,7 @@ struct EvalArgs {
   std::string agents, suite, out, json;
   int repetitions = 3;
   bool video = false;
+  bool bev_iou = false;
 };
 int evalCommand(const EvalArgs& a);
 int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string& json_path);

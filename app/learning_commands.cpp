@@ -159,6 +159,7 @@ int demo(const std::string& out_dir, double minutes, const std::string& json_pat
   ea.repetitions = 1;
   ea.out = (fs::path(out_dir) / "eval").string();
   ea.video = true;
+  ea.bev_iou = true;
   ea.json = json_path;
   evalCommand(ea);
   std::printf(

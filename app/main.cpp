@@ -125,6 +125,8 @@ int main(int argc, char** argv) {
   ev->add_option("--json", ea.json, "write the summary JSON to FILE");
   ev->add_flag("--video", ea.video,
                "an MP4 per episode in --out DIR/videos (cameras, BEV, belief, route, control)");
+  ev->add_flag("--bev-iou", ea.bev_iou,
+               "learned agents: IoU of the decoded BEV against the ground truth, every tick");
 
   // eval-bev
   auto* evb = app.add_subcommand(

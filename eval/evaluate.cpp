@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -15,6 +16,7 @@
 #include "eval/monitors.h"
 #include "eval/reward.h"
 #include "eval/video.h"
+#include "world/bev.h"
 #include "world/town_catalog.h"
 #include "world/weather.h"
 
@@ -48,7 +50,8 @@ std::vector<std::string> parseAgentSpecs(const std::string& specs, const Learned
 
 std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::string>& agents,
                                     int repetitions, const LearnedAgents& learned,
-                                    const std::string& video_dir) {
+                                    const EvalOutputs& outputs) {
+  const std::string& video_dir = outputs.video_dir;
   std::map<std::string, TownPtr> towns;
   std::vector<EpisodeRecord> out;
   std::map<std::string, int> routes_seen;
@@ -103,6 +106,11 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
           video = std::make_unique<VideoSink>(video_path, town, route, *agent);
           sinks.push_back(video.get());
         }
+        std::unique_ptr<BevIouSink> bev;
+        if (outputs.bev_iou && !expert) {
+          bev = std::make_unique<BevIouSink>(town, *agent);
+          sinks.push_back(bev.get());
+        }
         const auto t0 = std::chrono::steady_clock::now();
         const EpisodeResult r =
             runEpisode(w, {sc.ego(), agent.get()}, sc.others(), sinks, max_ticks, sc.controllers());
@@ -124,6 +132,10 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
         rec.walkers = suite.walkers;
         if (expert) rec.plan_times = expert->planTimes();
         rec.video = video_path;
+        if (bev && bev->result().ticks > 0) {
+          rec.has_bev = true;
+          rec.bev = bev->result();
+        }
         spdlog::info(
             "{} in {} at {} (route {}, repetition {}): driving score {:.1f}, route {:.1f} %, "
             "{}, {} ticks in {:.1f} s",
@@ -163,6 +175,10 @@ std::vector<AgentSummary> summariseAgents(const std::vector<EpisodeRecord>& eps,
       ticks += e.ticks;
       wall += e.wall_s;
       for (const auto& i : e.log.infractions) counts[i.type]++;
+      if (e.has_bev) {
+        s.has_bev = true;
+        s.bev.add(e.bev);
+      }
     }
     for (int r = 0; r < repetitions; ++r) {
       const double k = std::max(1, n[r]);
@@ -191,42 +207,57 @@ std::vector<AgentSummary> summariseAgents(const std::vector<EpisodeRecord>& eps,
   return out;
 }
 
+nlohmann::json bevIouJson(const BevIou& b) {
+  nlohmann::json j = nlohmann::json::object(), im = nlohmann::json::object();
+  const std::vector<double> all = b.iou(), imagined = b.iou(true);
+  for (size_t k = 0; k < bevIouClasses().size(); ++k) {
+    j[bevClassName(bevIouClasses()[k])] = all[k];
+    im[bevClassName(bevIouClasses()[k])] = imagined[k];
+  }
+  j["ticks"] = b.ticks;
+  j["imagined"] = im;
+  j["imagined_ticks"] = b.imagined_ticks;
+  return j;
+}
+
 nlohmann::json episodeJson(const EpisodeRecord& e) {
   nlohmann::json inf = nlohmann::json::array();
   for (const auto& i : e.log.infractions) inf.push_back({{"type", i.type}, {"t", i.t}});
-  return {{"agent", e.agent},
-          {"town", e.town},
-          {"weather", e.weather},
-          {"repetition", e.repetition},
-          {"route_seed", e.route_seed},
-          {"route_length_m", e.log.route_length_m},
-          {"distance_completed_m", e.log.distance_completed_m},
-          {"outside_lanes_m", e.log.outside_lanes_m},
-          {"status", e.log.completed ? "completed" : "failed"},
-          {"end_reason", e.end_reason},
-          {"infractions", inf},
-          {"driving_score", e.score.driving_score},
-          {"route_completion", e.score.route_completion},
-          {"infraction_penalty", e.score.infraction_penalty},
-          {"reward", e.reward},
-          {"normalized_reward", e.normalized_reward},
-          {"ticks", e.ticks},
-          {"parked_cars", e.parked},
-          {"traffic_vehicles", e.vehicles},
-          {"walkers", e.walkers},
-          {"plans", e.plan_times.size()},
-          {"video", e.video},
-          {"plan_ms", [&] {
-             std::vector<double> ms;
-             for (double t : e.plan_times) ms.push_back(1000 * t);
-             return ms;
-           }()}};
+  nlohmann::json j = {{"agent", e.agent},
+                      {"town", e.town},
+                      {"weather", e.weather},
+                      {"repetition", e.repetition},
+                      {"route_seed", e.route_seed},
+                      {"route_length_m", e.log.route_length_m},
+                      {"distance_completed_m", e.log.distance_completed_m},
+                      {"outside_lanes_m", e.log.outside_lanes_m},
+                      {"status", e.log.completed ? "completed" : "failed"},
+                      {"end_reason", e.end_reason},
+                      {"infractions", inf},
+                      {"driving_score", e.score.driving_score},
+                      {"route_completion", e.score.route_completion},
+                      {"infraction_penalty", e.score.infraction_penalty},
+                      {"reward", e.reward},
+                      {"normalized_reward", e.normalized_reward},
+                      {"ticks", e.ticks},
+                      {"parked_cars", e.parked},
+                      {"traffic_vehicles", e.vehicles},
+                      {"walkers", e.walkers},
+                      {"plans", e.plan_times.size()},
+                      {"video", e.video},
+                      {"plan_ms", [&] {
+                         std::vector<double> ms;
+                         for (double t : e.plan_times) ms.push_back(1000 * t);
+                         return ms;
+                       }()}};
+  if (e.has_bev) j["bev_iou"] = bevIouJson(e.bev);
+  return j;
 }
 
 nlohmann::json summaryJson(const std::string& suite, const std::vector<AgentSummary>& s) {
   auto ms = [](const MeanStd& m) { return nlohmann::json{{"mean", m.mean}, {"std", m.std}}; };
   nlohmann::json agents = nlohmann::json::array();
-  for (const auto& a : s)
+  for (const auto& a : s) {
     agents.push_back({{"agent", a.agent},
                       {"episodes", a.episodes},
                       {"driving_score", ms(a.driving_score)},
@@ -237,6 +268,8 @@ nlohmann::json summaryJson(const std::string& suite, const std::vector<AgentSumm
                       {"infractions_per_km", a.infractions_per_km},
                       {"km_driven", a.km_driven},
                       {"step_hz", a.step_hz}});
+    if (a.has_bev) agents.back()["bev_iou"] = bevIouJson(a.bev);
+  }
   return {{"suite", suite}, {"agents", agents}};
 }
 
@@ -256,6 +289,25 @@ std::string summaryMarkdown(const std::string& suite, const std::vector<AgentSum
                   a.infraction_penalty.std, a.reward.mean, a.reward.std, a.normalized_reward.mean,
                   a.normalized_reward.std, a.km_driven, a.step_hz);
     o << buf;
+  }
+  if (std::any_of(s.begin(), s.end(), [](const AgentSummary& a) { return a.has_bev; })) {
+    o << "\nDecoded BEV against the ground truth, closed loop (IoU; imagined steps alone in "
+         "brackets)\n\n| agent | road | lane marking | vehicle | pedestrian |\n"
+         "|---|---|---|---|---|\n";
+    for (const auto& a : s) {
+      if (!a.has_bev) continue;
+      const std::vector<double> all = a.bev.iou(), im = a.bev.iou(true);
+      o << "| " << a.agent;
+      for (size_t k = 0; k < all.size(); ++k) {
+        std::snprintf(buf, sizeof buf, " | %.3f", all[k]);
+        o << buf;
+        if (a.bev.imagined_ticks > 0) {
+          std::snprintf(buf, sizeof buf, " (%.3f)", im[k]);
+          o << buf;
+        }
+      }
+      o << " |\n";
+    }
   }
   return o.str();
 }

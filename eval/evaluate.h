@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "agents/agent.h"
+#include "eval/bev_iou.h"
 #include "eval/leaderboard.h"
 #include "eval/suites.h"
 #include "planners/route.h"
@@ -30,6 +31,8 @@ struct EpisodeRecord {
   int vehicles = 0, walkers = 0;   // traffic
   std::vector<double> plan_times;  // s, each OMPL plan the agent made
   std::string video;               // the episode's MP4 (--video)
+  bool has_bev = false;            // --bev-iou, for an agent with a decoded BEV
+  BevIou bev;
 };
 
 struct AgentSummary {
@@ -39,6 +42,8 @@ struct AgentSummary {
       normalized_reward;  // over repetitions
   std::map<std::string, double> infractions_per_km;
   double km_driven = 0, step_hz = 0;
+  bool has_bev = false;
+  BevIou bev;  // summed over the agent's episodes
 };
 
 // Learned agents come from outside eval/ (learning/ holds torch): `check`
@@ -55,11 +60,17 @@ struct LearnedAgents {
 // InputError for unknown specs.
 std::vector<std::string> parseAgentSpecs(const std::string& specs,
                                          const LearnedAgents& learned = {});
-// With a `video_dir`, each episode also becomes an MP4 there (eval/video.h),
-// named <agent index>_<town>_<weather>_r<repetition>_<route>.mp4.
+struct EvalOutputs {
+  // Each episode also becomes an MP4 here (eval/video.h), named
+  // <agent index>_<town>_<weather>_r<repetition>_<route>.mp4.
+  std::string video_dir;
+  // Learned agents' decoded BEV against the ground truth, every tick
+  // (eval/bev_iou.h); decoding costs them time, so step Hz drops.
+  bool bev_iou = false;
+};
 std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::string>& agents,
                                     int repetitions, const LearnedAgents& learned = {},
-                                    const std::string& video_dir = "");
+                                    const EvalOutputs& outputs = {});
 std::vector<AgentSummary> summariseAgents(const std::vector<EpisodeRecord>& eps, int repetitions);
 
 nlohmann::json episodeJson(const EpisodeRecord& e);

@@ -18,7 +18,7 @@ max_seconds: 3
 YAML
 ck="$tmp/run/checkpoints/last.pt"
 "$bin" eval --agent "mile:$ck,mile:$ck?mode=reset,mile:$ck?imagine=0.3,expert:rrtconnect" --suite "$tmp/suite.yaml" \
-  --repetitions 1 --out "$tmp/ev" --video >"$tmp/eval.log" 2>&1 && ok "eval mile + expert" || { bad "eval mile + expert"; tail -5 "$tmp/eval.log"; }
+  --repetitions 1 --out "$tmp/ev" --video --bev-iou >"$tmp/eval.log" 2>&1 && ok "eval mile + expert" || { bad "eval mile + expert"; tail -5 "$tmp/eval.log"; }
 n=$(ls "$tmp/ev/videos"/*.mp4 2>/dev/null | wc -l)
 [ "$n" -eq 4 ] && [ -z "$(ls "$tmp/ev/videos" | grep partial)" ] && ok "one MP4 per episode" || bad "one MP4 per episode ($n)"
 for f in "$tmp/ev/videos"/*.mp4; do [ "$(stat -c %s "$f")" -gt 10000 ] || bad "video $f is empty"; done
@@ -32,9 +32,17 @@ for e in eps:
     assert e["video"].endswith(".mp4"), e["video"]
     if e["agent"].startswith("mile:"):
         assert e["ticks"] == 30, e["ticks"]  # max_seconds 3 at 10 Hz
+        b = e["bev_iou"]  # --bev-iou: every tick's decoded BEV against the label
+        assert b["ticks"] == 30, b
+        assert all(0 <= b[k] <= 1 for k in ("road", "lane_marking", "vehicle", "pedestrian")), b
+        assert (b["imagined_ticks"] > 0) == e["agent"].endswith("imagine=0.3"), (e["agent"], b)
+    else:
+        assert "bev_iou" not in e, e
 s = json.load(open(sys.argv[1] + "/summary.json"))
 assert [a["agent"].split("?")[-1][-7:] for a in s["agents"]] == ["last.pt", "e=reset", "ine=0.3", "rrtconnect"[-7:]], [a["agent"] for a in s["agents"]]
 assert all(a["step_hz"] > 0 for a in s["agents"])
+assert [("bev_iou" in a) for a in s["agents"]] == [True, True, True, False]
+assert "Decoded BEV against the ground truth" in open(sys.argv[1] + "/summary.md").read()
 PY
 "$bin" eval-bev --agent "mile:$ck" --data "$tmp/data" --context 1 --horizon 2 --sequences 2 --json "$tmp/bev.json" >"$tmp/bev.log" 2>&1 && ok "eval-bev" || { bad "eval-bev"; tail -3 "$tmp/bev.log"; }
 /usr/bin/python3 - "$tmp/bev.json" <<'PY' && ok "eval-bev JSON" || bad "eval-bev JSON"

@@ -501,6 +501,28 @@ BevColour bevPalette(int cls) {
   return colours[cls];
 }
 
+std::vector<uint8_t> bevClassMap(const BevLabel& label, int size) {
+  if (label.bits.size() != static_cast<size_t>(kPixels))
+    throw std::runtime_error("bevClassMap: expected a 192 x 192 label");
+  if (size < 1 || kBevSize % size != 0)
+    throw std::invalid_argument("bevClassMap: " + std::to_string(size) + " does not divide " +
+                                std::to_string(kBevSize));
+  uint8_t top[256];
+  for (int v = 0; v < 256; ++v) {
+    top[v] = 0;
+    for (int k = 1; k < kBevClasses; ++k)
+      if ((v >> k) & 1) top[v] = static_cast<uint8_t>(k);
+  }
+  const int f = kBevSize / size;
+  std::vector<uint8_t> out(static_cast<size_t>(size * size), 0);
+  for (int r = 0; r < kBevSize; ++r)
+    for (int c = 0; c < kBevSize; ++c) {
+      uint8_t& o = out[static_cast<size_t>((r / f) * size + c / f)];
+      o = std::max(o, top[label.at(r, c)]);
+    }
+  return out;
+}
+
 std::vector<uint8_t> bevToRgb(const BevLabel& label) {
   if (label.bits.size() != static_cast<size_t>(kPixels))
     throw std::runtime_error("bevToRgb: expected a 192 x 192 label");
