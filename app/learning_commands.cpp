@@ -44,26 +44,34 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
     row(name, r.future[s]);
   }
   row("imagined mean", r.future_mean);
+  char near[48];
+  std::snprintf(near, sizeof near, "observed, %.0f m", r.near_m);
+  row(near, r.observed_near);
+  std::snprintf(near, sizeof near, "imagined mean, %.0f m", r.near_m);
+  row(near, r.future_mean_near);
   std::printf(
       "\npolicy on the observed frames: |acceleration error| %.3f, |steering error| %.3f; "
       "mean acceleration %.3f (expert %.3f)\n",
       r.action_l1_acceleration, r.action_l1_steering, r.mean_acceleration,
       r.expert_mean_acceleration);
-  json j = {{"agent", agent},
-            {"data", o.data},
-            {"sequences", r.sequences},
-            {"context", o.context},
-            {"horizon", o.horizon},
-            {"model_hz", r.model_hz},
-            {"grid_m", r.metres},
-            {"classes", r.classes},
-            {"observed", r.observed},
-            {"future", r.future},
-            {"future_mean", r.future_mean},
-            {"action_l1",
-             {{"acceleration", r.action_l1_acceleration}, {"steering", r.action_l1_steering}}},
-            {"mean_acceleration", r.mean_acceleration},
-            {"expert_mean_acceleration", r.expert_mean_acceleration}};
+  json j = {
+      {"agent", agent},
+      {"data", o.data},
+      {"sequences", r.sequences},
+      {"context", o.context},
+      {"horizon", o.horizon},
+      {"model_hz", r.model_hz},
+      {"grid_m", r.metres},
+      {"classes", r.classes},
+      {"observed", r.observed},
+      {"future", r.future},
+      {"future_mean", r.future_mean},
+      {"near",
+       {{"metres", r.near_m}, {"observed", r.observed_near}, {"future_mean", r.future_mean_near}}},
+      {"action_l1",
+       {{"acceleration", r.action_l1_acceleration}, {"steering", r.action_l1_steering}}},
+      {"mean_acceleration", r.mean_acceleration},
+      {"expert_mean_acceleration", r.expert_mean_acceleration}};
   if (!json_path.empty()) writeJson(json_path, j);
   return 0;
 }

@@ -32,18 +32,39 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
   }
   const std::vector<int> classes = {kBevRoad, kBevLaneMarking, kBevVehicle, kBevPedestrian};
   const size_t C = classes.size();
-  std::vector<double> inter_obs(C, 0), union_obs(C, 0);
-  std::vector<std::vector<double>> inter(o.horizon, std::vector<double>(C, 0)),
-      uni(o.horizon, std::vector<double>(C, 0));
-  auto accumulate = [&](const Tensor& pred, const Tensor& gt, std::vector<double>& in,
-                        std::vector<double>& un) {
+  // [0]: the whole grid, [1]: the near range (BevEvalResult::near_m).
+  std::vector<double> inter_obs[2], union_obs[2];
+  std::vector<std::vector<double>> inter[2], uni[2];
+  for (int m = 0; m < 2; ++m) {
+    inter_obs[m].assign(C, 0);
+    union_obs[m].assign(C, 0);
+    inter[m].assign(o.horizon, std::vector<double>(C, 0));
+    uni[m].assign(o.horizon, std::vector<double>(C, 0));
+  }
+  BevEvalResult r;
+  Tensor near;  // (S, S) bool, once the decoder's size is known
+  auto accumulate = [&](const Tensor& pred, const Tensor& gt, std::vector<double>* in,
+                        std::vector<double>* un) {
     for (size_t k = 0; k < C; ++k) {
       const Tensor p = pred.eq(classes[k]), g = gt.eq(classes[k]);
-      in[k] += (p & g).sum().item<double>();
-      un[k] += (p | g).sum().item<double>();
+      const Tensor i = p & g, u = p | g;
+      in[0][k] += i.sum().item<double>();
+      un[0][k] += u.sum().item<double>();
+      in[1][k] += (i & near).sum().item<double>();
+      un[1][k] += (u & near).sum().item<double>();
     }
   };
-  BevEvalResult r;
+  auto nearMask = [&](int S) {
+    const auto& g = run.cfg.bev;
+    const double px = g.resolution * g.size / S;  // metres per decoded pixel
+    const double half = r.near_m / 2 / px, row = g.ego_row * S / g.size,
+                 col = g.ego_col * S / g.size;
+    // Decoded pixel j pools label pixels [j f, (j + 1) f): its centre, in label
+    // pixel-centre coordinates over f, is j + 1/2 - 1/(2 f).
+    const Tensor i = torch::arange(S, torch::kDouble) + 0.5 - 0.5 * S / g.size;
+    const Tensor rows = (i - row).abs() <= half, cols = (i - col).abs() <= half;
+    return rows.unsqueeze(1) & cols.unsqueeze(0);
+  };
   const size_t windows = loader->windows();
   while (r.sequences < o.max_sequences && static_cast<size_t>(r.sequences) < windows) {
     const SequenceBatch sb = loader->next();
@@ -55,13 +76,17 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
     const mile::MileOutput out =
         model->forward(ctx, b.targets.action.slice(1, 0, o.context));  // eval: posterior mean
     const int S = static_cast<int>(out.bev.logits.size(-1));
+    if (!near.defined()) near = nearMask(S);
     const mile::Targets t = mile::downsampleTargets(b.targets, static_cast<int>(sb.bev / S));
     accumulate(out.bev.logits.argmax(2), t.bev.slice(1, 0, o.context), inter_obs, union_obs);
     const mile::Imagination im = model->imagine(out.h.select(1, o.context - 1),
                                                 out.s.select(1, o.context - 1), o.horizon, 1);
     const Tensor future = im.bev.logits.select(1, 0).argmax(2);  // (B, horizon, S, S)
-    for (int k = 0; k < o.horizon; ++k)
-      accumulate(future.select(1, k), t.bev.select(1, o.context + k), inter[k], uni[k]);
+    for (int k = 0; k < o.horizon; ++k) {
+      std::vector<double> in[2] = {inter[0][k], inter[1][k]}, un[2] = {uni[0][k], uni[1][k]};
+      accumulate(future.select(1, k), t.bev.select(1, o.context + k), in, un);
+      for (int m = 0; m < 2; ++m) inter[m][k] = in[m], uni[m][k] = un[m];
+    }
     const Tensor err = (out.action - b.targets.action.slice(1, 0, o.context)).abs();
     r.action_l1_acceleration += err.select(-1, 0).mean().item<double>() * sb.B;
     r.action_l1_steering += err.select(-1, 1).mean().item<double>() * sb.B;
@@ -75,13 +100,18 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
     *x /= std::max(1, r.sequences);
   auto iou = [](double i, double u) { return u > 0 ? i / u : 0.0; };
   for (int c : classes) r.classes.push_back(bevClassName(c));
-  for (size_t k = 0; k < C; ++k) r.observed.push_back(iou(inter_obs[k], union_obs[k]));
+  for (size_t k = 0; k < C; ++k) {
+    r.observed.push_back(iou(inter_obs[0][k], union_obs[0][k]));
+    r.observed_near.push_back(iou(inter_obs[1][k], union_obs[1][k]));
+  }
   r.future_mean.assign(C, 0);
+  r.future_mean_near.assign(C, 0);
   for (int s = 0; s < o.horizon; ++s) {
     std::vector<double> row;
     for (size_t k = 0; k < C; ++k) {
-      row.push_back(iou(inter[s][k], uni[s][k]));
+      row.push_back(iou(inter[0][s][k], uni[0][s][k]));
       r.future_mean[k] += row.back() / o.horizon;
+      r.future_mean_near[k] += iou(inter[1][s][k], uni[1][s][k]) / o.horizon;
     }
     r.future.push_back(row);
   }

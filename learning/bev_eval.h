@@ -26,6 +26,11 @@ struct BevEvalResult {
   std::vector<double> observed;             // IoU per class over the context frames
   std::vector<std::vector<double>> future;  // [step][class] IoU of the imagined frames
   std::vector<double> future_mean;          // per class over the horizon
+  // The same inside FIERY's short range, a 30 m x 30 m square centred on the
+  // ego, clipped to our grid (which reaches 6.4 m behind the ego, 32 m ahead).
+  // FIERY's 100 m range has no counterpart: our labels span 38.4 m.
+  double near_m = 30;
+  std::vector<double> observed_near, future_mean_near;
   // The policy against the expert over the observed frames: mean |error| of
   // acceleration and steering, and the mean of each (is it braking?).
   double action_l1_acceleration = 0, action_l1_steering = 0;
