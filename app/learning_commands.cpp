@@ -50,28 +50,37 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
   std::snprintf(near, sizeof near, "imagined mean, %.0f m", r.near_m);
   row(near, r.future_mean_near);
   std::printf(
+      "\nvehicles' VPQ (last observed step and %d imagined): %.3f, within %.0f m: %.3f (%.0f "
+      "ground-truth instances over the steps)",
+      o.horizon, r.vpq, r.near_m, r.vpq_near, r.vpq_ground_truth_instances);
+  std::printf(
       "\npolicy on the observed frames: |acceleration error| %.3f, |steering error| %.3f; "
       "mean acceleration %.3f (expert %.3f)\n",
       r.action_l1_acceleration, r.action_l1_steering, r.mean_acceleration,
       r.expert_mean_acceleration);
-  json j = {
-      {"agent", agent},
-      {"data", o.data},
-      {"sequences", r.sequences},
-      {"context", o.context},
-      {"horizon", o.horizon},
-      {"model_hz", r.model_hz},
-      {"grid_m", r.metres},
-      {"classes", r.classes},
-      {"observed", r.observed},
-      {"future", r.future},
-      {"future_mean", r.future_mean},
-      {"near",
-       {{"metres", r.near_m}, {"observed", r.observed_near}, {"future_mean", r.future_mean_near}}},
-      {"action_l1",
-       {{"acceleration", r.action_l1_acceleration}, {"steering", r.action_l1_steering}}},
-      {"mean_acceleration", r.mean_acceleration},
-      {"expert_mean_acceleration", r.expert_mean_acceleration}};
+  json j = {{"agent", agent},
+            {"data", o.data},
+            {"sequences", r.sequences},
+            {"context", o.context},
+            {"horizon", o.horizon},
+            {"model_hz", r.model_hz},
+            {"grid_m", r.metres},
+            {"classes", r.classes},
+            {"observed", r.observed},
+            {"future", r.future},
+            {"future_mean", r.future_mean},
+            {"near",
+             {{"metres", r.near_m},
+              {"observed", r.observed_near},
+              {"future_mean", r.future_mean_near},
+              {"vpq_vehicle", r.vpq_near}}},
+            {"vpq_vehicle", r.vpq},
+            {"vpq_vehicle_steps", r.vpq_steps},
+            {"vpq_ground_truth_instances", r.vpq_ground_truth_instances},
+            {"action_l1",
+             {{"acceleration", r.action_l1_acceleration}, {"steering", r.action_l1_steering}}},
+            {"mean_acceleration", r.mean_acceleration},
+            {"expert_mean_acceleration", r.expert_mean_acceleration}};
   if (!json_path.empty()) writeJson(json_path, j);
   return 0;
 }

@@ -44,8 +44,9 @@ target_precompile_headers(dreamtown_learning REUSE_FROM dreamtown_torch_pch)
 set_source_files_properties(mile_config.cpp ${CMAKE_CURRENT_BINARY_DIR}/mile_config_yaml.cpp
   PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
-# Training sequences from a dataset: torch-free (the trainer wraps the arrays as tensors).
-add_library(dreamtown_sequences sequences.cpp)
+# Torch-free parts: training sequences from a dataset (the trainer wraps the arrays
+# as tensors) and the VPQ metric of future instances.
+add_library(dreamtown_sequences sequences.cpp vpq.cpp)
 target_link_libraries(dreamtown_sequences PUBLIC dreamtown_collect PRIVATE ${OpenCV_LIBS} Threads::Threads)
 target_include_directories(dreamtown_sequences SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_options(dreamtown_sequences PRIVATE ${DT_WARNINGS})

@@ -3,12 +3,32 @@
 #include "learning/losses.h"
 #include "learning/run_model.h"
 #include "learning/tensors.h"
+#include "learning/vpq.h"
 #include "world/bev.h"
 #include "world/town_catalog.h"
 
 namespace dt {
 
 using mile::Tensor;
+
+namespace {
+
+// One frame's vehicles for VPQ: classes (S, S), centre (1, S, S), offset
+// (2, S, S); pixels outside `keep` (S, S bool) are dropped.
+InstanceFrame vehicleFrame(const Tensor& cls, const Tensor& centre, const Tensor& offset,
+                           const Tensor& keep) {
+  InstanceFrame f;
+  f.size = static_cast<int>(cls.size(-1));
+  const Tensor m = (cls.eq(kBevVehicle) & keep).to(torch::kUInt8).contiguous();
+  const Tensor c = centre.reshape({-1}).to(torch::kFloat32).contiguous();
+  const Tensor o = offset.reshape({-1}).to(torch::kFloat32).contiguous();
+  f.mask.assign(m.data_ptr<uint8_t>(), m.data_ptr<uint8_t>() + m.numel());
+  f.centre.assign(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+  f.offset.assign(o.data_ptr<float>(), o.data_ptr<float>() + o.numel());
+  return f;
+}
+
+}  // namespace
 
 BevEvalResult evaluateBev(const BevEvalOptions& o) {
   if (o.context < 1 || o.horizon < 1 || o.max_sequences < 1 || o.batch < 1)
@@ -42,6 +62,8 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
     uni[m].assign(o.horizon, std::vector<double>(C, 0));
   }
   BevEvalResult r;
+  // Vehicles' VPQ over the last observed step and the imagined ones, whole grid and near range.
+  VpqAccumulator vpq_all(o.horizon + 1), vpq_near(o.horizon + 1);
   Tensor near;  // (S, S) bool, once the decoder's size is known
   auto accumulate = [&](const Tensor& pred, const Tensor& gt, std::vector<double>* in,
                         std::vector<double>* un) {
@@ -87,6 +109,24 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
       accumulate(future.select(1, k), t.bev.select(1, o.context + k), in, un);
       for (int m = 0; m < 2; ++m) inter[m][k] = in[m], uni[m][k] = un[m];
     }
+    const Tensor all = torch::ones_like(near);
+    for (int64_t q = 0; q < sb.B; ++q) {
+      const int last = o.context - 1;
+      for (int m = 0; m < 2; ++m) {
+        const Tensor& keep = m == 0 ? all : near;
+        std::vector<InstanceFrame> pred, gt;
+        pred.push_back(vehicleFrame(out.bev.logits[q][last].argmax(0), out.bev.centre[q][last],
+                                    out.bev.offset[q][last], keep));
+        gt.push_back(vehicleFrame(t.bev[q][last], t.centre[q][last], t.offset[q][last], keep));
+        for (int k = 0; k < o.horizon; ++k) {
+          pred.push_back(
+              vehicleFrame(future[q][k], im.bev.centre[q][0][k], im.bev.offset[q][0][k], keep));
+          const int f = o.context + k;
+          gt.push_back(vehicleFrame(t.bev[q][f], t.centre[q][f], t.offset[q][f], keep));
+        }
+        (m == 0 ? vpq_all : vpq_near).add(pred, gt);
+      }
+    }
     const Tensor err = (out.action - b.targets.action.slice(1, 0, o.context)).abs();
     r.action_l1_acceleration += err.select(-1, 0).mean().item<double>() * sb.B;
     r.action_l1_steering += err.select(-1, 1).mean().item<double>() * sb.B;
@@ -115,6 +155,10 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
     }
     r.future.push_back(row);
   }
+  r.vpq = vpq_all.vpq();
+  r.vpq_near = vpq_near.vpq();
+  r.vpq_steps = vpq_all.pq();
+  for (const auto& c : vpq_all.counts()) r.vpq_ground_truth_instances += c.tp + c.fn;
   r.model_hz = spec.frequency_hz;
   r.metres = run.cfg.bev.size * run.cfg.bev.resolution;
   return r;

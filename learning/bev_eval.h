@@ -31,6 +31,12 @@ struct BevEvalResult {
   // FIERY's 100 m range has no counterpart: our labels span 38.4 m.
   double near_m = 30;
   std::vector<double> observed_near, future_mean_near;
+  // Vehicles' Video Panoptic Quality (learning/vpq.h) over the last observed
+  // step and the imagined ones: whole grid, near range, and PQ per step (step
+  // 0 observed); with how many ground-truth vehicle instances it saw.
+  double vpq = 0, vpq_near = 0;
+  std::vector<double> vpq_steps;
+  double vpq_ground_truth_instances = 0;
   // The policy against the expert over the observed frames: mean |error| of
   // acceleration and steering, and the mean of each (is it braking?).
   double action_l1_acceleration = 0, action_l1_steering = 0;

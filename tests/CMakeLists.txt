@@ -14,6 +14,7 @@ add_executable(dreamtown_tests
   test_dataset.cpp
   test_sequences.cpp
   test_bev_iou.cpp
+  test_vpq.cpp
 )
 target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_planners dreamtown_agents dreamtown_eval dreamtown_collect dreamtown_sequences dreamtown_bench GTest::gtest_main)
 

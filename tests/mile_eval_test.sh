@@ -54,6 +54,7 @@ assert all(0 <= x <= 1 for x in j["observed"] + j["future_mean"])
 n = j["near"]  # FIERY's 30 m x 30 m around the ego, clipped to our grid
 assert n["metres"] == 30 and len(n["observed"]) == 4 and len(n["future_mean"]) == 4, n
 assert all(0 <= x <= 1 for x in n["observed"] + n["future_mean"]), n
+assert 0 <= j["vpq_vehicle"] <= 1 and 0 <= n["vpq_vehicle"] <= 1 and len(j["vpq_vehicle_steps"]) == 3, j
 PY
 [ -s "$tmp/ev/imagination.png" ] && ok "imagination plot" || bad "imagination plot"
 expect2() {  # name, then the agent spec; exit 2 and the message names the choices
