@@ -85,8 +85,8 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
   return 0;
 }
 
-int benchTrainCommand(const std::string& preset, const std::string& json_path) {
-  const TrainBench r = benchTrain(preset);
+int benchTrainCommand(const std::string& preset, const std::string& json_path, int threads) {
+  const TrainBench r = benchTrain(preset, 6, threads);
   std::printf(
       "bench train %s: %.2f samples/s (batch %d x %d frames, %.2f M parameters); model %.2f "
       "GFLOP/s (3 x %.2f GFLOP forward a batch) against a 2048^3 matmul at %.2f GFLOP/s: ratio "
@@ -102,22 +102,24 @@ int benchTrainCommand(const std::string& preset, const std::string& json_path) {
                           {"forward_flops_per_batch", r.forward_flops},
                           {"batch", r.batch},
                           {"sequence_length", r.length},
-                          {"parameters", r.parameters}});
+                          {"parameters", r.parameters},
+                          {"threads", r.threads}});
   return 0;
 }
 
-int benchInferCommand(const std::string& preset, const std::string& json_path) {
-  const InferBench r = benchInfer(preset);
+int benchInferCommand(const std::string& preset, const std::string& json_path, int threads) {
+  const InferBench r = benchInfer(preset, 30, threads);
   std::printf(
-      "bench infer %s: recurrent step %.1f Hz, reset (recompute %d frames) %.1f Hz, speedup "
-      "%.1fx\n",
-      preset.c_str(), r.recurrent_hz, r.length, r.reset_hz, r.speedup);
+      "bench infer %s (%d threads): recurrent step %.1f Hz, reset (recompute %d frames) %.1f "
+      "Hz, speedup %.1fx\n",
+      preset.c_str(), r.threads, r.recurrent_hz, r.length, r.reset_hz, r.speedup);
   if (!json_path.empty())
     writeJson(json_path, {{"preset", preset},
                           {"recurrent_hz", r.recurrent_hz},
                           {"reset_hz", r.reset_hz},
                           {"speedup", r.speedup},
-                          {"sequence_length", r.length}});
+                          {"sequence_length", r.length},
+                          {"threads", r.threads}});
   return 0;
 }
 

@@ -98,16 +98,24 @@ int main(int argc, char** argv) {
   brender->add_option("--json", br.json, "write the figures to FILE");
 
   std::string bl_preset = "tiny", bl_json;
+  int bl_threads = 0, bl_infer_threads = 1;
   auto* btrain = bench->add_subcommand(
       "train", "training samples/s and model FLOP/s against a large matmul in the same run");
   btrain->add_option("--preset", bl_preset, "model preset (see `list presets`)")
       ->capture_default_str();
   btrain->add_option("--json", bl_json, "write the figures to FILE");
+  btrain->add_option("--threads", bl_threads, "torch threads (0: every core)")
+      ->check(CLI::NonNegativeNumber);
   auto* binfer = bench->add_subcommand(
       "infer", "one recurrent step against recomputing the sequence (reset), batch 1");
   binfer->add_option("--preset", bl_preset, "model preset (see `list presets`)")
       ->capture_default_str();
   binfer->add_option("--json", bl_json, "write the figures to FILE");
+  binfer
+      ->add_option("--threads", bl_infer_threads,
+                   "torch threads (0: every core; MilePolicy drives on libtorch's default, one)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
 
   // eval
   auto* ev =
@@ -256,8 +264,8 @@ int main(int argc, char** argv) {
     if (*town) return dt::app::townCommand(town_name, town_seed, town_map, town_json, map_opt);
     if (*bsim) return dt::app::benchSim(bs);
     if (*brender) return dt::app::benchRender(br);
-    if (*btrain) return dt::app::benchTrainCommand(bl_preset, bl_json);
-    if (*binfer) return dt::app::benchInferCommand(bl_preset, bl_json);
+    if (*btrain) return dt::app::benchTrainCommand(bl_preset, bl_json, bl_threads);
+    if (*binfer) return dt::app::benchInferCommand(bl_preset, bl_json, bl_infer_threads);
     if (*render) return dt::app::renderCommand(ra);
     if (*score) return dt::app::scoreCommand(score_log, score_json);
     if (*ev) return dt::app::evalCommand(ea);

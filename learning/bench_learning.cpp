@@ -87,6 +87,7 @@ TrainBench benchTrain(const std::string& preset, int steps, int threads) {
   torch::manual_seed(0);
   TrainBench r;
   r.preset = preset;
+  r.threads = torch::get_num_threads();
   r.batch = c.batch_size;
   r.length = c.sequence.length;
   r.steps = steps;
@@ -129,6 +130,7 @@ InferBench benchInfer(const std::string& preset, int steps, int threads) {
   torch::manual_seed(0);
   InferBench r;
   r.preset = preset;
+  r.threads = torch::get_num_threads();
   r.length = c.sequence.length;
   r.steps = steps;
   mile::MileModel model(c);

@@ -9,7 +9,7 @@ namespace dt {
 
 struct TrainBench {
   std::string preset;
-  int batch = 0, length = 0, steps = 0;
+  int batch = 0, length = 0, steps = 0, threads = 0;
   double samples_per_s = 0;  // sequences of `length` frames a second, forward + backward + AdamW
   double forward_flops = 0;  // per batch, counted by torch's profiler (conv, matmul, add, mul)
   double model_flops_per_s = 0;  // 3 x forward flops (forward + backward) x steps / s
@@ -20,7 +20,7 @@ struct TrainBench {
 
 struct InferBench {
   std::string preset;
-  int length = 0, steps = 0;
+  int length = 0, steps = 0, threads = 0;
   double recurrent_hz = 0;  // one recurrent step (state carried), batch 1
   double reset_hz = 0;      // the state recomputed from the last `length` frames each step
   double speedup = 0;

@@ -103,7 +103,13 @@ ResNet18Impl::ResNet18Impl(int in_channels, const std::vector<int>& w)
       layer4(register_module("layer4", stage(w.at(2), w.at(3), 2))) {}
 
 std::vector<Tensor> ResNet18Impl::forward(const Tensor& x) {
-  Tensor y = torch::relu(bn1(conv1(x.contiguous(torch::MemoryFormat::ChannelsLast))));
+  // The memory format of the convolution path libtorch picks (ConvParams::
+  // use_mkldnn): oneDNN for batches (it works in channels-last), its native
+  // kernels for a single small image (they work in NCHW, and channels-last
+  // costs a copy per layer). Batch 1 recurrent driving: 39 -> 49 Hz.
+  const auto format =
+      x.size(0) > 1 ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous;
+  Tensor y = torch::relu(bn1(conv1(x.contiguous(format))));
   y = F::max_pool2d(y, F::MaxPool2dFuncOptions(3).stride(2).padding(1));
   std::vector<Tensor> out;
   out.push_back(y = layer1->forward(y));

@@ -50,6 +50,7 @@ assert all(math.isfinite(i[k]) and i[k] > 0 for k in ("recurrent_hz", "reset_hz"
 assert abs(i["speedup"] - i["recurrent_hz"] / i["reset_hz"]) < 1e-6 * i["speedup"]
 assert all(math.isfinite(t[k]) and t[k] > 0 for k in ("samples_per_s", "model_flops_per_s", "gemm_flops_per_s", "ratio")), t
 assert t["forward_flops_per_batch"] > 1e9 and t["ratio"] < 1.5, t
+assert i["threads"] == 1 and t["threads"] >= 1, (i, t)  # batch-1 inference on one thread, as MilePolicy
 PY
 "$bin" bench infer --preset huge >"$tmp/out" 2>&1
 [ $? -eq 2 ] && grep -q "tiny" "$tmp/out" && ok "bench: unknown preset" || { bad "bench: unknown preset"; cat "$tmp/out"; }
