@@ -392,21 +392,24 @@ LearnedAgents mileAgents(std::map<std::string, std::unique_ptr<MileDriver>>& dri
 // imagination ratio, one line per checkpoint (and class), when the agents
 // include one checkpoint at several ratios.
 void writeImaginationPlot(const std::vector<AgentSummary>& sum, const std::string& path) {
+  namespace fs = std::filesystem;
   std::map<std::string, PlotSeries> score, iou;
   for (const AgentSummary& s : sum) {
     if (s.agent.rfind("mile:", 0) != 0) continue;
     const MileSpec m = parseMileSpec(s.agent);
     if (m.mode != "recurrent") continue;
+    // Legends name the run (RUN of RUN/checkpoints/last.pt), not the whole path.
+    const std::string run = fs::path(m.checkpoint).parent_path().parent_path().filename().string();
     PlotSeries& l = score[m.checkpoint];
-    l.name = m.checkpoint;
+    l.name = run;
     l.x.push_back(m.imagine);
     l.y.push_back(s.driving_score.mean);
     if (!s.has_bev) continue;
     const std::vector<double> v = s.bev.iou();
     for (size_t k = 0; k < v.size(); ++k) {
-      const std::string name = m.checkpoint + " " + bevClassName(bevIouClasses()[k]);
-      PlotSeries& b = iou[name];
-      b.name = name;
+      const std::string cls = bevClassName(bevIouClasses()[k]);
+      PlotSeries& b = iou[m.checkpoint + " " + cls];
+      b.name = cls + ", " + run;
       b.x.push_back(m.imagine);
       b.y.push_back(v[k]);
     }

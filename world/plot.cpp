@@ -19,15 +19,21 @@ constexpr int kLeft = 62, kRight = 14, kTop = 30, kBottom = 44;
 const cv::Scalar kPalette[] = {{180, 119, 31},  {14, 127, 255}, {44, 160, 44},   {40, 39, 214},
                                {189, 103, 148}, {75, 86, 140},  {194, 119, 227}, {127, 127, 127}};
 
-std::string tick(double v) {
+// A tick label with as many decimals as the spacing of the ticks needs
+// (ticks 0.5 apart print 12.5, not 13).
+std::string tick(double v, double step) {
   char buf[32];
+  step = std::abs(step);
+  if (step > 0 && std::abs(v) < step * 1e-6) v = 0;
   const double a = std::abs(v);
-  if (a != 0 && (a >= 1e5 || a < 1e-2))
+  if (a >= 1e5 || (a != 0 && step > 0 && step < 1e-3)) {
     std::snprintf(buf, sizeof buf, "%.1e", v);
-  else if (a >= 100 || v == std::round(v))
-    std::snprintf(buf, sizeof buf, "%.0f", v);
-  else
-    std::snprintf(buf, sizeof buf, "%.2g", v);
+  } else {
+    const int decimals =
+        step > 0 ? std::clamp(static_cast<int>(std::ceil(-std::log10(step))), 0, 6) : 2;
+    if (a < 0.5 * std::pow(10.0, -decimals)) v = 0;  // no "-0.0"
+    std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  }
   return buf;
 }
 
@@ -66,7 +72,8 @@ void frame(cv::Mat& img, const PlotPanel& p, const Axis& ya, bool y_log) {
     const double v = ya.lo + (ya.hi - ya.lo) * i / 4.0;
     const int y = static_cast<int>(std::lround(ya.at(v, y1, y0)));
     cv::line(img, {x0 - 3, y}, {x0, y}, {90, 90, 90});
-    text(img, y_log ? "1e" + tick(v) : tick(v), {2, y + 4}, 0.35);
+    const double step = (ya.hi - ya.lo) / 4.0;
+    text(img, y_log ? "1e" + tick(v, step) : tick(v, step), {2, y + 4}, 0.35);
   }
 }
 
@@ -91,7 +98,7 @@ cv::Mat linesPanel(const PlotPanel& p) {
     const double v = xa.lo + (xa.hi - xa.lo) * i / 4.0;
     const int x = static_cast<int>(std::lround(xa.at(v, x0, x1)));
     cv::line(img, {x, y1}, {x, y1 + 3}, {90, 90, 90});
-    text(img, tick(v), {x - 10, y1 + 15}, 0.35);
+    text(img, tick(v, (xa.hi - xa.lo) / 4.0), {x - 10, y1 + 15}, 0.35);
   }
   for (size_t k = 0; k < p.series.size(); ++k) {
     const auto& s = p.series[k];
