@@ -14,6 +14,7 @@ agents = [a["agent"] for a in s["agents"]]
 assert len(agents) == 2 and agents[0].startswith("mile:") and agents[1] == "expert:rrtconnect", agents
 for a in s["agents"]:
     assert a["episodes"] == 1 and a["step_hz"] > 0, a
+assert "bev_iou" in s["agents"][0] and "bev_iou" not in s["agents"][1], s  # demo scores the decoded BEV
 for f in ["run/checkpoints/last.pt", "run/curves.png", "eval/summary.md", "eval/episodes.jsonl"]:
     assert os.path.getsize(os.path.join(d, "demo", f)) > 0, f
 assert len([v for v in os.listdir(d + "/demo/eval/videos") if v.endswith(".mp4")]) == 2
