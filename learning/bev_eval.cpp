@@ -1,5 +1,7 @@
 #include "learning/bev_eval.h"
 
+#include <array>
+
 #include "learning/losses.h"
 #include "learning/run_model.h"
 #include "learning/tensors.h"
@@ -39,6 +41,7 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
     throw InputError(o.checkpoint + ": imagined BEV needs the RSSM and the BEV decoder " +
                      "(not single_frame, not no_segmentation)");
   torch::NoGradGuard ng;
+  torch::manual_seed(0);  // the imagined futures sample the prior: the same figures every run
   SequenceSpec spec;
   spec.length = o.context + o.horizon;
   spec.frequency_hz = run.cfg.sequence.frequency_hz;
@@ -52,21 +55,17 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
   }
   const std::vector<int> classes = {kBevRoad, kBevLaneMarking, kBevVehicle, kBevPedestrian};
   const size_t C = classes.size();
-  // [0]: the whole grid, [1]: the near range (BevEvalResult::near_m).
-  std::vector<double> inter_obs[2], union_obs[2];
-  std::vector<std::vector<double>> inter[2], uni[2];
-  for (int m = 0; m < 2; ++m) {
-    inter_obs[m].assign(C, 0);
-    union_obs[m].assign(C, 0);
-    inter[m].assign(o.horizon, std::vector<double>(C, 0));
-    uni[m].assign(o.horizon, std::vector<double>(C, 0));
-  }
+  // Per class, [0] over the whole grid and [1] inside the near range
+  // (BevEvalResult::near_m): the observed frames, then each imagined step.
+  using Sums = std::array<std::vector<double>, 2>;
+  const Sums zero = {std::vector<double>(C, 0), std::vector<double>(C, 0)};
+  Sums inter_obs = zero, union_obs = zero;
+  std::vector<Sums> inter(o.horizon, zero), uni(o.horizon, zero);
   BevEvalResult r;
   // Vehicles' VPQ over the last observed step and the imagined ones, whole grid and near range.
   VpqAccumulator vpq_all(o.horizon + 1), vpq_near(o.horizon + 1);
   Tensor near;  // (S, S) bool, once the decoder's size is known
-  auto accumulate = [&](const Tensor& pred, const Tensor& gt, std::vector<double>* in,
-                        std::vector<double>* un) {
+  auto accumulate = [&](const Tensor& pred, const Tensor& gt, Sums& in, Sums& un) {
     for (size_t k = 0; k < C; ++k) {
       const Tensor p = pred.eq(classes[k]), g = gt.eq(classes[k]);
       const Tensor i = p & g, u = p | g;
@@ -104,11 +103,8 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
     const mile::Imagination im = model->imagine(out.h.select(1, o.context - 1),
                                                 out.s.select(1, o.context - 1), o.horizon, 1);
     const Tensor future = im.bev.logits.select(1, 0).argmax(2);  // (B, horizon, S, S)
-    for (int k = 0; k < o.horizon; ++k) {
-      std::vector<double> in[2] = {inter[0][k], inter[1][k]}, un[2] = {uni[0][k], uni[1][k]};
-      accumulate(future.select(1, k), t.bev.select(1, o.context + k), in, un);
-      for (int m = 0; m < 2; ++m) inter[m][k] = in[m], uni[m][k] = un[m];
-    }
+    for (int k = 0; k < o.horizon; ++k)
+      accumulate(future.select(1, k), t.bev.select(1, o.context + k), inter[k], uni[k]);
     const Tensor all = torch::ones_like(near);
     for (int64_t q = 0; q < sb.B; ++q) {
       const int last = o.context - 1;
@@ -149,9 +145,9 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
   for (int s = 0; s < o.horizon; ++s) {
     std::vector<double> row;
     for (size_t k = 0; k < C; ++k) {
-      row.push_back(iou(inter[0][s][k], uni[0][s][k]));
+      row.push_back(iou(inter[s][0][k], uni[s][0][k]));
       r.future_mean[k] += row.back() / o.horizon;
-      r.future_mean_near[k] += iou(inter[1][s][k], uni[1][s][k]) / o.horizon;
+      r.future_mean_near[k] += iou(inter[s][1][k], uni[s][1][k]) / o.horizon;
     }
     r.future.push_back(row);
   }

@@ -56,6 +56,8 @@ assert n["metres"] == 30 and len(n["observed"]) == 4 and len(n["future_mean"]) =
 assert all(0 <= x <= 1 for x in n["observed"] + n["future_mean"]), n
 assert 0 <= j["vpq_vehicle"] <= 1 and 0 <= n["vpq_vehicle"] <= 1 and len(j["vpq_vehicle_steps"]) == 3, j
 PY
+"$bin" eval-bev --agent "mile:$ck" --data "$tmp/data" --context 1 --horizon 2 --sequences 2 --json "$tmp/bev2.json" >/dev/null 2>&1
+cmp -s "$tmp/bev.json" "$tmp/bev2.json" && ok "eval-bev gives the same figures every run" || bad "eval-bev gives the same figures every run"
 [ -s "$tmp/ev/imagination.png" ] && ok "imagination plot" || bad "imagination plot"
 expect2() {  # name, then the agent spec; exit 2 and the message names the choices
   local name="$1" spec="$2" want="$3"
