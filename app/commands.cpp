@@ -404,10 +404,10 @@ void writeImaginationPlot(const std::vector<AgentSummary>& sum, const std::strin
     l.name = run;
     l.x.push_back(m.imagine);
     l.y.push_back(s.driving_score.mean);
-    if (!s.has_bev) continue;
+    if (s.bev.ticks == 0) continue;
     const std::vector<double> v = s.bev.iou();
     for (size_t k = 0; k < v.size(); ++k) {
-      const std::string cls = bevClassName(bevIouClasses()[k]);
+      const std::string cls = bevClassName(bevScoredClasses()[k]);
       PlotSeries& b = iou[m.checkpoint + " " + cls];
       b.name = cls + ", " + run;
       b.x.push_back(m.imagine);

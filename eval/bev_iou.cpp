@@ -4,16 +4,11 @@
 
 namespace dt {
 
-const std::vector<int>& bevIouClasses() {
-  static const std::vector<int> c = {kBevRoad, kBevLaneMarking, kBevVehicle, kBevPedestrian};
-  return c;
-}
-
 BevIou::BevIou()
-    : inter(bevIouClasses().size(), 0),
-      uni(bevIouClasses().size(), 0),
-      inter_imagined(bevIouClasses().size(), 0),
-      uni_imagined(bevIouClasses().size(), 0) {}
+    : inter(bevScoredClasses().size(), 0),
+      uni(bevScoredClasses().size(), 0),
+      inter_imagined(bevScoredClasses().size(), 0),
+      uni_imagined(bevScoredClasses().size(), 0) {}
 
 void BevIou::add(const BevIou& o) {
   for (size_t k = 0; k < inter.size(); ++k) {
@@ -57,7 +52,7 @@ void BevIouSink::tick(const World& world, int ego, const VehicleControl&) {
   const int S = v->bev_size;
   const std::vector<uint8_t> gt =
       bevClassMap(d.bev.label(world.snapshot(), poseOf(world.actor(ego)), ego), S);
-  const auto& classes = bevIouClasses();
+  const auto& classes = bevScoredClasses();
   for (size_t k = 0; k < classes.size(); ++k) {
     double in = 0, un = 0;
     for (size_t i = 0; i < gt.size(); ++i) {

@@ -16,11 +16,8 @@
 
 namespace dt {
 
-// The classes reported (road, lane marking, vehicle, pedestrian).
-const std::vector<int>& bevIouClasses();
-
 struct BevIou {
-  std::vector<double> inter, uni;                    // per class of bevIouClasses()
+  std::vector<double> inter, uni;  // per class of bevScoredClasses() (world/bev.h)
   std::vector<double> inter_imagined, uni_imagined;  // ticks whose belief was imagined
   uint64_t ticks = 0, imagined_ticks = 0;
   BevIou();

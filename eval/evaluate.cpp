@@ -132,10 +132,7 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
         rec.walkers = suite.walkers;
         if (expert) rec.plan_times = expert->planTimes();
         rec.video = video_path;
-        if (bev && bev->result().ticks > 0) {
-          rec.has_bev = true;
-          rec.bev = bev->result();
-        }
+        if (bev) rec.bev = bev->result();
         spdlog::info(
             "{} in {} at {} (route {}, repetition {}): driving score {:.1f}, route {:.1f} %, "
             "{}, {} ticks in {:.1f} s",
@@ -175,10 +172,7 @@ std::vector<AgentSummary> summariseAgents(const std::vector<EpisodeRecord>& eps,
       ticks += e.ticks;
       wall += e.wall_s;
       for (const auto& i : e.log.infractions) counts[i.type]++;
-      if (e.has_bev) {
-        s.has_bev = true;
-        s.bev.add(e.bev);
-      }
+      s.bev.add(e.bev);
     }
     for (int r = 0; r < repetitions; ++r) {
       const double k = std::max(1, n[r]);
@@ -210,9 +204,9 @@ std::vector<AgentSummary> summariseAgents(const std::vector<EpisodeRecord>& eps,
 nlohmann::json bevIouJson(const BevIou& b) {
   nlohmann::json j = nlohmann::json::object(), im = nlohmann::json::object();
   const std::vector<double> all = b.iou(), imagined = b.iou(true);
-  for (size_t k = 0; k < bevIouClasses().size(); ++k) {
-    j[bevClassName(bevIouClasses()[k])] = all[k];
-    im[bevClassName(bevIouClasses()[k])] = imagined[k];
+  for (size_t k = 0; k < bevScoredClasses().size(); ++k) {
+    j[bevClassName(bevScoredClasses()[k])] = all[k];
+    im[bevClassName(bevScoredClasses()[k])] = imagined[k];
   }
   j["ticks"] = b.ticks;
   j["imagined"] = im;
@@ -250,7 +244,7 @@ nlohmann::json episodeJson(const EpisodeRecord& e) {
                          for (double t : e.plan_times) ms.push_back(1000 * t);
                          return ms;
                        }()}};
-  if (e.has_bev) j["bev_iou"] = bevIouJson(e.bev);
+  if (e.bev.ticks > 0) j["bev_iou"] = bevIouJson(e.bev);
   return j;
 }
 
@@ -268,7 +262,7 @@ nlohmann::json summaryJson(const std::string& suite, const std::vector<AgentSumm
                       {"infractions_per_km", a.infractions_per_km},
                       {"km_driven", a.km_driven},
                       {"step_hz", a.step_hz}});
-    if (a.has_bev) agents.back()["bev_iou"] = bevIouJson(a.bev);
+    if (a.bev.ticks > 0) agents.back()["bev_iou"] = bevIouJson(a.bev);
   }
   return {{"suite", suite}, {"agents", agents}};
 }
@@ -290,12 +284,12 @@ std::string summaryMarkdown(const std::string& suite, const std::vector<AgentSum
                   a.normalized_reward.std, a.km_driven, a.step_hz);
     o << buf;
   }
-  if (std::any_of(s.begin(), s.end(), [](const AgentSummary& a) { return a.has_bev; })) {
+  if (std::any_of(s.begin(), s.end(), [](const AgentSummary& a) { return a.bev.ticks > 0; })) {
     o << "\nDecoded BEV against the ground truth, closed loop (IoU; imagined steps alone in "
          "brackets)\n\n| agent | road | lane marking | vehicle | pedestrian |\n"
          "|---|---|---|---|---|\n";
     for (const auto& a : s) {
-      if (!a.has_bev) continue;
+      if (a.bev.ticks == 0) continue;
       const std::vector<double> all = a.bev.iou(), im = a.bev.iou(true);
       o << "| " << a.agent;
       for (size_t k = 0; k < all.size(); ++k) {

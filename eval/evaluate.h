@@ -31,8 +31,7 @@ struct EpisodeRecord {
   int vehicles = 0, walkers = 0;   // traffic
   std::vector<double> plan_times;  // s, each OMPL plan the agent made
   std::string video;               // the episode's MP4 (--video)
-  bool has_bev = false;            // --bev-iou, for an agent with a decoded BEV
-  BevIou bev;
+  BevIou bev;                      // --bev-iou, for an agent with a decoded BEV (ticks > 0)
 };
 
 struct AgentSummary {
@@ -42,7 +41,6 @@ struct AgentSummary {
       normalized_reward;  // over repetitions
   std::map<std::string, double> infractions_per_km;
   double km_driven = 0, step_hz = 0;
-  bool has_bev = false;
   BevIou bev;  // summed over the agent's episodes
 };
 

@@ -53,7 +53,7 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
   } catch (const std::invalid_argument& e) {
     throw InputError(o.data + ": " + e.what());
   }
-  const std::vector<int> classes = {kBevRoad, kBevLaneMarking, kBevVehicle, kBevPedestrian};
+  const std::vector<int>& classes = bevScoredClasses();
   const size_t C = classes.size();
   // Per class, [0] over the whole grid and [1] inside the near range
   // (BevEvalResult::near_m): the observed frames, then each imagined step.

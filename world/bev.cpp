@@ -523,6 +523,11 @@ std::vector<uint8_t> bevClassMap(const BevLabel& label, int size) {
   return out;
 }
 
+const std::vector<int>& bevScoredClasses() {
+  static const std::vector<int> c = {kBevRoad, kBevLaneMarking, kBevVehicle, kBevPedestrian};
+  return c;
+}
+
 std::vector<uint8_t> bevToRgb(const BevLabel& label) {
   if (label.bits.size() != static_cast<size_t>(kPixels))
     throw std::runtime_error("bevToRgb: expected a 192 x 192 label");

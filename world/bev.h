@@ -168,6 +168,9 @@ std::vector<uint8_t> bevToRgb(const BevLabel& label);  // kBevSize^2 * 3, RGB
 // One class per pixel, as the model's decoder is trained on: the highest class
 // bit set, max-pooled to size x size (size divides kBevSize; 96 pools 2 x 2).
 std::vector<uint8_t> bevClassMap(const BevLabel& label, int size);
+// The classes the BEV metrics report, offline (eval-bev) and closed loop
+// (eval --bev-iou): road, lane marking, vehicle, pedestrian.
+const std::vector<int>& bevScoredClasses();
 
 // An 8-bit image (1 = grey, 3 = RGB channels), row-major, interleaved.
 struct Image {
