@@ -14,6 +14,7 @@
 
 #include "agents/dataset.h"
 #include "agents/scenario.h"
+#include "agents/steer_noise.h"
 #include "eval/monitors.h"
 #include "eval/reward.h"
 #include "world/bev.h"
@@ -121,6 +122,7 @@ struct Recorder::Pending {
   std::vector<CameraImage> images;
   VehicleControl control;
   uint8_t command = 0;
+  float steer_noise = 0;
   uint8_t infractions = 0;
   float reward = 0;
 };
@@ -153,7 +155,8 @@ void Recorder::tick(const World& world, int ego, const VehicleControl& applied) 
   auto p = std::make_unique<Pending>();
   p->snap = world.snapshot();
   p->ego = world.actor(ego);
-  p->control = applied;
+  p->control = noise_ ? noise_->intended() : applied;
+  p->steer_noise = noise_ ? static_cast<float>(noise_->offset()) : 0.0f;
   auto t0 = clk::now();
   p->images = renderer_.render(world, ego, rig_, world.config().weather, world.tickIndex());
   render_s_ += since(t0);
@@ -216,6 +219,7 @@ void Recorder::flush(const Snapshot* next) {
                             static_cast<float>(p.control.steer)};
   out_.append("expert/control", Dtype::F32, {3}, control);
   out_.append("expert/command", Dtype::U8, {}, &p.command);
+  out_.append("expert/steer_noise", Dtype::F32, {}, &p.steer_noise);
   // Every other actor, as rows indexed per tick by (first, count).
   const uint32_t first = static_cast<uint32_t>(actor_rows_);
   uint32_t count = 0;
@@ -300,14 +304,17 @@ class Progress : public EpisodeSink {
 json settingsOf(const CollectOptions& o) {
   // Not the episode count: a rerun with more episodes extends the dataset
   // (episode k is the same episode whatever the count).
-  return {{"towns", o.towns},
-          {"weathers", o.weathers},
-          {"rig", o.rig},
-          {"planner", o.planner},
-          {"seed", o.seed},
-          {"max_ticks", o.max_ticks},
-          {"min_usable_s", o.min_usable_s},
-          {"all_agents", o.all_agents}};
+  json s = {{"towns", o.towns},
+            {"weathers", o.weathers},
+            {"rig", o.rig},
+            {"planner", o.planner},
+            {"seed", o.seed},
+            {"max_ticks", o.max_ticks},
+            {"min_usable_s", o.min_usable_s},
+            {"all_agents", o.all_agents}};
+  // Only when on, so that datasets made before the setting existed still extend.
+  if (o.steer_noise > 0) s["steer_noise"] = o.steer_noise;
+  return s;
 }
 
 struct EpisodePlan {
@@ -611,14 +618,19 @@ CollectResult collect(const CollectOptions& o) {
       eo.planner = o.planner;
       eo.follow.arbiter = sc.arbiter();
       Expert expert(*town, sc.route(), eo);
+      SteerNoiseOptions no;
+      no.share = o.steer_noise;
+      no.seed = o.seed * 1000003ULL + static_cast<uint64_t>(k);
+      SteerNoise noisy(expert, no, sc.world().config().tick_s);
       const double hz = 1.0 / sc.world().config().tick_s;
       const Context cx{o, ep, rig, *renderers[ep.town], *bevs[ep.town], sc, hz};
       Recording ego(cx, path, sc.ego(), "ego", 0, sc.route());
+      if (o.steer_noise > 0) ego.rec.setSteerNoise(&noisy);
       FleetRecorder fleet(cx);
       std::vector<EpisodeSink*> sinks = {&ego, &progress};
       if (o.all_agents) sinks.push_back(&fleet);
       const auto t0 = clk::now();
-      const EpisodeResult r = runEpisode(sc.world(), {sc.ego(), &expert}, sc.others(), sinks,
+      const EpisodeResult r = runEpisode(sc.world(), {sc.ego(), &noisy}, sc.others(), sinks,
                                          o.max_ticks, sc.controllers());
       const Cleaning clean = ego.close();
       const double wall = since(t0);
@@ -635,6 +647,8 @@ CollectResult collect(const CollectOptions& o) {
       };
       add(ego, clean);
       for (const auto& [rc, c] : fleet.closed()) add(*rc, c);
+      res.ego_ticks += noisy.ticks();
+      res.noised_ticks += noisy.perturbedTicks();
       res.physics_s += r.physics_s;
       res.agents_s += r.agents_s;
       ++res.episodes;

@@ -22,6 +22,7 @@ class BevRenderer;
 struct Rig;
 class RouteMonitor;
 class RewardMonitor;
+class SteerNoise;
 
 // Writes every tick of an episode: the rig's cameras (RGB, depth in mm,
 // semantic, instance), the BEV label (8 bit-packed classes) and instance
@@ -38,6 +39,10 @@ class Recorder : public EpisodeSink {
   void tick(const World& world, int ego, const VehicleControl& applied) override;
   void end(const World& world, int ego) override;
   void finish();  // writes the last frame (what end() does, without a World)
+  // With steering noise on, the applied control is the expert's plus an
+  // impulse: the frames then record the expert's own control as its action
+  // and the impulse as expert/steer_noise.
+  void setSteerNoise(const SteerNoise* noise) { noise_ = noise; }
   uint64_t frames() const { return frames_; }
   double renderSeconds() const { return render_s_; }
   double labelSeconds() const { return label_s_; }
@@ -54,6 +59,7 @@ class Recorder : public EpisodeSink {
   const RewardMonitor& reward_;
   RouteCursor route_;
   size_t infractions_seen_ = 0;
+  const SteerNoise* noise_ = nullptr;
   std::unique_ptr<Pending> pending_;
   uint64_t frames_ = 0, actor_rows_ = 0;
   double render_s_ = 0, label_s_ = 0, write_s_ = 0;
@@ -68,6 +74,9 @@ struct CollectOptions {
   uint64_t max_ticks = 600;
   double min_usable_s = 12.0;  // CleaningRule::min_usable_s (agents/dataset.h)
   bool all_agents = false;     // also record every traffic vehicle, each with its own rig
+  // Share of the ego's driving under steering impulses (agents/steer_noise.h);
+  // 0 = none. The recorded action stays the expert's.
+  double steer_noise = 0.0;
   // Off on all but one of several processes sharing one directory (MPI ranks):
   // that one writes the manifest once the others are done.
   bool write_manifest = true;
@@ -77,6 +86,7 @@ struct CollectResult {
   int episodes = 0, skipped = 0, files = 0;
   int discarded = 0;
   uint64_t frames = 0, usable_frames = 0, bytes = 0;
+  uint64_t ego_ticks = 0, noised_ticks = 0;  // the ego's ticks, and those under a steering impulse
   double wall_s = 0;
   double physics_s = 0, agents_s = 0, render_s = 0, labels_s = 0, write_s = 0;
 };

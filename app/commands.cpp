@@ -509,6 +509,7 @@ int collectCommand(const CollectArgs& a) {
   o.max_ticks = a.max_ticks;
   o.min_usable_s = a.min_usable_s;
   o.all_agents = a.all_agents;
+  o.steer_noise = a.steer_noise;
   const auto slash = a.shard.find('/');
   try {
     if (slash == std::string::npos) throw std::invalid_argument("no /");
@@ -563,7 +564,12 @@ int collectCommand(const CollectArgs& a) {
             {"render", share(r.render_s)},
             {"labels", share(r.labels_s)},
             {"write", share(r.write_s)},
-            {"wall_s", r.wall_s}};
+            {"wall_s", r.wall_s},
+            {"steer_noise_share",
+             r.ego_ticks ? static_cast<double>(r.noised_ticks) / r.ego_ticks : 0.0}};
+  if (o.steer_noise > 0)
+    std::printf("steering noise on %.1f%% of the ego's ticks\n",
+                100.0 * j["steer_noise_share"].get<double>());
   std::printf(
       "collected %d episode(s) (%d already there), %llu frames (%llu usable, %d of %d file(s) "
       "discarded), %.1f frames/s, %.0f bytes/frame\n"

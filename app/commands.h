@@ -44,7 +44,7 @@ struct CollectArgs {
               shard = "0/1", json;
   int episodes = 1;
   uint64_t seed = 0, max_ticks = 600;
-  double min_usable_s = 12.0;
+  double min_usable_s = 12.0, steer_noise = 0.0;
   bool all_agents = false;
 };
 int collectCommand(const CollectArgs& a);

@@ -177,6 +177,11 @@ int main(int argc, char** argv) {
   col->add_flag("--all-agents", ca.all_agents,
                 "also record every traffic vehicle (an expert) with its own rig, one file per "
                 "route");
+  col->add_option("--steer-noise", ca.steer_noise,
+                  "share of the ego's driving under steering impulses (the recorded action "
+                  "stays the expert's; 0 = none)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 0.9));
   col->add_option("--min-usable-s", ca.min_usable_s,
                   "discard an episode with fewer usable seconds after cleaning")
       ->capture_default_str()

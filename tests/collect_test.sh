@@ -61,6 +61,27 @@ expect2 "unknown rig" "valid: front, surround6" --rig fisheye --episodes 1 --out
 expect2 "unknown planner" "valid: rrtconnect" --planner astar --episodes 1 --out "$tmp/x"
 expect2 "bad shard" "give I/N" --shard 3/2 --episodes 1 --out "$tmp/x"
 
+expect2 "steering noise out of range" "steer-noise" --steer-noise 2 --episodes 1 --out "$tmp/x"
+expect2 "steering noise is a setting" "other settings" --towns Maple,Harbor --weathers ClearNoon,WetSunset --episodes 3 --max-ticks 25 --min-usable-s 1 --out "$tmp/a" --steer-noise 0.3
+
+# --steer-noise: impulses on the ego's steering, recorded apart from the
+# expert's action; none without it.
+"$bin" collect --towns Harbor --weathers ClearNoon --episodes 1 --max-ticks 150 --min-usable-s 1 --steer-noise 0.5 --out "$tmp/noise" --json "$tmp/noise.json" >"$tmp/log" 2>&1 &&
+  /usr/bin/python3 - "$tmp/noise" "$tmp/a" "$tmp/noise.json" <<'PY' && ok "steering noise" || { bad "steering noise"; tail -5 "$tmp/log"; }
+import glob, h5py, json, os, sys
+d, clean, res = sys.argv[1], sys.argv[2], json.load(open(sys.argv[3]))
+m = json.load(open(os.path.join(d, "manifest.json")))
+assert m["settings"]["steer_noise"] == 0.5, m["settings"]
+assert "steer_noise" not in json.load(open(os.path.join(clean, "manifest.json")))["settings"]
+f = h5py.File(os.path.join(d, m["episodes"][0]["file"]), "r")
+n, speed = f["expert/steer_noise"][:], f["ego/speed"][:]
+on = (n != 0).mean()
+assert 0.1 < on < 0.6 and abs(on - res["steer_noise_share"]) < 0.02, (on, res)
+assert abs(n).max() <= 0.5 + 1e-6 and (speed[n != 0] > 1.0).all()
+for p in glob.glob(os.path.join(clean, "*.h5")):
+    assert (h5py.File(p, "r")["expert/steer_noise"][:] == 0).all(), p
+PY
+
 # More episodes extend a dataset: the first three are kept as they are.
 "$bin" collect --towns Maple,Harbor --weathers ClearNoon,WetSunset --episodes 4 --max-ticks 25 --min-usable-s 1 --out "$tmp/b" >"$tmp/log" 2>&1
 grep -q "1 episode(s) (3 already there)" "$tmp/log" && ok "more episodes extend the dataset" || { bad "more episodes extend the dataset"; cat "$tmp/log"; }

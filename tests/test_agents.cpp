@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "agents/route_follower.h"
+#include "agents/steer_noise.h"
 #include "planners/speed.h"
 #include "tests/support.h"
 #include "world/town_catalog.h"
@@ -195,4 +196,92 @@ TEST(RouteFollower, StopsForAWalkerInItsPathThenGoesOn) {
     ASSERT_FALSE(touched(w, car, walker));
   }
   EXPECT_GT(f.progress(), 40.0);
+}
+
+TEST(SteerNoise, ImpulsesCoverTheAskedShareAndTheIntendedControlIsTheExperts) {
+  auto town = harbor();
+  World w(town, {}, 1);
+  const int car = w.spawnVehicle("sedan", town->lanes().front().centre.poseAt(2.0));
+  test::Constant inner({0.4, 0.0, 0.1});
+  SteerNoiseOptions o;
+  o.share = 0.3;
+  o.min_speed = 0.0;  // the car stands: impulses may start at any speed here
+  o.seed = 5;
+  auto run = [&](const SteerNoiseOptions& opt) {
+    SteerNoise n(inner, opt, 0.1);
+    std::vector<double> offsets;
+    for (int t = 0; t < 20000; ++t) {
+      const VehicleControl c = n.act(w, car);
+      EXPECT_DOUBLE_EQ(n.intended().steer, 0.1);
+      EXPECT_DOUBLE_EQ(n.intended().throttle, 0.4);
+      EXPECT_DOUBLE_EQ(c.throttle, 0.4);
+      EXPECT_NEAR(c.steer - 0.1, n.offset(), 1e-12);
+      EXPECT_LE(std::abs(n.offset()), opt.max_peak + 1e-12);
+      offsets.push_back(n.offset());
+    }
+    EXPECT_EQ(n.ticks(), 20000u);
+    return std::make_pair(offsets, static_cast<double>(n.perturbedTicks()) / n.ticks());
+  };
+  const auto [a, share] = run(o);
+  EXPECT_NEAR(share, 0.3, 0.03);
+  // Each impulse rises from near 0 and comes back: no jump larger than the
+  // steepest triangle's step (peak 0.5 over 2.5 ticks up and 2.5 down).
+  for (size_t t = 1; t < a.size(); ++t) ASSERT_LE(std::abs(a[t] - a[t - 1]), 0.2 + 1e-9) << t;
+  EXPECT_EQ(run(o).first, a);  // the same seed, the same impulses
+  SteerNoiseOptions other = o;
+  other.seed = 6;
+  EXPECT_NE(run(other).first, a);
+  SteerNoiseOptions off = o;
+  off.share = 0.0;
+  EXPECT_EQ(run(off).second, 0.0);
+  SteerNoiseOptions bad = o;
+  bad.share = 1.0;
+  EXPECT_THROW(SteerNoise(inner, bad, 0.1), std::invalid_argument);
+}
+
+TEST(SteerNoise, TheFollowerRecoversFromImpulses) {
+  // Driven with a third of its time under impulses, the follower is pushed off
+  // its lane centre (more often than without them), yet corrects: it ends its
+  // route within its lane and hits nothing but kerbs.
+  auto town = harbor();
+  RoutePlanner rp(*town);
+  const Route route = rp.random(200.0, 300.0, 11);
+  const auto wps = route.waypoints(*town, 1.0);
+  ASSERT_GT(wps.size(), 100u);
+  struct Drive {
+    double worst = 0;
+    int off_centre = 0;  // ticks more than 0.5 m from the route
+    uint64_t perturbed = 0, ticks = 0;
+  };
+  auto drive = [&](double share) {
+    World w(town, {}, 11);
+    const int car = w.spawnVehicle("sedan", wps.front().pose);
+    RouteFollower f(*town, route);
+    SteerNoiseOptions o;
+    o.share = share;
+    o.seed = 2;
+    SteerNoise n(f, o, w.config().tick_s);
+    Drive r;
+    for (int t = 0; t < 3000 && f.progress() < f.pathLength() - 10; ++t) {
+      step(w, n, car);
+      w.tick();
+      const ActorState a = w.actor(car);
+      double d = 1e9;
+      for (const auto& p : wps)
+        d = std::min(d, (p.pose.p - Vec2(a.position[0], a.position[1])).norm());
+      r.worst = std::max(r.worst, d);
+      if (d > 0.5) ++r.off_centre;
+      for (const auto& e : w.contacts()) EXPECT_EQ(e.b.kind, ActorKind::Kerb) << "hit something";
+    }
+    EXPECT_GT(f.progress(), f.pathLength() - 10) << "did not finish the route";
+    r.perturbed = n.perturbedTicks();
+    r.ticks = n.ticks();
+    return r;
+  };
+  const Drive clean = drive(0.0), noisy = drive(0.3);
+  EXPECT_EQ(clean.perturbed, 0u);
+  EXPECT_GT(noisy.perturbed, noisy.ticks / 5);
+  EXPECT_GT(noisy.off_centre, 2 * clean.off_centre + 20);
+  EXPECT_GT(noisy.worst, clean.worst);
+  EXPECT_LT(noisy.worst, 1.75) << "drifted out of its lane";
 }
