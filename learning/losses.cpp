@@ -49,14 +49,18 @@ Tensor actionLoss(const Tensor& pred, const Tensor& target) {
 
 Tensor topKCrossEntropy(const Tensor& logits, const Tensor& target,
                         const std::vector<double>& class_weights, double top_k) {
-  const int64_t M = logits.size(0), pixels = logits.size(2) * logits.size(3);
-  const Tensor nll = -logits.log_softmax(1).gather(1, target.unsqueeze(1)).squeeze(1);
+  const int64_t M = logits.size(0), K = logits.size(1), pixels = logits.size(2) * logits.size(3);
+  // Pixels as rows of K logits: a view of the decoder's channels-last heads,
+  // where cross_entropy's log-softmax and NLL run along contiguous rows.
+  const Tensor rows = logits.permute({0, 2, 3, 1}).reshape({-1, K});
   const Tensor w = torch::tensor(std::vector<float>(class_weights.begin(), class_weights.end()),
-                                 logits.options())
-                       .index_select(0, target.reshape({-1}))
-                       .view_as(nll);
+                                 logits.options());
+  // Per pixel: w[target] x -log p(target).
+  const Tensor nll = F::cross_entropy(
+      rows, target.reshape({-1}), F::CrossEntropyFuncOptions().weight(w).reduction(torch::kNone));
   const int64_t k = std::max<int64_t>(1, static_cast<int64_t>(top_k * pixels));
-  return std::get<0>((w * nll).view({M, pixels}).topk(k, 1)).mean();
+  if (k >= pixels) return nll.mean();
+  return std::get<0>(nll.view({M, pixels}).topk(k, 1)).mean();
 }
 
 Tensor centreLoss(const Tensor& pred, const Tensor& target) {

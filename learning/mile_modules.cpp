@@ -1,5 +1,10 @@
 #include "learning/mile_modules.h"
 
+#include <ATen/Parallel.h>
+
+#include <algorithm>
+#include <cmath>
+
 namespace dt::mile {
 
 namespace nn = torch::nn;
@@ -189,18 +194,99 @@ Tensor frustumCells(const MileConfig& c, const Tensor& intrinsics, const Tensor&
   return torch::where(inside, cell, torch::full_like(cell, -1));
 }
 
+namespace {
+
+// Lift-splat without the lifted tensor: pooled[cell(p, d)] += depth(p, d)
+// feature(p) for every pixel p and depth bin d of every camera, with its
+// backward written out. As tensor ops (outer product, index_add) the
+// (points, C) product was built, gathered back (index_select) and multiplied
+// out again in the backward: 15 % of a tiny training step (bench train).
+struct SplatFn : torch::autograd::Function<SplatFn> {
+  // features (cams, P, C), depth (cams, P, D), cells (cams, P, D) int64 into
+  // frames * G * G, or -1; cameras of frame f are f n .. f n + n - 1.
+  static Tensor forward(torch::autograd::AutogradContext* ctx, const Tensor& features_in,
+                        const Tensor& depth_in, const Tensor& cells_in, int64_t frames,
+                        int64_t grid) {
+    const Tensor f = features_in.contiguous(), d = depth_in.contiguous(),
+                 cells = cells_in.contiguous();
+    TORCH_CHECK(f.scalar_type() == torch::kFloat32 && d.scalar_type() == torch::kFloat32,
+                "splat: float features and depth");
+    const int64_t cams = f.size(0), P = f.size(1), C = f.size(2), D = d.size(2);
+    const int64_t per_frame = cams / frames, cells_per_frame = grid * grid;
+    Tensor pooled = torch::zeros({frames * cells_per_frame, C}, f.options());
+    const float *pf = f.data_ptr<float>(), *pd = d.data_ptr<float>();
+    const int64_t* pc = cells.data_ptr<int64_t>();
+    float* out = pooled.data_ptr<float>();
+    // Frames in parallel: a frame's cameras write only to its own grid.
+    at::parallel_for(0, frames, 1, [&](int64_t f0, int64_t f1) {
+      for (int64_t cam = f0 * per_frame; cam < f1 * per_frame; ++cam)
+        for (int64_t p = 0; p < P; ++p) {
+          const float* feat = pf + (cam * P + p) * C;
+          const float* prob = pd + (cam * P + p) * D;
+          const int64_t* cell = pc + (cam * P + p) * D;
+          for (int64_t k = 0; k < D; ++k) {
+            if (cell[k] < 0) continue;
+            float* row = out + cell[k] * C;
+            const float w = prob[k];
+            for (int64_t c = 0; c < C; ++c) row[c] += w * feat[c];
+          }
+        }
+    });
+    ctx->save_for_backward({f, d, cells});
+    return pooled;
+  }
+
+  static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx,
+                                               torch::autograd::tensor_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const Tensor &f = saved[0], &d = saved[1], &cells = saved[2];
+    const Tensor g = grads[0].contiguous();
+    const int64_t cams = f.size(0), P = f.size(1), C = f.size(2), D = d.size(2);
+    Tensor df = torch::zeros_like(f), dd = torch::empty_like(d);
+    const float *pf = f.data_ptr<float>(), *pd = d.data_ptr<float>(), *pg = g.data_ptr<float>();
+    const int64_t* pc = cells.data_ptr<int64_t>();
+    float *pdf = df.data_ptr<float>(), *pdd = dd.data_ptr<float>();
+    // d feature(p) = sum_d depth(p, d) g[cell(p, d)]; d depth(p, d) = g[cell] . feature(p).
+    at::parallel_for(0, cams * P, 64, [&](int64_t i0, int64_t i1) {
+      for (int64_t i = i0; i < i1; ++i) {
+        const float* feat = pf + i * C;
+        const float* prob = pd + i * D;
+        const int64_t* cell = pc + i * D;
+        float* gfeat = pdf + i * C;
+        float* gprob = pdd + i * D;
+        for (int64_t k = 0; k < D; ++k) {
+          if (cell[k] < 0) {
+            gprob[k] = 0;
+            continue;
+          }
+          const float* row = pg + cell[k] * C;
+          const float w = prob[k];
+          float dot = 0;
+          for (int64_t c = 0; c < C; ++c) {
+            dot += row[c] * feat[c];
+            gfeat[c] += w * row[c];
+          }
+          gprob[k] = dot;
+        }
+      }
+    });
+    return {df, dd, Tensor(), Tensor(), Tensor()};
+  }
+};
+
+}  // namespace
+
 Tensor splat(const Tensor& features, const Tensor& depth_probs, const Tensor& cells, int64_t frames,
              int64_t grid) {
-  const int64_t C = features.size(1), cells_n = frames * grid * grid;
-  // One row of C per frustum point, (M n, D, Hf, Wf, C) as the product lays it out.
-  const Tensor lifted =
-      (depth_probs.unsqueeze(-1) * features.permute({0, 2, 3, 1}).unsqueeze(1)).reshape({-1, C});
-  // Points outside the grid go to one extra row, dropped after: no compaction copy.
-  const Tensor flat =
-      torch::where(cells >= 0, cells, torch::full_like(cells, cells_n)).reshape({-1});
+  const int64_t cams = features.size(0), C = features.size(1), D = depth_probs.size(1);
+  const int64_t P = features.size(2) * features.size(3);
+  // (cams, P, channels) rows: views of channels-last maps (the encoder's).
+  const auto rows = [&](const Tensor& x, int64_t n) {
+    return x.permute({0, 2, 3, 1}).reshape({cams, P, n});
+  };
   const Tensor pooled =
-      torch::zeros({cells_n + 1, C}, features.options()).index_add(0, flat, lifted);
-  return pooled.slice(0, 0, cells_n).view({frames, grid, grid, C}).permute({0, 3, 1, 2});
+      SplatFn::apply(rows(features, C), rows(depth_probs, D), rows(cells, D), frames, grid);
+  return pooled.view({frames, grid, grid, C}).permute({0, 3, 1, 2});
 }
 
 RouteEncoderImpl::RouteEncoderImpl(const MileConfig& c)
@@ -280,14 +366,124 @@ Tensor RssmImpl::transition(const Tensor& h, const Tensor& s, const Tensor& acti
 AdaInImpl::AdaInImpl(int latent, int channels_)
     : affine(register_module("affine", nn::Linear(latent, 2 * channels_))), channels(channels_) {}
 
+namespace {
+
+// Instance normalisation with a per-sample, per-channel scale and bias on
+// (N, P, C) contiguous memory (the decoder's channels-last maps, P = H W
+// pixels), with its backward written out: two passes over the map each way.
+// As a graph of tensor ops (var_mean, addcmul) its backward took nine passes
+// and 37 % of a tiny training step's backward (bench train).
+struct AdaInChannelsLast : torch::autograd::Function<AdaInChannelsLast> {
+  static constexpr double kEps = 1e-8;  // MILE's
+
+  static Tensor forward(torch::autograd::AutogradContext* ctx, const Tensor& x_in,
+                        const Tensor& scale_in, const Tensor& bias_in) {
+    const Tensor x = x_in.contiguous(), scale = scale_in.contiguous(), bias = bias_in.contiguous();
+    TORCH_CHECK(x.scalar_type() == torch::kFloat32 && x.dim() == 3, "AdaIN: (N, P, C) float");
+    const int64_t N = x.size(0), P = x.size(1), C = x.size(2);
+    Tensor y = torch::empty_like(x);
+    Tensor mean = torch::empty({N, C}, x.options()), rstd = torch::empty({N, C}, x.options());
+    const float *px = x.data_ptr<float>(), *ps = scale.data_ptr<float>(),
+                *pb = bias.data_ptr<float>();
+    float *py = y.data_ptr<float>(), *pm = mean.data_ptr<float>(), *pr = rstd.data_ptr<float>();
+    at::parallel_for(0, N, 1, [&](int64_t n0, int64_t n1) {
+      std::vector<double> sum(C), sq(C);
+      std::vector<float> a(C), b(C);
+      for (int64_t n = n0; n < n1; ++n) {
+        const float* xn = px + n * P * C;
+        std::fill(sum.begin(), sum.end(), 0.0);
+        std::fill(sq.begin(), sq.end(), 0.0);
+        for (int64_t p = 0; p < P; ++p)
+          for (int64_t c = 0; c < C; ++c) {
+            const double v = xn[p * C + c];
+            sum[c] += v;
+            sq[c] += v * v;
+          }
+        for (int64_t c = 0; c < C; ++c) {
+          const double m = sum[c] / P, var = std::max(0.0, sq[c] / P - m * m);
+          const double r = 1.0 / std::sqrt(var + kEps);
+          pm[n * C + c] = static_cast<float>(m);
+          pr[n * C + c] = static_cast<float>(r);
+          a[c] = static_cast<float>(ps[n * C + c] * r);
+          b[c] = static_cast<float>(pb[n * C + c] - m * ps[n * C + c] * r);
+        }
+        float* yn = py + n * P * C;
+        for (int64_t p = 0; p < P; ++p)
+          for (int64_t c = 0; c < C; ++c) yn[p * C + c] = xn[p * C + c] * a[c] + b[c];
+      }
+    });
+    ctx->save_for_backward({x, scale, mean, rstd});
+    return y;
+  }
+
+  static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx,
+                                               torch::autograd::tensor_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const Tensor &x = saved[0], &scale = saved[1], &mean = saved[2], &rstd = saved[3];
+    const Tensor g = grads[0].contiguous();
+    const int64_t N = x.size(0), P = x.size(1), C = x.size(2);
+    Tensor dx = torch::empty_like(x);
+    Tensor dscale = torch::empty({N, C}, x.options()), dbias = torch::empty({N, C}, x.options());
+    const float *px = x.data_ptr<float>(), *pg = g.data_ptr<float>(), *ps = scale.data_ptr<float>(),
+                *pm = mean.data_ptr<float>(), *pr = rstd.data_ptr<float>();
+    float *pdx = dx.data_ptr<float>(), *pds = dscale.data_ptr<float>(),
+          *pdb = dbias.data_ptr<float>();
+    at::parallel_for(0, N, 1, [&](int64_t n0, int64_t n1) {
+      std::vector<double> sg(C), sgx(C);
+      std::vector<float> m(C), r(C), k0(C), k1(C), a(C);
+      for (int64_t n = n0; n < n1; ++n) {
+        const float *xn = px + n * P * C, *gn = pg + n * P * C;
+        for (int64_t c = 0; c < C; ++c) {
+          m[c] = pm[n * C + c];
+          r[c] = pr[n * C + c];
+        }
+        std::fill(sg.begin(), sg.end(), 0.0);
+        std::fill(sgx.begin(), sgx.end(), 0.0);
+        for (int64_t p = 0; p < P; ++p)
+          for (int64_t c = 0; c < C; ++c) {
+            const float gv = gn[p * C + c], xh = (xn[p * C + c] - m[c]) * r[c];
+            sg[c] += gv;
+            sgx[c] += static_cast<double>(gv) * xh;
+          }
+        // y = s xh + b: ds = sum g xh, db = sum g, and with g' = s g,
+        // dx = r (g' - mean(g') - xh mean(g' xh)).
+        for (int64_t c = 0; c < C; ++c) {
+          const double s = ps[n * C + c];
+          pds[n * C + c] = static_cast<float>(sgx[c]);
+          pdb[n * C + c] = static_cast<float>(sg[c]);
+          a[c] = static_cast<float>(s * r[c]);
+          k0[c] = static_cast<float>(sg[c] / P);
+          k1[c] = static_cast<float>(sgx[c] / P);
+        }
+        float* dn = pdx + n * P * C;
+        for (int64_t p = 0; p < P; ++p)
+          for (int64_t c = 0; c < C; ++c) {
+            const float xh = (xn[p * C + c] - m[c]) * r[c];
+            dn[p * C + c] = a[c] * (gn[p * C + c] - k0[c] - xh * k1[c]);
+          }
+      }
+    });
+    return {dx, dscale, dbias};
+  }
+};
+
+}  // namespace
+
 Tensor AdaInImpl::forward(const Tensor& x, const Tensor& latent) {
-  // scale (x - mean) / std + bias, as one multiply-add per element with
-  // per-channel coefficients (MILE's epsilon); keeps channels-last memory,
-  // which torch::instance_norm does not.
+  // scale (x - mean) / std + bias per sample and channel. Channels-last maps
+  // (the decoder's) go to the kernel above on their (N, H W, C) view; NCHW
+  // ones (batch-1 inference) to tensor ops.
+  const int64_t N = x.size(0), C = x.size(1), H = x.size(2), W = x.size(3);
+  const Tensor style = affine(latent).view({N, 2, channels});
+  if (x.is_contiguous(torch::MemoryFormat::ChannelsLast) && C > 1 &&
+      x.scalar_type() == torch::kFloat32) {
+    const Tensor y = AdaInChannelsLast::apply(x.permute({0, 2, 3, 1}).view({N, H * W, C}),
+                                              style.select(1, 0), style.select(1, 1));
+    return y.view({N, H, W, C}).permute({0, 3, 1, 2});
+  }
   const auto [var, mean] = torch::var_mean(x, {-2, -1}, /*unbiased=*/false, /*keepdim=*/true);
-  const auto style = affine(latent).view({latent.size(0), 2 * channels, 1, 1}).chunk(2, 1);
-  const Tensor a = style[0] * torch::rsqrt(var + 1e-8);
-  return torch::addcmul(style[1] - mean * a, x, a);
+  const Tensor a = style.select(1, 0).view({N, C, 1, 1}) * torch::rsqrt(var + 1e-8);
+  return torch::addcmul(style.select(1, 1).view({N, C, 1, 1}) - mean * a, x, a);
 }
 
 ConvAdaInImpl::ConvAdaInImpl(int in, int out, int latent)
@@ -328,11 +524,18 @@ std::vector<Tensor> StyleDecoderImpl::forward(const Tensor& latent) {
                               .align_corners(false));
     x = b(a(x, latent), latent);
   }
-  // The 1x1 heads as one matrix product over channels-last pixels: oneDNN's
-  // 1x1 convolutions with a handful of channels are slow.
+  // The 1x1 heads as one matrix product over channels-last pixels (oneDNN's
+  // 1x1 convolutions with a handful of channels are slow), split along the
+  // contiguous last axis: each head is a channels-last view, whose pixels
+  // the losses read as (pixels, channels) rows. Split along the (N, C, H, W)
+  // view's channels, or as one product per head, the head with the losses
+  // took 3x and 2x as long forward and backward (48 x 8 x 96 x 96, 1 thread).
   const Tensor w = head->weight.view({head->weight.size(0), head->weight.size(1)});
-  const Tensor y = torch::linear(x.permute({0, 2, 3, 1}), w, head->bias).permute({0, 3, 1, 2});
-  return y.split_with_sizes(split, 1);
+  const Tensor y = torch::linear(x.permute({0, 2, 3, 1}), w, head->bias);
+  std::vector<Tensor> out;
+  for (const Tensor& part : y.split_with_sizes(split, -1))
+    out.push_back(part.permute({0, 3, 1, 2}));
+  return out;
 }
 
 PolicyImpl::PolicyImpl(int in, const std::vector<int>& widths) {

@@ -378,3 +378,79 @@ TEST(MileDecoder, LearnsSpatialLabelsFromTheLatent) {
   }
   EXPECT_GT(accuracy, 0.95);
 }
+
+// AdaIN runs a kernel with its own backward on channels-last input and tensor
+// ops on NCHW input: the same values and gradients (input and style) either
+// way, and the output keeps the input's memory format.
+TEST(MileDecoder, AdaInIsTheSameInBothMemoryFormats) {
+  torch::manual_seed(4);
+  AdaIn norm(12, 5);
+  const Tensor latent = torch::randn({3, 12});
+  const Tensor x = torch::randn({3, 5, 7, 9}) * 3 + 1;
+  const auto run = [&](torch::MemoryFormat f) {
+    const Tensor xi = x.contiguous(f).detach().requires_grad_(true);
+    const Tensor y = norm(xi, latent);
+    EXPECT_TRUE(y.is_contiguous(f));
+    norm->zero_grad();
+    (y * torch::linspace(-1, 1, y.numel()).view_as(y)).sum().backward();
+    return std::make_tuple(y.detach().contiguous(), xi.grad().contiguous(),
+                           norm->affine->weight.grad().clone(), norm->affine->bias.grad().clone());
+  };
+  // NCHW runs on tensor ops (autograd's backward), channels-last on the kernel.
+  const auto [y_nchw, g_nchw, w_nchw, b_nchw] = run(torch::MemoryFormat::Contiguous);
+  const auto [y_nhwc, g_nhwc, w_nhwc, b_nhwc] = run(torch::MemoryFormat::ChannelsLast);
+  EXPECT_TRUE(torch::allclose(y_nchw, y_nhwc, 1e-5, 1e-5));
+  EXPECT_TRUE(torch::allclose(g_nchw, g_nhwc, 1e-4, 1e-5));
+  EXPECT_TRUE(torch::allclose(w_nchw, w_nhwc, 1e-4, 1e-5));
+  EXPECT_TRUE(torch::allclose(b_nchw, b_nhwc, 1e-4, 1e-5));
+  EXPECT_GT(g_nchw.abs().sum().item<double>(), 0.1);
+  EXPECT_GT(w_nchw.abs().sum().item<double>(), 0.1);
+  // Per sample and channel, the output's mean and std are the style's bias and scale.
+  const Tensor style = norm->affine(latent).view({3, 2, 5});
+  const auto [var, mean] = torch::var_mean(y_nchw, {2, 3}, false);
+  EXPECT_TRUE(torch::allclose(mean, style.select(1, 1), 1e-4, 1e-4));
+  EXPECT_TRUE(torch::allclose(var.sqrt(), style.select(1, 0).abs(), 1e-3, 1e-3));
+}
+
+// The splat kernel (its own backward) against the outer product and
+// index_add it replaces: values and gradients, for two frames of two cameras
+// with cells outside the grid, channels-last and NCHW input.
+TEST(MileLift, SplatKernelMatchesTheOuterProduct) {
+  torch::manual_seed(5);
+  const int64_t frames = 2, n = 2, cams = frames * n, C = 3, D = 4, H = 5, W = 6, G = 7;
+  const Tensor feat = torch::randn({cams, C, H, W});
+  const Tensor depth = torch::rand({cams, D, H, W});
+  // Each point's cell in its own frame's grid, a third of them outside (-1).
+  const Tensor frame = torch::div(torch::arange(cams), n, "floor").view({cams, 1, 1, 1});
+  Tensor cells = frame * (G * G) + torch::randint(0, G * G, {cams, D, H, W});
+  cells = torch::where(torch::rand({cams, D, H, W}) < 0.33, torch::full_like(cells, -1), cells);
+  const Tensor weights = torch::randn({frames, C, G, G});
+  // The reference: every point's C features times its depth, summed per cell.
+  const auto reference = [&](const Tensor& f, const Tensor& d) {
+    const Tensor lifted = (d.unsqueeze(-1) * f.permute({0, 2, 3, 1}).unsqueeze(1)).reshape({-1, C});
+    const Tensor flat = torch::where(cells >= 0, cells, torch::full_like(cells, frames * G * G));
+    const Tensor pooled =
+        torch::zeros({frames * G * G + 1, C}).index_add(0, flat.reshape(-1), lifted);
+    return pooled.slice(0, 0, frames * G * G).view({frames, G, G, C}).permute({0, 3, 1, 2});
+  };
+  for (const auto format : {torch::MemoryFormat::Contiguous, torch::MemoryFormat::ChannelsLast}) {
+    const auto grads = [&](bool kernel) {
+      const Tensor f = feat.detach().contiguous(format).requires_grad_(true);
+      const Tensor d = depth.detach().contiguous(format).requires_grad_(true);
+      const Tensor bev = kernel ? splat(f, d, cells, frames, G) : reference(f, d);
+      (bev * weights).sum().backward();
+      return std::make_tuple(bev.detach().contiguous(), f.grad().contiguous(),
+                             d.grad().contiguous());
+    };
+    const auto [bev_k, f_k, d_k] = grads(true);
+    const auto [bev_r, f_r, d_r] = grads(false);
+    EXPECT_EQ(bev_k.sizes().vec(), (std::vector<int64_t>{frames, C, G, G}));
+    EXPECT_TRUE(torch::allclose(bev_k, bev_r, 1e-5, 1e-5));
+    EXPECT_TRUE(torch::allclose(f_k, f_r, 1e-4, 1e-5));
+    EXPECT_TRUE(torch::allclose(d_k, d_r, 1e-4, 1e-5));
+    EXPECT_GT(bev_r.abs().sum().item<double>(), 1.0);
+    // Points outside the grid get no depth gradient.
+    const Tensor outside = (cells < 0).to(torch::kFloat);
+    EXPECT_EQ((d_k * outside).abs().sum().item<double>(), 0.0);
+  }
+}
