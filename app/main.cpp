@@ -1,5 +1,6 @@
 // dreamtown: the command line. Parses flags, calls a command, maps errors to
 // exit codes (0 ok, 2 bad usage or input, 1 runtime failure).
+#include <malloc.h>
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
@@ -10,6 +11,14 @@
 #include "world/town_map.h"
 
 int main(int argc, char** argv) {
+  // glibc serves blocks above its (adaptive) mmap threshold with mmap and
+  // gives freed heap tops back to the system, so a model step that frees and
+  // reallocates its multi-megabyte activations page-faults them in again on
+  // every call: `bench infer`'s reset step (6 frames) ran at 29 Hz so, 43 Hz
+  // with the memory kept (the same minutes, one thread). Keep it: blocks up to
+  // 32 MB (glibc's ceiling) from the heap, and up to 1 GB of free heap kept.
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   CLI::App app{"dreamtown: a headless driving testbed for learning to drive with world models"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(DT_VERSION));
