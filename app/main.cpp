@@ -14,9 +14,10 @@ int main(int argc, char** argv) {
   // glibc serves blocks above its (adaptive) mmap threshold with mmap and
   // gives freed heap tops back to the system, so a model step that frees and
   // reallocates its multi-megabyte activations page-faults them in again on
-  // every call: `bench infer`'s reset step (6 frames) ran at 29 Hz so, 43 Hz
-  // with the memory kept (the same minutes, one thread). Keep it: blocks up to
-  // 32 MB (glibc's ceiling) from the heap, and up to 1 GB of free heap kept.
+  // every call (bench train 6.5-7.6 samples/s so, 12.8 with the memory kept;
+  // bench infer's reset step 29 Hz, 53-58 Hz; the same minutes, docs/
+  // training.md). Keep it: blocks up to 32 MB (glibc's ceiling) from the
+  // heap, and up to 1 GB of free heap kept.
   mallopt(M_MMAP_THRESHOLD, 32 << 20);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
   CLI::App app{"dreamtown: a headless driving testbed for learning to drive with world models"};
