@@ -58,6 +58,10 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
       "mean acceleration %.3f (expert %.3f)\n",
       r.action_l1_acceleration, r.action_l1_steering, r.mean_acceleration,
       r.expert_mean_acceleration);
+  std::printf(
+      "fed its own actions: |acceleration error| %.3f, |steering error| %.3f; without images, "
+      "steering 0 errs by %.3f and repeating the expert's last action by %.3f\n",
+      r.own_l1_acceleration, r.own_l1_steering, r.expert_mean_abs_steering, r.repeat_l1_steering);
   json j = {{"agent", agent},
             {"data", o.data},
             {"sequences", r.sequences},
@@ -80,7 +84,11 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
             {"action_l1",
              {{"acceleration", r.action_l1_acceleration}, {"steering", r.action_l1_steering}}},
             {"mean_acceleration", r.mean_acceleration},
-            {"expert_mean_acceleration", r.expert_mean_acceleration}};
+            {"expert_mean_acceleration", r.expert_mean_acceleration},
+            {"own_actions_l1",
+             {{"acceleration", r.own_l1_acceleration}, {"steering", r.own_l1_steering}}},
+            {"baseline_l1_steering",
+             {{"zero", r.expert_mean_abs_steering}, {"repeat_last", r.repeat_l1_steering}}}};
   if (!json_path.empty()) writeJson(json_path, j);
   return 0;
 }

@@ -226,6 +226,11 @@ int main(int argc, char** argv) {
   tr->add_option("--picture-every", ta.picture_every, "steps between BEV pictures (0: none)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1000000));
+  tr->add_option("--threads", ta.threads,
+                 "torch threads (0: the machine's cores over the ranks; 1 runs two trainings "
+                 "side by side on 2 cores)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1024));
 
   // dataset
   auto* ds = app.add_subcommand("dataset", "check or describe a collected dataset");

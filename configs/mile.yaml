@@ -51,6 +51,9 @@ defaults:
     action_latent: 64   # the action layer
     min_std: 0.1        # sigma = softplus(.) + min_std
     observation_dropout: 0.25  # p: s_t from the prior instead of the posterior
+    # The transition's a_{t-1}: false = the expert's (MILE), true = the policy's
+    # own previous output, detached, as in closed loop (docs/training.md).
+    own_actions: false
   bev_decoder:          # StyleGAN-like: learned constant, AdaIN of [h_t, s_t]
     constant_size: 3    # constant: widths[0] x 3 x 3
     widths: [512, 512, 512, 512, 256, 128, 64]  # then one x2 upsampling per further width

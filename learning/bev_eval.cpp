@@ -123,16 +123,37 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
         (m == 0 ? vpq_all : vpq_near).add(pred, gt);
       }
     }
-    const Tensor err = (out.action - b.targets.action.slice(1, 0, o.context)).abs();
+    const Tensor expert = b.targets.action.slice(1, 0, o.context);
+    const Tensor err = (out.action - expert).abs();
     r.action_l1_acceleration += err.select(-1, 0).mean().item<double>() * sb.B;
     r.action_l1_steering += err.select(-1, 1).mean().item<double>() * sb.B;
+    // The same frames stepped recurrently, each action fed back as in closed
+    // loop; and two baselines that see no image: steering 0, and repeating the
+    // expert's previous action (what a policy copying a_{t-1} from h_t scores).
+    mile::MileState state;
+    std::vector<Tensor> own;
+    for (int t = 0; t < o.context; ++t) {
+      const auto at = [t](const Tensor& g) { return g.dim() == 5 ? g.select(1, t) : g; };
+      own.push_back(model->step({ctx.image.select(1, t), at(ctx.intrinsics), at(ctx.extrinsics),
+                                 ctx.route.select(1, t), ctx.speed.select(1, t)},
+                                state));
+    }
+    const Tensor own_err = (torch::stack(own, 1) - expert).abs();
+    r.own_l1_acceleration += own_err.select(-1, 0).mean().item<double>() * sb.B;
+    r.own_l1_steering += own_err.select(-1, 1).mean().item<double>() * sb.B;
+    r.expert_mean_abs_steering += expert.select(-1, 1).abs().mean().item<double>() * sb.B;
+    if (o.context > 1)
+      r.repeat_l1_steering +=
+          (expert.slice(1, 1) - expert.slice(1, 0, -1)).select(-1, 1).abs().mean().item<double>() *
+          sb.B;
     r.mean_acceleration += out.action.select(-1, 0).mean().item<double>() * sb.B;
     r.expert_mean_acceleration +=
         b.targets.action.slice(1, 0, o.context).select(-1, 0).mean().item<double>() * sb.B;
     r.sequences += sb.B;
   }
   for (double* x : {&r.action_l1_acceleration, &r.action_l1_steering, &r.mean_acceleration,
-                    &r.expert_mean_acceleration})
+                    &r.expert_mean_acceleration, &r.own_l1_acceleration, &r.own_l1_steering,
+                    &r.expert_mean_abs_steering, &r.repeat_l1_steering})
     *x /= std::max(1, r.sequences);
   auto iou = [](double i, double u) { return u > 0 ? i / u : 0.0; };
   for (int c : classes) r.classes.push_back(bevClassName(c));

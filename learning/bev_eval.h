@@ -41,6 +41,11 @@ struct BevEvalResult {
   // acceleration and steering, and the mean of each (is it braking?).
   double action_l1_acceleration = 0, action_l1_steering = 0;
   double mean_acceleration = 0, expert_mean_acceleration = 0;
+  // The same errors with the frames stepped one by one and the policy's own
+  // actions fed back (closed loop's regime); the steering error of steering 0
+  // (the expert's mean |steering|) and of repeating the expert's previous action.
+  double own_l1_acceleration = 0, own_l1_steering = 0;
+  double expert_mean_abs_steering = 0, repeat_l1_steering = 0;
 };
 
 // Throws InputError for a missing run, a dataset without windows long enough.

@@ -148,6 +148,7 @@ const std::vector<Field>& fields() {
       field<double>("rssm.min_std", kPosD, DT_REF(rssm.min_std), positiveD),
       field<double>("rssm.observation_dropout", "a number in [0, 1)",
                     DT_REF(rssm.observation_dropout), unit),
+      field<bool>("rssm.own_actions", kBool, DT_REF(rssm.own_actions), any),
       field<int>("bev_decoder.constant_size", kPos, DT_REF(bev_decoder.constant_size), positive),
       field<std::vector<int>>("bev_decoder.widths", "a non-empty list of positive integers",
                               DT_REF(bev_decoder.widths), nonEmptyWidths),

@@ -54,6 +54,10 @@ struct MileConfig {
   struct Rssm {
     int hidden = 0, state = 0, action_latent = 0;
     double min_std = 0, observation_dropout = 0;
+    // The transition reads the policy's own previous action (no gradient)
+    // instead of the expert's, in training as in closed loop: h_t then holds
+    // no copy of the expert's last action for the policy to repeat.
+    bool own_actions = false;
   } rssm;
   struct BevDecoder {
     int constant_size = 0;

@@ -60,6 +60,7 @@ MileOutput MileModelImpl::forward(const Observation& obs, const Tensor& action) 
   const Tensor x = unframe(encoder(flattenTime(obs)), B);  // (B, T, embedding)
   MileOutput out;
   Tensor latent;
+  std::vector<Tensor> own;  // rssm.own_actions: the policy's output at each step
   if (!rssm) {
     latent = x;
   } else {
@@ -83,7 +84,12 @@ MileOutput MileModelImpl::forward(const Observation& obs, const Tensor& action) 
       prior_sigma.push_back(prior.sigma);
       post_mu.push_back(post.mu);
       post_sigma.push_back(post.sigma);
-      a = action.select(1, t);
+      if (r.own_actions) {
+        own.push_back(policy(torch::cat({h, s}, -1)));
+        a = own.back().detach();
+      } else {
+        a = action.select(1, t);
+      }
     }
     out.h = torch::stack(hs, 1);
     out.s = torch::stack(ss, 1);
@@ -91,7 +97,7 @@ MileOutput MileModelImpl::forward(const Observation& obs, const Tensor& action) 
     out.post = {torch::stack(post_mu, 1), torch::stack(post_sigma, 1)};
     latent = torch::cat({out.h, out.s}, -1);
   }
-  out.action = policy(latent);
+  out.action = own.empty() ? policy(latent) : torch::stack(own, 1);
   if (bev_decoder) out.bev = unframe(decodeBev(frames(latent)), B);
   if (image_decoder) out.image = torch::sigmoid(unframe(image_decoder(frames(latent))[0], B));
   return out;

@@ -45,7 +45,8 @@ class MileModelImpl : public torch::nn::Module {
   explicit MileModelImpl(const MileConfig& c);
 
   // obs with leading dimensions (B, T) (intrinsics and extrinsics may be
-  // (B, N, ...) for the whole sequence), the expert's actions (B, T, 2).
+  // (B, N, ...) for the whole sequence), the expert's actions (B, T, 2), which
+  // the transition reads unless rssm.own_actions feeds it the policy's output.
   // Training mode samples s_t from the posterior, or with observation dropout
   // from the prior; eval mode takes the posterior mean.
   MileOutput forward(const Observation& obs, const Tensor& action);

@@ -55,6 +55,11 @@ n = j["near"]  # FIERY's 30 m x 30 m around the ego, clipped to our grid
 assert n["metres"] == 30 and len(n["observed"]) == 4 and len(n["future_mean"]) == 4, n
 assert all(0 <= x <= 1 for x in n["observed"] + n["future_mean"]), n
 assert 0 <= j["vpq_vehicle"] <= 1 and 0 <= n["vpq_vehicle"] <= 1 and len(j["vpq_vehicle_steps"]) == 3, j
+# With one context frame nothing is fed back yet: stepping it alone gives the sequence's action.
+own, seq = j["own_actions_l1"], j["action_l1"]
+assert all(abs(own[k] - seq[k]) < 1e-5 for k in ("acceleration", "steering")), (own, seq)
+b = j["baseline_l1_steering"]
+assert b["zero"] >= 0 and b["repeat_last"] == 0, b  # no previous action within one frame
 PY
 "$bin" eval-bev --agent "mile:$ck" --data "$tmp/data" --context 1 --horizon 2 --sequences 2 --json "$tmp/bev2.json" >/dev/null 2>&1
 cmp -s "$tmp/bev.json" "$tmp/bev2.json" && ok "eval-bev gives the same figures every run" || bad "eval-bev gives the same figures every run"

@@ -266,6 +266,50 @@ TEST(MileModel, RecurrentStepsMatchTheSequence) {
   }
 }
 
+// rssm.own_actions: the sequence ignores the expert's actions and feeds the
+// policy's own back, so it matches the recurrent step left to its own actions;
+// the expert's reach no output, and no gradient flows through the fed-back one.
+TEST(MileModel, OwnActionsFeedThePolicysOutputBack) {
+  const MileConfig c = tiny({"rssm.own_actions=true"});
+  MileModel model(c);
+  model->eval();
+  const int64_t B = 2, T = 3;
+  const Observation obs = randomObservation(c, B, T);
+  const Tensor expert = torch::rand({B, T, 2}) * 2 - 1;
+  {
+    torch::NoGradGuard no_grad;
+    const MileOutput seq = model->forward(obs, expert);
+    const MileOutput other = model->forward(obs, expert.neg());
+    EXPECT_TRUE(torch::equal(seq.action, other.action));
+    EXPECT_TRUE(torch::equal(seq.h, other.h));
+    MileState state;
+    for (int64_t t = 0; t < T; ++t) {
+      Observation o{obs.image.select(1, t), obs.intrinsics, obs.extrinsics, obs.route.select(1, t),
+                    obs.speed.select(1, t)};
+      const Tensor a = model->step(o, state);
+      EXPECT_TRUE(torch::allclose(a, seq.action.select(1, t), 1e-4, 1e-5)) << t;
+      EXPECT_TRUE(torch::allclose(state.h, seq.h.select(1, t), 1e-4, 1e-5)) << t;
+    }
+    // With the expert's actions (the default) the same weights give other states.
+    MileConfig expert_cfg = c;
+    expert_cfg.rssm.own_actions = false;
+    MileModel twin(expert_cfg);
+    twin->eval();
+    const auto from = model->named_parameters(), to = twin->named_parameters();
+    for (const auto& p : from) to[p.key()].copy_(p.value());
+    EXPECT_FALSE(torch::allclose(twin->forward(obs, expert).h.select(1, 2), seq.h.select(1, 2)));
+  }
+  // The action at step 0 reaches h_1 only as a value: the gradient of h_1 with
+  // respect to the policy's last layer is zero.
+  const MileOutput out = model->forward(obs, expert);
+  model->zero_grad();
+  out.h.select(1, 1).sum().backward();
+  for (const auto& p : model->policy->named_parameters()) {
+    if (!p.value().grad().defined()) continue;
+    EXPECT_EQ(p.value().grad().abs().max().item<float>(), 0.0f) << p.key();
+  }
+}
+
 TEST(MileModel, ImaginationRollsOutSeveralFutures) {
   const MileConfig c = tiny();
   MileModel model(c);
