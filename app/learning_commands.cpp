@@ -21,40 +21,47 @@ using nlohmann::json;
 int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string& json_path) {
   o.checkpoint = parseMileSpec(agent).checkpoint;
   const BevEvalResult r = evaluateBev(o);
-  std::printf(
-      "BEV IoU of %s on %s: %d sequences, %d observed then %d imagined steps at %.0f Hz, "
-      "%.1f m grid\n",
-      agent.c_str(), o.data.c_str(), r.sequences, o.context, o.horizon, r.model_hz, r.metres);
-  std::printf("| | %s |\n|---|",
-              [&] {
-                std::string h;
-                for (const auto& c : r.classes) h += (h.empty() ? "" : " | ") + c;
-                return h;
-              }()
-                  .c_str());
-  for (size_t k = 0; k < r.classes.size(); ++k) std::printf("---|");
-  auto row = [&](const std::string& name, const std::vector<double>& v) {
-    std::printf("\n| %s |", name.c_str());
-    for (double x : v) std::printf(" %.3f |", x);
-  };
-  row("observed", r.observed);
-  for (size_t s = 0; s < r.future.size(); ++s) {
-    char name[32];
-    std::snprintf(name, sizeof name, "+%.1f s", (s + 1) / r.model_hz);
-    row(name, r.future[s]);
+  if (r.bev) {
+    std::printf(
+        "BEV IoU of %s on %s: %d sequences, %d observed then %d imagined steps at %.0f Hz, "
+        "%.1f m grid\n",
+        agent.c_str(), o.data.c_str(), r.sequences, o.context, o.horizon, r.model_hz, r.metres);
+    std::printf("| | %s |\n|---|",
+                [&] {
+                  std::string h;
+                  for (const auto& c : r.classes) h += (h.empty() ? "" : " | ") + c;
+                  return h;
+                }()
+                    .c_str());
+    for (size_t k = 0; k < r.classes.size(); ++k) std::printf("---|");
+    auto row = [&](const std::string& name, const std::vector<double>& v) {
+      std::printf("\n| %s |", name.c_str());
+      for (double x : v) std::printf(" %.3f |", x);
+    };
+    row("observed", r.observed);
+    for (size_t s = 0; s < r.future.size(); ++s) {
+      char name[32];
+      std::snprintf(name, sizeof name, "+%.1f s", (s + 1) / r.model_hz);
+      row(name, r.future[s]);
+    }
+    row("imagined mean", r.future_mean);
+    char near[48];
+    std::snprintf(near, sizeof near, "observed, %.0f m", r.near_m);
+    row(near, r.observed_near);
+    std::snprintf(near, sizeof near, "imagined mean, %.0f m", r.near_m);
+    row(near, r.future_mean_near);
+    std::printf(
+        "\nvehicles' VPQ (last observed step and %d imagined): %.3f, within %.0f m: %.3f (%.0f "
+        "ground-truth instances over the steps)\n",
+        o.horizon, r.vpq, r.near_m, r.vpq_near, r.vpq_ground_truth_instances);
+  } else {
+    std::printf(
+        "%s has no imagined BEV (no RSSM or no BEV decoder): its policy on %s, %d sequences, "
+        "%d observed steps at %.0f Hz\n",
+        agent.c_str(), o.data.c_str(), r.sequences, o.context, r.model_hz);
   }
-  row("imagined mean", r.future_mean);
-  char near[48];
-  std::snprintf(near, sizeof near, "observed, %.0f m", r.near_m);
-  row(near, r.observed_near);
-  std::snprintf(near, sizeof near, "imagined mean, %.0f m", r.near_m);
-  row(near, r.future_mean_near);
   std::printf(
-      "\nvehicles' VPQ (last observed step and %d imagined): %.3f, within %.0f m: %.3f (%.0f "
-      "ground-truth instances over the steps)",
-      o.horizon, r.vpq, r.near_m, r.vpq_near, r.vpq_ground_truth_instances);
-  std::printf(
-      "\npolicy on the observed frames: |acceleration error| %.3f, |steering error| %.3f; "
+      "policy on the observed frames: |acceleration error| %.3f, |steering error| %.3f; "
       "mean acceleration %.3f (expert %.3f)\n",
       r.action_l1_acceleration, r.action_l1_steering, r.mean_acceleration,
       r.expert_mean_acceleration);
@@ -68,19 +75,7 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
             {"context", o.context},
             {"horizon", o.horizon},
             {"model_hz", r.model_hz},
-            {"grid_m", r.metres},
-            {"classes", r.classes},
-            {"observed", r.observed},
-            {"future", r.future},
-            {"future_mean", r.future_mean},
-            {"near",
-             {{"metres", r.near_m},
-              {"observed", r.observed_near},
-              {"future_mean", r.future_mean_near},
-              {"vpq_vehicle", r.vpq_near}}},
-            {"vpq_vehicle", r.vpq},
-            {"vpq_vehicle_steps", r.vpq_steps},
-            {"vpq_ground_truth_instances", r.vpq_ground_truth_instances},
+            {"bev", r.bev},
             {"action_l1",
              {{"acceleration", r.action_l1_acceleration}, {"steering", r.action_l1_steering}}},
             {"mean_acceleration", r.mean_acceleration},
@@ -89,6 +84,20 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
              {{"acceleration", r.own_l1_acceleration}, {"steering", r.own_l1_steering}}},
             {"baseline_l1_steering",
              {{"zero", r.expert_mean_abs_steering}, {"repeat_last", r.repeat_l1_steering}}}};
+  if (r.bev) {
+    j["grid_m"] = r.metres;
+    j["classes"] = r.classes;
+    j["observed"] = r.observed;
+    j["future"] = r.future;
+    j["future_mean"] = r.future_mean;
+    j["near"] = {{"metres", r.near_m},
+                 {"observed", r.observed_near},
+                 {"future_mean", r.future_mean_near},
+                 {"vpq_vehicle", r.vpq_near}};
+    j["vpq_vehicle"] = r.vpq;
+    j["vpq_vehicle_steps"] = r.vpq_steps;
+    j["vpq_ground_truth_instances"] = r.vpq_ground_truth_instances;
+  }
   if (!json_path.empty()) writeJson(json_path, j);
   return 0;
 }

@@ -37,9 +37,8 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
     throw InputError("context, horizon, sequences and batch must be at least 1");
   mile::RunModel run = mile::loadRunModel(o.checkpoint);
   mile::MileModel& model = run.model;
-  if (!model->rssm || !model->bev_decoder)
-    throw InputError(o.checkpoint + ": imagined BEV needs the RSSM and the BEV decoder " +
-                     "(not single_frame, not no_segmentation)");
+  // single_frame and no_segmentation have no imagined BEV: only the policy is scored.
+  const bool bev = model->rssm && model->bev_decoder;
   torch::NoGradGuard ng;
   torch::manual_seed(0);  // the imagined futures sample the prior: the same figures every run
   SequenceSpec spec;
@@ -96,31 +95,33 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
     ctx.speed = ctx.speed.slice(1, 0, o.context);
     const mile::MileOutput out =
         model->forward(ctx, b.targets.action.slice(1, 0, o.context));  // eval: posterior mean
-    const int S = static_cast<int>(out.bev.logits.size(-1));
-    if (!near.defined()) near = nearMask(S);
-    const mile::Targets t = mile::downsampleTargets(b.targets, static_cast<int>(sb.bev / S));
-    accumulate(out.bev.logits.argmax(2), t.bev.slice(1, 0, o.context), inter_obs, union_obs);
-    const mile::Imagination im = model->imagine(out.h.select(1, o.context - 1),
-                                                out.s.select(1, o.context - 1), o.horizon, 1);
-    const Tensor future = im.bev.logits.select(1, 0).argmax(2);  // (B, horizon, S, S)
-    for (int k = 0; k < o.horizon; ++k)
-      accumulate(future.select(1, k), t.bev.select(1, o.context + k), inter[k], uni[k]);
-    const Tensor all = torch::ones_like(near);
-    for (int64_t q = 0; q < sb.B; ++q) {
-      const int last = o.context - 1;
-      for (int m = 0; m < 2; ++m) {
-        const Tensor& keep = m == 0 ? all : near;
-        std::vector<InstanceFrame> pred, gt;
-        pred.push_back(vehicleFrame(out.bev.logits[q][last].argmax(0), out.bev.centre[q][last],
-                                    out.bev.offset[q][last], keep));
-        gt.push_back(vehicleFrame(t.bev[q][last], t.centre[q][last], t.offset[q][last], keep));
-        for (int k = 0; k < o.horizon; ++k) {
-          pred.push_back(
-              vehicleFrame(future[q][k], im.bev.centre[q][0][k], im.bev.offset[q][0][k], keep));
-          const int f = o.context + k;
-          gt.push_back(vehicleFrame(t.bev[q][f], t.centre[q][f], t.offset[q][f], keep));
+    if (bev) {
+      const int S = static_cast<int>(out.bev.logits.size(-1));
+      if (!near.defined()) near = nearMask(S);
+      const mile::Targets t = mile::downsampleTargets(b.targets, static_cast<int>(sb.bev / S));
+      accumulate(out.bev.logits.argmax(2), t.bev.slice(1, 0, o.context), inter_obs, union_obs);
+      const mile::Imagination im = model->imagine(out.h.select(1, o.context - 1),
+                                                  out.s.select(1, o.context - 1), o.horizon, 1);
+      const Tensor future = im.bev.logits.select(1, 0).argmax(2);  // (B, horizon, S, S)
+      for (int k = 0; k < o.horizon; ++k)
+        accumulate(future.select(1, k), t.bev.select(1, o.context + k), inter[k], uni[k]);
+      const Tensor all = torch::ones_like(near);
+      for (int64_t q = 0; q < sb.B; ++q) {
+        const int last = o.context - 1;
+        for (int m = 0; m < 2; ++m) {
+          const Tensor& keep = m == 0 ? all : near;
+          std::vector<InstanceFrame> pred, gt;
+          pred.push_back(vehicleFrame(out.bev.logits[q][last].argmax(0), out.bev.centre[q][last],
+                                      out.bev.offset[q][last], keep));
+          gt.push_back(vehicleFrame(t.bev[q][last], t.centre[q][last], t.offset[q][last], keep));
+          for (int k = 0; k < o.horizon; ++k) {
+            pred.push_back(
+                vehicleFrame(future[q][k], im.bev.centre[q][0][k], im.bev.offset[q][0][k], keep));
+            const int f = o.context + k;
+            gt.push_back(vehicleFrame(t.bev[q][f], t.centre[q][f], t.offset[q][f], keep));
+          }
+          (m == 0 ? vpq_all : vpq_near).add(pred, gt);
         }
-        (m == 0 ? vpq_all : vpq_near).add(pred, gt);
       }
     }
     const Tensor expert = b.targets.action.slice(1, 0, o.context);
@@ -155,6 +156,10 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
                     &r.expert_mean_acceleration, &r.own_l1_acceleration, &r.own_l1_steering,
                     &r.expert_mean_abs_steering, &r.repeat_l1_steering})
     *x /= std::max(1, r.sequences);
+  r.model_hz = spec.frequency_hz;
+  r.metres = run.cfg.bev.size * run.cfg.bev.resolution;
+  r.bev = bev;
+  if (!bev) return r;
   auto iou = [](double i, double u) { return u > 0 ? i / u : 0.0; };
   for (int c : classes) r.classes.push_back(bevClassName(c));
   for (size_t k = 0; k < C; ++k) {
@@ -176,8 +181,6 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
   r.vpq_near = vpq_near.vpq();
   r.vpq_steps = vpq_all.pq();
   for (const auto& c : vpq_all.counts()) r.vpq_ground_truth_instances += c.tp + c.fn;
-  r.model_hz = spec.frequency_hz;
-  r.metres = run.cfg.bev.size * run.cfg.bev.resolution;
   return r;
 }
 

@@ -21,6 +21,9 @@ struct BevEvalOptions {
 
 struct BevEvalResult {
   int sequences = 0;
+  // false for a model without the RSSM or the BEV decoder (single_frame,
+  // no_segmentation): the BEV figures stay empty, the policy's are filled.
+  bool bev = true;
   double model_hz = 0, metres = 0;          // grid side in metres
   std::vector<std::string> classes;         // the reported classes
   std::vector<double> observed;             // IoU per class over the context frames

@@ -60,6 +60,19 @@ own, seq = j["own_actions_l1"], j["action_l1"]
 assert all(abs(own[k] - seq[k]) < 1e-5 for k in ("acceleration", "steering")), (own, seq)
 b = j["baseline_l1_steering"]
 assert b["zero"] >= 0 and b["repeat_last"] == 0, b  # no previous action within one frame
+assert j["bev"] is True
+PY
+# A model without imagined BEV (single_frame) gets its policy scored alone.
+"$bin" train --data "$tmp/data" --out "$tmp/sf" --steps 2 "${micro[@]}" --set ablation.single_frame=true --set sequence.length=1 >"$tmp/sf.log" 2>&1 &&
+  "$bin" eval-bev --agent "mile:$tmp/sf/checkpoints/last.pt" --data "$tmp/data" --context 2 --horizon 1 --sequences 2 --json "$tmp/sf.json" >"$tmp/sf.log" 2>&1 &&
+  /usr/bin/python3 - "$tmp/sf.json" <<'PY' && ok "eval-bev scores a single-frame policy" || { bad "eval-bev scores a single-frame policy"; tail -3 "$tmp/sf.log"; }
+import json, math, sys
+j = json.load(open(sys.argv[1]))
+assert j["bev"] is False and "observed" not in j and j["sequences"] >= 2, j
+# No state: stepping frame by frame gives the sequence's actions.
+own, seq = j["own_actions_l1"], j["action_l1"]
+assert all(math.isfinite(seq[k]) and abs(own[k] - seq[k]) < 1e-5 for k in own), (own, seq)
+assert j["baseline_l1_steering"]["repeat_last"] >= 0
 PY
 "$bin" eval-bev --agent "mile:$ck" --data "$tmp/data" --context 1 --horizon 2 --sequences 2 --json "$tmp/bev2.json" >/dev/null 2>&1
 cmp -s "$tmp/bev.json" "$tmp/bev2.json" && ok "eval-bev gives the same figures every run" || bad "eval-bev gives the same figures every run"
