@@ -71,6 +71,22 @@ void expectForwardShapes(const MileConfig& c, int64_t B, int64_t T, const std::s
   EXPECT_TRUE(std::isfinite(L.total.item<double>()));
 }
 
+// Steps the model through obs frame by frame and checks each action and h_t
+// against the sequence's; with `fed` (B, T, 2), that action follows each step
+// instead of the model's own.
+void expectStepsMatch(MileModel& model, const Observation& obs, const MileOutput& seq,
+                      const Tensor& fed = {}) {
+  MileState state;
+  for (int64_t t = 0; t < obs.image.size(1); ++t) {
+    Observation o{obs.image.select(1, t), obs.intrinsics, obs.extrinsics, obs.route.select(1, t),
+                  obs.speed.select(1, t)};
+    const Tensor a = model->step(o, state);
+    EXPECT_TRUE(torch::allclose(a, seq.action.select(1, t), 1e-4, 1e-5)) << t;
+    EXPECT_TRUE(torch::allclose(state.h, seq.h.select(1, t), 1e-4, 1e-5)) << t;
+    if (fed.defined()) state.action = fed.select(1, t);
+  }
+}
+
 }  // namespace
 
 TEST(MileModel, TinyShapesOneCamera) { expectForwardShapes(tiny(), 2, 3, "front"); }
@@ -254,16 +270,8 @@ TEST(MileModel, RecurrentStepsMatchTheSequence) {
   const Observation obs = randomObservation(c, B, T);
   const Tensor actions = torch::rand({B, T, 2}) * 2 - 1;
   const MileOutput seq = model->forward(obs, actions);
-  MileState state;
-  for (int64_t t = 0; t < T; ++t) {
-    Observation o{obs.image.select(1, t), obs.intrinsics, obs.extrinsics, obs.route.select(1, t),
-                  obs.speed.select(1, t)};
-    const Tensor a = model->step(o, state);
-    EXPECT_TRUE(torch::allclose(a, seq.action.select(1, t), 1e-4, 1e-5)) << t;
-    EXPECT_TRUE(torch::allclose(state.h, seq.h.select(1, t), 1e-4, 1e-5)) << t;
-    // The sequence is fed the expert's actions; the recurrent step its own.
-    state.action = actions.select(1, t);
-  }
+  // The sequence is fed the expert's actions; the recurrent step its own.
+  expectStepsMatch(model, obs, seq, actions);
 }
 
 // rssm.own_actions: the sequence ignores the expert's actions and feeds the
@@ -282,14 +290,7 @@ TEST(MileModel, OwnActionsFeedThePolicysOutputBack) {
     const MileOutput other = model->forward(obs, expert.neg());
     EXPECT_TRUE(torch::equal(seq.action, other.action));
     EXPECT_TRUE(torch::equal(seq.h, other.h));
-    MileState state;
-    for (int64_t t = 0; t < T; ++t) {
-      Observation o{obs.image.select(1, t), obs.intrinsics, obs.extrinsics, obs.route.select(1, t),
-                    obs.speed.select(1, t)};
-      const Tensor a = model->step(o, state);
-      EXPECT_TRUE(torch::allclose(a, seq.action.select(1, t), 1e-4, 1e-5)) << t;
-      EXPECT_TRUE(torch::allclose(state.h, seq.h.select(1, t), 1e-4, 1e-5)) << t;
-    }
+    expectStepsMatch(model, obs, seq);
     // With the expert's actions (the default) the same weights give other states.
     MileConfig expert_cfg = c;
     expert_cfg.rssm.own_actions = false;
