@@ -133,12 +133,7 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
     // expert's previous action (what a policy copying a_{t-1} from h_t scores).
     mile::MileState state;
     std::vector<Tensor> own;
-    for (int t = 0; t < o.context; ++t) {
-      const auto at = [t](const Tensor& g) { return g.dim() == 5 ? g.select(1, t) : g; };
-      own.push_back(model->step({ctx.image.select(1, t), at(ctx.intrinsics), at(ctx.extrinsics),
-                                 ctx.route.select(1, t), ctx.speed.select(1, t)},
-                                state));
-    }
+    for (int t = 0; t < o.context; ++t) own.push_back(model->step(mile::frameOf(ctx, t), state));
     const Tensor own_err = (torch::stack(own, 1) - expert).abs();
     r.own_l1_acceleration += own_err.select(-1, 0).mean().item<double>() * sb.B;
     r.own_l1_steering += own_err.select(-1, 1).mean().item<double>() * sb.B;
@@ -148,8 +143,7 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
           (expert.slice(1, 1) - expert.slice(1, 0, -1)).select(-1, 1).abs().mean().item<double>() *
           sb.B;
     r.mean_acceleration += out.action.select(-1, 0).mean().item<double>() * sb.B;
-    r.expert_mean_acceleration +=
-        b.targets.action.slice(1, 0, o.context).select(-1, 0).mean().item<double>() * sb.B;
+    r.expert_mean_acceleration += expert.select(-1, 0).mean().item<double>() * sb.B;
     r.sequences += sb.B;
   }
   for (double* x : {&r.action_l1_acceleration, &r.action_l1_steering, &r.mean_acceleration,

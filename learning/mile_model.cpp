@@ -32,6 +32,12 @@ Observation flattenTime(const Observation& obs) {
           frames(obs.speed)};
 }
 
+Observation frameOf(const Observation& obs, int64_t t) {
+  const auto geometry = [t](const Tensor& g) { return g.dim() == 5 ? g.select(1, t) : g; };
+  return {obs.image.select(1, t), geometry(obs.intrinsics), geometry(obs.extrinsics),
+          obs.route.select(1, t), obs.speed.select(1, t)};
+}
+
 MileModelImpl::MileModelImpl(const MileConfig& c) : config_(c) {
   encoder = register_module("encoder", ObservationEncoder(c));
   if (c.hasRssm()) rssm = register_module("rssm", Rssm(c));

@@ -84,5 +84,8 @@ TORCH_MODULE(MileModel);
 // Flattens the leading (B, T) of a sequence's observation into B T frames;
 // intrinsics/extrinsics given per sequence (B, N, ...) are repeated over T.
 Observation flattenTime(const Observation& obs);
+// Frame t of a (B, T, ...) observation, as step() takes it; geometry given
+// once per sequence stays as it is.
+Observation frameOf(const Observation& obs, int64_t t);
 
 }  // namespace dt::mile

@@ -78,9 +78,7 @@ void expectStepsMatch(MileModel& model, const Observation& obs, const MileOutput
                       const Tensor& fed = {}) {
   MileState state;
   for (int64_t t = 0; t < obs.image.size(1); ++t) {
-    Observation o{obs.image.select(1, t), obs.intrinsics, obs.extrinsics, obs.route.select(1, t),
-                  obs.speed.select(1, t)};
-    const Tensor a = model->step(o, state);
+    const Tensor a = model->step(frameOf(obs, t), state);
     EXPECT_TRUE(torch::allclose(a, seq.action.select(1, t), 1e-4, 1e-5)) << t;
     EXPECT_TRUE(torch::allclose(state.h, seq.h.select(1, t), 1e-4, 1e-5)) << t;
     if (fed.defined()) state.action = fed.select(1, t);
