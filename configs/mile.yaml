@@ -61,6 +61,9 @@ defaults:
     widths: [512, 512, 256, 128, 64, 32, 16]   # constant at image size / 2^(n - 1)
   policy:
     widths: [1536, 1536, 768]  # hidden layers; input [h_t, s_t], output tanh (accel, steer)
+    # Not MILE: true = the policy also reads x_t, the observation's embedding
+    # (imagined steps hold the last observed one; docs/training.md).
+    reads_embedding: false
   imagination:
     steps: 10           # futures rolled out with the policy's own actions
     samples: 3

@@ -100,8 +100,9 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
       if (!near.defined()) near = nearMask(S);
       const mile::Targets t = mile::downsampleTargets(b.targets, static_cast<int>(sb.bev / S));
       accumulate(out.bev.logits.argmax(2), t.bev.slice(1, 0, o.context), inter_obs, union_obs);
-      const mile::Imagination im = model->imagine(out.h.select(1, o.context - 1),
-                                                  out.s.select(1, o.context - 1), o.horizon, 1);
+      const mile::Imagination im =
+          model->imagine(out.h.select(1, o.context - 1), out.s.select(1, o.context - 1), o.horizon,
+                         1, out.x.select(1, o.context - 1));
       const Tensor future = im.bev.logits.select(1, 0).argmax(2);  // (B, horizon, S, S)
       for (int k = 0; k < o.horizon; ++k)
         accumulate(future.select(1, k), t.bev.select(1, o.context + k), inter[k], uni[k]);

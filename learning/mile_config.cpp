@@ -156,6 +156,7 @@ const std::vector<Field>& fields() {
                               DT_REF(image_decoder.widths), nonEmptyWidths),
       field<std::vector<int>>("policy.widths", "a list of positive integers", DT_REF(policy.widths),
                               widths),
+      field<bool>("policy.reads_embedding", kBool, DT_REF(policy.reads_embedding), any),
       field<int>("imagination.steps", kNonNeg, DT_REF(imagination.steps), nonNegative),
       field<int>("imagination.samples", kPos, DT_REF(imagination.samples), positive),
       field<double>("loss.action", kNonNegD, DT_REF(loss.action), nonNegativeD),

@@ -69,6 +69,8 @@ struct MileConfig {
   } image_decoder;
   struct Policy {
     std::vector<int> widths;
+    // Not MILE: the policy reads x_t beside [h_t, s_t] (docs/training.md).
+    bool reads_embedding = false;
   } policy;
   struct Imagination {
     int steps = 0, samples = 0;
@@ -93,6 +95,8 @@ struct MileConfig {
   bool hasBevDecoder() const { return !ablation.no_segmentation; }
   bool hasImageDecoder() const { return loss.image > 0; }
   int stateSize() const { return hasRssm() ? rssm.hidden + rssm.state : embedding; }
+  bool readsEmbedding() const { return hasRssm() && policy.reads_embedding; }
+  int policyInputSize() const { return stateSize() + (readsEmbedding() ? embedding : 0); }
 };
 
 // `spec`: comma-separated preset names and YAML files, applied left to right

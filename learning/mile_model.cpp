@@ -53,7 +53,13 @@ MileModelImpl::MileModelImpl(const MileConfig& c) : config_(c) {
         "image_decoder", StyleDecoder(latent, c.image_decoder.widths, c.image.height / up,
                                       c.image.width / up, std::vector<int>{3}));
   }
-  policy = register_module("policy", Policy(latent, c.policy.widths));
+  policy = register_module("policy", Policy(c.policyInputSize(), c.policy.widths));
+}
+
+Tensor MileModelImpl::act(const Tensor& latent, const Tensor& x) {
+  if (!config_.readsEmbedding()) return policy(latent);
+  TORCH_CHECK(x.defined(), "policy.reads_embedding: the policy needs the observation's x_t");
+  return policy(torch::cat({latent, x}, -1));
 }
 
 BevPrediction MileModelImpl::decodeBev(const Tensor& latent) {
@@ -65,6 +71,7 @@ MileOutput MileModelImpl::forward(const Observation& obs, const Tensor& action) 
   const int64_t B = obs.image.size(0), T = obs.image.size(1);
   const Tensor x = unframe(encoder(flattenTime(obs)), B);  // (B, T, embedding)
   MileOutput out;
+  out.x = x;
   Tensor latent;
   std::vector<Tensor> own;  // rssm.own_actions: the policy's output at each step
   if (!rssm) {
@@ -91,7 +98,7 @@ MileOutput MileModelImpl::forward(const Observation& obs, const Tensor& action) 
       post_mu.push_back(post.mu);
       post_sigma.push_back(post.sigma);
       if (r.own_actions) {
-        own.push_back(policy(torch::cat({h, s}, -1)));
+        own.push_back(act(torch::cat({h, s}, -1), x.select(1, t)));
         a = own.back().detach();
       } else {
         a = action.select(1, t);
@@ -103,7 +110,7 @@ MileOutput MileModelImpl::forward(const Observation& obs, const Tensor& action) 
     out.post = {torch::stack(post_mu, 1), torch::stack(post_sigma, 1)};
     latent = torch::cat({out.h, out.s}, -1);
   }
-  out.action = own.empty() ? policy(latent) : torch::stack(own, 1);
+  out.action = own.empty() ? act(latent, x) : torch::stack(own, 1);
   if (bev_decoder) out.bev = unframe(decodeBev(frames(latent)), B);
   if (image_decoder) out.image = torch::sigmoid(unframe(image_decoder(frames(latent))[0], B));
   return out;
@@ -121,7 +128,8 @@ Tensor MileModelImpl::step(const Observation& obs, MileState& state) {
   state.h = rssm->transition(state.h, state.s, state.action);
   const Gaussian post = rssm->posterior(state.h, x);
   state.s = is_training() ? post.sample() : post.mu;
-  state.action = policy(torch::cat({state.h, state.s}, -1));
+  state.x = x;
+  state.action = act(torch::cat({state.h, state.s}, -1), x);
   return state.action;
 }
 
@@ -130,17 +138,19 @@ Tensor MileModelImpl::imagineStep(MileState& state) {
     throw std::logic_error("imagineStep needs the RSSM and a state from step()");
   state.h = rssm->transition(state.h, state.s, state.action);
   state.s = rssm->prior(state.h).mu;
-  state.action = policy(torch::cat({state.h, state.s}, -1));
+  state.action = act(torch::cat({state.h, state.s}, -1), state.x);
   return state.action;
 }
 
-Imagination MileModelImpl::imagine(const Tensor& h0, const Tensor& s0, int steps, int samples) {
+Imagination MileModelImpl::imagine(const Tensor& h0, const Tensor& s0, int steps, int samples,
+                                   const Tensor& x0) {
   TORCH_CHECK(rssm, "imagination needs the RSSM (not with single_frame)");
   const int64_t B = h0.size(0);
   Tensor h = h0.repeat_interleave(samples, 0), s = s0.repeat_interleave(samples, 0);
+  const Tensor x = x0.defined() ? x0.repeat_interleave(samples, 0) : x0;
   std::vector<Tensor> hs, ss, as;
   for (int i = 0; i < steps; ++i) {
-    const Tensor a = policy(torch::cat({h, s}, -1));
+    const Tensor a = act(torch::cat({h, s}, -1), x);
     h = rssm->transition(h, s, a);
     s = rssm->prior(h).sample();
     hs.push_back(h);

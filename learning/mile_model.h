@@ -27,11 +27,13 @@ struct MileOutput {
   Tensor image;          // (B, T, 3, H, W) of camera 0; only with an image decoder
   Gaussian prior, post;  // (B, T, state); undefined with single_frame
   Tensor h, s;           // (B, T, hidden) and (B, T, state), the states the heads read
+  Tensor x;              // (B, T, embedding): x_t, the encoder's output
 };
 
 // The recurrent state carried from one control step to the next.
 struct MileState {
   Tensor h, s, action;  // (B, hidden), (B, state), (B, 2); undefined before the first step
+  Tensor x;             // (B, embedding): the last observation's x_t
 };
 
 // Futures imagined from a state: (B, samples, steps, ...).
@@ -60,8 +62,15 @@ class MileModelImpl : public torch::nn::Module {
   Tensor imagineStep(MileState& state);
 
   // From the states (B, hidden) and (B, state): `samples` futures of `steps`,
-  // each action from the policy and each s from the prior.
-  Imagination imagine(const Tensor& h, const Tensor& s, int steps, int samples);
+  // each action from the policy and each s from the prior. With
+  // policy.reads_embedding the policy also needs x (B, embedding), the last
+  // observation's embedding, held through the imagined steps.
+  Imagination imagine(const Tensor& h, const Tensor& s, int steps, int samples,
+                      const Tensor& x = {});
+
+  // The policy's action from the latent [h_t, s_t] (or single_frame's x_t),
+  // with x_t beside it where policy.reads_embedding; any leading dimensions.
+  Tensor act(const Tensor& latent, const Tensor& x);
 
   BevPrediction decodeBev(const Tensor& latent);  // (M, L) -> (M, ...)
 

@@ -159,8 +159,8 @@ class MilePolicy : public Agent {
       view_.future_age_s = future_step_ / d_.model_hz;
     }
     if (future_step_ == 0 || future_step_ >= steps) {
-      const mile::Imagination im =
-          d_.model->imagine(state_.h, state_.s, steps, std::max(1, d_.cfg.imagination.samples));
+      const mile::Imagination im = d_.model->imagine(
+          state_.h, state_.s, steps, std::max(1, d_.cfg.imagination.samples), state_.x);
       const Tensor cls = im.bev.logits.argmax(3)[0].to(torch::kUInt8).contiguous();  // (S, T, H, W)
       futures_.assign(static_cast<size_t>(cls.size(0)), {});
       for (int64_t k = 0; k < cls.size(0); ++k)

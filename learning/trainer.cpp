@@ -114,7 +114,7 @@ void writePictures(mile::MileModel& model, const Batch& batch, const std::string
   bool imagined = false;
   if (out.h.defined() && T > 1) {
     im = model->imagine(out.h.select(1, t0).slice(0, 0, 1), out.s.select(1, t0).slice(0, 0, 1),
-                        static_cast<int>(T - 1 - t0), 1);
+                        static_cast<int>(T - 1 - t0), 1, out.x.select(1, t0).slice(0, 0, 1));
     imagined = true;
   }
   for (int64_t t = 0; t < T; ++t) {

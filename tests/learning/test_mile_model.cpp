@@ -309,6 +309,45 @@ TEST(MileModel, OwnActionsFeedThePolicysOutputBack) {
   }
 }
 
+// policy.reads_embedding: the policy reads x_t beside [h_t, s_t]; the recurrent
+// step matches the sequence; imagined steps hold the last observed x_t.
+TEST(MileModel, PolicyCanReadTheEmbedding) {
+  const MileConfig c = tiny({"policy.reads_embedding=true"});
+  ASSERT_EQ(c.policyInputSize(), c.rssm.hidden + c.rssm.state + c.embedding);
+  MileModel model(c);
+  model->eval();
+  torch::NoGradGuard no_grad;
+  const int64_t B = 2, T = 3;
+  const Observation obs = randomObservation(c, B, T);
+  const Tensor actions = torch::rand({B, T, 2}) * 2 - 1;
+  const MileOutput seq = model->forward(obs, actions);
+  expectShape(seq.x, {B, T, c.embedding}, "x_t");
+  expectStepsMatch(model, obs, seq, actions);
+  // The same latent with another x_t gives another action; without the option
+  // x_t reaches the action only through s_t.
+  const Tensor latent = torch::cat({seq.h, seq.s}, -1).select(1, 2);
+  const Tensor x = seq.x.select(1, 2);
+  EXPECT_FALSE(torch::allclose(model->act(latent, x), model->act(latent, x + 1)));
+  EXPECT_TRUE(torch::allclose(model->act(latent, x), seq.action.select(1, 2), 1e-5, 1e-6));
+  EXPECT_THROW(model->act(latent, Tensor()), c10::Error);
+  MileModel plain(tiny());
+  plain->eval();
+  const Tensor plain_latent = latent.slice(-1, 0, tiny().stateSize());
+  EXPECT_TRUE(torch::equal(plain->act(plain_latent, x), plain->act(plain_latent, x + 1)));
+  // Imagination: one step holds the state's x_t; imagine() needs it.
+  MileState state;
+  model->step(frameOf(obs, 0), state);
+  ASSERT_TRUE(state.x.defined());
+  MileState next = state;
+  const Tensor a = model->imagineStep(next);
+  const Tensor h1 = model->rssm->transition(state.h, state.s, state.action);
+  const Tensor s1 = model->rssm->prior(h1).mu;
+  EXPECT_TRUE(torch::allclose(a, model->act(torch::cat({h1, s1}, -1), state.x), 1e-5, 1e-6));
+  EXPECT_THROW(model->imagine(state.h, state.s, 2, 1), c10::Error);
+  const Imagination im = model->imagine(state.h, state.s, 2, 3, state.x);
+  expectShape(im.action, {B, 3, 2, 2}, "imagined actions");
+}
+
 TEST(MileModel, ImaginationRollsOutSeveralFutures) {
   const MileConfig c = tiny();
   MileModel model(c);
