@@ -404,6 +404,7 @@ TrainResult train(const TrainOptions& opt) {
   if (lead) log.open(metrics, std::ios::app);
   std::optional<Batch> last_batch;
   const int64_t first_step = state.step;
+  double estimate_s = 0;  // --minutes: the time of the first step-time estimate
   // Rank 0 the run's checkpoint and curves, every other rank its RNG state.
   const auto checkpoint = [&] {
     state.sampler = loader.state();
@@ -447,10 +448,17 @@ TrainResult train(const TrainOptions& opt) {
     if (!std::isfinite(loss_value))
       throw std::runtime_error("the loss is " + std::to_string(loss_value) + " at step " +
                                std::to_string(state.step) + " (lower optimiser.lr?)");
-    if (fit_to_time && state.step == 3) {
-      // The schedule over the steps that fit the time budget, from the first three.
-      const double per_step = since(t_start) / 3.0;
-      state.total = std::max<int64_t>(10, static_cast<int64_t>(opt.minutes * 60 / per_step));
+    if (fit_to_time && (state.step == 3 || state.step == 20)) {
+      // The schedule over the steps that fit the time budget: first from steps
+      // 1-3, which include the loader's warm-up and so plan too few, then again
+      // from steps 4-20 for the time that is left.
+      const double elapsed = since(t_start);
+      const double per_step =
+          state.step == 3 ? elapsed / 3.0 : (elapsed - estimate_s) / (state.step - 3);
+      const double left = std::max(0.0, opt.minutes * 60 - elapsed);
+      state.total = std::max<int64_t>(std::max<int64_t>(10, state.step),
+                                      state.step + static_cast<int64_t>(left / per_step));
+      if (state.step == 3) estimate_s = elapsed;
       if (dp) {  // rank 0's estimate for every rank
         Tensor t = torch::tensor({lead ? static_cast<double>(state.total) * world.size : 0.0});
         dp->impl().average(t);

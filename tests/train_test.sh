@@ -19,6 +19,16 @@ for l in lines:
     assert math.isfinite(l["loss"]) and l["samples_per_s"] > 0 and l["lr"] > 0
     assert {"action", "bev_segmentation", "bev_centre", "bev_offset", "kl"} <= set(l["terms"]), l["terms"]
 PY
+# --minutes: the schedule is planned from steps 1-3, then again from steps 4-20
+# (steps 1-3 include the loader's warm-up); the run ends on the plan or the clock.
+"$bin" train --data "$tmp/data" --out "$tmp/timed" --minutes 0.25 "${micro[@]}" --checkpoint-every 1000 --picture-every 0 >"$tmp/log" 2>&1 &&
+  /usr/bin/python3 - "$tmp/log" "$tmp/timed/metrics.jsonl" <<'PY' && ok "--minutes plans twice" || { bad "--minutes plans twice"; tail -5 "$tmp/log"; }
+import json, re, sys
+plans = [int(m.group(1)) for m in re.finditer(r"s a step: (\d+) steps fit", open(sys.argv[1]).read())]
+steps = [json.loads(l)["step"] for l in open(sys.argv[2])]
+assert len(plans) == 2 and plans[1] >= 20, plans
+assert steps[-1] >= 20 and steps[-1] <= plans[1], (steps[-1], plans)
+PY
 # Stopped after 4 steps (as if killed after the checkpoint at 4), then resumed to 6: same numbers.
 "$bin" train --data "$tmp/data" --out "$tmp/two" --steps 6 "${micro[@]}" --minutes 1000 >/dev/null 2>&1
 rc=$?
