@@ -134,7 +134,8 @@ int listItems(const std::string& what, const std::string& json_path) {
         {"single_frame", "ablation: no RSSM, one frame"},
         {"no_3d", "ablation: image features compressed without lifting to BEV"},
         {"no_kl", "ablation: no prior / posterior matching"},
-        {"no_segmentation", "ablation: no BEV decoder"}};
+        {"no_segmentation", "ablation: no BEV decoder"},
+        {"reads_embedding", "not MILE: the policy also reads x_t beside [h_t, s_t]"}};
     for (const std::string& p : milePresetNames())
       items.push_back({{"name", p},
                        {"split", nullptr},
@@ -551,22 +552,22 @@ int collectCommand(const CollectArgs& a) {
   if (failed) std::rethrow_exception(failed);
   const double busy = r.physics_s + r.agents_s + r.render_s + r.labels_s + r.write_s;
   auto share = [&](double x) { return busy > 0 ? x / busy : 0.0; };
-  json j = {{"episodes", r.episodes},
-            {"files", r.files},
-            {"skipped", r.skipped},
-            {"discarded", r.discarded},
-            {"frames", r.frames},
-            {"usable_frames", r.usable_frames},
-            {"ticks_per_s", r.wall_s > 0 ? r.frames / r.wall_s : 0.0},
-            {"bytes_per_frame", r.frames ? static_cast<double>(r.bytes) / r.frames : 0.0},
-            {"physics", share(r.physics_s)},
-            {"agents", share(r.agents_s)},
-            {"render", share(r.render_s)},
-            {"labels", share(r.labels_s)},
-            {"write", share(r.write_s)},
-            {"wall_s", r.wall_s},
-            {"steer_noise_share",
-             r.ego_ticks ? static_cast<double>(r.noised_ticks) / r.ego_ticks : 0.0}};
+  json j = {
+      {"episodes", r.episodes},
+      {"files", r.files},
+      {"skipped", r.skipped},
+      {"discarded", r.discarded},
+      {"frames", r.frames},
+      {"usable_frames", r.usable_frames},
+      {"ticks_per_s", r.wall_s > 0 ? r.frames / r.wall_s : 0.0},
+      {"bytes_per_frame", r.frames ? static_cast<double>(r.bytes) / r.frames : 0.0},
+      {"physics", share(r.physics_s)},
+      {"agents", share(r.agents_s)},
+      {"render", share(r.render_s)},
+      {"labels", share(r.labels_s)},
+      {"write", share(r.write_s)},
+      {"wall_s", r.wall_s},
+      {"steer_noise_share", r.ego_ticks ? static_cast<double>(r.noised_ticks) / r.ego_ticks : 0.0}};
   if (o.steer_noise > 0)
     std::printf("steering noise on %.1f%% of the ego's ticks\n",
                 100.0 * j["steer_noise_share"].get<double>());

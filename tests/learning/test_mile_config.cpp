@@ -103,8 +103,17 @@ TEST(MileConfig, TinyKeepsTheStructureAndShrinks) {
   EXPECT_EQ(tiny.policy.widths.front(), tiny.rssm.hidden + tiny.rssm.state);
   EXPECT_EQ(full.policy.widths.front(), full.rssm.hidden + full.rssm.state);
   const auto names = milePresetNames();
-  for (const char* n : {"full", "tiny", "single_frame", "no_3d", "no_kl", "no_segmentation"})
+  for (const char* n :
+       {"full", "tiny", "single_frame", "no_3d", "no_kl", "no_segmentation", "reads_embedding"})
     EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
+  // reads_embedding widens only the policy's input, by x_t.
+  const MileConfig x = loadMileConfig("tiny,reads_embedding");
+  EXPECT_FALSE(tiny.readsEmbedding());
+  EXPECT_TRUE(x.readsEmbedding());
+  EXPECT_EQ(x.policyInputSize(), tiny.policyInputSize() + tiny.embedding);
+  EXPECT_EQ(x.stateSize(), tiny.stateSize());
+  // With single_frame the policy reads x_t already: nothing is added.
+  EXPECT_EQ(loadMileConfig("tiny,single_frame,reads_embedding").policyInputSize(), tiny.embedding);
 }
 
 TEST(MileConfig, PresetsCombineAndOverridesApplyLast) {
