@@ -1,7 +1,7 @@
 # agents/: Agent interface and privileged drivers (the OMPL expert, traffic,
 # walkers, junction right of way and the Episode loop). Depends on planners/, world/.
 add_library(dreamtown_agents route_follower.cpp route_cursor.cpp episode.cpp expert.cpp traffic.cpp
-  walkers.cpp scenario.cpp steer_noise.cpp)
+  walkers.cpp scenario.cpp steer_noise.cpp dagger.cpp)
 target_link_libraries(dreamtown_agents PUBLIC dreamtown_planners)
 target_compile_options(dreamtown_agents PRIVATE ${DT_WARNINGS})
 

@@ -36,4 +36,13 @@ class Agent {
   virtual const AgentView* belief() const { return nullptr; }
 };
 
+// An agent that drives with a control other than the demonstration it stands
+// for (steering noise, DAgger): collection records intended(), the expert's
+// own control of the tick, and steerOffset(), the applied steering minus it.
+class Demonstration : public Agent {
+ public:
+  virtual const VehicleControl& intended() const = 0;
+  virtual double steerOffset() const = 0;
+};
+
 }  // namespace dt

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "agents/dagger.h"
 #include "agents/dataset.h"
 #include "agents/scenario.h"
 #include "agents/steer_noise.h"
@@ -156,7 +157,7 @@ void Recorder::tick(const World& world, int ego, const VehicleControl& applied) 
   p->snap = world.snapshot();
   p->ego = world.actor(ego);
   p->control = noise_ ? noise_->intended() : applied;
-  p->steer_noise = noise_ ? static_cast<float>(noise_->offset()) : 0.0f;
+  p->steer_noise = noise_ ? static_cast<float>(noise_->steerOffset()) : 0.0f;
   auto t0 = clk::now();
   p->images = renderer_.render(world, ego, rig_, world.config().weather, world.tickIndex());
   render_s_ += since(t0);
@@ -314,6 +315,10 @@ json settingsOf(const CollectOptions& o) {
             {"all_agents", o.all_agents}};
   // Only when on, so that datasets made before the setting existed still extend.
   if (o.steer_noise > 0) s["steer_noise"] = o.steer_noise;
+  if (!o.learner.empty()) {
+    s["learner"] = o.learner;
+    s["learner_share"] = o.learner_share;
+  }
   return s;
 }
 
@@ -348,6 +353,8 @@ EpisodePlan planEpisode(const CollectOptions& o, int k) {
 CleaningRule cleaningRuleOf(const CollectOptions& o) {
   CleaningRule rule;
   rule.min_usable_s = o.min_usable_s;
+  if (!o.learner.empty())
+    rule.before_violation_s = 0;  // the learner's violations, the expert's labels
   return rule;
 }
 
@@ -573,6 +580,14 @@ CollectResult collect(const CollectOptions& o) {
   if (std::find(planners.begin(), planners.end(), o.planner) == planners.end())
     throw InputError("--planner: unknown planner '" + o.planner +
                      "'; valid: " + validMotionPlanners());
+  if (!o.learner.empty()) {
+    if (o.steer_noise > 0)
+      throw InputError("--learner with --steer-noise: give one way of leaving the expert's path");
+    if (!(o.learner_share > 0 && o.learner_share <= 1))
+      throw InputError("--learner-share " + std::to_string(o.learner_share) +
+                       ": give a share in (0, 1]");
+    if (!o.make_learner) throw std::invalid_argument("collect: a learner without make_learner");
+  }
   const Rig rig = loadRig(o.rig);  // InputError lists the rigs
   fs::create_directories(o.out);
   const std::string manifest_path = (fs::path(o.out) / "manifest.json").string();
@@ -622,15 +637,25 @@ CollectResult collect(const CollectOptions& o) {
       no.share = o.steer_noise;
       no.seed = o.seed * 1000003ULL + static_cast<uint64_t>(k);
       SteerNoise noisy(expert, no, sc.world().config().tick_s);
+      std::unique_ptr<Agent> learner;
+      std::unique_ptr<DaggerMix> mix;
+      if (!o.learner.empty()) {
+        learner = o.make_learner(town, sc.route());
+        DaggerOptions d;
+        d.share = o.learner_share;
+        d.seed = no.seed;
+        mix = std::make_unique<DaggerMix>(expert, *learner, d, sc.world().config().tick_s);
+      }
+      Demonstration& driver = mix ? static_cast<Demonstration&>(*mix) : noisy;
       const double hz = 1.0 / sc.world().config().tick_s;
       const Context cx{o, ep, rig, *renderers[ep.town], *bevs[ep.town], sc, hz};
       Recording ego(cx, path, sc.ego(), "ego", 0, sc.route());
-      if (o.steer_noise > 0) ego.rec.setSteerNoise(&noisy);
+      if (o.steer_noise > 0 || mix) ego.rec.setDemonstration(&driver);
       FleetRecorder fleet(cx);
       std::vector<EpisodeSink*> sinks = {&ego, &progress};
       if (o.all_agents) sinks.push_back(&fleet);
       const auto t0 = clk::now();
-      const EpisodeResult r = runEpisode(sc.world(), {sc.ego(), &noisy}, sc.others(), sinks,
+      const EpisodeResult r = runEpisode(sc.world(), {sc.ego(), &driver}, sc.others(), sinks,
                                          o.max_ticks, sc.controllers());
       const Cleaning clean = ego.close();
       const double wall = since(t0);
@@ -647,8 +672,9 @@ CollectResult collect(const CollectOptions& o) {
       };
       add(ego, clean);
       for (const auto& [rc, c] : fleet.closed()) add(*rc, c);
-      res.ego_ticks += noisy.ticks();
+      res.ego_ticks += mix ? mix->ticks() : noisy.ticks();
       res.noised_ticks += noisy.perturbedTicks();
+      if (mix) res.learner_ticks += mix->learnerTicks();
       res.physics_s += r.physics_s;
       res.agents_s += r.agents_s;
       ++res.episodes;

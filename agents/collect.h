@@ -6,6 +6,8 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -22,7 +24,6 @@ class BevRenderer;
 struct Rig;
 class RouteMonitor;
 class RewardMonitor;
-class SteerNoise;
 
 // Writes every tick of an episode: the rig's cameras (RGB, depth in mm,
 // semantic, instance), the BEV label (8 bit-packed classes) and instance
@@ -39,10 +40,11 @@ class Recorder : public EpisodeSink {
   void tick(const World& world, int ego, const VehicleControl& applied) override;
   void end(const World& world, int ego) override;
   void finish();  // writes the last frame (what end() does, without a World)
-  // With steering noise on, the applied control is the expert's plus an
-  // impulse: the frames then record the expert's own control as its action
-  // and the impulse as expert/steer_noise.
-  void setSteerNoise(const SteerNoise* noise) { noise_ = noise; }
+  // With steering noise or a learner driving (agents/steer_noise.h,
+  // agents/dagger.h), the applied control is not the expert's: the frames
+  // then record the expert's own control as its action and the applied
+  // steering minus the expert's as expert/steer_noise.
+  void setDemonstration(const Demonstration* d) { noise_ = d; }
   uint64_t frames() const { return frames_; }
   double renderSeconds() const { return render_s_; }
   double labelSeconds() const { return label_s_; }
@@ -59,7 +61,7 @@ class Recorder : public EpisodeSink {
   const RewardMonitor& reward_;
   RouteCursor route_;
   size_t infractions_seen_ = 0;
-  const SteerNoise* noise_ = nullptr;
+  const Demonstration* noise_ = nullptr;
   std::unique_ptr<Pending> pending_;
   uint64_t frames_ = 0, actor_rows_ = 0;
   double render_s_ = 0, label_s_ = 0, write_s_ = 0;
@@ -77,6 +79,15 @@ struct CollectOptions {
   // Share of the ego's driving under steering impulses (agents/steer_noise.h);
   // 0 = none. The recorded action stays the expert's.
   double steer_noise = 0.0;
+  // DAgger (agents/dagger.h): a learned driver, named by `learner` (e.g.
+  // "mile:RUN/checkpoints/last.pt") and built per episode by make_learner
+  // (learning/ holds torch), drives `learner_share` of the ego's ticks in
+  // segments; the recorded action stays the expert's. Frames before a
+  // violation are kept (their labels are the expert's correction, not the
+  // driving that led to it); the crash's own 2 s still go.
+  std::string learner;
+  double learner_share = 0.5;
+  std::function<std::unique_ptr<Agent>(const TownPtr&, const Route&)> make_learner;
   // Off on all but one of several processes sharing one directory (MPI ranks):
   // that one writes the manifest once the others are done.
   bool write_manifest = true;
@@ -87,6 +98,7 @@ struct CollectResult {
   int discarded = 0;
   uint64_t frames = 0, usable_frames = 0, bytes = 0;
   uint64_t ego_ticks = 0, noised_ticks = 0;  // the ego's ticks, and those under a steering impulse
+  uint64_t learner_ticks = 0;                // the ego's ticks driven by the learner
   double wall_s = 0;
   double physics_s = 0, agents_s = 0, render_s = 0, labels_s = 0, write_s = 0;
 };

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <sstream>
 
 #include "agents/collect.h"
 #include "planners/route.h"
@@ -153,6 +154,29 @@ Manifest readManifest(const std::string& dir) {
   } catch (const json::exception& e) {
     throw InputError(path + ": not a dreamtown manifest (" + e.what() + ")");
   }
+}
+
+Manifest readManifests(const std::string& dirs) {
+  if (dirs.find(',') == std::string::npos || fs::is_directory(dirs)) return readManifest(dirs);
+  Manifest all;
+  all.settings = json::array();
+  std::stringstream ss(dirs);
+  std::string dir;
+  while (std::getline(ss, dir, ',')) {
+    if (dir.empty()) throw InputError("'" + dirs + "': an empty dataset name in the list");
+    Manifest m = readManifest(dir);
+    if (all.version && m.version != all.version)
+      throw InputError(dir + ": schema version " + std::to_string(m.version) + ", the first has " +
+                       std::to_string(all.version));
+    all.version = m.version;
+    for (ManifestEpisode& e : m.episodes) {
+      e.file = (fs::absolute(dir) / e.file).string();
+      all.episodes.push_back(std::move(e));
+    }
+    all.frames += m.frames;
+    all.settings.push_back(m.settings);
+  }
+  return all;
 }
 
 // ---------------------------------------------------------------------------

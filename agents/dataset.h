@@ -65,6 +65,11 @@ struct Manifest {
 
 // DIR/manifest.json; throws InputError naming the file and what is wrong.
 Manifest readManifest(const std::string& dir);
+// One dataset or several: "DIR" or "DIR1,DIR2,...". With several (e.g. an
+// expert dataset and a DAgger one, `collect --learner`), the episodes are
+// concatenated in that order with each file as the absolute DIR/file, the
+// frames summed and the settings a list.
+Manifest readManifests(const std::string& dirs);
 // The manifest entry of one whole episode file, read back from the file.
 nlohmann::json manifestEntry(const std::string& dir, const std::string& file, int episode);
 

@@ -26,7 +26,7 @@ struct SteerNoiseOptions {
 // Wraps an agent: act() returns the wrapped agent's control with the current
 // impulse added to its steering; intended() is the wrapped agent's control
 // of the same tick. Deterministic for a seed.
-class SteerNoise : public Agent {
+class SteerNoise : public Demonstration {
  public:
   SteerNoise(Agent& inner, const SteerNoiseOptions& opt, double tick_s);
   std::string name() const override { return inner_.name(); }
@@ -34,8 +34,8 @@ class SteerNoise : public Agent {
   void keepView() override { inner_.keepView(); }
   const AgentView* belief() const override { return inner_.belief(); }
 
-  const VehicleControl& intended() const { return intended_; }
-  double offset() const { return offset_; }  // the steering added this tick
+  const VehicleControl& intended() const override { return intended_; }
+  double steerOffset() const override { return offset_; }  // the steering added this tick
   uint64_t ticks() const { return ticks_; }
   uint64_t perturbedTicks() const { return perturbed_; }
 

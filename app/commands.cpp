@@ -511,6 +511,19 @@ int collectCommand(const CollectArgs& a) {
   o.min_usable_s = a.min_usable_s;
   o.all_agents = a.all_agents;
   o.steer_noise = a.steer_noise;
+  std::map<std::string, std::unique_ptr<MileDriver>> drivers;
+  if (!a.learner.empty()) {
+    const LearnedAgents learned = mileAgents(drivers);
+    if (a.learner.rfind(learned.prefix, 0) != 0)
+      throw InputError("--learner '" + a.learner + "': give " + learned.prefix +
+                       "RUN/checkpoints/last.pt");
+    learned.check(a.learner);
+    o.learner = a.learner;
+    o.learner_share = a.learner_share;
+    o.make_learner = [learned, spec = a.learner](const TownPtr& town, const Route& route) {
+      return learned.make(spec, town, route);
+    };
+  }
   const auto slash = a.shard.find('/');
   try {
     if (slash == std::string::npos) throw std::invalid_argument("no /");
@@ -567,10 +580,14 @@ int collectCommand(const CollectArgs& a) {
       {"labels", share(r.labels_s)},
       {"write", share(r.write_s)},
       {"wall_s", r.wall_s},
-      {"steer_noise_share", r.ego_ticks ? static_cast<double>(r.noised_ticks) / r.ego_ticks : 0.0}};
+      {"steer_noise_share", r.ego_ticks ? static_cast<double>(r.noised_ticks) / r.ego_ticks : 0.0},
+      {"learner_share", r.ego_ticks ? static_cast<double>(r.learner_ticks) / r.ego_ticks : 0.0}};
   if (o.steer_noise > 0)
     std::printf("steering noise on %.1f%% of the ego's ticks\n",
                 100.0 * j["steer_noise_share"].get<double>());
+  if (!o.learner.empty())
+    std::printf("the learner drove %.1f%% of the ego's ticks\n",
+                100.0 * j["learner_share"].get<double>());
   std::printf(
       "collected %d episode(s) (%d already there), %llu frames (%llu usable, %d of %d file(s) "
       "discarded), %.1f frames/s, %.0f bytes/frame\n"

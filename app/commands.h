@@ -41,10 +41,10 @@ int evalCommand(const EvalArgs& a);
 int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string& json_path);
 struct CollectArgs {
   std::string towns = "train", weathers = "train", out, rig = "front", planner = "rrtconnect",
-              shard = "0/1", json;
+              shard = "0/1", json, learner;
   int episodes = 1;
   uint64_t seed = 0, max_ticks = 600;
-  double min_usable_s = 12.0, steer_noise = 0.0;
+  double min_usable_s = 12.0, steer_noise = 0.0, learner_share = 0.5;
   bool all_agents = false;
 };
 int collectCommand(const CollectArgs& a);

@@ -192,6 +192,14 @@ int main(int argc, char** argv) {
                   "stays the expert's; 0 = none)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 0.9));
+  col->add_option(
+      "--learner", ca.learner,
+      "DAgger: a learned driver (mile:RUN/checkpoints/last.pt) drives part of the time; "
+      "the recorded action stays the expert's");
+  col->add_option("--learner-share", ca.learner_share,
+                  "with --learner: expected share of the ego's ticks it drives, in 2-6 s segments")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
   col->add_option("--min-usable-s", ca.min_usable_s,
                   "discard an episode with fewer usable seconds after cleaning")
       ->capture_default_str()
@@ -201,7 +209,9 @@ int main(int argc, char** argv) {
   // train
   auto* tr = app.add_subcommand("train", "train MILE offline on a collected dataset");
   dt::TrainOptions ta;
-  tr->add_option("--data", ta.data, "dataset directory (holds manifest.json)")->required();
+  tr->add_option("--data", ta.data,
+                 "dataset directory (holds manifest.json), or a comma list of them")
+      ->required();
   tr->add_option("--preset", ta.preset,
                  "tiny, full, an ablation (single_frame, no_3d, no_kl, no_segmentation), a YAML "
                  "file, or a comma list applied left to right")

@@ -234,7 +234,7 @@ struct SequenceLoader::Job {
 SequenceLoader::SequenceLoader(const std::string& dir, const SequenceSpec& spec, int batch_size,
                                uint64_t seed, int workers, int prefetch, int shard, int shards)
     : dir_(dir),
-      manifest_(readManifest(dir)),
+      manifest_(readManifests(dir)),
       spec_(spec),
       batch_(batch_size),
       prefetch_(std::max(1, prefetch)),

@@ -185,6 +185,16 @@ void setRngState(const Tensor& t) {
   gen.set_state(t);
 }
 
+// --data as absolute paths: "DIR" or "DIR1,DIR2,..." (agents/dataset.h).
+std::string absoluteDataPaths(const std::string& data) {
+  if (data.find(',') == std::string::npos || fs::is_directory(data))
+    return fs::absolute(data).string();
+  std::stringstream ss(data);
+  std::string dir, out;
+  while (std::getline(ss, dir, ',')) out += (out.empty() ? "" : ",") + fs::absolute(dir).string();
+  return out;
+}
+
 // Data-parallel ranks draw their own noise: rank r > 0 keeps its RNG state
 // beside the checkpoint (rank 0's is inside it).
 std::string rankRngPath(const std::string& ckpt, int rank) {
@@ -376,7 +386,7 @@ TrainResult train(const TrainOptions& opt) {
       throw InputError(opt.data + ": episodes of " + std::to_string(rigs.size()) +
                        " camera rigs; train on one rig at a time");
     writeFileAtomic((fs::path(opt.out) / "dataset.json").string(),
-                    json{{"data", fs::absolute(opt.data).string()},
+                    json{{"data", absoluteDataPaths(opt.data)},
                          {"rig", *rigs.begin()},
                          {"hz", hz},
                          {"towns", towns},

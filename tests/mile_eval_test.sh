@@ -90,5 +90,39 @@ expect2 "unknown mode" "mile:$ck?mode=fast" "valid: recurrent, reset"
 expect2 "imagine out of range" "mile:$ck?imagine=0.9" "\[0, 0.6\]"
 expect2 "unknown option" "mile:$ck?speed=2" "valid: mode, imagine"
 expect2 "imagine with reset" "mile:$ck?mode=reset&imagine=0.2" "needs mode=recurrent"
+# collect --learner (DAgger): the micro checkpoint drives half the time in
+# segments, the frames record the expert's action (the applied steering minus
+# it as expert/steer_noise), and a run trains on both datasets at once.
+"$bin" collect --towns Maple --weathers ClearNoon --episodes 1 --max-ticks 100 --min-usable-s 1 --seed 3 \
+  --learner "mile:$ck" --out "$tmp/dag" --json "$tmp/dag.json" >"$tmp/dag.log" 2>&1 &&
+  /usr/bin/python3 - "$tmp/dag" "$tmp/dag.json" "mile:$ck" <<'PY' && ok "collect --learner" || { bad "collect --learner"; tail -5 "$tmp/dag.log"; }
+import h5py, json, os, sys
+d, res, spec = sys.argv[1], json.load(open(sys.argv[2])), sys.argv[3]
+m = json.load(open(os.path.join(d, "manifest.json")))
+assert m["settings"]["learner"] == spec and m["settings"]["learner_share"] == 0.5, m["settings"]
+assert m["cleaning"]["before_violation_s"] == 0, m["cleaning"]
+assert 0 < res["learner_share"] < 1, res  # 100 ticks: a few segments of 2-6 s
+f = h5py.File(os.path.join(d, m["episodes"][0]["file"]), "r")
+off = f["expert/steer_noise"][:]
+assert len(off) == 100 and (off != 0).any(), off  # the learner steers otherwise than the expert
+PY
+expect2collect() {
+  local name="$1" want="$2"
+  shift 2
+  "$bin" collect --towns Maple --weathers ClearNoon --episodes 1 --max-ticks 20 --out "$tmp/x" "$@" >"$tmp/err" 2>&1
+  local rc=$?
+  [ $rc -eq 2 ] && grep -q -- "$want" "$tmp/err" && ok "$name" || { bad "$name (rc $rc)"; cat "$tmp/err"; }
+}
+expect2collect "--learner not a mile: spec" "give mile:" --learner expert:rrtconnect
+expect2collect "--learner without a checkpoint" "does not exist" --learner "mile:$tmp/nope/checkpoints/last.pt"
+expect2collect "--learner with --steer-noise" "give one way" --learner "mile:$ck" --steer-noise 0.2
+"$bin" train --data "$tmp/data,$tmp/dag" --out "$tmp/both" --steps 1 "${micro[@]}" >"$tmp/both.log" 2>&1 &&
+  /usr/bin/python3 - "$tmp/both/dataset.json" "$tmp/data" "$tmp/dag" <<'PY' && ok "train on two datasets" || { bad "train on two datasets"; tail -5 "$tmp/both.log"; }
+import json, os, sys
+j = json.load(open(sys.argv[1]))
+m = [json.load(open(os.path.join(d, "manifest.json"))) for d in sys.argv[2:]]
+assert j["data"] == ",".join(os.path.abspath(d) for d in sys.argv[2:]), j["data"]
+assert j["frames"] == sum(x["frames"] for x in m), (j["frames"], [x["frames"] for x in m])
+PY
 echo "$fail failure(s)"
 [ $fail -eq 0 ]

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include "agents/dagger.h"
 #include "agents/route_follower.h"
 #include "agents/steer_noise.h"
 #include "planners/speed.h"
@@ -215,9 +216,9 @@ TEST(SteerNoise, ImpulsesCoverTheAskedShareAndTheIntendedControlIsTheExperts) {
       EXPECT_DOUBLE_EQ(n.intended().steer, 0.1);
       EXPECT_DOUBLE_EQ(n.intended().throttle, 0.4);
       EXPECT_DOUBLE_EQ(c.throttle, 0.4);
-      EXPECT_NEAR(c.steer - 0.1, n.offset(), 1e-12);
-      EXPECT_LE(std::abs(n.offset()), opt.max_peak + 1e-12);
-      offsets.push_back(n.offset());
+      EXPECT_NEAR(c.steer - 0.1, n.steerOffset(), 1e-12);
+      EXPECT_LE(std::abs(n.steerOffset()), opt.max_peak + 1e-12);
+      offsets.push_back(n.steerOffset());
     }
     EXPECT_EQ(n.ticks(), 20000u);
     return std::make_pair(offsets, static_cast<double>(n.perturbedTicks()) / n.ticks());
@@ -237,6 +238,57 @@ TEST(SteerNoise, ImpulsesCoverTheAskedShareAndTheIntendedControlIsTheExperts) {
   SteerNoiseOptions bad = o;
   bad.share = 1.0;
   EXPECT_THROW(SteerNoise(inner, bad, 0.1), std::invalid_argument);
+}
+
+TEST(DaggerMix, TheLearnerDrivesItsShareInSegmentsAndTheExpertsControlIsRecorded) {
+  auto town = harbor();
+  World w(town, {}, 1);
+  const int car = w.spawnVehicle("sedan", town->lanes().front().centre.poseAt(2.0));
+  test::Constant expert({0.4, 0.0, 0.1}), learner({0.0, 0.7, -0.3});
+  DaggerOptions o;
+  o.share = 0.4;
+  o.seed = 3;
+  auto run = [&](const DaggerOptions& opt) {
+    DaggerMix m(expert, learner, opt, 0.1);
+    std::vector<int> driver;
+    for (int t = 0; t < 20000; ++t) {
+      const VehicleControl c = m.act(w, car);
+      EXPECT_DOUBLE_EQ(m.intended().throttle, 0.4);  // always the expert's
+      EXPECT_DOUBLE_EQ(m.intended().steer, 0.1);
+      const bool l = m.learnerDriving();
+      EXPECT_DOUBLE_EQ(c.brake, l ? 0.7 : 0.0);
+      EXPECT_NEAR(m.steerOffset(), l ? -0.4 : 0.0, 1e-12);
+      driver.push_back(l);
+    }
+    EXPECT_EQ(m.ticks(), 20000u);
+    return std::make_pair(driver, static_cast<double>(m.learnerTicks()) / m.ticks());
+  };
+  const auto [d, share] = run(o);
+  EXPECT_NEAR(share, 0.4, 0.05);
+  // Segments of 2-6 s (20-60 ticks): a run of one driver is never shorter
+  // than 20 ticks, except where two segments of the same driver follow.
+  int shortest = 1 << 30, len = 1;
+  for (size_t t = 1; t < d.size(); ++t)
+    if (d[t] == d[t - 1]) {
+      ++len;
+    } else {
+      shortest = std::min(shortest, len);
+      len = 1;
+    }
+  EXPECT_GE(shortest, 20);
+  EXPECT_EQ(run(o).first, d);  // the same seed, the same segments
+  DaggerOptions other = o;
+  other.seed = 4;
+  EXPECT_NE(run(other).first, d);
+  DaggerOptions never = o;
+  never.share = 0.0;
+  EXPECT_EQ(run(never).second, 0.0);
+  DaggerOptions always = o;
+  always.share = 1.0;
+  EXPECT_EQ(run(always).second, 1.0);
+  DaggerOptions bad = o;
+  bad.share = 1.5;
+  EXPECT_THROW(DaggerMix(expert, learner, bad, 0.1), std::invalid_argument);
 }
 
 TEST(SteerNoise, TheFollowerRecoversFromImpulses) {

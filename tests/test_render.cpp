@@ -673,6 +673,25 @@ TEST(Render, MissingEglDeviceThrowsAClearError) {
   EXPECT_GT(meanColour(img).norm(), 10.0);
 }
 
+TEST(Render, ASecondContextComingAndGoingLeavesTheFirstWorking) {
+  // Contexts of one process share the EGL display: the one that goes first
+  // must not terminate it under the other (collect --learner holds two).
+  harborRenderer();
+  {
+    GlContext other;
+    Renderer r(other, harbor());
+    World w(harbor());
+    EXPECT_GT(meanColour(r.renderView(w, smallCamera(32, 20, 90), streetView().pose,
+                                      weather("ClearNoon"), 0))
+                  .norm(),
+              10.0);
+  }
+  World w(harbor());
+  const CameraImage img = harborRenderer().renderView(w, smallCamera(32, 20, 90), streetView().pose,
+                                                      weather("ClearNoon"), 0);
+  EXPECT_GT(meanColour(img).norm(), 10.0);
+}
+
 // ---------------------------------------------------------------------------
 // 7. Rig geometry and rig files.
 

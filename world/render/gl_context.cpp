@@ -4,6 +4,8 @@
 #include <epoxy/gl.h>
 
 #include <cstdlib>
+#include <map>
+#include <mutex>
 #include <stdexcept>
 #include <vector>
 
@@ -15,6 +17,25 @@ struct GlContext::Impl {
 };
 
 namespace {
+
+// eglGetPlatformDisplayEXT gives every context of a process the same display
+// for the same device, and eglTerminate ends it for all of them: a display is
+// terminated only when its last GlContext goes (a collection with a learned
+// driver holds two contexts, and the first to go took the other's with it).
+std::mutex displays_mu;
+std::map<EGLDisplay, int> display_users;
+
+void useDisplay(EGLDisplay d) {
+  std::lock_guard<std::mutex> lock(displays_mu);
+  ++display_users[d];
+}
+
+void releaseDisplay(EGLDisplay d) {
+  std::lock_guard<std::mutex> lock(displays_mu);
+  if (--display_users[d] > 0) return;
+  display_users.erase(d);
+  eglTerminate(d);
+}
 
 // Tries to get a GL 4.5 core context on a display; returns EGL_NO_CONTEXT on failure.
 EGLContext tryContext(EGLDisplay d) {
@@ -60,13 +81,14 @@ GlContext::GlContext(int device) : impl_(std::make_unique<Impl>()) {
                                               devices[static_cast<size_t>(i)], nullptr);
       if (d == EGL_NO_DISPLAY) continue;
       EGLContext c = tryContext(d);
+      useDisplay(d);
       if (c != EGL_NO_CONTEXT) {
         impl_->display = d;
         impl_->context = c;
         platform_ =
             "EGL_PLATFORM_DEVICE_EXT device " + std::to_string(i) + " of " + std::to_string(count);
       } else {
-        eglTerminate(d);
+        releaseDisplay(d);
       }
     }
     tried += std::to_string(count) + " EGL device(s)";
@@ -80,6 +102,7 @@ GlContext::GlContext(int device) : impl_(std::make_unique<Impl>()) {
     if (d != EGL_NO_DISPLAY) {
       EGLContext c = tryContext(d);
       if (c != EGL_NO_CONTEXT) {
+        useDisplay(d);
         impl_->display = d;
         impl_->context = c;
         platform_ = "EGL_PLATFORM_SURFACELESS_MESA";
@@ -104,7 +127,7 @@ GlContext::~GlContext() {
   if (impl_->display != EGL_NO_DISPLAY) {
     eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     if (impl_->context != EGL_NO_CONTEXT) eglDestroyContext(impl_->display, impl_->context);
-    eglTerminate(impl_->display);
+    releaseDisplay(impl_->display);
   }
 }
 
