@@ -121,7 +121,7 @@ struct Recorder::Pending {
   Snapshot snap;
   ActorState ego;
   std::vector<CameraImage> images;
-  VehicleControl control;
+  VehicleControl control, applied;
   uint8_t command = 0;
   float steer_noise = 0;
   uint8_t infractions = 0;
@@ -157,6 +157,7 @@ void Recorder::tick(const World& world, int ego, const VehicleControl& applied) 
   p->snap = world.snapshot();
   p->ego = world.actor(ego);
   p->control = noise_ ? noise_->intended() : applied;
+  p->applied = applied;
   p->steer_noise = noise_ ? static_cast<float>(noise_->steerOffset()) : 0.0f;
   auto t0 = clk::now();
   p->images = renderer_.render(world, ego, rig_, world.config().weather, world.tickIndex());
@@ -221,6 +222,9 @@ void Recorder::flush(const Snapshot* next) {
   out_.append("expert/control", Dtype::F32, {3}, control);
   out_.append("expert/command", Dtype::U8, {}, &p.command);
   out_.append("expert/steer_noise", Dtype::F32, {}, &p.steer_noise);
+  const float drove[2] = {static_cast<float>(p.applied.acceleration()),
+                          static_cast<float>(p.applied.steer)};
+  out_.append("ego/applied_action", Dtype::F32, {2}, drove);
   // Every other actor, as rows indexed per tick by (first, count).
   const uint32_t first = static_cast<uint32_t>(actor_rows_);
   uint32_t count = 0;

@@ -29,9 +29,10 @@ class RewardMonitor;
 // semantic, instance), the BEV label (8 bit-packed classes) and instance
 // centre / offset / flow, the route map, the ego's pose, speed and velocity,
 // the expert's action (acceleration, steering), raw control and high-level
-// command, every actor's box, class and velocity, the light states, and the
-// tick's new infractions and reward. Flow needs the next tick, so each frame
-// is written one tick late and the last one in end().
+// command, the action the vehicle drove with (the expert's, but under
+// steering noise or a DAgger learner), every actor's box, class and velocity, the light states, and
+// the tick's new infractions and reward. Flow needs the next tick, so each frame is written one
+// tick late and the last one in end().
 class Recorder : public EpisodeSink {
  public:
   Recorder(EpisodeWriter& out, Renderer& renderer, BevRenderer& bev, const Rig& rig,

@@ -268,6 +268,8 @@ std::string checkEpisode(const std::string& path, const ManifestEpisode& m) {
       if (r.dtype(name) != type) throw std::runtime_error(name + " has the wrong element type");
     };
     for (const Expect& e : perTick()) expectShape(e.name, e.type, e.frame);
+    // Since 0.x (DAgger): datasets collected before it lack it.
+    if (have.count("/ego/applied_action")) expectShape("/ego/applied_action", Dtype::F32, {2});
     // Cameras: every camera of the rig with its four images of one size.
     int cameras = 0;
     for (const std::string& n : names) {

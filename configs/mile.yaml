@@ -17,7 +17,7 @@ defaults:
   sequence:
     length: 12          # T
     frequency_hz: 5.0   # the model's stride through 10 Hz datasets
-    standstill_keep: 1.0   # share kept of the windows where the ego stays at rest
+    standstill_keep: 1.0   # share kept of the windows where the ego stays at rest, the expert not accelerating
     standstill_speed: 0.5  # m/s: "at rest"
   batch_size: 64
   encoder:
@@ -102,7 +102,8 @@ tiny:
   # Of the windows where the ego waits at rest, keep 1 in 10: at rest the expert
   # brakes in 3137 of the 3800 frames of a 14,400-frame dataset, so an L1
   # policy (the median) learns "at rest, brake" and never starts
-  # (docs/results.md). Windows where it starts or stops are all kept.
+  # (docs/results.md). Windows where it starts or stops, or where the expert
+  # says go at rest (a DAgger learner stuck), are all kept.
   sequence: {length: 6, standstill_keep: 0.1}
   batch_size: 8
   encoder: {widths: [16, 32, 64, 128], features: 16}

@@ -94,7 +94,7 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
     ctx.route = ctx.route.slice(1, 0, o.context);
     ctx.speed = ctx.speed.slice(1, 0, o.context);
     const mile::MileOutput out =
-        model->forward(ctx, b.targets.action.slice(1, 0, o.context));  // eval: posterior mean
+        model->forward(ctx, b.applied.slice(1, 0, o.context));  // eval: posterior mean
     if (bev) {
       const int S = static_cast<int>(out.bev.logits.size(-1));
       if (!near.defined()) near = nearMask(S);

@@ -47,11 +47,11 @@ double windowDraw(uint64_t seed, uint64_t episode, uint64_t start) {
 }  // namespace
 
 SequenceSampler::SequenceSampler(const Manifest& m, const SequenceSpec& spec, uint64_t seed,
-                                 const std::vector<std::vector<float>>& speeds)
+                                 const std::vector<EpisodeMotion>& motion)
     : seed_(seed), stride_(strideOf(m, spec)) {
   const bool rebalance = spec.standstill_keep < 1.0;
-  if (rebalance && speeds.size() != m.episodes.size())
-    throw std::logic_error("SequenceSampler: standstill_keep < 1 needs every episode's speeds");
+  if (rebalance && motion.size() != m.episodes.size())
+    throw std::logic_error("SequenceSampler: standstill_keep < 1 needs every episode's motion");
   // + 1: a frame's action target is the control of the next tick (readWindow).
   const uint64_t reach =
       static_cast<uint64_t>(spec.length - 1) * static_cast<uint64_t>(stride_) + 1;
@@ -60,14 +60,15 @@ SequenceSampler::SequenceSampler(const Manifest& m, const SequenceSpec& spec, ui
     for (const auto& [from, to] : m.episodes[e].usable)
       for (uint64_t s = from; s + reach < to; ++s) {
         if (rebalance) {
-          const std::vector<float>& v = speeds[e];
-          if (v.size() < s + reach + 1)
+          const EpisodeMotion& v = motion[e];
+          if (v.speed.size() < s + reach + 1 || v.acceleration.size() < s + reach + 1)
             throw std::invalid_argument(m.episodes[e].file + ": /ego/speed has " +
-                                        std::to_string(v.size()) + " frames, fewer than used");
+                                        std::to_string(v.speed.size()) +
+                                        " frames, fewer than used");
           // Every frame the window reads, the last action target's included.
-          const bool still = std::all_of(v.begin() + static_cast<std::ptrdiff_t>(s),
-                                         v.begin() + static_cast<std::ptrdiff_t>(s + reach + 1),
-                                         [&](float x) { return x <= spec.standstill_speed; });
+          bool still = true;
+          for (uint64_t i = s; i <= s + reach && still; ++i)
+            still = v.speed[i] <= spec.standstill_speed && v.acceleration[i] <= 0;
           if (still) {
             ++standstill_seen_;
             if (windowDraw(seed, e, s) >= spec.standstill_keep) continue;
@@ -138,14 +139,19 @@ T load(const std::vector<uint8_t>& b, size_t i) {
 
 }  // namespace
 
-std::vector<std::vector<float>> episodeSpeeds(const std::string& dir, const Manifest& m) {
-  std::vector<std::vector<float>> out(m.episodes.size());
+std::vector<EpisodeMotion> episodeMotion(const std::string& dir, const Manifest& m) {
+  std::vector<EpisodeMotion> out(m.episodes.size());
   for (size_t e = 0; e < m.episodes.size(); ++e) {
     if (!m.episodes[e].discarded.empty()) continue;
-    const std::vector<uint8_t> b =
-        readerFor((fs::path(dir) / m.episodes[e].file).string()).read("/ego/speed");
-    out[e].resize(b.size() / sizeof(float));
-    std::memcpy(out[e].data(), b.data(), out[e].size() * sizeof(float));
+    EpisodeReader& reader = readerFor((fs::path(dir) / m.episodes[e].file).string());
+    const std::vector<uint8_t> b = reader.read("/ego/speed");
+    out[e].speed.resize(b.size() / sizeof(float));
+    std::memcpy(out[e].speed.data(), b.data(), out[e].speed.size() * sizeof(float));
+    const std::vector<uint8_t> a = reader.read("/expert/action");  // (frames, 2)
+    const size_t n = a.size() / (2 * sizeof(float));
+    out[e].acceleration.resize(n);
+    for (size_t i = 0; i < n; ++i)
+      std::memcpy(&out[e].acceleration[i], a.data() + 2 * i * sizeof(float), sizeof(float));
   }
   return out;
 }
@@ -199,14 +205,22 @@ void readWindow(const std::string& dir, const ManifestEpisode& ep, int stride, u
   // Frame f holds the observation after tick f and the control applied *for*
   // tick f, which the expert chose from frame f - 1. The action to learn from
   // observation f is the one chosen from it: frame f + 1's.
+  const std::vector<std::string> names = r.datasets();
+  const bool has_applied =
+      std::find(names.begin(), names.end(), "/ego/applied_action") != names.end();
   const std::vector<uint8_t> speed = r.frames("/ego/speed", start, span),
-                             action = r.frames("/expert/action", start + 1, span);
+                             action = r.frames("/expert/action", start + 1, span),
+                             applied = has_applied
+                                           ? r.frames("/ego/applied_action", start + 1, span)
+                                           : action;
   for (int t = 0; t < T; ++t) {
     const size_t i = static_cast<size_t>(t * stride), o = bs * T + t;
     const size_t f = start + i;
     out.speed[o] = load<float>(speed, i);
     out.action[o * 2] = load<float>(action, 2 * i);
     out.action[o * 2 + 1] = load<float>(action, 2 * i + 1);
+    out.applied[o * 2] = load<float>(applied, 2 * i);
+    out.applied[o * 2 + 1] = load<float>(applied, 2 * i + 1);
     const std::vector<uint8_t> route = r.frame("/route_map", f);
     for (int p = 0; p < R * R; ++p) out.route_map[o * R * R + p] = route[p] / 255.0f;
     const std::vector<uint8_t> bits = r.frame("/bev/label", f);
@@ -240,9 +254,9 @@ SequenceLoader::SequenceLoader(const std::string& dir, const SequenceSpec& spec,
       prefetch_(std::max(1, prefetch)),
       shard_(shard),
       shards_(shards),
-      sampler_(manifest_, spec, seed,
-               spec.standstill_keep < 1 ? episodeSpeeds(dir, manifest_)
-                                        : std::vector<std::vector<float>>{}) {
+      sampler_(
+          manifest_, spec, seed,
+          spec.standstill_keep < 1 ? episodeMotion(dir, manifest_) : std::vector<EpisodeMotion>{}) {
   if (batch_size < 1) throw std::invalid_argument("batch size must be at least 1");
   if (shards < 1 || shard < 0 || shard >= shards)
     throw std::invalid_argument("shard " + std::to_string(shard) + " of " + std::to_string(shards));
@@ -308,6 +322,7 @@ void SequenceLoader::work() {
     o.route_map.assign(B * T * static_cast<size_t>(o.route * o.route), 0.f);
     o.speed.assign(B * T, 0.f);
     o.action.assign(B * T * 2, 0.f);
+    o.applied.assign(B * T * 2, 0.f);
     o.bev_bits.assign(B * T * G * G, 0);
     o.centre.assign(B * T * G * G, 0.f);
     o.offset.assign(B * T * 2 * G * G, 0.f);

@@ -24,11 +24,17 @@ struct SequenceSpec {
   int height = 320, width = 832;  // images are resized to this (cv::INTER_AREA)
   // Behaviour cloning's inertia: a quarter of an expert's frames can be the ego
   // waiting at rest, where the data say "brake" whatever the scene. Windows in
-  // which the ego never exceeds `standstill_speed` are kept with this
-  // probability (a seeded choice per window); windows where it starts or
-  // stops are always kept. 1 keeps every window.
+  // which the ego never exceeds `standstill_speed` and the expert never
+  // accelerates are kept with this probability (a seeded choice per window);
+  // windows where it starts or stops, and those at rest where the expert
+  // says go (a learner stuck in a DAgger dataset), are always kept. 1 keeps
+  // every window.
   double standstill_keep = 1.0;
   double standstill_speed = 0.5;  // m/s
+};
+
+struct EpisodeMotion {
+  std::vector<float> speed, acceleration;  // per frame
 };
 
 // One sequence window: frames start, start + stride, ... of one episode file.
@@ -44,13 +50,14 @@ class SequenceSampler {
   struct State {
     uint64_t epoch = 0, cursor = 0;
   };
-  // `speeds` holds each episode's /ego/speed (episodeSpeeds); needed only
-  // when spec.standstill_keep < 1.
+  // `motion` holds each episode's speeds and actions (episodeMotion); needed
+  // only when spec.standstill_keep < 1.
   SequenceSampler(const Manifest& m, const SequenceSpec& spec, uint64_t seed,
-                  const std::vector<std::vector<float>>& speeds = {});
+                  const std::vector<EpisodeMotion>& motion = {});
   Window next();
   size_t windows() const { return windows_.size(); }
-  // Windows at rest throughout, before and after the standstill_keep choice.
+  // Windows at rest throughout with the expert never accelerating, before
+  // and after the standstill_keep choice.
   size_t standstillWindows() const { return standstill_seen_; }
   size_t standstillKept() const { return standstill_kept_; }
   int stride() const { return stride_; }
@@ -67,8 +74,9 @@ class SequenceSampler {
   State state_;
 };
 
-// Every episode's /ego/speed (m/s per frame), empty for discarded episodes.
-std::vector<std::vector<float>> episodeSpeeds(const std::string& dir, const Manifest& m);
+// Every episode's /ego/speed (m/s per frame) and the acceleration of its
+// /expert/action, empty for discarded episodes.
+std::vector<EpisodeMotion> episodeMotion(const std::string& dir, const Manifest& m);
 
 // B sequences, row-major arrays with leading (B, T); N cameras of the rig.
 struct SequenceBatch {
@@ -79,6 +87,10 @@ struct SequenceBatch {
   std::vector<float> route_map;   // (B, T, 1, route, route) in [0, 1]
   std::vector<float> speed;       // (B, T, 1) m/s
   std::vector<float> action;  // (B, T, 2) the expert's (acceleration, steering) chosen from frame t
+  // (B, T, 2) the action the vehicle drove with from frame t: the transition's
+  // a_t. The expert's but under steering noise or a DAgger learner; datasets
+  // without /ego/applied_action give the expert's.
+  std::vector<float> applied;
   std::vector<uint8_t> bev_bits;  // (B, T, bev, bev) bit k = class k
   std::vector<float> centre;      // (B, T, 1, bev, bev)
   std::vector<float> offset;      // (B, T, 2, bev, bev) pixels (row, col as stored)

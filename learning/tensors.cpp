@@ -18,6 +18,7 @@ Batch toTensors(const SequenceBatch& b) {
   out.obs.route = wrap(b.route_map, {B, T, 1, R, R});
   out.obs.speed = wrap(b.speed, {B, T, 1});
   out.targets.action = wrap(b.action, {B, T, 2});
+  out.applied = wrap(b.applied, {B, T, 2});
   const Tensor bits =
       torch::from_blob(const_cast<uint8_t*>(b.bev_bits.data()), {B, T, G, G}, torch::kUInt8)
           .clone();

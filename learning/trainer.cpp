@@ -92,7 +92,7 @@ void writePictures(mile::MileModel& model, const Batch& batch, const std::string
   const RngFork fork;
   torch::NoGradGuard ng;
   model->eval();
-  const mile::MileOutput out = model->forward(batch.obs, batch.targets.action);
+  const mile::MileOutput out = model->forward(batch.obs, batch.applied);
   model->train();
   if (!out.bev.logits.defined()) return;
   const int64_t T = out.bev.logits.size(1);
@@ -401,9 +401,11 @@ TrainResult train(const TrainOptions& opt) {
                global_batch,
                dp ? fmt::format(" ({} ranks of {})", world.size, cfg.batch_size) : std::string());
   if (spec.standstill_keep < 1)
-    spdlog::info("standstill: kept {} of {} windows with the ego at rest throughout (keep {})",
-                 loader.sampler().standstillKept(), loader.sampler().standstillWindows(),
-                 spec.standstill_keep);
+    spdlog::info(
+        "standstill: kept {} of {} windows with the ego at rest and the expert not accelerating "
+        "throughout (keep {})",
+        loader.sampler().standstillKept(), loader.sampler().standstillWindows(),
+        spec.standstill_keep);
 
   TrainResult res;
   const auto t_start = clk::now();
@@ -439,7 +441,7 @@ TrainResult train(const TrainOptions& opt) {
     const double lr = oneCycle(cfg.optimiser.lr, cfg.optimiser.pct_start, state.step, state.total);
     for (auto& g : adam.param_groups())
       static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr);
-    const mile::MileOutput out = model->forward(batch.obs, batch.targets.action);
+    const mile::MileOutput out = model->forward(batch.obs, batch.applied);
     const mile::Losses losses = mile::mileLosses(cfg, out, batch.targets);
     adam.zero_grad();
     losses.total.backward();

@@ -105,6 +105,10 @@ assert 0 < res["learner_share"] < 1, res  # 100 ticks: a few segments of 2-6 s
 f = h5py.File(os.path.join(d, m["episodes"][0]["file"]), "r")
 off = f["expert/steer_noise"][:]
 assert len(off) == 100 and (off != 0).any(), off  # the learner steers otherwise than the expert
+drove, label = f["ego/applied_action"][:], f["expert/action"][:]
+assert abs(drove[:, 1] - (label[:, 1] + off)).max() < 1e-5  # applied steering = expert's + offset
+# Where the learner drove, its acceleration is not the expert's (checked on the learner's frames).
+assert (abs(drove[off != 0, 0] - label[off != 0, 0]) > 1e-3).any()
 PY
 expect2collect() {
   local name="$1" want="$2"

@@ -86,6 +86,13 @@ TEST(Sequences, BatchHoldsTheEpisodesFramesResizedWithScaledIntrinsics) {
     EXPECT_FLOAT_EQ(b.speed[4 + t], speed);
     EXPECT_FLOAT_EQ(b.action[(4 + t) * 2], action[0]);
     EXPECT_FLOAT_EQ(b.action[(4 + t) * 2 + 1], action[1]);
+    // The transition's a_t is what the car drove with; the expert's own here.
+    float drove[2];
+    std::memcpy(drove, r.frame("/ego/applied_action", w.start + 2 * t + 1).data(), 8);
+    EXPECT_FLOAT_EQ(b.applied[(4 + t) * 2], drove[0]);
+    EXPECT_FLOAT_EQ(b.applied[(4 + t) * 2 + 1], drove[1]);
+    EXPECT_FLOAT_EQ(drove[0], action[0]);
+    EXPECT_FLOAT_EQ(drove[1], action[1]);
     const std::vector<uint8_t> bits = r.frame("/bev/label", w.start + 2 * t);
     EXPECT_EQ(0, std::memcmp(&b.bev_bits[(4 + t) * 192 * 192], bits.data(), bits.size()));
   }
@@ -159,16 +166,19 @@ TEST(Sequences, ResumeContinuesWithTheNextBatch) {
 
 TEST(Sequences, StandstillWindowsAreThinnedAndStartsKept) {
   const Manifest m = readManifest(dataset());
-  const std::vector<std::vector<float>> real = episodeSpeeds(dataset(), m);
+  const std::vector<EpisodeMotion> real = episodeMotion(dataset(), m);
   ASSERT_EQ(real.size(), 2u);
-  ASSERT_EQ(real[0].size(), 30u);
-  // Episode 0 waits at rest but for one tick at 1 m/s (frame 12); episode 1 drives.
-  std::vector<std::vector<float>> speeds = {std::vector<float>(30, 0.2f),
-                                            std::vector<float>(30, 5.0f)};
-  speeds[0][12] = 1.0f;
+  ASSERT_EQ(real[0].speed.size(), 30u);
+  ASSERT_EQ(real[0].acceleration.size(), 30u);
+  // Episode 0 waits at rest, braking, but for one tick at 1 m/s (frame 12);
+  // episode 1 drives.
+  std::vector<EpisodeMotion> motion = {
+      {std::vector<float>(30, 0.2f), std::vector<float>(30, -1.f)},
+      {std::vector<float>(30, 5.0f), std::vector<float>(30, 0.3f)}};
+  motion[0].speed[12] = 1.0f;
   SequenceSpec thin = spec();
   thin.standstill_keep = 0.3;
-  SequenceSampler s(m, thin, 1, speeds);
+  SequenceSampler s(m, thin, 1, motion);
   // A window reads frames start .. start + 7: those with start in 5..12 see frame 12.
   EXPECT_EQ(s.standstillWindows(), 23u - 8u);
   EXPECT_LT(s.standstillKept(), s.standstillWindows());
@@ -184,16 +194,28 @@ TEST(Sequences, StandstillWindowsAreThinnedAndStartsKept) {
   EXPECT_EQ(moving, 31u);
   EXPECT_EQ(kept_still, s.standstillKept());
   // The same choice for the same seed; every window with keep 1.
-  EXPECT_EQ(SequenceSampler(m, thin, 1, speeds).windows(), s.windows());
-  EXPECT_EQ(SequenceSampler(m, spec(), 1, speeds).windows(), 2u * 23u);
+  EXPECT_EQ(SequenceSampler(m, thin, 1, motion).windows(), s.windows());
+  EXPECT_EQ(SequenceSampler(m, spec(), 1, motion).windows(), 2u * 23u);
+  // At rest with the expert saying go on one frame (frame 25, as a learner
+  // stuck at rest would be labelled in a DAgger dataset): the windows that
+  // read it (starts 18..22) are always kept.
+  motion[0].acceleration[25] = 0.8f;
+  SequenceSampler go(m, thin, 1, motion);
+  EXPECT_EQ(go.standstillWindows(), 23u - 8u - 5u);
+  size_t go_windows = 0;
+  for (size_t i = 0; i < go.windows(); ++i) {
+    const Window w = go.next();
+    go_windows += w.episode == 0 && w.start >= 18 && w.start <= 22;
+  }
+  EXPECT_EQ(go_windows, 5u);
   // Without the speeds a thinning sampler cannot choose.
   EXPECT_THROW(SequenceSampler(m, thin, 1), std::logic_error);
   // The loader reads the speeds itself.
   SequenceLoader loader(dataset(), thin, 2, 3, 1, 1);
   EXPECT_LE(loader.windows(), 2u * 23u);
-  EXPECT_EQ(loader.windows() + loader.sampler().standstillWindows() -
-                loader.sampler().standstillKept(),
-            2u * 23u);
+  EXPECT_EQ(
+      loader.windows() + loader.sampler().standstillWindows() - loader.sampler().standstillKept(),
+      2u * 23u);
 }
 
 TEST(Sequences, BadSettingsAreNamed) {
