@@ -463,12 +463,14 @@ TrainResult train(const TrainOptions& opt) {
     if (fit_to_time && (state.step == 3 || state.step == 20)) {
       // The schedule over the steps that fit the time budget: first from steps
       // 1-3, which include the loader's warm-up and so plan too few, then again
-      // from steps 4-20 for the time that is left.
+      // from steps 4-20 for the time that is left. The first plan reaches step
+      // 20 at least, so that the second always comes (the clock still stops a
+      // run that has no time for it).
       const double elapsed = since(t_start);
       const double per_step =
           state.step == 3 ? elapsed / 3.0 : (elapsed - estimate_s) / (state.step - 3);
       const double left = std::max(0.0, opt.minutes * 60 - elapsed);
-      state.total = std::max<int64_t>(std::max<int64_t>(10, state.step),
+      state.total = std::max<int64_t>(std::max<int64_t>(state.step == 3 ? 21 : 10, state.step),
                                       state.step + static_cast<int64_t>(left / per_step));
       if (state.step == 3) estimate_s = elapsed;
       if (dp) {  // rank 0's estimate for every rank

@@ -20,8 +20,10 @@ for l in lines:
     assert {"action", "bev_segmentation", "bev_centre", "bev_offset", "kl"} <= set(l["terms"]), l["terms"]
 PY
 # --minutes: the schedule is planned from steps 1-3, then again from steps 4-20
-# (steps 1-3 include the loader's warm-up); the run ends on the plan or the clock.
-"$bin" train --data "$tmp/data" --out "$tmp/timed" --minutes 0.25 "${micro[@]}" >"$tmp/log" 2>&1 &&
+# (steps 1-3 include the loader's warm-up; the first plan reaches step 20 at
+# least); the run ends on the plan or the clock. 30 s: under a loaded ctest a
+# micro step can take 0.9 s.
+"$bin" train --data "$tmp/data" --out "$tmp/timed" --minutes 0.5 "${micro[@]}" >"$tmp/log" 2>&1 &&
   /usr/bin/python3 - "$tmp/log" "$tmp/timed/metrics.jsonl" <<'PY' && ok "--minutes plans twice" || { bad "--minutes plans twice"; tail -5 "$tmp/log"; }
 import json, re, sys
 plans = [int(m.group(1)) for m in re.finditer(r"s a step: (\d+) steps fit", open(sys.argv[1]).read())]
