@@ -156,14 +156,24 @@ Manifest readManifest(const std::string& dir) {
   }
 }
 
-Manifest readManifests(const std::string& dirs) {
-  if (dirs.find(',') == std::string::npos || fs::is_directory(dirs)) return readManifest(dirs);
-  Manifest all;
-  all.settings = json::array();
+std::vector<std::string> datasetDirs(const std::string& dirs) {
+  if (dirs.find(',') == std::string::npos || fs::is_directory(dirs)) return {dirs};
+  std::vector<std::string> out;
   std::stringstream ss(dirs);
   std::string dir;
   while (std::getline(ss, dir, ',')) {
     if (dir.empty()) throw InputError("'" + dirs + "': an empty dataset name in the list");
+    out.push_back(dir);
+  }
+  return out;
+}
+
+Manifest readManifests(const std::string& dirs) {
+  const std::vector<std::string> list = datasetDirs(dirs);
+  if (list.size() == 1) return readManifest(list[0]);
+  Manifest all;
+  all.settings = json::array();
+  for (const std::string& dir : list) {
     Manifest m = readManifest(dir);
     if (all.version && m.version != all.version)
       throw InputError(dir + ": schema version " + std::to_string(m.version) + ", the first has " +

@@ -70,6 +70,9 @@ Manifest readManifest(const std::string& dir);
 // concatenated in that order with each file as the absolute DIR/file, the
 // frames summed and the settings a list.
 Manifest readManifests(const std::string& dirs);
+// The directories of such a spec, in order (a directory whose own name holds
+// a comma is one directory).
+std::vector<std::string> datasetDirs(const std::string& dirs);
 // The manifest entry of one whole episode file, read back from the file.
 nlohmann::json manifestEntry(const std::string& dir, const std::string& file, int episode);
 

@@ -120,10 +120,11 @@ EpisodeReader& readerFor(const std::string& path) {
   return *open.emplace(path, std::make_unique<EpisodeReader>(path)).first->second;
 }
 
-std::vector<std::string> cameraNames(const EpisodeReader& r) {
+// `names`: the file's datasets (EpisodeReader::datasets()).
+std::vector<std::string> cameraNames(const std::vector<std::string>& names) {
   std::vector<std::string> out;
   const std::string suffix = "/rgb";
-  for (const std::string& n : r.datasets())
+  for (const std::string& n : names)
     if (n.rfind("/cameras/", 0) == 0 && n.size() > suffix.size() &&
         n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0)
       out.push_back(n.substr(9, n.size() - 9 - suffix.size()));
@@ -150,8 +151,7 @@ std::vector<EpisodeMotion> episodeMotion(const std::string& dir, const Manifest&
     const std::vector<uint8_t> a = reader.read("/expert/action");  // (frames, 2)
     const size_t n = a.size() / (2 * sizeof(float));
     out[e].acceleration.resize(n);
-    for (size_t i = 0; i < n; ++i)
-      std::memcpy(&out[e].acceleration[i], a.data() + 2 * i * sizeof(float), sizeof(float));
+    for (size_t i = 0; i < n; ++i) out[e].acceleration[i] = load<float>(a, 2 * i);
   }
   return out;
 }
@@ -177,7 +177,8 @@ void readWindow(const std::string& dir, const ManifestEpisode& ep, int stride, u
                 SequenceBatch& out, int b) {
   const std::string path = (fs::path(dir) / ep.file).string();
   EpisodeReader& r = readerFor(path);
-  const std::vector<std::string> cams = cameraNames(r);
+  const std::vector<std::string> names = r.datasets();
+  const std::vector<std::string> cams = cameraNames(names);
   const int T = out.T, N = out.N, H = out.H, W = out.W, G = out.bev, R = out.route;
   if (static_cast<int>(cams.size()) != N)
     throw std::runtime_error(path + ": " + std::to_string(cams.size()) + " cameras, expected " +
@@ -205,7 +206,6 @@ void readWindow(const std::string& dir, const ManifestEpisode& ep, int stride, u
   // Frame f holds the observation after tick f and the control applied *for*
   // tick f, which the expert chose from frame f - 1. The action to learn from
   // observation f is the one chosen from it: frame f + 1's.
-  const std::vector<std::string> names = r.datasets();
   const bool has_applied =
       std::find(names.begin(), names.end(), "/ego/applied_action") != names.end();
   const std::vector<uint8_t> speed = r.frames("/ego/speed", start, span),
@@ -262,7 +262,8 @@ SequenceLoader::SequenceLoader(const std::string& dir, const SequenceSpec& spec,
     throw std::invalid_argument("shard " + std::to_string(shard) + " of " + std::to_string(shards));
   for (const ManifestEpisode& e : manifest_.episodes)
     if (e.discarded.empty()) {
-      cameras_ = static_cast<int>(cameraNames(readerFor((fs::path(dir) / e.file).string())).size());
+      cameras_ = static_cast<int>(
+          cameraNames(readerFor((fs::path(dir) / e.file).string()).datasets()).size());
       break;
     }
   for (int i = 0; i < std::max(1, workers); ++i) threads_.emplace_back([this] { work(); });

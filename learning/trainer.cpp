@@ -11,7 +11,6 @@
 #include <opencv2/imgproc.hpp>
 #include <optional>
 #include <set>
-#include <sstream>
 #include <thread>
 
 #include "learning/distributed.h"
@@ -187,11 +186,9 @@ void setRngState(const Tensor& t) {
 
 // --data as absolute paths: "DIR" or "DIR1,DIR2,..." (agents/dataset.h).
 std::string absoluteDataPaths(const std::string& data) {
-  if (data.find(',') == std::string::npos || fs::is_directory(data))
-    return fs::absolute(data).string();
-  std::stringstream ss(data);
-  std::string dir, out;
-  while (std::getline(ss, dir, ',')) out += (out.empty() ? "" : ",") + fs::absolute(dir).string();
+  std::string out;
+  for (const std::string& dir : datasetDirs(data))
+    out += (out.empty() ? "" : ",") + fs::absolute(dir).string();
   return out;
 }
 
