@@ -225,7 +225,12 @@ int main(int argc, char** argv) {
   tr->add_option("--stop-after", ta.stop_after,
                  "checkpoint and stop after this many steps (a time slice; --resume goes on)")
       ->check(CLI::Range(int64_t{1}, int64_t{1} << 40));
-  tr->add_flag("--resume", ta.resume, "continue the run in --out from its last checkpoint");
+  auto* tresume =
+      tr->add_flag("--resume", ta.resume, "continue the run in --out from its last checkpoint");
+  tr->add_option("--init", ta.init,
+                 "start from the weights of another run (RUN/checkpoints/last.pt, same model "
+                 "sizes); the optimiser and the schedule start afresh")
+      ->excludes(tresume);
   tr->add_option("--set", ta.overrides, "key=value override of the config (repeatable)");
   tr->add_option("--log-every", ta.log_every, "steps between metrics lines")
       ->capture_default_str()

@@ -18,6 +18,7 @@
 #include "learning/losses.h"
 #include "learning/mile_config.h"
 #include "learning/mile_model.h"
+#include "learning/run_model.h"
 #include "learning/sequences.h"
 #include "learning/tensors.h"
 #include "world/bev.h"
@@ -270,6 +271,43 @@ Checkpoint loadCheckpoint(const std::string& path, mile::MileModel& model,
   return c;
 }
 
+std::string shapeText(const Tensor& t) {
+  std::string s;
+  for (int64_t d : t.sizes()) s += (s.empty() ? "" : "x") + std::to_string(d);
+  return s;
+}
+
+// --init: another run's weights as the starting point. Every parameter and
+// buffer is copied by name and must have this config's shape; the optimiser
+// and the schedule start afresh.
+void initFrom(const std::string& checkpoint, mile::MileModel& model) {
+  if (!fs::is_regular_file(checkpoint))
+    throw InputError("--init " + checkpoint + ": no such checkpoint (RUN/checkpoints/last.pt)");
+  const mile::RunModel src = mile::loadRunModel(checkpoint);
+  torch::NoGradGuard no_grad;
+  const auto copy = [&](const torch::OrderedDict<std::string, Tensor>& to,
+                        const torch::OrderedDict<std::string, Tensor>& from, const char* what) {
+    for (const auto& item : to) {
+      const Tensor* f = from.find(item.key());
+      if (!f)
+        throw InputError("--init " + checkpoint + ": has no " + what + " " + item.key() +
+                         ": a model of another structure (its config.yaml)");
+      if (!f->sizes().equals(item.value().sizes()))
+        throw InputError("--init " + checkpoint + ": " + what + " " + item.key() + " is " +
+                         shapeText(*f) + ", this config's is " + shapeText(item.value()) +
+                         ": a model of other sizes (its config.yaml)");
+      Tensor dst = item.value();
+      dst.copy_(*f);
+    }
+    if (from.size() != to.size())
+      throw InputError("--init " + checkpoint + ": " + std::to_string(from.size()) + " " + what +
+                       "s, this config has " + std::to_string(to.size()));
+  };
+  copy(model->named_parameters(), src.model->named_parameters(), "parameter");
+  copy(model->named_buffers(), src.model->named_buffers(), "buffer");
+  model->train();
+}
+
 // Keeps the metrics lines up to `step` (a resumed run logs the rest again).
 void truncateMetrics(const std::string& path, int64_t step) {
   std::ifstream in(path);
@@ -289,6 +327,10 @@ TrainResult train(const TrainOptions& opt) {
     throw InputError(e.what());
   }
   if (opt.steps < 0) throw InputError("--steps must be positive");
+  if (opt.resume && !opt.init.empty())
+    throw InputError(
+        "--init starts a new run; --resume continues one (its checkpoint holds the "
+        "weights it started from)");
   fs::create_directories(opt.out);
   const std::string config_path = (fs::path(opt.out) / "config.yaml").string();
   const std::string ckpt = (fs::path(opt.out) / "checkpoints" / "last.pt").string();
@@ -341,6 +383,10 @@ TrainResult train(const TrainOptions& opt) {
 
   mile::MileModel model(cfg);
   model->train();
+  if (!opt.init.empty()) {
+    initFrom(opt.init, model);
+    spdlog::info("weights from {}", opt.init);
+  }
   torch::optim::AdamW adam(model->parameters(),
                            torch::optim::AdamWOptions(cfg.optimiser.lr)
                                .betas({cfg.optimiser.beta1, cfg.optimiser.beta2})
@@ -382,14 +428,17 @@ TrainResult train(const TrainOptions& opt) {
     if (rigs.size() != 1)
       throw InputError(opt.data + ": episodes of " + std::to_string(rigs.size()) +
                        " camera rigs; train on one rig at a time");
-    writeFileAtomic((fs::path(opt.out) / "dataset.json").string(),
-                    json{{"data", absoluteDataPaths(opt.data)},
-                         {"rig", *rigs.begin()},
-                         {"hz", hz},
-                         {"towns", towns},
-                         {"weathers", weathers},
-                         {"frames", m.frames}}
-                        .dump(2));
+    writeFileAtomic(
+        (fs::path(opt.out) / "dataset.json").string(),
+        json{{"data", absoluteDataPaths(opt.data)},
+             {"init", opt.init.empty() ? std::string()
+                                       : fs::absolute(opt.init).lexically_normal().string()},
+             {"rig", *rigs.begin()},
+             {"hz", hz},
+             {"towns", towns},
+             {"weathers", weathers},
+             {"frames", m.frames}}
+            .dump(2));
   }
   const int64_t global_batch = static_cast<int64_t>(cfg.batch_size) * world.size;
   spdlog::info("training {} on {} ({} windows of {} frames, {} camera(s)): {} steps of {}{}",

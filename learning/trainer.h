@@ -3,7 +3,8 @@
 // line per logged step: step, loss, every loss term, lr, samples_per_s),
 // checkpoints/last.pt (model, optimiser, schedule, sampler state, step),
 // curves.png and pictures/ (BEV: ground truth, prediction, imagination).
-// --resume continues the same run from its last checkpoint. Torch-free header.
+// --resume continues the same run from its last checkpoint; --init starts a
+// new run from another run's weights. Torch-free header.
 #pragma once
 
 #include <cstdint>
@@ -14,6 +15,7 @@ namespace dt {
 
 struct TrainOptions {
   std::string data, preset = "tiny", out;
+  std::string init;  // another run's checkpoint: its weights start this run (fine-tuning)
   std::vector<std::string> overrides;  // "dotted.key=value"
   int64_t steps = 0;                   // 0: the config's optimiser.steps (or --minutes)
   double minutes = 0;                  // > 0: stop after this long (the schedule fits it)

@@ -10,6 +10,7 @@ add_executable(dreamtown_learning_tests
   test_losses.cpp
   test_distributed.cpp
   test_mile_policy.cpp
+  test_warm_start.cpp
 )
 target_link_libraries(dreamtown_learning_tests PRIVATE
   dreamtown_learning dreamtown_render ${TORCH_LIBRARIES} GTest::gtest_main)
