@@ -34,6 +34,10 @@ class Agent {
   // Asks the agent to keep an AgentView (belief()) from now on; it may cost time.
   virtual void keepView() {}
   virtual const AgentView* belief() const { return nullptr; }
+  // Told after act() when something else drove the car this tick (the
+  // expert's segments of DAgger): the control the car drove with. An agent
+  // whose belief reads its own last control (MilePolicy) takes this instead.
+  virtual void drove(const VehicleControl& /*applied*/) {}
 };
 
 // An agent that drives with a control other than the demonstration it stands

@@ -26,6 +26,7 @@ VehicleControl DaggerMix::act(const World& world, int vehicle) {
   ++ticks_;
   if (learner_on_) ++learner_ticks_;
   applied_ = learner_on_ ? learned : intended_;
+  if (!learner_on_) learner_.drove(applied_);
   return applied_;
 }
 

@@ -23,8 +23,10 @@ struct DaggerOptions {
 
 // Drives with `learner` or `expert` in segments; each segment's driver is
 // the learner with probability `share`. Both act every tick (the expert's
-// planner and the learner's recurrent state follow the whole episode);
-// intended() is the expert's control of the tick. Deterministic for a seed.
+// planner and the learner's recurrent state follow the whole episode, and
+// the learner is told the expert's control when the expert drove:
+// Agent::drove); intended() is the expert's control of the tick.
+// Deterministic for a seed.
 class DaggerMix : public Demonstration {
  public:
   DaggerMix(Agent& expert, Agent& learner, const DaggerOptions& opt, double tick_s);

@@ -84,7 +84,8 @@ class MilePolicy : public Agent {
     cursor_.update(Vec2(ego.position[0], ego.position[1]));
     const int stride =
         std::max(1, static_cast<int>(std::lround(1.0 / (world.config().tick_s * d_.model_hz))));
-    if (ticks_++ % stride != 0) return last_;
+    stepped_ = ticks_++ % stride == 0;
+    if (!stepped_) return last_;
     torch::NoGradGuard ng;
     const int window = std::max(1, static_cast<int>(std::lround(2.0 * d_.model_hz)));
     const int observed =
@@ -121,6 +122,17 @@ class MilePolicy : public Agent {
     if (!std::isfinite(acc) || !std::isfinite(steer)) acc = -1, steer = 0;  // brake on NaN
     last_ = VehicleControl::fromAction(acc, steer).clamped();
     return last_;
+  }
+
+  // The transition reads what moved the car (as ego/applied_action in
+  // training): the control of a model step's tick replaces the policy's own.
+  void drove(const VehicleControl& c) override {
+    if (!stepped_) return;
+    const Tensor a =
+        torch::tensor({static_cast<float>(c.acceleration()), static_cast<float>(c.steer)})
+            .reshape({1, 2});
+    if (state_.action.defined()) state_.action = a;  // recurrent (and imagination)
+    if (!actions_.empty()) actions_.back() = a;      // reset
   }
 
  private:
@@ -205,6 +217,7 @@ class MilePolicy : public Agent {
   std::deque<mile::Observation> history_;
   std::deque<Tensor> actions_;  // reset mode: the action chosen after each observation
   uint64_t ticks_ = 0, steps_ = 0;
+  bool stepped_ = false;  // this tick's act() ran the model
   VehicleControl last_;
   bool keep_view_ = false;
   AgentView view_;

@@ -244,12 +244,20 @@ TEST(DaggerMix, TheLearnerDrivesItsShareInSegmentsAndTheExpertsControlIsRecorded
   auto town = harbor();
   World w(town, {}, 1);
   const int car = w.spawnVehicle("sedan", town->lanes().front().centre.poseAt(2.0));
-  test::Constant expert({0.4, 0.0, 0.1}), learner({0.0, 0.7, -0.3});
+  // The learner is told the control of every tick the expert drove.
+  struct Told : test::Constant {
+    using test::Constant::Constant;
+    std::vector<VehicleControl> told;
+    void drove(const VehicleControl& c) override { told.push_back(c); }
+  };
+  test::Constant expert({0.4, 0.0, 0.1});
+  Told learner({0.0, 0.7, -0.3});
   DaggerOptions o;
   o.share = 0.4;
   o.seed = 3;
   auto run = [&](const DaggerOptions& opt) {
     DaggerMix m(expert, learner, opt, 0.1);
+    learner.told.clear();
     std::vector<int> driver;
     for (int t = 0; t < 20000; ++t) {
       const VehicleControl c = m.act(w, car);
@@ -261,6 +269,8 @@ TEST(DaggerMix, TheLearnerDrivesItsShareInSegmentsAndTheExpertsControlIsRecorded
       driver.push_back(l);
     }
     EXPECT_EQ(m.ticks(), 20000u);
+    EXPECT_EQ(learner.told.size(), m.ticks() - m.learnerTicks());
+    for (const VehicleControl& c : learner.told) EXPECT_DOUBLE_EQ(c.throttle, 0.4);
     return std::make_pair(driver, static_cast<double>(m.learnerTicks()) / m.ticks());
   };
   const auto [d, share] = run(o);

@@ -1,59 +1,23 @@
-// MilePolicy on a micro checkpoint trained here (by the dreamtown binary):
+// MilePolicy on the micro checkpoint (tests/learning/micro_run.h):
 // recurrent and reset deployments choose the same first action from the same
-// state, and the agent drives a few seconds closed loop with finite controls
-// while its view holds the futures it imagined for each moment.
+// state, the next step reads the control the agent is told drove the car, and the agent drives a
+// few seconds closed loop with finite controls while its view holds the futures it imagined for
+// each moment.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
-#include <cstdlib>
-#include <filesystem>
 
 #include "agents/episode.h"
 #include "agents/scenario.h"
 #include "learning/mile_policy.h"
-#include "tests/learning/shell.h"
+#include "tests/learning/micro_run.h"
 #include "world/town_catalog.h"
 
 using namespace dt;
-namespace fs = std::filesystem;
 
 namespace {
 
-using dt::test::sh;
-
-struct TempDir {
-  fs::path path = fs::temp_directory_path() / ("dt_milepolicy_" + std::to_string(getpid()));
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-    fs::remove(path.string() + ".log", ec);
-  }
-};
-
-// One micro run per test process.
-const std::string& microCheckpoint() {
-  static TempDir tmp;
-  static const std::string ck = [] {
-    const fs::path dir = tmp.path;
-    fs::remove_all(dir);
-    const std::string d = dir.string(), bin = DT_BINARY;
-    const std::string micro =
-        " --preset tiny --set image.height=40 --set image.width=104 --set sequence.length=3"
-        " --set batch_size=2 --set encoder.widths=[8,8,16,16] --set encoder.features=8"
-        " --set route.widths=[4,4,8,8] --set route.features=4 --set compress.widths=[8,8,16,16]"
-        " --set embedding=16 --set rssm.hidden=16 --set rssm.state=8 --set rssm.action_latent=4"
-        " --set bev_decoder.widths=[16,16,8,8,8,8,8] --set policy.widths=[16,16,16]"
-        " --picture-every 0";
-    if (sh(bin + " collect --towns Maple --weathers ClearNoon --episodes 1 --max-ticks 30" +
-           " --min-usable-s 1 --out " + d + "/data > " + d + ".log 2>&1") != 0 ||
-        sh(bin + " train --data " + d + "/data --out " + d + "/run --steps 3" + micro + " >> " + d +
-           ".log 2>&1") != 0)
-      return std::string();
-    return d + "/run/checkpoints/last.pt";
-  }();
-  return ck;
-}
+using dt::test::microCheckpoint;
 
 struct Controls : EpisodeSink {
   std::vector<VehicleControl> applied;
@@ -97,6 +61,32 @@ TEST(MilePolicy, RecurrentAndResetChooseTheSameFirstAction) {
   EXPECT_NEAR(ca.brake, cb.brake, 1e-5);
   EXPECT_NEAR(ca.steer, cb.steer, 1e-5);
   EXPECT_EQ(a->name(), "mile:" + ck);
+}
+
+// DAgger's expert segments tell the learner what drove the car
+// (Agent::drove): its next model step reads that control, not its own.
+TEST(MilePolicy, ReadsTheControlItIsToldDroveTheCar) {
+  const std::string ck = microCheckpoint();
+  ASSERT_FALSE(ck.empty()) << "collect or train failed";
+  for (const std::string mode : {"", "?mode=reset"}) {
+    MileDriver driver(parseMileSpec("mile:" + ck + mode));
+    const TownPtr town = makeTown("Harbor");
+    Scenario sc(town, shortRoute());
+    auto told = driver.agent(town, sc.route()), untold = driver.agent(town, sc.route()),
+         odd = driver.agent(town, sc.route());
+    VehicleControl a, b, c;
+    for (int tick = 0; tick < 3; ++tick) {  // model steps at ticks 0 and 2 (5 Hz at 10 Hz)
+      a = told->act(sc.world(), sc.ego());
+      b = untold->act(sc.world(), sc.ego());
+      c = odd->act(sc.world(), sc.ego());
+      if (tick == 0) told->drove(VehicleControl{0.0, 1.0, 0.6});
+      if (tick == 1) odd->drove(VehicleControl{0.0, 1.0, 0.6});  // no model step: ignored
+    }
+    EXPECT_GT(std::abs(a.steer - b.steer) + std::abs(a.acceleration() - b.acceleration()), 1e-6)
+        << mode;
+    EXPECT_NEAR(c.steer, b.steer, 1e-6) << mode;
+    EXPECT_NEAR(c.acceleration(), b.acceleration(), 1e-6) << mode;
+  }
 }
 
 TEST(MilePolicy, DrivesClosedLoopWithFiniteControls) {
