@@ -490,6 +490,50 @@ TEST(Render, TrafficLightStateShowsOnTheLamps) {
   EXPECT_LT(red.maxCoeff(), 100) << "green phase: the red lamp should be dark, got " << fmt(red);
 }
 
+// A car waiting at a signalised stop line sees the light that holds it with
+// the front rig: the near head stands above the camera's crop there, so every
+// arm has a larger head across the junction, in view and not hidden.
+TEST(Render, FromEveryStopLineTheFrontCameraSeesItsLight) {
+  const CameraSpec front = loadRig("front").cameras.front();
+  for (const char* name : {"Harbor", "Metro"}) {
+    const TownPtr town = makeTown(name);
+    World w(town);
+    Renderer R(gl(), town);
+    int n = 0, far_seen = 0, near_seen = 0;
+    for (const TrafficLightHead& h : town->lights()) {
+      const double travel = h.yaw + kPi;
+      const Vec2 mid = (h.stop_line_a + h.stop_line_b) * 0.5;
+      ActorState car;  // a sedan's box, its nose 0.5 m before the line
+      car.extent = {2.3, 0.95, 0.75};
+      const Vec2 c = mid - unitFromHeading(travel) * 2.8;
+      car.position = {c.x(), c.y(), 0.75};
+      car.yaw = travel;
+      const Eigen::Matrix4d pose = cameraToWorld(car, front);
+      const CameraImage img = R.renderView(w, front, pose, weather("ClearNoon"), 0);
+      auto seen = [&](const Vec2& pole, double k) {
+        const Vec2 f = pole + unitFromHeading(h.yaw) * (0.25 * k);
+        for (int colour = 0; colour < 3; ++colour) {
+          const auto uv =
+              project(front, pose, Eigen::Vector3d(f.x(), f.y(), 4.3 + 0.4 * k * (1 - colour)));
+          if (!uv || !inside(img, *uv) ||
+              img.semantic[at(img, static_cast<int>(uv->x()), static_cast<int>(uv->y()))] !=
+                  cls(SemanticClass::TrafficLight))
+            return false;
+        }
+        return true;
+      };
+      ++n;
+      EXPECT_TRUE(h.has_far) << name << ": a head without a far-side one";
+      far_seen += h.has_far && seen(h.far_p, kFarHeadScale);
+      near_seen += seen(h.p, 1.0);
+    }
+    std::printf("[ lights ] %s: from the stop line, %d of %d far-side heads in view, %d near\n",
+                name, far_seen, n, near_seen);
+    ASSERT_GT(n, 4) << name;
+    EXPECT_GE(far_seen, 0.9 * n) << name;
+  }
+}
+
 // ---------------------------------------------------------------------------
 // 4. Weather moves the image statistics the expected way.
 

@@ -129,7 +129,12 @@ struct Prop {
   double height = 5;
   double radius = 0.15;  // collision radius of the trunk / pole
   int ref = kNone;       // TrafficLight: index into Town::lights
+  double scale = 1;      // TrafficLight: size of the head (kFarHeadScale across the junction)
 };
+
+// Far-side traffic-light heads are this much larger than near ones: a lamp
+// 0.48 m across is about 2 pixels of a tiny model's 80 x 208 image at 22 m.
+constexpr double kFarHeadScale = 1.5;
 
 // A traffic-light head facing one incoming arm of a signalised junction.
 struct TrafficLightHead {
@@ -139,6 +144,11 @@ struct TrafficLightHead {
   Vec2 p{0, 0};    // pole position (kerb corner)
   double yaw = 0;  // direction the lamps face (towards approaching traffic)
   Vec2 stop_line_a, stop_line_b;
+  // A second, larger head across the junction facing the same arm (a
+  // far-side signal): from the stop line the near head is above the front
+  // camera's crop, the far one in view.
+  Vec2 far_p{0, 0};
+  bool has_far = false;
 };
 
 struct StopSign {

@@ -332,6 +332,37 @@ class TownBuilder {
     }
   }
 
+  // The far-side head of an incoming arm: on the right kerb of the road
+  // straight on, just past its crosswalk; at a T's stem (no road straight on),
+  // on the far kerb ahead.
+  void farSide(const Junction& j, const std::vector<Arm>& arms, const Arm& in,
+               TrafficLightHead& head) {
+    const double travel = wrapAngle(in.heading + kPi);
+    for (const Arm& ao : arms) {
+      if (&ao == &in || ao.out.empty() ||
+          classify(wrapAngle(ao.heading - travel)) != Turn::Straight)
+        continue;
+      const Lane& outer = t_.lanes_[ao.out.back()];
+      const double s = std::min(5.0, outer.length());
+      head.far_p =
+          outer.centre.pointAt(s) - leftNormal(outer.centre.headingAt(s)) * (outer.width / 2 + 0.8);
+      head.has_far = true;
+      return;
+    }
+    const Vec2 mid = (head.stop_line_a + head.stop_line_b) * 0.5;
+    const Vec2 dir = unitFromHeading(wrapAngle(head.yaw + kPi));
+    bool inside = false;
+    for (double d = 0; d < 80; d += 0.25) {
+      const bool now = pointInPolygon(j.area, mid + dir * d);
+      if (inside && !now) {
+        head.far_p = mid + dir * (d + 1.0);
+        head.has_far = true;
+        return;
+      }
+      inside = inside || now;
+    }
+  }
+
   void makeControl(size_t n) {
     Junction& j = t_.junctions_[n];
     auto& arms = arms_[n];
@@ -385,6 +416,7 @@ class TownBuilder {
         head.group = group_of[a];
         head.road = arms[a].road;
         stopLine(arms[a], head.stop_line_a, head.stop_line_b, head.p, head.yaw);
+        farSide(j, arms, arms[a], head);
         g.heads.push_back(static_cast<int>(t_.lights_.size()));
         t_.lights_.push_back(head);
         for (LaneId l : arms[a].in) {
@@ -564,9 +596,10 @@ class TownBuilder {
     }
   }
 
-  void addProp(PropKind k, const Vec2& p, double yaw, double height, double radius,
-               int ref = kNone) {
+  void addProp(PropKind k, const Vec2& p, double yaw, double height, double radius, int ref = kNone,
+               double scale = 1) {
     Prop pr;
+    pr.scale = scale;
     pr.kind = k;
     pr.p = p;
     pr.yaw = yaw;
@@ -581,9 +614,13 @@ class TownBuilder {
   }
 
   void placeProps() {
-    for (size_t i = 0; i < t_.lights_.size(); ++i)
-      addProp(PropKind::TrafficLight, t_.lights_[i].p, t_.lights_[i].yaw, 5.5, 0.15,
-              static_cast<int>(i));
+    for (size_t i = 0; i < t_.lights_.size(); ++i) {
+      const TrafficLightHead& h = t_.lights_[i];
+      addProp(PropKind::TrafficLight, h.p, h.yaw, 5.5, 0.15, static_cast<int>(i));
+      if (h.has_far)
+        addProp(PropKind::TrafficLight, h.far_p, h.yaw, 5.5, 0.15, static_cast<int>(i),
+                kFarHeadScale);
+    }
     for (const auto& s : t_.stop_signs_) addProp(PropKind::StopSign, s.p, s.yaw, 2.3, 0.05);
     for (const Sidewalk& s : t_.sidewalks_) {
       const Road& r = t_.roads_[s.road];

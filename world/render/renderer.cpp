@@ -317,7 +317,7 @@ struct Renderer::Impl {
       Eigen::Affine3f m = Eigen::Affine3f::Identity();
       m.translate(Eigen::Vector3f(L.p[0], L.p[1], L.p[2]));
       m.rotate(Eigen::AngleAxisf(L.yaw, Eigen::Vector3f::UnitZ()));
-      m.scale(0.16f);
+      m.scale(0.16f * L.scale);
       const bool lit = on == L.colour;
       Eigen::Vector4f tint;
       tint << lamp_colours[L.colour] * (lit ? 1.0f : 0.18f), lit ? 1.0f : 0.0f;

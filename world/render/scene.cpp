@@ -264,10 +264,11 @@ Mesh buildTownMesh(const Town& town, float tile_size) {
               SemanticClass::Pole);
         break;
       case PropKind::TrafficLight: {
+        const float k = static_cast<float>(p.scale);
         m.box(v3(p.p, 1.9), {0.1f, 0.1f, 1.9f}, yaw, kMetal, SemanticClass::Pole);
         // Housing for three lamps, facing traffic (lamps are drawn per frame).
-        m.box(v3(p.p + unitFromHeading(p.yaw) * 0.12, 4.3), {0.12f, 0.22f, 0.62f}, yaw,
-              {25, 25, 25}, SemanticClass::TrafficLight, Material::Plain, true);
+        m.box(v3(p.p + unitFromHeading(p.yaw) * (0.12 * k), 4.3), {0.12f * k, 0.22f * k, 0.62f * k},
+              yaw, {25, 25, 25}, SemanticClass::TrafficLight, Material::Plain, true);
         break;
       }
       case PropKind::StopSign: {
@@ -395,9 +396,14 @@ std::vector<LampPlacement> lampPlacements(const Town& town) {
   std::vector<LampPlacement> out;
   for (size_t i = 0; i < town.lights().size(); ++i) {
     const auto& h = town.lights()[i];
-    const Vec2 front = h.p + unitFromHeading(h.yaw) * 0.25;
-    for (int c = 0; c < 3; ++c)
-      out.push_back({static_cast<int>(i), c, v3(front, 4.7 - 0.4 * c), static_cast<float>(h.yaw)});
+    auto head = [&](const Vec2& pole, double k) {
+      const Vec2 front = pole + unitFromHeading(h.yaw) * (0.25 * k);
+      for (int c = 0; c < 3; ++c)
+        out.push_back({static_cast<int>(i), c, v3(front, 4.3 + 0.4 * k * (1 - c)),
+                       static_cast<float>(h.yaw), static_cast<float>(k)});
+    };
+    head(h.p, 1.0);
+    if (h.has_far) head(h.far_p, kFarHeadScale);
   }
   return out;
 }

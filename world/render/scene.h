@@ -73,6 +73,7 @@ struct LampPlacement {
   int colour;  // 0 red (top), 1 yellow, 2 green (bottom)
   std::array<float, 3> p;
   float yaw;
+  float scale = 1;  // kFarHeadScale for a far-side head
 };
 std::vector<LampPlacement> lampPlacements(const Town& town);
 
