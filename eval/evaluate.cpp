@@ -216,7 +216,11 @@ nlohmann::json bevIouJson(const BevIou& b) {
 
 nlohmann::json episodeJson(const EpisodeRecord& e) {
   nlohmann::json inf = nlohmann::json::array();
-  for (const auto& i : e.log.infractions) inf.push_back({{"type", i.type}, {"t", i.t}});
+  for (const auto& i : e.log.infractions) {
+    nlohmann::json j{{"type", i.type}, {"t", i.t}};
+    if (!i.with.empty()) j["with"] = i.with;
+    inf.push_back(j);
+  }
   nlohmann::json j = {{"agent", e.agent},
                       {"town", e.town},
                       {"weather", e.weather},

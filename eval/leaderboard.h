@@ -5,6 +5,7 @@
 
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace dt {
@@ -15,8 +16,12 @@ const std::vector<std::pair<std::string, double>>& infractionTypes();
 std::string validInfractionTypes();
 
 struct Infraction {
+  Infraction() = default;
+  Infraction(std::string type_, double t_, std::string with_ = "")
+      : type(std::move(type_)), t(t_), with(std::move(with_)) {}
   std::string type;
-  double t = 0;  // seconds into the route
+  double t = 0;      // seconds into the route
+  std::string with;  // collisions: what was hit (vehicle, walker, building, or a prop's kind)
 };
 
 struct RouteLog {

@@ -17,8 +17,8 @@ void RouteMonitor::begin(const World& world, int ego) {
   slow_since_ = world.time();
 }
 
-void RouteMonitor::addInfraction(const std::string& type, double t) {
-  log_.infractions.push_back({type, t});
+void RouteMonitor::addInfraction(const std::string& type, double t, const std::string& with) {
+  log_.infractions.push_back({type, t, with});
 }
 
 void RouteMonitor::tick(const World& world, int ego, const VehicleControl& /*applied*/) {
@@ -61,10 +61,14 @@ void RouteMonitor::tick(const World& world, int ego, const VehicleControl& /*app
       }
     if (repeat) continue;
     touches_.push_back({other, t});
+    const std::string with = other.kind == ActorKind::Prop && other.id >= 0 &&
+                                     static_cast<size_t>(other.id) < town_.props().size()
+                                 ? propKindName(town_.props()[static_cast<size_t>(other.id)].kind)
+                                 : actorKindName(other.kind);
     addInfraction(other.kind == ActorKind::Walker    ? "collision_pedestrian"
                   : other.kind == ActorKind::Vehicle ? "collision_vehicle"
                                                      : "collision_static",
-                  t);
+                  t, with);
   }
 
   // Stop lines: crossing on red, or past a stop sign without having stopped.

@@ -35,7 +35,7 @@ class RouteMonitor : public EpisodeSink {
   const std::string& endReason() const { return reason_; }
 
  private:
-  void addInfraction(const std::string& type, double t);
+  void addInfraction(const std::string& type, double t, const std::string& with = "");
 
   const Town& town_;
   MonitorRules rules_;

@@ -90,6 +90,8 @@ TEST(Monitor, ARearEndCollisionIsOneVehicleCollision) {
   runEpisode(w, {car, &driver}, {{parked, &hold}}, {&mon}, 150);
   EXPECT_EQ(count(mon.log(), "collision_vehicle"), 1);
   EXPECT_EQ(count(mon.log(), "collision_static"), 0);
+  for (const Infraction& i : mon.log().infractions)
+    EXPECT_EQ(i.with, i.type == "collision_vehicle" ? "vehicle" : "");  // what was hit
 }
 
 TEST(Monitor, LeavingTheRouteEndsItAsADeviation) {
