@@ -499,8 +499,10 @@ TEST(Render, FromEveryStopLineTheFrontCameraSeesItsLight) {
     const TownPtr town = makeTown(name);
     World w(town);
     Renderer R(gl(), town);
+    const std::vector<LampPlacement> placements = lampPlacements(*town);
     int n = 0, far_seen = 0, near_seen = 0;
     for (const TrafficLightHead& h : town->lights()) {
+      const int head = n;
       const double travel = h.yaw + kPi;
       const Vec2 mid = (h.stop_line_a + h.stop_line_b) * 0.5;
       ActorState car;  // a sedan's box, its nose 0.5 m before the line
@@ -510,22 +512,24 @@ TEST(Render, FromEveryStopLineTheFrontCameraSeesItsLight) {
       car.yaw = travel;
       const Eigen::Matrix4d pose = cameraToWorld(car, front);
       const CameraImage img = R.renderView(w, front, pose, weather("ClearNoon"), 0);
-      auto seen = [&](const Vec2& pole, double k) {
-        const Vec2 f = pole + unitFromHeading(h.yaw) * (0.25 * k);
-        for (int colour = 0; colour < 3; ++colour) {
-          const auto uv =
-              project(front, pose, Eigen::Vector3d(f.x(), f.y(), 4.3 + 0.4 * k * (1 - colour)));
+      // The three lamps of head h at one mounting (scale 1 near, kFarHeadScale far).
+      auto seen = [&](double k) {
+        int lamps = 0;
+        for (const LampPlacement& L : placements) {
+          if (L.head != head || L.scale != static_cast<float>(k)) continue;
+          const auto uv = project(front, pose, Eigen::Vector3d(L.p[0], L.p[1], L.p[2]));
           if (!uv || !inside(img, *uv) ||
               img.semantic[at(img, static_cast<int>(uv->x()), static_cast<int>(uv->y()))] !=
                   cls(SemanticClass::TrafficLight))
             return false;
+          ++lamps;
         }
-        return true;
+        return lamps == 3;
       };
       ++n;
       EXPECT_TRUE(h.has_far) << name << ": a head without a far-side one";
-      far_seen += h.has_far && seen(h.far_p, kFarHeadScale);
-      near_seen += seen(h.p, 1.0);
+      far_seen += h.has_far && seen(kFarHeadScale);
+      near_seen += seen(1.0);
     }
     std::printf("[ lights ] %s: from the stop line, %d of %d far-side heads in view, %d near\n",
                 name, far_seen, n, near_seen);
