@@ -95,7 +95,8 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
         if (suite.max_seconds > 0)
           max_ticks =
               std::min(max_ticks, static_cast<uint64_t>(suite.max_seconds / w.config().tick_s));
-        std::vector<EpisodeSink*> sinks{&mon, &rew};
+        SpeedMonitor speed(*town);
+        std::vector<EpisodeSink*> sinks{&mon, &rew, &speed};
         std::unique_ptr<VideoSink> video;
         std::string video_path;
         if (!video_dir.empty()) {
@@ -122,6 +123,7 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
         rec.route_seed = e.route_seed;
         rec.log = mon.log();
         rec.score = scoreRoute(rec.log);
+        rec.speed = speed.stats();
         rec.reward = rew.total();
         rec.normalized_reward = rew.normalized();
         rec.ticks = r.ticks;
@@ -156,7 +158,7 @@ std::vector<AgentSummary> summariseAgents(const std::vector<EpisodeRecord>& eps,
         rw(repetitions, 0), nr(repetitions, 0);
     std::vector<int> n(repetitions, 0);
     uint64_t ticks = 0;
-    double wall = 0, outside_m = 0;
+    double wall = 0, outside_m = 0, speed_sum = 0;
     std::map<std::string, int> counts;
     for (const auto& e : eps) {
       if (e.agent != agent) continue;
@@ -171,6 +173,9 @@ std::vector<AgentSummary> summariseAgents(const std::vector<EpisodeRecord>& eps,
       outside_m += e.log.outside_lanes_m;
       ticks += e.ticks;
       wall += e.wall_s;
+      speed_sum += e.speed.mean_mps * static_cast<double>(e.ticks);
+      s.max_speed_mps = std::max(s.max_speed_mps, e.speed.max_mps);
+      s.over_limit_s += e.speed.over_limit_s;
       for (const auto& i : e.log.infractions) counts[i.type]++;
       s.bev.add(e.bev);
     }
@@ -196,6 +201,7 @@ std::vector<AgentSummary> summariseAgents(const std::vector<EpisodeRecord>& eps,
         {"stop_sign", counts["stop_sign"] / km},
         {"off_road", outside_m / km}};  // metres outside the route's lanes per km
     s.step_hz = wall > 0 ? static_cast<double>(ticks) / wall : 0;
+    s.mean_speed_mps = ticks ? speed_sum / static_cast<double>(ticks) : 0;
     out.push_back(s);
   }
   return out;
@@ -238,6 +244,9 @@ nlohmann::json episodeJson(const EpisodeRecord& e) {
                       {"reward", e.reward},
                       {"normalized_reward", e.normalized_reward},
                       {"ticks", e.ticks},
+                      {"mean_speed_mps", e.speed.mean_mps},
+                      {"max_speed_mps", e.speed.max_mps},
+                      {"over_limit_s", e.speed.over_limit_s},
                       {"parked_cars", e.parked},
                       {"traffic_vehicles", e.vehicles},
                       {"walkers", e.walkers},
@@ -265,6 +274,9 @@ nlohmann::json summaryJson(const std::string& suite, const std::vector<AgentSumm
                       {"normalized_reward", ms(a.normalized_reward)},
                       {"infractions_per_km", a.infractions_per_km},
                       {"km_driven", a.km_driven},
+                      {"mean_speed_mps", a.mean_speed_mps},
+                      {"max_speed_mps", a.max_speed_mps},
+                      {"over_limit_s", a.over_limit_s},
                       {"step_hz", a.step_hz}});
     if (a.bev.ticks > 0) agents.back()["bev_iou"] = bevIouJson(a.bev);
   }

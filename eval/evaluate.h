@@ -12,6 +12,7 @@
 #include "agents/agent.h"
 #include "eval/bev_iou.h"
 #include "eval/leaderboard.h"
+#include "eval/monitors.h"
 #include "eval/suites.h"
 #include "planners/route.h"
 
@@ -32,6 +33,7 @@ struct EpisodeRecord {
   std::vector<double> plan_times;  // s, each OMPL plan the agent made
   std::string video;               // the episode's MP4 (--video)
   BevIou bev;                      // --bev-iou, for an agent with a decoded BEV (ticks > 0)
+  SpeedStats speed;                // how fast it drove (not scored)
 };
 
 struct AgentSummary {
@@ -41,7 +43,10 @@ struct AgentSummary {
       normalized_reward;  // over repetitions
   std::map<std::string, double> infractions_per_km;
   double km_driven = 0, step_hz = 0;
-  BevIou bev;  // summed over the agent's episodes
+  double mean_speed_mps = 0;  // over all its ticks
+  double max_speed_mps = 0;   // over all its episodes
+  double over_limit_s = 0;    // summed over its episodes
+  BevIou bev;                 // summed over the agent's episodes
 };
 
 // Learned agents come from outside eval/ (learning/ holds torch): `check`

@@ -108,4 +108,18 @@ void RouteMonitor::tick(const World& world, int ego, const VehicleControl& /*app
   }
 }
 
+void SpeedMonitor::tick(const World& world, int ego, const VehicleControl&) {
+  const ActorState a = world.actor(ego);
+  const double v = std::abs(a.speed);
+  sum_ += v;
+  max_ = std::max(max_, v);
+  ++ticks_;
+  const LaneFrame f = town_.nearestLane(Vec2(a.position[0], a.position[1]), a.yaw, 5.0);
+  if (f.lane != kNone && v > 1.1 * town_.lane(f.lane).speed_limit) over_s_ += world.config().tick_s;
+}
+
+SpeedStats SpeedMonitor::stats() const {
+  return {ticks_ ? sum_ / static_cast<double>(ticks_) : 0.0, max_, over_s_};
+}
+
 }  // namespace dt

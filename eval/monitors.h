@@ -56,4 +56,24 @@ class RouteMonitor : public EpisodeSink {
   std::vector<Touch> touches_;
 };
 
+// How fast the ego drove (not scored; a diagnostic beside the leaderboard's
+// monitors): mean and top speed over the episode's ticks, and the time spent
+// more than 10 % above the speed limit of the lane it was on.
+struct SpeedStats {
+  double mean_mps = 0, max_mps = 0, over_limit_s = 0;
+};
+
+class SpeedMonitor : public EpisodeSink {
+ public:
+  explicit SpeedMonitor(const Town& town) : town_(town) {}
+  void begin(const World&, int) override {}
+  void tick(const World& world, int ego, const VehicleControl& applied) override;
+  SpeedStats stats() const;
+
+ private:
+  const Town& town_;
+  double sum_ = 0, max_ = 0, over_s_ = 0;
+  uint64_t ticks_ = 0;
+};
+
 }  // namespace dt

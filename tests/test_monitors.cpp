@@ -53,6 +53,32 @@ TEST(Monitor, ACarefulDriverCompletesItsRouteCleanly) {
   EXPECT_GT(s.driving_score, 97);
 }
 
+TEST(Monitor, SpeedStatsTellAPlannedDriverFromFullThrottle) {
+  auto town = harbor();
+  RoutePlanner rp(*town);
+  const Route route = rp.random(250, 450, 11);
+  const RouteStep& s0 = route.steps.front();
+  const Pose2 start = town->lane(s0.lane).centre.poseAt(s0.s_begin);
+  World w(town, {}, 11);
+  RouteFollower driver(*town, route);
+  SpeedMonitor careful(*town);
+  runEpisode(w, {w.spawnVehicle("sedan", start), &driver}, {}, {&careful}, 600);
+  const SpeedStats c = careful.stats();
+  EXPECT_GT(c.mean_mps, 2.0);
+  EXPECT_GE(c.max_mps, c.mean_mps);
+  EXPECT_LE(c.max_mps, 1.1 * town->lane(s0.lane).speed_limit);
+  EXPECT_EQ(c.over_limit_s, 0.0);
+  // Full throttle, straight on: over the limit within seconds (until it leaves
+  // the road and hits something).
+  World w2(town, {}, 11);
+  Constant floor({1.0, 0, 0});
+  SpeedMonitor fast(*town);
+  runEpisode(w2, {w2.spawnVehicle("sedan", start), &floor}, {}, {&fast}, 150);
+  const SpeedStats f = fast.stats();
+  EXPECT_GT(f.max_mps, 1.1 * town->lane(s0.lane).speed_limit);
+  EXPECT_GT(f.over_limit_s, 0.0);
+}
+
 TEST(Monitor, RunningARedLightIsCountedOnce) {
   auto town = harbor();
   const LaneId lane = redLane(town, 7);
