@@ -323,6 +323,9 @@ json settingsOf(const CollectOptions& o) {
     s["learner"] = o.learner;
     s["learner_share"] = o.learner_share;
   }
+  if (o.vehicles >= 0) s["vehicles"] = o.vehicles;
+  if (o.walkers >= 0) s["walkers"] = o.walkers;
+  if (o.parked_per_km >= 0) s["parked_per_km"] = o.parked_per_km;
   return s;
 }
 
@@ -343,9 +346,13 @@ EpisodePlan planEpisode(const CollectOptions& o, int k) {
   e.spec.route_seed = h % 1000000007ull;
   e.spec.min_route_m = 300;
   e.spec.max_route_m = 1500;
-  e.spec.vehicles = 20 + static_cast<int>((h >> 20) % 21);
-  e.spec.walkers = 20 + static_cast<int>((h >> 30) % 41);
-  e.spec.parked_per_km = static_cast<int>((h >> 40) % 3);
+  // Drawn even when fixed, so that fixing one count leaves the other draws as they were.
+  const int vehicles = 20 + static_cast<int>((h >> 20) % 21);
+  const int walkers = 20 + static_cast<int>((h >> 30) % 41);
+  const int parked = static_cast<int>((h >> 40) % 3);
+  e.spec.vehicles = o.vehicles >= 0 ? o.vehicles : vehicles;
+  e.spec.walkers = o.walkers >= 0 ? o.walkers : walkers;
+  e.spec.parked_per_km = o.parked_per_km >= 0 ? o.parked_per_km : parked;
   e.spec.traffic_planner = o.planner;
   char name[96];
   std::snprintf(name, sizeof name, "ep%06d_%s_%s.h5", k, e.town.c_str(), e.weather.c_str());
@@ -409,6 +416,7 @@ struct Recording : EpisodeSink {
     out.attribute("schema_version", static_cast<int64_t>(kEpisodeSchemaVersion));
     out.attribute("traffic_vehicles", static_cast<int64_t>(cx.sc.trafficVehicles()));
     out.attribute("walkers", static_cast<int64_t>(cx.ep.spec.walkers));
+    out.attribute("parked_cars", static_cast<int64_t>(cx.sc.parkedCars()));
     out.attribute("role", role);  // "ego", or "traffic" (--all-agents)
     out.attribute("vehicle", static_cast<int64_t>(vehicle));
     out.attribute("vehicle_route", static_cast<int64_t>(route_index));

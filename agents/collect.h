@@ -88,6 +88,10 @@ struct CollectOptions {
   // driving that led to it); the crash's own 2 s still go.
   std::string learner;
   double learner_share = 0.5;
+  // Traffic of every episode; -1 = drawn per episode from the episode's hash
+  // (20-40 vehicles, 20-60 walkers, 0-2 parked cars a km). The `test` suite's
+  // traffic is 40 / 60 / 2.
+  int vehicles = -1, walkers = -1, parked_per_km = -1;
   std::function<std::unique_ptr<Agent>(const TownPtr&, const Route&)> make_learner;
   // Off on all but one of several processes sharing one directory (MPI ranks):
   // that one writes the manifest once the others are done.

@@ -511,6 +511,9 @@ int collectCommand(const CollectArgs& a) {
   o.min_usable_s = a.min_usable_s;
   o.all_agents = a.all_agents;
   o.steer_noise = a.steer_noise;
+  o.vehicles = a.vehicles;
+  o.walkers = a.walkers;
+  o.parked_per_km = a.parked_per_km;
   std::map<std::string, std::unique_ptr<MileDriver>> drivers;
   if (!a.learner.empty()) {
     const LearnedAgents learned = mileAgents(drivers);

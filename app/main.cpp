@@ -200,6 +200,17 @@ int main(int argc, char** argv) {
                   "with --learner: expected share of the ego's ticks it drives, in 2-6 s segments")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
+  col->add_option("--vehicles", ca.vehicles,
+                  "traffic vehicles in every episode (default: 20-40, drawn per episode; the "
+                  "test suite has 40)")
+      ->check(CLI::Range(0, 300));
+  col->add_option("--walkers", ca.walkers,
+                  "walkers in every episode (default: 20-60, drawn per episode; test: 60)")
+      ->check(CLI::Range(0, 500));
+  col->add_option("--parked-per-km", ca.parked_per_km,
+                  "parked cars a km of route in every episode (default: 0-2, drawn per "
+                  "episode; test: 2)")
+      ->check(CLI::Range(0, 50));
   col->add_option("--min-usable-s", ca.min_usable_s,
                   "discard an episode with fewer usable seconds after cleaning")
       ->capture_default_str()

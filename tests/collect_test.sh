@@ -82,6 +82,25 @@ for p in glob.glob(os.path.join(clean, "*.h5")):
     assert (h5py.File(p, "r")["expert/steer_noise"][:] == 0).all(), p
 PY
 
+# --vehicles / --walkers / --parked-per-km fix the traffic of every episode;
+# the route and the other draws stay the episode's own.
+"$bin" collect --towns Maple,Harbor --weathers ClearNoon,WetSunset --episodes 1 --max-ticks 10 --min-usable-s 0.5 --vehicles 3 --walkers 0 --parked-per-km 12 --out "$tmp/traffic" >"$tmp/log" 2>&1 &&
+  /usr/bin/python3 - "$tmp/traffic" "$tmp/a" <<'PY' && ok "traffic options" || { bad "traffic options"; tail -5 "$tmp/log"; }
+import glob, h5py, json, os, sys
+d, drawn = sys.argv[1], sys.argv[2]
+s = json.load(open(os.path.join(d, "manifest.json")))["settings"]
+assert (s["vehicles"], s["walkers"], s["parked_per_km"]) == (3, 0, 12), s
+assert "vehicles" not in json.load(open(os.path.join(drawn, "manifest.json")))["settings"]
+f = h5py.File(glob.glob(os.path.join(d, "ep000000_*.h5"))[0], "r")
+g = h5py.File(glob.glob(os.path.join(drawn, "ep000000_*.h5"))[0], "r")
+a, b = f.attrs, g.attrs
+assert a["traffic_vehicles"] == 3 and a["walkers"] == 0, dict(a)
+assert a["parked_cars"] >= 3 and a["parked_cars"] > b["parked_cars"], (a["parked_cars"], b["parked_cars"])
+assert a["route_seed"] == b["route_seed"] and 20 <= b["walkers"] <= 60 and 20 <= b["traffic_vehicles"] <= 40
+PY
+expect2 "vehicles out of range" "vehicles" --vehicles 1000 --episodes 1 --out "$tmp/x"
+expect2 "traffic is a setting" "other settings" --towns Maple,Harbor --weathers ClearNoon,WetSunset --episodes 3 --max-ticks 25 --min-usable-s 1 --out "$tmp/a" --walkers 60
+
 # More episodes extend a dataset: the first three are kept as they are.
 "$bin" collect --towns Maple,Harbor --weathers ClearNoon,WetSunset --episodes 4 --max-ticks 25 --min-usable-s 1 --out "$tmp/b" >"$tmp/log" 2>&1
 grep -q "1 episode(s) (3 already there)" "$tmp/log" && ok "more episodes extend the dataset" || { bad "more episodes extend the dataset"; cat "$tmp/log"; }
