@@ -53,7 +53,8 @@ int datasetVerify(const std::string& dir, const std::string& json_path);
 int datasetStatsCommand(const std::string& dir, const std::string& json_path,
                         const std::string& plots_dir);
 int trainCommand(const TrainOptions& o);
-int benchTrainCommand(const std::string& preset, const std::string& json_path, int threads = 0);
+int benchTrainCommand(const std::string& preset, const std::string& json_path, int threads = 0,
+                      const std::string& precision = "");
 int benchInferCommand(const std::string& preset, const std::string& json_path, int threads = 0);
 int scoreCommand(const std::string& log_path, const std::string& json_path);
 int demo(const std::string& out_dir, double minutes, const std::string& json_path);

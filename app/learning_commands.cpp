@@ -102,25 +102,34 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
   return 0;
 }
 
-int benchTrainCommand(const std::string& preset, const std::string& json_path, int threads) {
-  const TrainBench r = benchTrain(preset, 6, threads);
+int benchTrainCommand(const std::string& preset, const std::string& json_path, int threads,
+                      const std::string& precision) {
+  const TrainBench r = benchTrain(preset, 6, threads, precision);
   std::printf(
-      "bench train %s: %.2f samples/s (batch %d x %d frames, %.2f M parameters); model %.2f "
+      "bench train %s (%s): %.2f samples/s (batch %d x %d frames, %.2f M parameters); model %.2f "
       "GFLOP/s (3 x %.2f GFLOP forward a batch) against a 2048^3 matmul at %.2f GFLOP/s: ratio "
       "%.3f\n",
-      preset.c_str(), r.samples_per_s, r.batch, r.length, r.parameters / 1e6,
+      preset.c_str(), r.precision.c_str(), r.samples_per_s, r.batch, r.length, r.parameters / 1e6,
       r.model_flops_per_s / 1e9, r.forward_flops / 1e9, r.gemm_flops_per_s / 1e9, r.ratio);
-  if (!json_path.empty())
-    writeJson(json_path, {{"preset", preset},
-                          {"samples_per_s", r.samples_per_s},
-                          {"model_flops_per_s", r.model_flops_per_s},
-                          {"gemm_flops_per_s", r.gemm_flops_per_s},
-                          {"ratio", r.ratio},
-                          {"forward_flops_per_batch", r.forward_flops},
-                          {"batch", r.batch},
-                          {"sequence_length", r.length},
-                          {"parameters", r.parameters},
-                          {"threads", r.threads}});
+  if (r.fp32_samples_per_s > 0)
+    std::printf("  fp32 in the same run: %.2f samples/s; %s / fp32 = %.2f\n", r.fp32_samples_per_s,
+                r.precision.c_str(), r.samples_per_s / r.fp32_samples_per_s);
+  nlohmann::json j = {{"preset", preset},
+                      {"precision", r.precision},
+                      {"samples_per_s", r.samples_per_s},
+                      {"model_flops_per_s", r.model_flops_per_s},
+                      {"gemm_flops_per_s", r.gemm_flops_per_s},
+                      {"ratio", r.ratio},
+                      {"forward_flops_per_batch", r.forward_flops},
+                      {"batch", r.batch},
+                      {"sequence_length", r.length},
+                      {"parameters", r.parameters},
+                      {"threads", r.threads}};
+  if (r.fp32_samples_per_s > 0) {
+    j["fp32_samples_per_s"] = r.fp32_samples_per_s;
+    j["speedup_over_fp32"] = r.samples_per_s / r.fp32_samples_per_s;
+  }
+  if (!json_path.empty()) writeJson(json_path, j);
   return 0;
 }
 

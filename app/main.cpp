@@ -116,6 +116,9 @@ int main(int argc, char** argv) {
   btrain->add_option("--json", bl_json, "write the figures to FILE");
   btrain->add_option("--threads", bl_threads, "torch threads (0: every core)")
       ->check(CLI::NonNegativeNumber);
+  std::string bl_precision;
+  btrain->add_option("--precision", bl_precision,
+                     "fp32 or bf16 (default: the preset's); bf16 also times fp32 in the same run");
   auto* binfer = bench->add_subcommand(
       "infer", "one recurrent step against recomputing the sequence (reset), batch 1");
   binfer->add_option("--preset", bl_preset, "model preset (see `list presets`)")
@@ -310,7 +313,7 @@ int main(int argc, char** argv) {
     if (*town) return dt::app::townCommand(town_name, town_seed, town_map, town_json, map_opt);
     if (*bsim) return dt::app::benchSim(bs);
     if (*brender) return dt::app::benchRender(br);
-    if (*btrain) return dt::app::benchTrainCommand(bl_preset, bl_json, bl_threads);
+    if (*btrain) return dt::app::benchTrainCommand(bl_preset, bl_json, bl_threads, bl_precision);
     if (*binfer) return dt::app::benchInferCommand(bl_preset, bl_json, bl_infer_threads);
     if (*render) return dt::app::renderCommand(ra);
     if (*score) return dt::app::scoreCommand(score_log, score_json);

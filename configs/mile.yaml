@@ -93,6 +93,10 @@ defaults:
     no_kl: false            # no prior/posterior matching (no KL, no observation dropout)
     no_segmentation: false  # no BEV decoder or its losses
   seed: 0
+  # The training forward pass: fp32, or bf16 (libtorch's CPU autocast:
+  # convolutions and matrix products in bfloat16, weights and losses float32;
+  # learning/autocast.h). fp16 autocast needs a CUDA libtorch, which Debian lacks.
+  precision: fp32
 
 full: {}
 

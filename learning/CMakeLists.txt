@@ -21,6 +21,7 @@ add_library(dreamtown_learning
   mile_modules.cpp
   mile_model.cpp
   losses.cpp
+  autocast.cpp
   trainer.cpp
   distributed.cpp
   mile_policy.cpp

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <thread>
 
+#include "learning/autocast.h"
 #include "learning/losses.h"
 #include "learning/mile_model.h"
 #include "world/town_catalog.h"
@@ -81,12 +82,19 @@ double forwardFlops(mile::MileModel& model, const mile::Observation& obs, const 
 
 }  // namespace
 
-TrainBench benchTrain(const std::string& preset, int steps, int threads) {
-  const MileConfig c = configOf(preset);
+TrainBench benchTrain(const std::string& preset, int steps, int threads,
+                      const std::string& precision) {
+  MileConfig c = configOf(preset);
+  if (!precision.empty()) {
+    if (precision != "fp32" && precision != "bf16")
+      throw InputError("--precision '" + precision + "': valid: fp32, bf16");
+    c.precision = precision;
+  }
   setThreads(threads);
   torch::manual_seed(0);
   TrainBench r;
   r.preset = preset;
+  r.precision = c.precision;
   r.threads = torch::get_num_threads();
   r.batch = c.batch_size;
   r.length = c.sequence.length;
@@ -98,17 +106,25 @@ TrainBench benchTrain(const std::string& preset, int steps, int threads) {
   const mile::Observation obs = observation(c, r.batch, r.length);
   const mile::Targets tg = targets(c, r.batch, r.length);
   torch::optim::AdamW opt(model->parameters(), torch::optim::AdamWOptions(c.optimiser.lr));
-  auto step = [&] {
-    const mile::MileOutput out = model->forward(obs, tg.action);
+  auto step = [&](const std::string& precision) {
+    const mile::MileOutput out = [&] {
+      const mile::AutocastScope autocast(precision);
+      return model->forward(obs, tg.action);
+    }();
     const mile::Losses l = mile::mileLosses(c, out, tg);
     opt.zero_grad();
     l.total.backward();
     opt.step();
   };
-  step();  // the first step pays the allocations
-  const auto t0 = clk::now();
-  for (int i = 0; i < steps; ++i) step();
-  const double s = since(t0);
+  // Seconds for `steps` steps after one that pays the allocations.
+  auto timed = [&](const std::string& precision) {
+    step(precision);
+    const auto t0 = clk::now();
+    for (int i = 0; i < steps; ++i) step(precision);
+    return since(t0);
+  };
+  if (c.precision != "fp32") r.fp32_samples_per_s = steps * r.batch / timed("fp32");
+  const double s = timed(c.precision);
   r.samples_per_s = steps * r.batch / s;
   r.forward_flops = forwardFlops(model, obs, tg.action);
   r.model_flops_per_s = 3.0 * r.forward_flops * steps / s;

@@ -87,7 +87,27 @@ Tensor balancedKl(const Gaussian& q, const Gaussian& p, double alpha) {
 
 Tensor imageLoss(const Tensor& pred, const Tensor& target) { return (pred - target).abs().mean(); }
 
-Losses mileLosses(const MileConfig& c, const MileOutput& out, const Targets& targets) {
+namespace {
+
+// The losses in float32 whatever the forward pass ran in (bf16 autocast,
+// learning/autocast.h): the casts are no-ops in float32 and carry gradients.
+MileOutput asFloat32(const MileOutput& o) {
+  const auto f = [](const Tensor& t) { return t.defined() ? t.to(torch::kFloat32) : t; };
+  MileOutput r = o;
+  r.action = f(o.action);
+  r.bev.logits = f(o.bev.logits);
+  r.bev.centre = f(o.bev.centre);
+  r.bev.offset = f(o.bev.offset);
+  r.image = f(o.image);
+  r.prior = {f(o.prior.mu), f(o.prior.sigma)};
+  r.post = {f(o.post.mu), f(o.post.sigma)};
+  return r;
+}
+
+}  // namespace
+
+Losses mileLosses(const MileConfig& c, const MileOutput& output, const Targets& targets) {
+  const MileOutput out = asFloat32(output);
   Losses L;
   L.terms.push_back({"action", c.loss.action, actionLoss(out.action, targets.action)});
   if (out.bev.logits.defined()) {

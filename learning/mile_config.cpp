@@ -55,6 +55,7 @@ YAML::Node toNode(double v) {
 }
 YAML::Node toNode(int v) { return YAML::Node(v); }
 YAML::Node toNode(bool v) { return YAML::Node(v); }
+YAML::Node toNode(const std::string& v) { return YAML::Node(v); }
 template <class T>
 YAML::Node toNode(const std::vector<T>& v) {
   YAML::Node n(YAML::NodeType::Sequence);
@@ -87,6 +88,7 @@ bool unit(double v) { return v >= 0 && v < 1; }
 bool openUnit(double v) { return v > 0 && v < 1; }
 bool halfOpenUnit(double v) { return v > 0 && v <= 1; }
 bool finite(double v) { return std::isfinite(v); }
+bool precisionName(const std::string& v) { return v == "fp32" || v == "bf16"; }
 bool stages(const std::vector<int>& v) {
   if (v.size() != 4) return false;
   for (int x : v)
@@ -193,6 +195,7 @@ const std::vector<Field>& fields() {
       field<bool>("ablation.no_kl", kBool, DT_REF(ablation.no_kl), any),
       field<bool>("ablation.no_segmentation", kBool, DT_REF(ablation.no_segmentation), any),
       field<int>("seed", kNonNeg, DT_REF(seed), nonNegative),
+      field<std::string>("precision", "fp32 or bf16", DT_REF(precision), precisionName),
   };
   return f;
 }

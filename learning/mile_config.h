@@ -89,6 +89,7 @@ struct MileConfig {
     bool single_frame = false, no_3d = false, no_kl = false, no_segmentation = false;
   } ablation;
   int seed = 0;
+  std::string precision = "fp32";  // training's forward pass: fp32, or bf16 (learning/autocast.h)
 
   // Derived: what the model builds.
   bool hasRssm() const { return !ablation.single_frame; }

@@ -284,8 +284,10 @@ Tensor splat(const Tensor& features, const Tensor& depth_probs, const Tensor& ce
   const auto rows = [&](const Tensor& x, int64_t n) {
     return x.permute({0, 2, 3, 1}).reshape({cams, P, n});
   };
+  // Sums in float32 (the inputs are bf16 under autocast, learning/autocast.h).
   const Tensor pooled =
-      SplatFn::apply(rows(features, C), rows(depth_probs, D), rows(cells, D), frames, grid);
+      SplatFn::apply(rows(features.to(torch::kFloat32), C),
+                     rows(depth_probs.to(torch::kFloat32), D), rows(cells, D), frames, grid);
   return pooled.view({frames, grid, grid, C}).permute({0, 3, 1, 2});
 }
 
@@ -469,14 +471,16 @@ struct AdaInChannelsLast : torch::autograd::Function<AdaInChannelsLast> {
 
 }  // namespace
 
-Tensor AdaInImpl::forward(const Tensor& x, const Tensor& latent) {
+Tensor AdaInImpl::forward(const Tensor& in, const Tensor& latent) {
   // scale (x - mean) / std + bias per sample and channel. Channels-last maps
   // (the decoder's) go to the kernel above on their (N, H W, C) view; NCHW
   // ones (batch-1 inference) to tensor ops.
-  const int64_t N = x.size(0), C = x.size(1), H = x.size(2), W = x.size(3);
-  const Tensor style = affine(latent).view({N, 2, channels});
-  if (x.is_contiguous(torch::MemoryFormat::ChannelsLast) && C > 1 &&
-      x.scalar_type() == torch::kFloat32) {
+  // Statistics in float32: under bf16 autocast (learning/autocast.h) the
+  // convolution before it gives bf16, and the casts keep channels-last.
+  const int64_t N = in.size(0), C = in.size(1), H = in.size(2), W = in.size(3);
+  const Tensor x = in.to(torch::kFloat32);
+  const Tensor style = affine(latent).view({N, 2, channels}).to(torch::kFloat32);
+  if (x.is_contiguous(torch::MemoryFormat::ChannelsLast) && C > 1) {
     const Tensor y = AdaInChannelsLast::apply(x.permute({0, 2, 3, 1}).view({N, H * W, C}),
                                               style.select(1, 0), style.select(1, 1));
     return y.view({N, H, W, C}).permute({0, 3, 1, 2});

@@ -13,6 +13,7 @@
 #include <set>
 #include <thread>
 
+#include "learning/autocast.h"
 #include "learning/distributed.h"
 #include "learning/distributed_impl.h"
 #include "learning/losses.h"
@@ -441,11 +442,12 @@ TrainResult train(const TrainOptions& opt) {
             .dump(2));
   }
   const int64_t global_batch = static_cast<int64_t>(cfg.batch_size) * world.size;
-  spdlog::info("training {} on {} ({} windows of {} frames, {} camera(s)): {} steps of {}{}",
+  spdlog::info("training {} on {} ({} windows of {} frames, {} camera(s)): {} steps of {}{}{}",
                opt.preset, opt.data, loader.windows(), spec.length, loader.cameras(),
                fit_to_time ? std::string("as many as fit") : std::to_string(state.total),
                global_batch,
-               dp ? fmt::format(" ({} ranks of {})", world.size, cfg.batch_size) : std::string());
+               dp ? fmt::format(" ({} ranks of {})", world.size, cfg.batch_size) : std::string(),
+               cfg.precision == "fp32" ? std::string() : ", forward pass in " + cfg.precision);
   if (spec.standstill_keep < 1)
     spdlog::info(
         "standstill: kept {} of {} windows with the ego at rest and the expert not accelerating "
@@ -487,7 +489,10 @@ TrainResult train(const TrainOptions& opt) {
     const double lr = oneCycle(cfg.optimiser.lr, cfg.optimiser.pct_start, state.step, state.total);
     for (auto& g : adam.param_groups())
       static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr);
-    const mile::MileOutput out = model->forward(batch.obs, batch.applied);
+    const mile::MileOutput out = [&] {
+      const mile::AutocastScope autocast(cfg.precision);  // the forward pass only
+      return model->forward(batch.obs, batch.applied);
+    }();
     const mile::Losses losses = mile::mileLosses(cfg, out, batch.targets);
     adam.zero_grad();
     losses.total.backward();

@@ -1,10 +1,12 @@
 // MILE's losses against hand-computed values, the KL against a Monte-Carlo
 // estimate, and a tiny model overfitting one micro batch.
+#include <ATen/autocast_mode.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
 
+#include "learning/autocast.h"
 #include "tests/learning/mile_support.h"
 
 using namespace dt;
@@ -181,8 +183,12 @@ TEST(MileLosses, EveryTermByNameWithTheThesisWeights) {
         {{"action", 1.0}, {"bev_segmentation", 0.1}, {"bev_centre", 20}, {"bev_offset", 0.01}});
 }
 
-// A small tiny model learns one micro batch: the total loss falls.
-TEST(MileLosses, OptimiserStepsOverfitAMicroBatch) {
+// A small tiny model learns one micro batch: the total loss falls, in float32
+// and with the forward pass under bf16 autocast.
+class OverfitIn : public ::testing::TestWithParam<std::string> {};
+INSTANTIATE_TEST_SUITE_P(Precision, OverfitIn, ::testing::Values("fp32", "bf16"));
+
+TEST_P(OverfitIn, OptimiserStepsOverfitAMicroBatch) {
   torch::manual_seed(1);
   const MileConfig c = loadMileConfig("tiny", {"image.height=32", "image.width=64"});
   MileModel model(c);
@@ -203,14 +209,64 @@ TEST(MileLosses, OptimiserStepsOverfitAMicroBatch) {
   torch::optim::AdamW opt(model->parameters(), torch::optim::AdamWOptions(1e-3));
   std::vector<double> totals;
   for (int step = 0; step < 25; ++step) {
-    const Losses L = mileLosses(c, model->forward(obs, t.action), t);
+    const MileOutput out = [&] {
+      const AutocastScope autocast(GetParam());
+      return model->forward(obs, t.action);
+    }();
+    const Losses L = mileLosses(c, out, t);
     opt.zero_grad();
     L.total.backward();
     opt.step();
     totals.push_back(value(L.total));
   }
-  std::printf("overfit: total loss %.3f -> %.3f\n", totals.front(), totals.back());
+  std::printf("overfit (%s): total loss %.3f -> %.3f\n", GetParam().c_str(), totals.front(),
+              totals.back());
   const double first = (totals[0] + totals[1]) / 2;
   const double last = (totals[totals.size() - 1] + totals[totals.size() - 2]) / 2;
   EXPECT_LT(last, 0.5 * first);
+}
+
+// bf16 autocast: convolutions and linear layers run in bfloat16, the losses
+// and the gradients of the float32 weights stay float32, the losses come out
+// close to float32's, and the scope leaves autocast as it found it.
+TEST(MileLosses, Bf16AutocastKeepsWeightsAndLossesInFloat32) {
+  const MileConfig c = loadMileConfig("tiny", {"image.height=32", "image.width=64"});
+  torch::manual_seed(3);
+  MileModel model(c);
+  model->eval();  // the posterior's mean: the two passes see the same draws
+  const Observation obs = test::randomObservation(c, 2, 3);
+  const Targets t = test::randomTargets(c, 2, 3);
+  const Losses l32 = mileLosses(c, model->forward(obs, t.action), t);
+  EXPECT_FALSE(at::autocast::is_cpu_enabled());
+  const MileOutput out = [&] {
+    const AutocastScope autocast("bf16");
+    EXPECT_TRUE(at::autocast::is_cpu_enabled());
+    return model->forward(obs, t.action);
+  }();
+  EXPECT_FALSE(at::autocast::is_cpu_enabled());
+  EXPECT_EQ(out.bev.logits.scalar_type(), torch::kBFloat16);
+  const Losses l16 = mileLosses(c, out, t);
+  ASSERT_EQ(l16.terms.size(), l32.terms.size());
+  EXPECT_EQ(l16.total.scalar_type(), torch::kFloat32);
+  for (size_t i = 0; i < l16.terms.size(); ++i) {
+    const double a = value(l32.terms[i].value), b = value(l16.terms[i].value);
+    std::printf("%s: fp32 %.5f, bf16 %.5f\n", l16.terms[i].name.c_str(), a, b);
+    EXPECT_TRUE(std::isfinite(b)) << l16.terms[i].name;
+    EXPECT_NEAR(b, a, 0.05 * std::abs(a) + 1e-3) << l16.terms[i].name;
+  }
+  l16.total.backward();
+  int with_grad = 0;
+  for (const Tensor& p : model->parameters()) {
+    EXPECT_EQ(p.scalar_type(), torch::kFloat32);
+    if (!p.grad().defined()) continue;
+    ++with_grad;
+    EXPECT_EQ(p.grad().scalar_type(), torch::kFloat32);
+    EXPECT_TRUE(torch::isfinite(p.grad()).all().item<bool>());
+  }
+  EXPECT_GT(with_grad, 10);
+  // fp32 is no scope at all.
+  {
+    const AutocastScope none("fp32");
+    EXPECT_FALSE(at::autocast::is_cpu_enabled());
+  }
 }

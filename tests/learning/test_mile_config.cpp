@@ -174,6 +174,11 @@ TEST(MileConfig, ErrorsNameTheKeyAndWhatIsValid) {
   e = errorOf("tiny", {"ablation.no_3d=maybe"});
   EXPECT_TRUE(contains(e, "'ablation.no_3d'") && contains(e, "true or false")) << e;
 
+  e = errorOf("tiny", {"precision=fp16"});
+  EXPECT_TRUE(contains(e, "'precision'") && contains(e, "fp32 or bf16")) << e;
+  EXPECT_EQ(loadMileConfig("tiny").precision, "fp32");
+  EXPECT_EQ(loadMileConfig("tiny", {"precision=bf16"}).precision, "bf16");
+
   e = errorOf("tiny", {"rssm.observation_dropout=1.5"});
   EXPECT_TRUE(contains(e, "[0, 1)")) << e;
 
