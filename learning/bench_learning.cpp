@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <thread>
+#include <vector>
 
 #include "learning/autocast.h"
 #include "learning/losses.h"
@@ -20,9 +21,9 @@ namespace {
 
 double since(clk::time_point t0) { return std::chrono::duration<double>(clk::now() - t0).count(); }
 
-MileConfig configOf(const std::string& preset) {
+MileConfig configOf(const std::string& preset, const std::vector<std::string>& overrides = {}) {
   try {
-    return loadMileConfig(preset);
+    return loadMileConfig(preset, overrides);
   } catch (const std::invalid_argument& e) {
     throw InputError(e.what());
   }
@@ -84,12 +85,10 @@ double forwardFlops(mile::MileModel& model, const mile::Observation& obs, const 
 
 TrainBench benchTrain(const std::string& preset, int steps, int threads,
                       const std::string& precision) {
-  MileConfig c = configOf(preset);
-  if (!precision.empty()) {
-    if (precision != "fp32" && precision != "bf16")
-      throw InputError("--precision '" + precision + "': valid: fp32, bf16");
-    c.precision = precision;
-  }
+  // The config checks the value (and names the valid ones).
+  const MileConfig c =
+      configOf(preset, precision.empty() ? std::vector<std::string>{}
+                                         : std::vector<std::string>{"precision=" + precision});
   setThreads(threads);
   torch::manual_seed(0);
   TrainBench r;

@@ -25,7 +25,7 @@ check bad-seed 2 "--seed: 'abc' is not a valid seed" "$bin" town --town Harbor -
 check negative-seed 2 "not a valid seed" "$bin" town --town Harbor --seed -3
 check bad-style-seed 2 "not a valid seed" "$bin" town --town grid:xyz
 check unknown-weather 2 "valid: ClearNoon, WetNoon, HardRainNoon, ClearSunset, SoftRainSunset" "$bin" bench sim --weather Foggy --ticks 1
-check unknown-precision 2 "valid: fp32, bf16" "$bin" bench train --precision fp8
+check unknown-precision 2 "precision.*fp32 or bf16" "$bin" bench train --precision fp8
 check unknown-list 2 "valid: towns, weathers" "$bin" list gadgets
 check unknown-flag 2 "see --help" "$bin" town --town Harbor --colour red
 check unknown-rig 2 "valid: front, surround6" "$bin" render --town Harbor --rig fisheye --out "$tmp/r"
