@@ -446,6 +446,16 @@ json datasetStats(const std::string& dir, const std::string& plots_dir) {
   // Frames with the ego at rest (speed <= 0.5 m/s), and those of them where the
   // expert's next control accelerates: behaviour cloning's inertia in numbers.
   uint64_t rest = 0, rest_go = 0;
+  // The expert's next control by the ego's speed: accelerating (> +0.2),
+  // braking (< -0.2) or holding between. Where both "go" and "slow down" are
+  // common in one band, an L1 policy that cannot tell which applies learns
+  // the median: it crawls (docs/results.md).
+  constexpr double kDeadBand = 0.2;
+  const std::vector<double> band_edges = {0.0, 0.5, 2.0, 5.0};
+  struct Band {
+    uint64_t frames = 0, accelerating = 0, braking = 0;
+  };
+  std::vector<Band> bands(band_edges.size());
   for (const ManifestEpisode& e : m.episodes) {
     ticks += e.ticks;
     if (!e.discarded.empty()) {
@@ -468,6 +478,14 @@ json datasetStats(const std::string& dir, const std::string& plots_dir) {
           // frame f is stored at f + 1.
           if (2 * (f + 2) * sizeof(float) <= act.size() && at<float>(act, 2 * (f + 1)) > 0)
             ++rest_go;
+        }
+        if (2 * (f + 2) * sizeof(float) <= act.size()) {
+          const double v = at<float>(sp, f), next = at<float>(act, 2 * (f + 1));
+          size_t b = 0;
+          while (b + 1 < band_edges.size() && v >= band_edges[b + 1]) ++b;
+          ++bands[b].frames;
+          if (next > kDeadBand) ++bands[b].accelerating;
+          if (next < -kDeadBand) ++bands[b].braking;
         }
       }
       for (uint64_t f0 = from; f0 < to; f0 += 64) {
@@ -499,6 +517,18 @@ json datasetStats(const std::string& dir, const std::string& plots_dir) {
   }
   for (const auto& [k, v] : per_town) town_kv.emplace_back(k, static_cast<double>(v));
   for (const auto& [k, v] : per_weather) weather_kv.emplace_back(k, static_cast<double>(v));
+  json by_speed = json::array();
+  for (size_t b = 0; b < bands.size(); ++b) {
+    const Band& k = bands[b];
+    const double n = k.frames ? static_cast<double>(k.frames) : 1.0;
+    by_speed.push_back(
+        {{"from_mps", band_edges[b]},
+         {"to_mps", b + 1 < band_edges.size() ? json(band_edges[b + 1]) : json(nullptr)},
+         {"frames", k.frames},
+         {"accelerating", static_cast<double>(k.accelerating) / n},
+         {"braking", static_cast<double>(k.braking) / n},
+         {"holding", static_cast<double>(k.frames - k.accelerating - k.braking) / n}});
+  }
   json out = {{"episodes", m.episodes.size()},
               {"discarded", discarded},
               {"ticks", ticks},
@@ -513,7 +543,8 @@ json datasetStats(const std::string& dir, const std::string& plots_dir) {
               {"at_rest",
                {{"share", frames ? static_cast<double>(rest) / static_cast<double>(frames) : 0.0},
                 {"frames", rest},
-                {"accelerating", rest_go}}}};
+                {"accelerating", rest_go}}},
+              {"acceleration_by_speed", by_speed}};
   if (!plots_dir.empty()) {
     fs::create_directories(plots_dir);
     std::vector<PlotPanel> panels = {

@@ -157,6 +157,30 @@ assert s["frames_per_weather"] == {"ClearNoon": 50, "WetSunset": 25}, s["frames_
 assert sum(s["speed"]["counts"]) == 75 and sum(s["commands"].values()) == 75
 assert 0.05 < s["bev_class_frequency"]["road"] < 0.9, s["bev_class_frequency"]
 assert abs(sum(s["bev_class_frequency"][k] for k in ("background", "road")) - 1) < 0.35
+# The next control by speed band, recounted here from the files themselves.
+import h5py, os
+m = json.load(open(os.path.join(os.path.dirname(sys.argv[1]), "a", "manifest.json")))
+edges = [0.0, 0.5, 2.0, 5.0]
+want = [[0, 0, 0] for _ in edges]
+for e in m["episodes"]:
+    if e.get("discarded"):
+        continue
+    h = h5py.File(os.path.join(os.path.dirname(sys.argv[1]), "a", e["file"]), "r")
+    sp, act = h["ego/speed"][:], h["expert/action"][:]
+    for a, b in e["usable"]:
+        for f in range(a, min(b, len(act) - 1)):
+            k = sum(1 for x in edges[1:] if sp[f] >= x)
+            want[k][0] += 1
+            want[k][1] += act[f + 1][0] > 0.2
+            want[k][2] += act[f + 1][0] < -0.2
+got = s["acceleration_by_speed"]
+assert [g["from_mps"] for g in got] == edges and got[-1]["to_mps"] is None, got
+for g, (n, up, down) in zip(got, want):
+    assert g["frames"] == n, (got, want)
+    if n:
+        assert abs(g["accelerating"] - up / n) < 1e-9 and abs(g["braking"] - down / n) < 1e-9, (got, want)
+        assert abs(g["accelerating"] + g["braking"] + g["holding"] - 1) < 1e-9, g
+assert sum(g["frames"] for g in got) > 60, got
 PY
 
 # --all-agents: traffic vehicles that carry the rig are recorded too, each
