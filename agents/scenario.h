@@ -38,6 +38,7 @@ class Scenario {
   // Junction right of way shared with the traffic: give it to the ego's expert.
   JunctionArbiter* arbiter() { return traffic_->arbiter(); }
   int parkedCars() const { return static_cast<int>(parked_.size()); }
+  const std::vector<int>& parkedIds() const { return parked_; }
   int trafficVehicles() const { return static_cast<int>(traffic_->vehicleIds().size()); }
   const Weather& weather() const { return world_->config().weather; }
 

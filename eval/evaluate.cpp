@@ -89,6 +89,7 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
           agent = learned.make(spec, town, route);
         }
         RouteMonitor mon(*town, route);
+        mon.markParked(sc.parkedIds());
         RewardMonitor rew(*town, route, mon);
         uint64_t max_ticks =
             static_cast<uint64_t>((0.8 * mon.log().route_length_m + 5.0) / w.config().tick_s) + 10;

@@ -20,8 +20,9 @@ struct Infraction {
   Infraction(std::string type_, double t_, std::string with_ = "")
       : type(std::move(type_)), t(t_), with(std::move(with_)) {}
   std::string type;
-  double t = 0;      // seconds into the route
-  std::string with;  // collisions: what was hit (vehicle, walker, building, or a prop's kind)
+  double t = 0;  // seconds into the route
+  // Collisions: what was hit (vehicle, parked car, walker, building, or a prop's kind).
+  std::string with;
 };
 
 struct RouteLog {

@@ -61,7 +61,10 @@ void RouteMonitor::tick(const World& world, int ego, const VehicleControl& /*app
       }
     if (repeat) continue;
     touches_.push_back({other, t});
-    const std::string with = other.kind == ActorKind::Prop && other.id >= 0 &&
+    const bool parked = other.kind == ActorKind::Vehicle &&
+                        std::find(parked_.begin(), parked_.end(), other.id) != parked_.end();
+    const std::string with = parked ? "parked car"
+                             : other.kind == ActorKind::Prop && other.id >= 0 &&
                                      static_cast<size_t>(other.id) < town_.props().size()
                                  ? propKindName(town_.props()[static_cast<size_t>(other.id)].kind)
                                  : actorKindName(other.kind);

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "agents/episode.h"
@@ -29,6 +30,10 @@ class RouteMonitor : public EpisodeSink {
   void begin(const World& world, int ego) override;
   void tick(const World& world, int ego, const VehicleControl& applied) override;
   bool wantsStop() const override { return ended_; }
+
+  // The vehicles standing in the route's lanes (Scenario::parkedIds): a
+  // collision with one of them is logged `with` "parked car", not "vehicle".
+  void markParked(std::vector<int> ids) { parked_ = std::move(ids); }
 
   const RouteLog& log() const { return log_; }  // as `score` reads it
   double progress() const { return best_s_; }
@@ -54,6 +59,7 @@ class RouteMonitor : public EpisodeSink {
     double t;
   };
   std::vector<Touch> touches_;
+  std::vector<int> parked_;
 };
 
 // How fast the ego drove (not scored; a diagnostic beside the leaderboard's

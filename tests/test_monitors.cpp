@@ -112,12 +112,18 @@ TEST(Monitor, ARearEndCollisionIsOneVehicleCollision) {
   blind.perception = 0.0;  // sees nothing ahead
   RouteFollower driver(*town, route, blind);
   Constant hold({0, 1, 0});
-  RouteMonitor mon(*town, route);
-  runEpisode(w, {car, &driver}, {{parked, &hold}}, {&mon}, 150);
+  RouteMonitor mon(*town, route), told(*town, route);
+  told.markParked({parked});  // as evaluate does with the Scenario's parked cars
+  runEpisode(w, {car, &driver}, {{parked, &hold}}, {&mon, &told}, 150);
   EXPECT_EQ(count(mon.log(), "collision_vehicle"), 1);
   EXPECT_EQ(count(mon.log(), "collision_static"), 0);
   for (const Infraction& i : mon.log().infractions)
     EXPECT_EQ(i.with, i.type == "collision_vehicle" ? "vehicle" : "");  // what was hit
+  // Told which cars are parked, the same collision names it; the score is the same.
+  EXPECT_EQ(count(told.log(), "collision_vehicle"), 1);
+  for (const Infraction& i : told.log().infractions)
+    EXPECT_EQ(i.with, i.type == "collision_vehicle" ? "parked car" : "");
+  EXPECT_EQ(scoreRoute(told.log()).driving_score, scoreRoute(mon.log()).driving_score);
 }
 
 TEST(Monitor, LeavingTheRouteEndsItAsADeviation) {
