@@ -472,15 +472,16 @@ json datasetStats(const std::string& dir, const std::string& plots_dir) {
         steer.add(at<float>(act, 2 * f + 1));
         const uint8_t c = cmd[f];
         if (c < commands.size()) ++commands[c];
-        if (at<float>(sp, f) <= 0.5f) {
+        // Frame f holds the control applied for tick f; the one chosen from
+        // frame f is stored at f + 1.
+        const float v = at<float>(sp, f);
+        const bool has_next = 2 * (f + 2) * sizeof(float) <= act.size();
+        const float next = has_next ? at<float>(act, 2 * (f + 1)) : 0.0f;
+        if (v <= 0.5f) {
           ++rest;
-          // Frame f holds the control applied for tick f; the one chosen from
-          // frame f is stored at f + 1.
-          if (2 * (f + 2) * sizeof(float) <= act.size() && at<float>(act, 2 * (f + 1)) > 0)
-            ++rest_go;
+          if (has_next && next > 0) ++rest_go;
         }
-        if (2 * (f + 2) * sizeof(float) <= act.size()) {
-          const double v = at<float>(sp, f), next = at<float>(act, 2 * (f + 1));
+        if (has_next) {
           size_t b = 0;
           while (b + 1 < band_edges.size() && v >= band_edges[b + 1]) ++b;
           ++bands[b].frames;
