@@ -78,6 +78,11 @@ defaults:
     kl: 0.001
     kl_balancing: 0.75  # share of the KL gradient that trains the prior
     image: 0.0          # image reconstruction (L1)
+    # Not MILE: supervise the lifting's depth distribution (D bins per feature
+    # cell) with the camera's depth from the dataset (/cameras/<cam>/depth_mm),
+    # cross-entropy against the cell's histogram of depth bins. 0 = MILE, where
+    # depth is learnt only through the BEV and action losses (docs/training.md).
+    depth: 0.0
   optimiser:
     lr: 0.0001          # AdamW
     weight_decay: 0.01

@@ -63,6 +63,7 @@ mile::Targets targets(const MileConfig& c, int64_t B, int64_t T) {
   t.offset = torch::randn({B, T, 2, S, S});
   t.instance_mask = (torch::rand({B, T, 1, S, S}) > 0.95).to(torch::kFloat32);
   t.image = torch::rand({B, T, 3, c.image.height, c.image.width});
+  if (c.supervisesDepth()) t.depth = torch::rand({B, T, 1, c.image.height, c.image.width}) * 40;
   return t;
 }
 

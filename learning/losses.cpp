@@ -87,6 +87,37 @@ Tensor balancedKl(const Gaussian& q, const Gaussian& p, double alpha) {
 
 Tensor imageLoss(const Tensor& pred, const Tensor& target) { return (pred - target).abs().mean(); }
 
+Tensor depthLoss(const Tensor& logits, const Tensor& depth, double min, double step) {
+  const int64_t M = logits.size(0), D = logits.size(1), Hf = logits.size(2), Wf = logits.size(3);
+  const int64_t H = depth.size(1), W = depth.size(2), cells = Hf * Wf;
+  TORCH_CHECK(depth.size(0) == M, "depthLoss: ", M, " logit maps, ", depth.size(0), " depth maps");
+  const auto opts = torch::TensorOptions().dtype(torch::kLong).device(depth.device());
+  // The feature cell of every pixel, (H, W), and the bin of every pixel, (M, H, W).
+  const Tensor rows = torch::div(torch::arange(H, opts) * Hf, H, "floor");
+  const Tensor cols = torch::div(torch::arange(W, opts) * Wf, W, "floor");
+  const Tensor cell = (rows.view({H, 1}) * Wf + cols.view({1, W})).expand({M, H, W});
+  const Tensor m = torch::arange(M, opts).view({M, 1, 1}).expand({M, H, W});
+  const Tensor d = depth.detach().to(torch::kFloat32);
+  const Tensor bin = torch::round((d - min) / step).to(torch::kLong);
+  const Tensor in_bin = d.gt(0) & bin.ge(0) & bin.lt(D);
+  const Tensor where = (m * cells + cell).flatten();
+  // Pixels per cell, and per cell and bin.
+  const auto fopts = d.options();
+  const Tensor pixels =
+      torch::zeros({M * cells}, fopts).index_add_(0, where, torch::ones({M * H * W}, fopts));
+  const Tensor counts =
+      torch::zeros({M * cells * D}, fopts)
+          .index_add_(0, where * D + bin.flatten().clamp(0, D - 1), in_bin.flatten().to(fopts))
+          .view({M * cells, D});
+  const Tensor total = counts.sum(1);
+  const Tensor valid = (total.ge(0.25 * pixels) & total.gt(0)).to(fopts);
+  const Tensor p = counts / total.clamp_min(1).unsqueeze(1);
+  const Tensor log_q = torch::log_softmax(
+      logits.to(torch::kFloat32).permute({0, 2, 3, 1}).reshape({M * cells, D}), 1);
+  const Tensor kl = (torch::xlogy(p, p) - p * log_q).sum(1);
+  return (kl * valid).sum() / valid.sum().clamp_min(1);
+}
+
 namespace {
 
 // The losses in float32 whatever the forward pass ran in (bf16 autocast,
@@ -99,6 +130,7 @@ MileOutput asFloat32(const MileOutput& o) {
   r.bev.centre = f(o.bev.centre);
   r.bev.offset = f(o.bev.offset);
   r.image = f(o.image);
+  r.depth = f(o.depth);
   r.prior = {f(o.prior.mu), f(o.prior.sigma)};
   r.post = {f(o.post.mu), f(o.post.sigma)};
   return r;
@@ -125,6 +157,14 @@ Losses mileLosses(const MileConfig& c, const MileOutput& output, const Targets& 
     L.terms.push_back({"kl", c.loss.kl, balancedKl(out.post, out.prior, c.loss.kl_balancing)});
   if (out.image.defined())
     L.terms.push_back({"image", c.loss.image, imageLoss(out.image, targets.image)});
+  if (c.supervisesDepth()) {
+    TORCH_CHECK(out.depth.defined() && targets.depth.defined(),
+                "loss.depth > 0: the model's depth logits and the cameras' depth are needed");
+    const double step = (c.depth.max - c.depth.min) / c.depth.bins;  // as depthBins
+    L.terms.push_back(
+        {"depth", c.loss.depth,
+         depthLoss(out.depth.flatten(0, 2), targets.depth.flatten(0, 2), c.depth.min, step)});
+  }
   L.total = torch::zeros({}, out.action.options());
   for (const auto& t : L.terms) L.total = L.total + t.weight * t.value;
   return L;

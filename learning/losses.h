@@ -5,6 +5,8 @@
 //   bev_offset       L1 of the offsets inside instances, weight loss.instance * loss.offset
 //   kl               KL(posterior || prior) with KL balancing, weight loss.kl
 //   image            L1 of camera 0's reconstruction, weight loss.image (0: not built)
+//   depth            KL of each feature cell's depth histogram to the lifting's
+//                    depth distribution, weight loss.depth (0: not built; not MILE)
 // Each term is returned unweighted with its weight; total = sum of weight * value.
 //
 // BEV labels are bit-packed (bit k = class k, classes overlap, world/bev.h);
@@ -30,6 +32,7 @@ struct Targets {
   Tensor offset;         // (B, T, 2, S, S) label pixels
   Tensor instance_mask;  // (B, T, 1, S, S) 1 inside an instance, else 0
   Tensor image;          // (B, T, 3, H, W) camera 0 in [0, 1]; only for the image loss
+  Tensor depth;          // (B, T, N, H, W) metres along the optical axis; only for loss.depth
 };
 
 struct LossTerm {
@@ -78,5 +81,12 @@ Tensor gaussianKl(const Gaussian& q, const Gaussian& p);
 Tensor balancedKl(const Gaussian& posterior, const Gaussian& prior, double alpha);
 // Mean absolute error.
 Tensor imageLoss(const Tensor& pred, const Tensor& target);
+// logits (M, D, Hf, Wf) over the depth bins centred at min + k * step, depth
+// (M, H, W) in metres: each pixel counts for its nearest bin in the feature
+// cell (floor(y Hf / H), floor(x Wf / W)) it falls in; pixels outside every
+// bin (sky, beyond the last bin, depth 0) count for none. KL(histogram ||
+// softmax) averaged over the cells where at least a quarter of the pixels
+// are in a bin (0 when there are none).
+Tensor depthLoss(const Tensor& logits, const Tensor& depth, double min, double step);
 
 }  // namespace dt::mile

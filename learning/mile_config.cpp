@@ -179,6 +179,7 @@ const std::vector<Field>& fields() {
       field<double>("loss.kl_balancing", "a number in [0, 1]", DT_REF(loss.kl_balancing),
                     [](double v) { return v >= 0 && v <= 1; }),
       field<double>("loss.image", kNonNegD, DT_REF(loss.image), nonNegativeD),
+      field<double>("loss.depth", kNonNegD, DT_REF(loss.depth), nonNegativeD),
       field<double>("optimiser.lr", kPosD, DT_REF(optimiser.lr), positiveD),
       field<double>("optimiser.weight_decay", kNonNegD, DT_REF(optimiser.weight_decay),
                     nonNegativeD),
@@ -285,6 +286,8 @@ void validate(const MileConfig& c) {
           "= " +
               std::to_string(up) + " when loss.image > 0");
   }
+  check(!(c.supervisesDepth() && c.ablation.no_3d),
+        "loss.depth > 0 needs the lifting's depth distribution, which ablation.no_3d removes");
 }
 
 std::vector<std::string> split(const std::string& s, char sep) {

@@ -80,6 +80,9 @@ struct MileConfig {
     std::vector<double> class_weights;  // one per BEV class
     double instance = 0, centre = 0, offset = 0;
     double kl = 0, kl_balancing = 0, image = 0;
+    // Not MILE: cross-entropy of the lifting's depth distribution against each
+    // feature cell's histogram of the camera's depth (0: unsupervised, as MILE).
+    double depth = 0;
   } loss;
   struct Optimiser {
     double lr = 0, weight_decay = 0, beta1 = 0, beta2 = 0, eps = 0, pct_start = 0, grad_clip = 0;
@@ -95,6 +98,7 @@ struct MileConfig {
   bool hasRssm() const { return !ablation.single_frame; }
   bool hasBevDecoder() const { return !ablation.no_segmentation; }
   bool hasImageDecoder() const { return loss.image > 0; }
+  bool supervisesDepth() const { return loss.depth > 0; }
   int stateSize() const { return hasRssm() ? rssm.hidden + rssm.state : embedding; }
   bool readsEmbedding() const { return hasRssm() && policy.reads_embedding; }
   int policyInputSize() const { return stateSize() + (readsEmbedding() ? embedding : 0); }

@@ -69,8 +69,12 @@ BevPrediction MileModelImpl::decodeBev(const Tensor& latent) {
 
 MileOutput MileModelImpl::forward(const Observation& obs, const Tensor& action) {
   const int64_t B = obs.image.size(0), T = obs.image.size(1);
-  const Tensor x = unframe(encoder(flattenTime(obs)), B);  // (B, T, embedding)
   MileOutput out;
+  Tensor depth;
+  const Tensor x = unframe(
+      encoder->forward(flattenTime(obs), nullptr, config_.supervisesDepth() ? &depth : nullptr),
+      B);  // (B, T, embedding)
+  if (depth.defined()) out.depth = unframe(depth, B);
   out.x = x;
   Tensor latent;
   std::vector<Tensor> own;  // rssm.own_actions: the policy's output at each step

@@ -28,6 +28,7 @@ struct MileOutput {
   Gaussian prior, post;  // (B, T, state); undefined with single_frame
   Tensor h, s;           // (B, T, hidden) and (B, T, state), the states the heads read
   Tensor x;              // (B, T, embedding): x_t, the encoder's output
+  Tensor depth;          // (B, T, N, D, H/8, W/8) depth logits; only with loss.depth > 0
 };
 
 // The recurrent state carried from one control step to the next.

@@ -311,7 +311,8 @@ ObservationEncoderImpl::ObservationEncoderImpl(const MileConfig& c) : config(c) 
     project = register_module("project", nn::Linear(c.compress.widths.at(3), c.embedding));
 }
 
-Tensor ObservationEncoderImpl::forward(const Observation& obs, Tensor* bev_features) {
+Tensor ObservationEncoderImpl::forward(const Observation& obs, Tensor* bev_features,
+                                       Tensor* depth_logits) {
   const int64_t M = obs.image.size(0), N = obs.image.size(1);
   auto [feat, depth] = image->forward(obs.image.flatten(0, 1));
   const int64_t C = feat.size(1), Hf = feat.size(2), Wf = feat.size(3);
@@ -329,6 +330,7 @@ Tensor ObservationEncoderImpl::forward(const Observation& obs, Tensor* bev_featu
       cells_E_ = E.clone();
     }
     bev = splat(feat, depth.softmax(1), cells_, M, config.bev.featureSize());
+    if (depth_logits) *depth_logits = depth.reshape({M, N, depth.size(1), Hf, Wf});
   }
   if (bev_features) *bev_features = bev;
   const Tensor r = route->forward(obs.route);

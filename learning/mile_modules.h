@@ -135,8 +135,9 @@ struct Observation {
 struct ObservationEncoderImpl : torch::nn::Module {
   explicit ObservationEncoderImpl(const MileConfig& c);
   // `bev_features`: when given, receives the pooled (M, C_e, G, G) grid (or the
-  // image features with no_3d), before route and speed join it.
-  Tensor forward(const Observation& obs, Tensor* bev_features = nullptr);
+  // image features with no_3d), before route and speed join it. `depth`: when
+  // given, receives the depth logits (M, N, D, H/8, W/8) (undefined with no_3d).
+  Tensor forward(const Observation& obs, Tensor* bev_features = nullptr, Tensor* depth = nullptr);
   MileConfig config;
   ImageEncoder image{nullptr};
   RouteEncoder route{nullptr};

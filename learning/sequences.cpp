@@ -166,6 +166,15 @@ void modelImage(const uint8_t* rgb, int height, int width, int H, int W, float* 
         out[(static_cast<size_t>(ch) * H + y) * W + x] = dst.at<cv::Vec3b>(y, x)[ch] / 255.0f;
 }
 
+void modelDepth(const uint16_t* mm, int height, int width, int H, int W, float* out) {
+  const cv::Mat src(height, width, CV_16UC1, const_cast<uint16_t*>(mm));
+  cv::Mat dst;
+  cv::resize(src, dst, cv::Size(W, H), 0, 0, cv::INTER_NEAREST);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x)
+      out[static_cast<size_t>(y) * W + x] = dst.at<uint16_t>(y, x) / 1000.0f;
+}
+
 void scaleIntrinsics(float* K, double sx, double sy) {
   for (int i = 0; i < 3; ++i) {
     K[i] = static_cast<float>(K[i] * sx);          // row 0: u scales with the width
@@ -200,6 +209,13 @@ void readWindow(const std::string& dir, const ManifestEpisode& ep, int stride, u
       const std::vector<uint8_t> rgb = r.frame(base + "/rgb", f);
       modelImage(rgb.data(), static_cast<int>(shape[1]), static_cast<int>(shape[2]), H, W,
                  &out.image[(((bs * T + t) * N + c) * 3) * H * W]);
+      if (!out.depth.empty()) {
+        const std::vector<uint8_t> bytes = r.frame(base + "/depth_mm", f);
+        std::vector<uint16_t> mm(bytes.size() / sizeof(uint16_t));
+        std::memcpy(mm.data(), bytes.data(), mm.size() * sizeof(uint16_t));
+        modelDepth(mm.data(), static_cast<int>(shape[1]), static_cast<int>(shape[2]), H, W,
+                   &out.depth[((bs * T + t) * N + c) * H * W]);
+      }
     }
   }
   const uint32_t span = static_cast<uint32_t>((T - 1) * stride + 1);
@@ -327,6 +343,7 @@ void SequenceLoader::work() {
     o.bev_bits.assign(B * T * G * G, 0);
     o.centre.assign(B * T * G * G, 0.f);
     o.offset.assign(B * T * 2 * G * G, 0.f);
+    if (spec_.depth) o.depth.assign(B * T * N * static_cast<size_t>(o.H * o.W), 0.f);
     o.windows.assign(B, {});
     std::string error;
     try {

@@ -31,6 +31,8 @@ struct SequenceSpec {
   // every window.
   double standstill_keep = 1.0;
   double standstill_speed = 0.5;  // m/s
+  // Also read each camera's depth (SequenceBatch::depth), for loss.depth.
+  bool depth = false;
 };
 
 struct EpisodeMotion {
@@ -94,12 +96,19 @@ struct SequenceBatch {
   std::vector<uint8_t> bev_bits;  // (B, T, bev, bev) bit k = class k
   std::vector<float> centre;      // (B, T, 1, bev, bev)
   std::vector<float> offset;      // (B, T, 2, bev, bev) pixels (row, col as stored)
-  std::vector<Window> windows;    // where each sequence came from
+  // (B, T, N, H, W) metres along the optical axis at the model's image size
+  // (modelDepth); empty unless the spec asks for depth. readWindow fills it
+  // when it is sized.
+  std::vector<float> depth;
+  std::vector<Window> windows;  // where each sequence came from
 };
 
 // A camera's RGB (height x width x 3, 8-bit) as the model reads it: resized to
 // H x W (INTER_AREA), planar (3, H, W) in [0, 1]. Training and driving share it.
 void modelImage(const uint8_t* rgb, int height, int width, int H, int W, float* out);
+// A camera's depth_mm (height x width) at H x W: each pixel the nearest
+// source pixel's depth (no blending across an object's edge), in metres.
+void modelDepth(const uint16_t* mm, int height, int width, int H, int W, float* out);
 // A row-major 3x3 K for the image scaled by sx (width) and sy (height).
 void scaleIntrinsics(float* K, double sx, double sy);
 

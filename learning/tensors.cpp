@@ -29,6 +29,7 @@ Batch toTensors(const SequenceBatch& b) {
   const Tensor inst = bits.bitwise_and(static_cast<int64_t>((1 << 3) | (1 << 4))).ne(0);
   out.targets.instance_mask = inst.unsqueeze(2).to(torch::kFloat32);
   out.targets.image = out.obs.image.select(2, 0);
+  if (!b.depth.empty()) out.targets.depth = wrap(b.depth, {B, T, N, H, W});
   return out;
 }
 

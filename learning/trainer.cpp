@@ -88,6 +88,48 @@ struct RngFork {
   }
 };
 
+// Depth in metres (h, w) as a colour map over [0, max] at (rows, cols); NaN black.
+cv::Mat depthImage(const Tensor& metres, double max, int rows, int cols) {
+  const Tensor m = metres.to(torch::kFloat32).contiguous();
+  const Tensor unknown = m.isnan().to(torch::kUInt8).contiguous();
+  const int h = static_cast<int>(m.size(0)), w = static_cast<int>(m.size(1));
+  const cv::Mat d(h, w, CV_32F, m.data_ptr<float>()),
+      mask(h, w, CV_8U, unknown.data_ptr<uint8_t>());
+  cv::Mat u8, colour, out;
+  d.convertTo(u8, CV_8U, 255.0 / max);
+  cv::applyColorMap(u8, colour, cv::COLORMAP_TURBO);
+  colour.setTo(cv::Scalar(0, 0, 0), mask);
+  cv::resize(colour, out, cv::Size(cols, rows), 0, 0, cv::INTER_NEAREST);
+  return out;
+}
+
+// With loss.depth: camera 0 of sequence 0 at step t over its depth (bins'
+// range only) and the lifting's expected depth, a tile of S x S.
+cv::Mat depthTile(const MileConfig& c, const Batch& batch, const mile::MileOutput& out, int64_t t,
+                  int S) {
+  const int h = S / 3;
+  const Tensor rgb =
+      batch.obs.image[0][t][0].permute({1, 2, 0}).mul(255).to(torch::kUInt8).contiguous();
+  const cv::Mat img(static_cast<int>(rgb.size(0)), static_cast<int>(rgb.size(1)), CV_8UC3,
+                    rgb.data_ptr<uint8_t>());
+  cv::Mat bgr, top;
+  cv::cvtColor(img, bgr, cv::COLOR_RGB2BGR);
+  cv::resize(bgr, top, cv::Size(S, h), 0, 0, cv::INTER_AREA);
+  const double half = (c.depth.max - c.depth.min) / c.depth.bins / 2;
+  Tensor gt = batch.targets.depth[0][t][0].clone();
+  gt.masked_fill_(gt.lt(c.depth.min - half) | gt.ge(c.depth.max - half), NAN);
+  const Tensor probs = out.depth[0][t][0].to(torch::kFloat32).softmax(0);  // (D, Hf, Wf)
+  const Tensor pred = (probs * mile::depthBins(c).to(torch::kFloat32).view({-1, 1, 1})).sum(0);
+  cv::Mat mid = depthImage(gt, c.depth.max, h, S), bottom = depthImage(pred, c.depth.max, h, S);
+  label(mid, "depth");
+  label(bottom, "lifted");
+  cv::Mat tile(S, S, CV_8UC3, cv::Scalar(0, 0, 0));
+  top.copyTo(tile(cv::Rect(0, 0, S, h)));
+  mid.copyTo(tile(cv::Rect(0, h, S, h)));
+  bottom.copyTo(tile(cv::Rect(0, 2 * h, S, h)));
+  return tile;
+}
+
 void writePictures(mile::MileModel& model, const Batch& batch, const std::string& path) {
   fs::create_directories(fs::path(path).parent_path());
   const RngFork fork;
@@ -109,7 +151,8 @@ void writePictures(mile::MileModel& model, const Batch& batch, const std::string
                 .to(torch::kInt64);
     return classImage(cls);
   };
-  std::vector<cv::Mat> row_gt, row_pred, row_imag;
+  std::vector<cv::Mat> row_gt, row_pred, row_imag, row_depth;
+  const bool depth = out.depth.defined() && batch.targets.depth.defined();
   const int64_t t0 = std::max<int64_t>(0, T / 2 - 1);
   mile::Imagination im;
   bool imagined = false;
@@ -130,12 +173,18 @@ void writePictures(mile::MileModel& model, const Batch& batch, const std::string
       label(ig, "imagined");
     }
     row_imag.push_back(ig);
+    if (depth) row_depth.push_back(depthTile(model->config(), batch, out, t, static_cast<int>(S)));
   }
-  cv::Mat a, b, c, sheet;
+  cv::Mat a, b, c, d, sheet;
   cv::hconcat(row_gt, a);
   cv::hconcat(row_pred, b);
   cv::hconcat(row_imag, c);
-  cv::vconcat(std::vector<cv::Mat>{a, b, c}, sheet);
+  std::vector<cv::Mat> rows{a, b, c};
+  if (depth) {
+    cv::hconcat(row_depth, d);
+    rows.push_back(d);
+  }
+  cv::vconcat(rows, sheet);
   std::vector<uchar> png;
   cv::imencode(".png", sheet, png);
   writeFileAtomic(path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
@@ -372,6 +421,7 @@ TrainResult train(const TrainOptions& opt) {
   spec.standstill_speed = cfg.sequence.standstill_speed;
   spec.height = cfg.image.height;
   spec.width = cfg.image.width;
+  spec.depth = cfg.supervisesDepth();
   std::unique_ptr<SequenceLoader> loader_ptr;
   try {
     loader_ptr = std::make_unique<SequenceLoader>(opt.data, spec, cfg.batch_size,

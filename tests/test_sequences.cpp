@@ -114,6 +114,32 @@ TEST(Sequences, BatchHoldsTheEpisodesFramesResizedWithScaledIntrinsics) {
   EXPECT_GT(route, 10.0f);
 }
 
+TEST(Sequences, DepthIsReadOnlyWhenAskedAtTheModelsSize) {
+  EXPECT_TRUE(SequenceLoader(dataset(), spec(), 2, 7, 1, 1).next().depth.empty());
+  SequenceSpec s = spec();
+  s.depth = true;
+  SequenceLoader loader(dataset(), s, 2, 7, 1, 1);
+  const SequenceBatch b = loader.next();
+  ASSERT_EQ(b.depth.size(), 2u * 4 * 1 * 40 * 104);
+  // Nearest-pixel resizing: 832x320 -> 104x40 takes one pixel of each 8x8
+  // block, so every value is one of the frame's own, in metres.
+  const Window w = b.windows[1];
+  EpisodeReader r((fs::path(dataset()) / loader.manifest().episodes[w.episode].file).string());
+  const std::vector<uint8_t> bytes = r.frame("/cameras/front/depth_mm", w.start + 2 * 3);
+  std::vector<uint16_t> mm(bytes.size() / 2);
+  std::memcpy(mm.data(), bytes.data(), bytes.size());
+  std::vector<float> want(40 * 104);
+  modelDepth(mm.data(), 320, 832, 40, 104, want.data());
+  const float* got = &b.depth[(4 + 3) * 40 * 104];
+  for (size_t i = 0; i < want.size(); ++i) ASSERT_FLOAT_EQ(got[i], want[i]) << i;
+  // The camera sees the road close by (bottom rows) and things far off (top).
+  EXPECT_LT(got[39 * 104 + 52], 10.0f);
+  EXPECT_GT(got[39 * 104 + 52], 1.0f);
+  float far = 0;
+  for (int x = 0; x < 104; ++x) far = std::max(far, got[x]);
+  EXPECT_GT(far, 20.0f);
+}
+
 TEST(Sequences, SameSeedSameBatchesWhateverTheThreads) {
   SequenceLoader a(dataset(), spec(), 2, 3, 1, 1), b(dataset(), spec(), 2, 3, 2, 4);
   for (int i = 0; i < 4; ++i) {

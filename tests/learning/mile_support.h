@@ -62,6 +62,7 @@ inline mile::Targets randomTargets(const MileConfig& c, int64_t B, int64_t T) {
   t.instance_mask = (torch::rand({B, T, 1, S, S}) > 0.7).to(torch::kFloat);
   t.offset = torch::randn({B, T, 2, S, S}) * t.instance_mask;
   t.image = torch::rand({B, T, 3, c.image.height, c.image.width});
+  t.depth = torch::rand({B, T, 1, c.image.height, c.image.width}) * 40;  // one camera (front)
   return t;
 }
 

@@ -112,6 +112,34 @@ TEST(MileLosses, BalancedKlSplitsTheGradient) {
   EXPECT_TRUE(torch::allclose(bg[1], alpha * grads[1]));
 }
 
+// Bins centred at 1, 2, 3 m; a 2 x 4 depth map over 1 x 2 feature cells.
+TEST(MileLosses, DepthLossIsTheKlOfEachCellsHistogram) {
+  const Tensor depth = t1({2.0f, 2.1f, 1.0f, 0.0f,  //
+                           1.9f, 2.4f, 0.9f, 65.5f},
+                          {1, 2, 4});
+  // Uniform logits: cell 0 is all bin 1, cell 1 half bin 0 and half no bin
+  // (depth 0, beyond the last bin): each KL = log 3.
+  Tensor logits = torch::zeros({1, 3, 1, 2}, torch::requires_grad());
+  Tensor loss = depthLoss(logits, depth, 1.0, 1.0);
+  EXPECT_NEAR(value(loss), std::log(3.0), 1e-5);
+  loss.backward();
+  // d KL / d logit = q - p: cell 0 pulls bin 1 up, pushes bins 0 and 2 down.
+  EXPECT_NEAR(logits.grad()[0][1][0][0].item<double>(), (1.0 / 3 - 1) / 2, 1e-5);
+  EXPECT_NEAR(logits.grad()[0][0][0][0].item<double>(), 1.0 / 3 / 2, 1e-5);
+  EXPECT_NEAR(logits.grad()[0][0][0][1].item<double>(), (1.0 / 3 - 1) / 2, 1e-5);
+  // Logits that are the histograms: 0 (up to the softmax's tails).
+  Tensor sharp = torch::full({1, 3, 1, 2}, -20.0);
+  sharp.index_put_({0, 1, 0, 0}, 20.0);
+  sharp.index_put_({0, 0, 0, 1}, 20.0);
+  EXPECT_NEAR(value(depthLoss(sharp, depth, 1.0, 1.0)), 0.0, 1e-5);
+  // A cell with under a quarter of its pixels in a bin is left out; none at all gives 0.
+  const Tensor sky = t1({2.0f, 99.0f, 99.0f, 99.0f, 99.0f, 99.0f, 99.0f, 99.0f}, {1, 2, 4});
+  const Tensor one_cell = torch::zeros({1, 3, 1, 2});
+  const Tensor flat = torch::zeros({1, 3, 1, 1});
+  EXPECT_NEAR(value(depthLoss(flat, sky, 1.0, 1.0)), 0.0, 1e-6);                // 1 of 8 pixels
+  EXPECT_NEAR(value(depthLoss(one_cell, sky, 1.0, 1.0)), std::log(3.0), 1e-5);  // 1 of 4
+}
+
 TEST(MileLosses, BevClassIsTheHighestSetBit) {
   const Tensor bits =
       torch::tensor({0, 1, 0b10, 0b110, 0b1010, 0b11010, 0b10000010, 0xFF}, torch::kUInt8);
@@ -179,6 +207,12 @@ TEST(MileLosses, EveryTermByNameWithTheThesisWeights) {
                                                            {"bev_centre", 20},
                                                            {"bev_offset", 0.01},
                                                            {"image", 0.5}});
+  check(loadMileConfig("tiny", {"loss.depth=0.5"}), {{"action", 1.0},
+                                                     {"bev_segmentation", 0.1},
+                                                     {"bev_centre", 20},
+                                                     {"bev_offset", 0.01},
+                                                     {"kl", 1e-3},
+                                                     {"depth", 0.5}});
   check(loadMileConfig("tiny,single_frame"),
         {{"action", 1.0}, {"bev_segmentation", 0.1}, {"bev_centre", 20}, {"bev_offset", 0.01}});
 }

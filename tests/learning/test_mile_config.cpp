@@ -197,6 +197,10 @@ TEST(MileConfig, ErrorsNameTheKeyAndWhatIsValid) {
   // Cross-key rules name the keys involved.
   e = errorOf("tiny", {"bev_decoder.widths=[8, 8, 8, 8, 8, 8, 8, 8]"});
   EXPECT_TRUE(contains(e, "bev_decoder.widths") && contains(e, "bev.size")) << e;
+  e = errorOf("tiny,no_3d", {"loss.depth=1"});
+  EXPECT_TRUE(contains(e, "loss.depth") && contains(e, "no_3d")) << e;
+  EXPECT_TRUE(loadMileConfig("tiny", {"loss.depth=1"}).supervisesDepth());
+  EXPECT_FALSE(loadMileConfig("tiny").supervisesDepth());
   e = errorOf("tiny", {"depth.max=0.5"});
   EXPECT_TRUE(contains(e, "depth.max")) << e;
 
