@@ -160,10 +160,9 @@ Losses mileLosses(const MileConfig& c, const MileOutput& output, const Targets& 
   if (c.supervisesDepth()) {
     TORCH_CHECK(out.depth.defined() && targets.depth.defined(),
                 "loss.depth > 0: the model's depth logits and the cameras' depth are needed");
-    const double step = (c.depth.max - c.depth.min) / c.depth.bins;  // as depthBins
-    L.terms.push_back(
-        {"depth", c.loss.depth,
-         depthLoss(out.depth.flatten(0, 2), targets.depth.flatten(0, 2), c.depth.min, step)});
+    L.terms.push_back({"depth", c.loss.depth,
+                       depthLoss(out.depth.flatten(0, 2), targets.depth.flatten(0, 2), c.depth.min,
+                                 c.depth.step())});
   }
   L.total = torch::zeros({}, out.action.options());
   for (const auto& t : L.terms) L.total = L.total + t.weight * t.value;

@@ -29,6 +29,7 @@ struct MileConfig {
   struct Depth {
     int bins = 0;  // D; bin k at min + k (max - min) / bins metres
     double min = 0, max = 0;
+    double step() const { return (max - min) / bins; }  // metres between bins
   } depth;
   struct Bev {
     int size = 0;  // label pixels, square

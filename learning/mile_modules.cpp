@@ -158,8 +158,7 @@ std::pair<Tensor, Tensor> ImageEncoderImpl::forward(const Tensor& images) {
 }
 
 Tensor depthBins(const MileConfig& c) {
-  const double step = (c.depth.max - c.depth.min) / c.depth.bins;
-  return torch::arange(c.depth.bins, torch::kDouble) * step + c.depth.min;
+  return torch::arange(c.depth.bins, torch::kDouble) * c.depth.step() + c.depth.min;
 }
 
 Tensor frustumCells(const MileConfig& c, const Tensor& intrinsics, const Tensor& extrinsics,

@@ -115,7 +115,7 @@ cv::Mat depthTile(const MileConfig& c, const Batch& batch, const mile::MileOutpu
   cv::Mat bgr, top;
   cv::cvtColor(img, bgr, cv::COLOR_RGB2BGR);
   cv::resize(bgr, top, cv::Size(S, h), 0, 0, cv::INTER_AREA);
-  const double half = (c.depth.max - c.depth.min) / c.depth.bins / 2;
+  const double half = c.depth.step() / 2;
   Tensor gt = batch.targets.depth[0][t][0].clone();
   gt.masked_fill_(gt.lt(c.depth.min - half) | gt.ge(c.depth.max - half), NAN);
   const Tensor probs = out.depth[0][t][0].to(torch::kFloat32).softmax(0);  // (D, Hf, Wf)
