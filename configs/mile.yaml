@@ -80,7 +80,7 @@ defaults:
     image: 0.0          # image reconstruction (L1)
     # Not MILE: supervise the lifting's depth distribution (D bins per feature
     # cell) with the camera's depth from the dataset (/cameras/<cam>/depth_mm),
-    # cross-entropy against the cell's histogram of depth bins. 0 = MILE, where
+    # KL of the cell's histogram of depth bins to the softmax. 0 = MILE, where
     # depth is learnt only through the BEV and action losses (docs/training.md).
     depth: 0.0
   optimiser:

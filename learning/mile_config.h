@@ -81,8 +81,8 @@ struct MileConfig {
     std::vector<double> class_weights;  // one per BEV class
     double instance = 0, centre = 0, offset = 0;
     double kl = 0, kl_balancing = 0, image = 0;
-    // Not MILE: cross-entropy of the lifting's depth distribution against each
-    // feature cell's histogram of the camera's depth (0: unsupervised, as MILE).
+    // Not MILE: KL of each feature cell's histogram of the camera's depth to
+    // the lifting's depth distribution (0: unsupervised, as MILE).
     double depth = 0;
   } loss;
   struct Optimiser {
