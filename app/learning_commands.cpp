@@ -50,6 +50,11 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
     row(near, r.observed_near);
     std::snprintf(near, sizeof near, "imagined mean, %.0f m", r.near_m);
     row(near, r.future_mean_near);
+    if (!r.lifted.empty()) {
+      row("lifted grid's head, observed", r.lifted);
+      std::snprintf(near, sizeof near, "lifted grid's head, %.0f m", r.near_m);
+      row(near, r.lifted_near);
+    }
     std::printf(
         "\nvehicles' VPQ (last observed step and %d imagined): %.3f, within %.0f m: %.3f (%.0f "
         "ground-truth instances over the steps)\n",
@@ -94,6 +99,10 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
                  {"observed", r.observed_near},
                  {"future_mean", r.future_mean_near},
                  {"vpq_vehicle", r.vpq_near}};
+    if (!r.lifted.empty()) {
+      j["lifted"] = r.lifted;
+      j["near"]["lifted"] = r.lifted_near;
+    }
     j["vpq_vehicle"] = r.vpq;
     j["vpq_vehicle_steps"] = r.vpq_steps;
     j["vpq_ground_truth_instances"] = r.vpq_ground_truth_instances;

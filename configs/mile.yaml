@@ -83,6 +83,12 @@ defaults:
     # KL of the cell's histogram of depth bins to the softmax. 0 = MILE, where
     # depth is learnt only through the BEV and action losses (docs/training.md).
     depth: 0.0
+    # Not MILE: a small segmentation head (3x3 conv, 1x1 conv) on the lifted
+    # feature grid, before its compression to x_t, with the segmentation loss
+    # against the labels max-pooled to the grid (48 x 48 cells of 0.8 m): the
+    # encoder is told where things are before the one-vector bottleneck. 0 =
+    # MILE, which supervises the BEV only through x_t and the RSSM's state.
+    lifted: 0.0
   optimiser:
     lr: 0.0001          # AdamW
     weight_decay: 0.01

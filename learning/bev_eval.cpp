@@ -58,20 +58,21 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
   // (BevEvalResult::near_m): the observed frames, then each imagined step.
   using Sums = std::array<std::vector<double>, 2>;
   const Sums zero = {std::vector<double>(C, 0), std::vector<double>(C, 0)};
-  Sums inter_obs = zero, union_obs = zero;
+  Sums inter_obs = zero, union_obs = zero, inter_lifted = zero, union_lifted = zero;
   std::vector<Sums> inter(o.horizon, zero), uni(o.horizon, zero);
   BevEvalResult r;
   // Vehicles' VPQ over the last observed step and the imagined ones, whole grid and near range.
   VpqAccumulator vpq_all(o.horizon + 1), vpq_near(o.horizon + 1);
-  Tensor near;  // (S, S) bool, once the decoder's size is known
+  Tensor near, near_lifted;  // (S, S) bool, once the decoder's (and the grid's) size is known
   auto accumulate = [&](const Tensor& pred, const Tensor& gt, Sums& in, Sums& un) {
+    const Tensor& near_here = pred.size(-1) == near.size(-1) ? near : near_lifted;
     for (size_t k = 0; k < C; ++k) {
       const Tensor p = pred.eq(classes[k]), g = gt.eq(classes[k]);
       const Tensor i = p & g, u = p | g;
       in[0][k] += i.sum().item<double>();
       un[0][k] += u.sum().item<double>();
-      in[1][k] += (i & near).sum().item<double>();
-      un[1][k] += (u & near).sum().item<double>();
+      in[1][k] += (i & near_here).sum().item<double>();
+      un[1][k] += (u & near_here).sum().item<double>();
     }
   };
   auto nearMask = [&](int S) {
@@ -106,6 +107,12 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
       const Tensor future = im.bev.logits.select(1, 0).argmax(2);  // (B, horizon, S, S)
       for (int k = 0; k < o.horizon; ++k)
         accumulate(future.select(1, k), t.bev.select(1, o.context + k), inter[k], uni[k]);
+      if (out.lifted.defined()) {
+        const int G = static_cast<int>(out.lifted.size(-1));
+        if (!near_lifted.defined()) near_lifted = nearMask(G);
+        const mile::Targets g = mile::downsampleTargets(b.targets, static_cast<int>(sb.bev / G));
+        accumulate(out.lifted.argmax(2), g.bev.slice(1, 0, o.context), inter_lifted, union_lifted);
+      }
       const Tensor all = torch::ones_like(near);
       for (int64_t q = 0; q < sb.B; ++q) {
         const int last = o.context - 1;
@@ -160,6 +167,10 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
   for (size_t k = 0; k < C; ++k) {
     r.observed.push_back(iou(inter_obs[0][k], union_obs[0][k]));
     r.observed_near.push_back(iou(inter_obs[1][k], union_obs[1][k]));
+    if (near_lifted.defined()) {
+      r.lifted.push_back(iou(inter_lifted[0][k], union_lifted[0][k]));
+      r.lifted_near.push_back(iou(inter_lifted[1][k], union_lifted[1][k]));
+    }
   }
   r.future_mean.assign(C, 0);
   r.future_mean_near.assign(C, 0);

@@ -34,6 +34,10 @@ struct BevEvalResult {
   // FIERY's 100 m range has no counterpart: our labels span 38.4 m.
   double near_m = 30;
   std::vector<double> observed_near, future_mean_near;
+  // Not MILE (a run trained with loss.lifted > 0): IoU per class of the lifted
+  // grid's own head over the observed frames, whole grid and near range, at
+  // the grid's resolution; empty for other runs.
+  std::vector<double> lifted, lifted_near;
   // Vehicles' Video Panoptic Quality (learning/vpq.h) over the last observed
   // step and the imagined ones: whole grid, near range, and PQ per step (step
   // 0 observed); with how many ground-truth vehicle instances it saw.

@@ -131,6 +131,7 @@ MileOutput asFloat32(const MileOutput& o) {
   r.bev.offset = f(o.bev.offset);
   r.image = f(o.image);
   r.depth = f(o.depth);
+  r.lifted = f(o.lifted);
   r.prior = {f(o.prior.mu), f(o.prior.sigma)};
   r.post = {f(o.post.mu), f(o.post.sigma)};
   return r;
@@ -163,6 +164,14 @@ Losses mileLosses(const MileConfig& c, const MileOutput& output, const Targets& 
     L.terms.push_back({"depth", c.loss.depth,
                        depthLoss(out.depth.flatten(0, 2), targets.depth.flatten(0, 2), c.depth.min,
                                  c.depth.step())});
+  }
+  if (c.supervisesLifted()) {
+    TORCH_CHECK(out.lifted.defined(), "loss.lifted > 0: the model's lifted-grid logits are needed");
+    const Targets t =
+        downsampleTargets(targets, static_cast<int>(targets.bev.size(-1) / out.lifted.size(-1)));
+    L.terms.push_back({"bev_lifted", c.loss.lifted,
+                       topKCrossEntropy(out.lifted.flatten(0, 1), t.bev.flatten(0, 1),
+                                        c.loss.class_weights, c.loss.top_k)});
   }
   L.total = torch::zeros({}, out.action.options());
   for (const auto& t : L.terms) L.total = L.total + t.weight * t.value;

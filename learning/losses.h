@@ -7,6 +7,8 @@
 //   image            L1 of camera 0's reconstruction, weight loss.image (0: not built)
 //   depth            KL of each feature cell's depth histogram to the lifting's
 //                    depth distribution, weight loss.depth (0: not built; not MILE)
+//   bev_lifted       the segmentation loss of the lifted grid's own head, labels
+//                    max-pooled to the grid, weight loss.lifted (0: not built; not MILE)
 // Each term is returned unweighted with its weight; total = sum of weight * value.
 //
 // BEV labels are bit-packed (bit k = class k, classes overlap, world/bev.h);

@@ -180,6 +180,7 @@ const std::vector<Field>& fields() {
                     [](double v) { return v >= 0 && v <= 1; }),
       field<double>("loss.image", kNonNegD, DT_REF(loss.image), nonNegativeD),
       field<double>("loss.depth", kNonNegD, DT_REF(loss.depth), nonNegativeD),
+      field<double>("loss.lifted", kNonNegD, DT_REF(loss.lifted), nonNegativeD),
       field<double>("optimiser.lr", kPosD, DT_REF(optimiser.lr), positiveD),
       field<double>("optimiser.weight_decay", kNonNegD, DT_REF(optimiser.weight_decay),
                     nonNegativeD),
@@ -288,6 +289,8 @@ void validate(const MileConfig& c) {
   }
   check(!(c.supervisesDepth() && c.ablation.no_3d),
         "loss.depth > 0 needs the lifting's depth distribution, which ablation.no_3d removes");
+  check(!(c.supervisesLifted() && c.ablation.no_3d),
+        "loss.lifted > 0 needs the lifted BEV feature grid, which ablation.no_3d removes");
 }
 
 std::vector<std::string> split(const std::string& s, char sep) {

@@ -84,6 +84,10 @@ struct MileConfig {
     // Not MILE: KL of each feature cell's histogram of the camera's depth to
     // the lifting's depth distribution (0: unsupervised, as MILE).
     double depth = 0;
+    // Not MILE: a segmentation head on the lifted feature grid (before the
+    // compression to x_t), the same weighted cross-entropy against the labels
+    // max-pooled to the grid (0: not built, as MILE).
+    double lifted = 0;
   } loss;
   struct Optimiser {
     double lr = 0, weight_decay = 0, beta1 = 0, beta2 = 0, eps = 0, pct_start = 0, grad_clip = 0;
@@ -100,6 +104,7 @@ struct MileConfig {
   bool hasBevDecoder() const { return !ablation.no_segmentation; }
   bool hasImageDecoder() const { return loss.image > 0; }
   bool supervisesDepth() const { return loss.depth > 0; }
+  bool supervisesLifted() const { return loss.lifted > 0; }
   int stateSize() const { return hasRssm() ? rssm.hidden + rssm.state : embedding; }
   bool readsEmbedding() const { return hasRssm() && policy.reads_embedding; }
   int policyInputSize() const { return stateSize() + (readsEmbedding() ? embedding : 0); }

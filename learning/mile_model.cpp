@@ -54,6 +54,14 @@ MileModelImpl::MileModelImpl(const MileConfig& c) : config_(c) {
                                       c.image.width / up, std::vector<int>{3}));
   }
   policy = register_module("policy", Policy(c.policyInputSize(), c.policy.widths));
+  if (c.supervisesLifted()) {
+    const int f = c.encoder.features;
+    lifted_head = register_module(
+        "lifted_head", torch::nn::Sequential(
+                           torch::nn::Conv2d(torch::nn::Conv2dOptions(f, f, 3).padding(1)),
+                           torch::nn::LeakyReLU(torch::nn::LeakyReLUOptions().negative_slope(0.01)),
+                           torch::nn::Conv2d(torch::nn::Conv2dOptions(f, kBevClasses, 1))));
+  }
 }
 
 Tensor MileModelImpl::act(const Tensor& latent, const Tensor& x) {
@@ -70,11 +78,12 @@ BevPrediction MileModelImpl::decodeBev(const Tensor& latent) {
 MileOutput MileModelImpl::forward(const Observation& obs, const Tensor& action) {
   const int64_t B = obs.image.size(0), T = obs.image.size(1);
   MileOutput out;
-  Tensor depth;
-  const Tensor x = unframe(
-      encoder->forward(flattenTime(obs), nullptr, config_.supervisesDepth() ? &depth : nullptr),
-      B);  // (B, T, embedding)
+  Tensor depth, grid;
+  const Tensor x = unframe(encoder->forward(flattenTime(obs), lifted_head ? &grid : nullptr,
+                                            config_.supervisesDepth() ? &depth : nullptr),
+                           B);  // (B, T, embedding)
   if (depth.defined()) out.depth = unframe(depth, B);
+  if (lifted_head) out.lifted = unframe(lifted_head->forward(grid), B);
   out.x = x;
   Tensor latent;
   std::vector<Tensor> own;  // rssm.own_actions: the policy's output at each step
@@ -205,6 +214,7 @@ std::vector<std::pair<std::string, int64_t>> MileModelImpl::parameterCounts() co
   if (bev_decoder) n.emplace_back("bev_decoder", parameterCount(*bev_decoder));
   if (image_decoder) n.emplace_back("image_decoder", parameterCount(*image_decoder));
   n.emplace_back("policy", parameterCount(*policy));
+  if (lifted_head) n.emplace_back("lifted_head", parameterCount(*lifted_head));
   n.emplace_back("total", parameterCount(*this));
   return n;
 }

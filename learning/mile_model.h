@@ -29,6 +29,7 @@ struct MileOutput {
   Tensor h, s;           // (B, T, hidden) and (B, T, state), the states the heads read
   Tensor x;              // (B, T, embedding): x_t, the encoder's output
   Tensor depth;          // (B, T, N, D, H/8, W/8) depth logits; only with loss.depth > 0
+  Tensor lifted;  // (B, T, classes, G, G) lifted grid's class logits; only with loss.lifted > 0
 };
 
 // The recurrent state carried from one control step to the next.
@@ -85,6 +86,9 @@ class MileModelImpl : public torch::nn::Module {
   StyleDecoder bev_decoder{nullptr};  // not with no_segmentation
   StyleDecoder image_decoder{nullptr};
   Policy policy{nullptr};
+  // Not MILE (loss.lifted > 0): 3x3 conv, LeakyReLU, 1x1 conv from the lifted
+  // grid's C_e channels to the BEV classes.
+  torch::nn::Sequential lifted_head{nullptr};
 
  private:
   MileConfig config_;

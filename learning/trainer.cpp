@@ -151,7 +151,7 @@ void writePictures(mile::MileModel& model, const Batch& batch, const std::string
                 .to(torch::kInt64);
     return classImage(cls);
   };
-  std::vector<cv::Mat> row_gt, row_pred, row_imag, row_depth;
+  std::vector<cv::Mat> row_gt, row_pred, row_imag, row_depth, row_lifted;
   const bool depth = out.depth.defined() && batch.targets.depth.defined();
   const int64_t t0 = std::max<int64_t>(0, T / 2 - 1);
   mile::Imagination im;
@@ -174,12 +174,20 @@ void writePictures(mile::MileModel& model, const Batch& batch, const std::string
     }
     row_imag.push_back(ig);
     if (depth) row_depth.push_back(depthTile(model->config(), batch, out, t, static_cast<int>(S)));
+    if (out.lifted.defined()) {
+      row_lifted.push_back(up(out.lifted[0][t]));
+      label(row_lifted.back(), "lifted head");
+    }
   }
-  cv::Mat a, b, c, d, sheet;
+  cv::Mat a, b, c, d, e, sheet;
   cv::hconcat(row_gt, a);
   cv::hconcat(row_pred, b);
   cv::hconcat(row_imag, c);
   std::vector<cv::Mat> rows{a, b, c};
+  if (!row_lifted.empty()) {
+    cv::hconcat(row_lifted, e);
+    rows.push_back(e);
+  }
   if (depth) {
     cv::hconcat(row_depth, d);
     rows.push_back(d);

@@ -74,6 +74,17 @@ own, seq = j["own_actions_l1"], j["action_l1"]
 assert all(math.isfinite(seq[k]) and abs(own[k] - seq[k]) < 1e-5 for k in own), (own, seq)
 assert j["baseline_l1_steering"]["repeat_last"] >= 0
 PY
+# loss.lifted (not MILE): eval-bev scores the lifted grid's own head too.
+"$bin" train --data "$tmp/data" --out "$tmp/lifted" --steps 2 "${micro[@]}" --set loss.lifted=0.5 >"$tmp/lifted.log" 2>&1 &&
+  "$bin" eval-bev --agent "mile:$tmp/lifted/checkpoints/last.pt" --data "$tmp/data" --context 2 --horizon 1 --sequences 2 --json "$tmp/lifted.json" >"$tmp/lifted.log" 2>&1 &&
+  grep -q "lifted grid's head" "$tmp/lifted.log" &&
+  /usr/bin/python3 - "$tmp/lifted.json" "$tmp/bev.json" <<'PY' && ok "eval-bev scores the lifted grid's head" || { bad "eval-bev scores the lifted grid's head"; tail -3 "$tmp/lifted.log"; }
+import json, sys
+j, plain = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+assert len(j["lifted"]) == 4 and len(j["near"]["lifted"]) == 4, j
+assert all(0 <= x <= 1 for x in j["lifted"] + j["near"]["lifted"]), j
+assert "lifted" not in plain and "lifted" not in plain["near"], plain
+PY
 "$bin" eval-bev --agent "mile:$ck" --data "$tmp/data" --context 1 --horizon 2 --sequences 2 --json "$tmp/bev2.json" >/dev/null 2>&1
 cmp -s "$tmp/bev.json" "$tmp/bev2.json" && ok "eval-bev gives the same figures every run" || bad "eval-bev gives the same figures every run"
 [ -s "$tmp/ev/imagination.png" ] && ok "imagination plot" || bad "imagination plot"

@@ -8,6 +8,7 @@
 
 #include "learning/autocast.h"
 #include "tests/learning/mile_support.h"
+#include "world/bev.h"
 
 using namespace dt;
 using namespace dt::mile;
@@ -213,8 +214,51 @@ TEST(MileLosses, EveryTermByNameWithTheThesisWeights) {
                                                      {"bev_offset", 0.01},
                                                      {"kl", 1e-3},
                                                      {"depth", 0.5}});
+  check(loadMileConfig("tiny", {"loss.lifted=0.3"}), {{"action", 1.0},
+                                                      {"bev_segmentation", 0.1},
+                                                      {"bev_centre", 20},
+                                                      {"bev_offset", 0.01},
+                                                      {"kl", 1e-3},
+                                                      {"bev_lifted", 0.3}});
   check(loadMileConfig("tiny,single_frame"),
         {{"action", 1.0}, {"bev_segmentation", 0.1}, {"bev_centre", 20}, {"bev_offset", 0.01}});
+}
+
+// loss.lifted: the head reads the lifted grid (48 x 48 for tiny), its loss is
+// the segmentation loss against the labels max-pooled to the grid, and its
+// gradient trains the image encoder but not the BEV decoder, which reads x_t.
+TEST(MileLosses, LiftedHeadIsScoredAtTheGridsSizeAndTrainsTheEncoder) {
+  torch::manual_seed(3);
+  const MileConfig c =
+      loadMileConfig("tiny", {"loss.lifted=1", "image.height=32", "image.width=64"});
+  MileModel model(c);
+  const MileOutput out = model->forward(test::randomObservation(c, 1, 2), torch::zeros({1, 2, 2}));
+  const int64_t G = c.bev.featureSize();
+  ASSERT_EQ(out.lifted.sizes(), (std::vector<int64_t>{1, 2, int64_t{kBevClasses}, G, G}));
+  const Targets t = test::randomTargets(c, 1, 2);
+  const Losses L = mileLosses(c, out, t);
+  const Targets g = downsampleTargets(t, c.bev.size / static_cast<int>(G));
+  EXPECT_NEAR(value(L.find("bev_lifted")->value),
+              value(topKCrossEntropy(out.lifted.flatten(0, 1), g.bev.flatten(0, 1),
+                                     c.loss.class_weights, c.loss.top_k)),
+              1e-5);
+  model->zero_grad();
+  L.find("bev_lifted")->value.backward();
+  const auto norm = [](torch::nn::Module& m) {
+    double n = 0;
+    for (const auto& p : m.parameters())
+      if (p.grad().defined()) n += p.grad().abs().sum().item<double>();
+    return n;
+  };
+  EXPECT_GT(norm(*model->encoder->image), 0);
+  EXPECT_GT(norm(*model->lifted_head), 0);
+  EXPECT_EQ(norm(*model->bev_decoder), 0);
+  EXPECT_EQ(norm(*model->encoder->compress), 0);
+  // Not built, nothing handed out, unless asked.
+  MileModel plain(loadMileConfig("tiny", {"image.height=32", "image.width=64"}));
+  EXPECT_FALSE(plain->lifted_head);
+  EXPECT_FALSE(
+      plain->forward(test::randomObservation(c, 1, 2), torch::zeros({1, 2, 2})).lifted.defined());
 }
 
 // A small tiny model learns one micro batch: the total loss falls, in float32

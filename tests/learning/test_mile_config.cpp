@@ -200,6 +200,11 @@ TEST(MileConfig, ErrorsNameTheKeyAndWhatIsValid) {
   e = errorOf("tiny,no_3d", {"loss.depth=1"});
   EXPECT_TRUE(contains(e, "loss.depth") && contains(e, "no_3d")) << e;
   EXPECT_TRUE(loadMileConfig("tiny", {"loss.depth=1"}).supervisesDepth());
+  e = errorOf("tiny,no_3d", {"loss.lifted=1"});
+  EXPECT_TRUE(contains(e, "loss.lifted") && contains(e, "no_3d")) << e;
+  EXPECT_TRUE(loadMileConfig("tiny", {"loss.lifted=1"}).supervisesLifted());
+  e = errorOf("tiny", {"loss.lifted=-1"});
+  EXPECT_TRUE(contains(e, "loss.lifted")) << e;
   EXPECT_FALSE(loadMileConfig("tiny").supervisesDepth());
   e = errorOf("tiny", {"depth.max=0.5"});
   EXPECT_TRUE(contains(e, "depth.max")) << e;
