@@ -63,16 +63,17 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
   BevEvalResult r;
   // Vehicles' VPQ over the last observed step and the imagined ones, whole grid and near range.
   VpqAccumulator vpq_all(o.horizon + 1), vpq_near(o.horizon + 1);
-  Tensor near, near_lifted;  // (S, S) bool, once the decoder's (and the grid's) size is known
-  auto accumulate = [&](const Tensor& pred, const Tensor& gt, Sums& in, Sums& un) {
-    const Tensor& near_here = pred.size(-1) == near.size(-1) ? near : near_lifted;
+  Tensor near, near_lifted;  // the near range at the decoder's and at the grid's size, once known
+  // `in_range`: the near range's mask at the prediction's size.
+  auto accumulate = [&](const Tensor& pred, const Tensor& gt, Sums& in, Sums& un,
+                        const Tensor& in_range) {
     for (size_t k = 0; k < C; ++k) {
       const Tensor p = pred.eq(classes[k]), g = gt.eq(classes[k]);
       const Tensor i = p & g, u = p | g;
       in[0][k] += i.sum().item<double>();
       un[0][k] += u.sum().item<double>();
-      in[1][k] += (i & near_here).sum().item<double>();
-      un[1][k] += (u & near_here).sum().item<double>();
+      in[1][k] += (i & in_range).sum().item<double>();
+      un[1][k] += (u & in_range).sum().item<double>();
     }
   };
   auto nearMask = [&](int S) {
@@ -100,18 +101,20 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
       const int S = static_cast<int>(out.bev.logits.size(-1));
       if (!near.defined()) near = nearMask(S);
       const mile::Targets t = mile::downsampleTargets(b.targets, static_cast<int>(sb.bev / S));
-      accumulate(out.bev.logits.argmax(2), t.bev.slice(1, 0, o.context), inter_obs, union_obs);
+      accumulate(out.bev.logits.argmax(2), t.bev.slice(1, 0, o.context), inter_obs, union_obs,
+                 near);
       const mile::Imagination im =
           model->imagine(out.h.select(1, o.context - 1), out.s.select(1, o.context - 1), o.horizon,
                          1, out.x.select(1, o.context - 1));
       const Tensor future = im.bev.logits.select(1, 0).argmax(2);  // (B, horizon, S, S)
       for (int k = 0; k < o.horizon; ++k)
-        accumulate(future.select(1, k), t.bev.select(1, o.context + k), inter[k], uni[k]);
+        accumulate(future.select(1, k), t.bev.select(1, o.context + k), inter[k], uni[k], near);
       if (out.lifted.defined()) {
         const int G = static_cast<int>(out.lifted.size(-1));
         if (!near_lifted.defined()) near_lifted = nearMask(G);
         const mile::Targets g = mile::downsampleTargets(b.targets, static_cast<int>(sb.bev / G));
-        accumulate(out.lifted.argmax(2), g.bev.slice(1, 0, o.context), inter_lifted, union_lifted);
+        accumulate(out.lifted.argmax(2), g.bev.slice(1, 0, o.context), inter_lifted, union_lifted,
+                   near_lifted);
       }
       const Tensor all = torch::ones_like(near);
       for (int64_t q = 0; q < sb.B; ++q) {
