@@ -112,8 +112,8 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
       if (out.lifted.defined()) {
         const int G = static_cast<int>(out.lifted.size(-1));
         if (!near_lifted.defined()) near_lifted = nearMask(G);
-        const mile::Targets g = mile::downsampleTargets(b.targets, static_cast<int>(sb.bev / G));
-        accumulate(out.lifted.argmax(2), g.bev.slice(1, 0, o.context), inter_lifted, union_lifted,
+        const Tensor g = mile::downsampleBev(b.targets.bev, static_cast<int>(sb.bev / G));
+        accumulate(out.lifted.argmax(2), g.slice(1, 0, o.context), inter_lifted, union_lifted,
                    near_lifted);
       }
       const Tensor all = torch::ones_like(near);

@@ -21,6 +21,16 @@ Tensor bevClassFromBits(const Tensor& bits) {
   return cls;
 }
 
+Tensor downsampleBev(const Tensor& bev, int f) {
+  if (f == 1) return bev;
+  const Tensor flat = bev.to(torch::kFloat).flatten(0, bev.dim() - 3).unsqueeze(1);
+  const Tensor p = F::max_pool2d(flat, F::MaxPool2dFuncOptions(f)).squeeze(1);
+  std::vector<int64_t> shape(bev.sizes().begin(), bev.sizes().end() - 2);
+  shape.push_back(p.size(-2));
+  shape.push_back(p.size(-1));
+  return p.reshape(shape).to(torch::kLong);
+}
+
 Targets downsampleTargets(const Targets& t, int f) {
   if (f == 1) return t;
   const auto pool = [f](const Tensor& x, bool max) {
@@ -34,7 +44,7 @@ Targets downsampleTargets(const Targets& t, int f) {
     return p.reshape(shape);
   };
   Targets d = t;
-  d.bev = pool(t.bev.to(torch::kFloat).unsqueeze(2), true).squeeze(2).to(torch::kLong);
+  d.bev = downsampleBev(t.bev, f);
   d.centre = pool(t.centre, true);
   d.instance_mask = pool(t.instance_mask, true);
   const Tensor share = pool(t.instance_mask, false);
@@ -167,10 +177,10 @@ Losses mileLosses(const MileConfig& c, const MileOutput& output, const Targets& 
   }
   if (c.supervisesLifted()) {
     TORCH_CHECK(out.lifted.defined(), "loss.lifted > 0: the model's lifted-grid logits are needed");
-    const Targets t =
-        downsampleTargets(targets, static_cast<int>(targets.bev.size(-1) / out.lifted.size(-1)));
+    const Tensor bev =
+        downsampleBev(targets.bev, static_cast<int>(targets.bev.size(-1) / out.lifted.size(-1)));
     L.terms.push_back({"bev_lifted", c.loss.lifted,
-                       topKCrossEntropy(out.lifted.flatten(0, 1), t.bev.flatten(0, 1),
+                       topKCrossEntropy(out.lifted.flatten(0, 1), bev.flatten(0, 1),
                                         c.loss.class_weights, c.loss.top_k)});
   }
   L.total = torch::zeros({}, out.action.options());

@@ -62,6 +62,9 @@ Tensor bevClassFromBits(const Tensor& bits);
 // block's peak, mask = any pixel of an instance, offset = the mean over the
 // block's instance pixels, in the coarse pixels.
 Targets downsampleTargets(const Targets& t, int factor);
+// The class map alone, (B, T, S, S) int64 -> (B, T, S / factor, S / factor),
+// by the same rule (for a head that reads no instance labels).
+Tensor downsampleBev(const Tensor& bev, int factor);
 
 // The parts. Reductions: mean over every leading dimension.
 // L1 summed over the action's 2 components.
