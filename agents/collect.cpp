@@ -326,6 +326,7 @@ json settingsOf(const CollectOptions& o) {
   if (o.vehicles >= 0) s["vehicles"] = o.vehicles;
   if (o.walkers >= 0) s["walkers"] = o.walkers;
   if (o.parked_per_km >= 0) s["parked_per_km"] = o.parked_per_km;
+  if (o.parked_every_m > 0) s["parked_every_m"] = o.parked_every_m;
   return s;
 }
 
@@ -353,6 +354,7 @@ EpisodePlan planEpisode(const CollectOptions& o, int k) {
   e.spec.vehicles = o.vehicles >= 0 ? o.vehicles : vehicles;
   e.spec.walkers = o.walkers >= 0 ? o.walkers : walkers;
   e.spec.parked_per_km = o.parked_per_km >= 0 ? o.parked_per_km : parked;
+  e.spec.parked_every_m = o.parked_every_m;
   e.spec.traffic_planner = o.planner;
   char name[96];
   std::snprintf(name, sizeof name, "ep%06d_%s_%s.h5", k, e.town.c_str(), e.weather.c_str());

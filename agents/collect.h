@@ -92,6 +92,7 @@ struct CollectOptions {
   // (20-40 vehicles, 20-60 walkers, 0-2 parked cars a km). The `test` suite's
   // traffic is 40 / 60 / 2.
   int vehicles = -1, walkers = -1, parked_per_km = -1;
+  double parked_every_m = 0;  // > 0: a parked car about every this many metres of route instead
   std::function<std::unique_ptr<Agent>(const TownPtr&, const Route&)> make_learner;
   // Off on all but one of several processes sharing one directory (MPI ranks):
   // that one writes the manifest once the others are done.

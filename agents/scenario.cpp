@@ -19,17 +19,36 @@ Scenario::Scenario(TownPtr town, const ScenarioSpec& spec)
   ego_ = w.spawnVehicle(spec.ego_blueprint, start);
   // Parked cars in the route's road lanes, away from junctions and the start.
   std::mt19937_64 rng(spec.route_seed * 7919 + 17);
-  const int want = static_cast<int>(std::round(spec.parked_per_km * route_.length / 1000.0));
-  for (size_t k = 0; k < route_.steps.size() && static_cast<int>(parked_.size()) < want; ++k) {
-    const RouteStep& st = route_.steps[k];
-    const Lane& l = town->lane(st.lane);
-    if (l.isConnector() || (k == 0 && st.s_end - st.s_begin < 60)) continue;
-    const double lo = std::max(st.s_begin + (k == 0 ? 40.0 : 15.0), 15.0),
-                 hi = std::min(st.s_end, l.length() - 25.0);
-    if (hi - lo < 5 || rng() % 3 == 0) continue;
-    const double at = lo + std::uniform_real_distribution<double>(0, hi - lo)(rng);
+  const auto park = [&](const Lane& l, double at) {
     parked_.push_back(w.spawnVehicle(vehicleBlueprints()[rng() % vehicleBlueprints().size()].name,
                                      l.centre.poseAt(at)));
+  };
+  if (spec.parked_every_m > 0) {
+    const double every = spec.parked_every_m;
+    std::uniform_real_distribution<double> jitter(0.75, 1.25), half(0.0, 0.5);
+    double route_s = 0, next = 40.0 + every * half(rng);  // route metres of the next car
+    for (const RouteStep& st : route_.steps) {
+      const Lane& l = town->lane(st.lane);
+      const double lo = std::max(st.s_begin, 15.0), hi = std::min(st.s_end, l.length() - 25.0);
+      if (!l.isConnector() && hi > lo) {
+        // Route metres of this lane's stretch where a car may stand.
+        const double from = route_s + lo - st.s_begin, to = route_s + hi - st.s_begin;
+        if (next < from) next = from + every * half(rng);
+        for (; next < to; next += every * jitter(rng)) park(l, st.s_begin + next - route_s);
+      }
+      route_s += st.s_end - st.s_begin;
+    }
+  } else {
+    const int want = static_cast<int>(std::round(spec.parked_per_km * route_.length / 1000.0));
+    for (size_t k = 0; k < route_.steps.size() && static_cast<int>(parked_.size()) < want; ++k) {
+      const RouteStep& st = route_.steps[k];
+      const Lane& l = town->lane(st.lane);
+      if (l.isConnector() || (k == 0 && st.s_end - st.s_begin < 60)) continue;
+      const double lo = std::max(st.s_begin + (k == 0 ? 40.0 : 15.0), 15.0),
+                   hi = std::min(st.s_end, l.length() - 25.0);
+      if (hi - lo < 5 || rng() % 3 == 0) continue;
+      park(l, lo + std::uniform_real_distribution<double>(0, hi - lo)(rng));
+    }
   }
   for (int id : parked_) others_.push_back({id, &hold_});
   TrafficOptions to;

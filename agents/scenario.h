@@ -21,6 +21,11 @@ struct ScenarioSpec {
   int vehicles = 0, walkers = 0;
   double jaywalkers = 0.1;
   int parked_per_km = 0;
+  // When > 0, instead of parked_per_km's at most one car a lane of the route:
+  // a car about every this many metres of the route (0.75-1.25 of it, drawn),
+  // in its road lanes away from junctions, so that short episodes meet
+  // several (collect --parked-every).
+  double parked_every_m = 0;
   std::string ego_blueprint = "sedan";
   std::string traffic_planner = "rrtconnect";
 };

@@ -514,6 +514,9 @@ int collectCommand(const CollectArgs& a) {
   o.vehicles = a.vehicles;
   o.walkers = a.walkers;
   o.parked_per_km = a.parked_per_km;
+  if (a.parked_every_m > 0 && a.parked_per_km >= 0)
+    throw InputError("--parked-every and --parked-per-km: give one of them, not both");
+  o.parked_every_m = a.parked_every_m;
   std::map<std::string, std::unique_ptr<MileDriver>> drivers;
   if (!a.learner.empty()) {
     const LearnedAgents learned = mileAgents(drivers);

@@ -47,6 +47,7 @@ struct CollectArgs {
   double min_usable_s = 12.0, steer_noise = 0.0, learner_share = 0.5;
   bool all_agents = false;
   int vehicles = -1, walkers = -1, parked_per_km = -1;  // -1: drawn per episode
+  double parked_every_m = 0;                            // 0: parked_per_km's placement
 };
 int collectCommand(const CollectArgs& a);
 int datasetVerify(const std::string& dir, const std::string& json_path);

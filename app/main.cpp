@@ -214,6 +214,10 @@ int main(int argc, char** argv) {
                   "parked cars a km of route in every episode (default: 0-2, drawn per "
                   "episode; test: 2)")
       ->check(CLI::Range(0, 50));
+  col->add_option("--parked-every", ca.parked_every_m,
+                  "instead of --parked-per-km: a parked car about every M metres of route "
+                  "(0.75-1.25 M apart), so that short episodes meet several")
+      ->check(CLI::Range(10.0, 1000.0));
   col->add_option("--min-usable-s", ca.min_usable_s,
                   "discard an episode with fewer usable seconds after cleaning")
       ->capture_default_str()

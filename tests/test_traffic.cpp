@@ -2,6 +2,7 @@
 // episode set-up they share.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -219,6 +220,53 @@ TEST(Scenario, TheSameSpecIsTheSameEpisode) {
     hash[k] = w.stateHash();
   }
   EXPECT_EQ(hash[0], hash[1]);
+}
+
+TEST(Scenario, ParkedEveryPlacesCarsAlongTheWholeRoute) {
+  ScenarioSpec spec;
+  spec.route_seed = 9;
+  spec.min_route_m = 600;
+  spec.max_route_m = 900;
+  spec.parked_every_m = 60;
+  Scenario sc(harbor(), spec);
+  const Route& r = sc.route();
+  const Town& town = *harbor();
+  // Route metres of each parked car: on a road lane of the route, 15 m or more
+  // from the lane's ends that meet junctions, and 45 m (0.75 x 60) or more apart.
+  std::vector<double> at;
+  for (int id : sc.parkedIds()) {
+    const ActorState a = sc.world().actor(id);
+    const Vec2 p(a.position[0], a.position[1]);
+    double route_s = 0, best = 1e9, best_s = -1, lane_s = -1, lane_len = 0;
+    for (const RouteStep& st : r.steps) {
+      const Lane& l = town.lane(st.lane);
+      const double s = l.centre.project(p).s, d = (l.centre.pointAt(s) - p).norm();
+      if (!l.isConnector() && d < best && s >= st.s_begin - 0.5 && s <= st.s_end + 0.5) {
+        best = d;
+        best_s = route_s + s - st.s_begin;
+        lane_s = s;
+        lane_len = l.length();
+      }
+      route_s += st.s_end - st.s_begin;
+    }
+    EXPECT_LT(best, 0.5) << "parked car " << id << " is not in a road lane of the route";
+    EXPECT_GE(lane_s, 15.0 - 0.5);
+    EXPECT_LE(lane_s, lane_len - 25.0 + 0.5);
+    at.push_back(best_s);
+  }
+  std::sort(at.begin(), at.end());
+  ASSERT_FALSE(at.empty());
+  EXPECT_GE(at.front(), 40.0);
+  for (size_t k = 1; k < at.size(); ++k) EXPECT_GE(at[k] - at[k - 1], 45.0 - 1e-6);
+  // About one a 60 m of the route: junctions and lane ends take some room.
+  EXPECT_GE(static_cast<double>(at.size()), r.length / 60.0 * 0.5);
+  EXPECT_LE(static_cast<double>(at.size()), r.length / 45.0 + 1);
+  // The default placement is untouched: at most one car a lane.
+  ScenarioSpec per_km = spec;
+  per_km.parked_every_m = 0;
+  per_km.parked_per_km = 10;
+  Scenario few(harbor(), per_km);
+  EXPECT_LT(few.parkedCars(), sc.parkedCars());
 }
 
 }  // namespace
