@@ -522,7 +522,11 @@ TrainResult train(const TrainOptions& opt) {
   if (lead) log.open(metrics, std::ios::app);
   std::optional<Batch> last_batch;
   const int64_t first_step = state.step;
-  double estimate_s = 0;  // --minutes: the time of the first step-time estimate
+  // --minutes: when and at which step the schedule was last planned; after
+  // step 20 it is planned again every kReplanSteps steps from the speed since.
+  double plan_s = 0;
+  int64_t plan_step = 0;
+  constexpr int64_t kReplanSteps = 100;
   // Rank 0 the run's checkpoint and curves, every other rank its RNG state.
   const auto checkpoint = [&] {
     state.sampler = loader.state();
@@ -569,25 +573,32 @@ TrainResult train(const TrainOptions& opt) {
     if (!std::isfinite(loss_value))
       throw std::runtime_error("the loss is " + std::to_string(loss_value) + " at step " +
                                std::to_string(state.step) + " (lower optimiser.lr?)");
-    if (fit_to_time && (state.step == 3 || state.step == 20)) {
+    if (fit_to_time && (state.step == 3 || state.step == 20 ||
+                        (state.step > 20 && state.step - plan_step >= kReplanSteps))) {
       // The schedule over the steps that fit the time budget: first from steps
       // 1-3, which include the loader's warm-up and so plan too few, then again
-      // from steps 4-20 for the time that is left. The first plan reaches step
-      // 20 at least, so that the second always comes (the clock still stops a
-      // run that has no time for it).
+      // from steps 4-20 for the time that is left, and from then on every
+      // kReplanSteps steps from the speed since the last plan, so that a
+      // machine that slows down (or speeds up) mid-run still ends its schedule
+      // on the clock. The first plan reaches step 20 at least, so that the
+      // second always comes (the clock still stops a run that has no time for it).
       const double elapsed = since(t_start);
-      const double per_step =
-          state.step == 3 ? elapsed / 3.0 : (elapsed - estimate_s) / (state.step - 3);
+      const double per_step = (elapsed - plan_s) / static_cast<double>(state.step - plan_step);
       const double left = std::max(0.0, opt.minutes * 60 - elapsed);
+      const int64_t before = state.total;
       state.total = std::max<int64_t>(std::max<int64_t>(state.step == 3 ? 21 : 10, state.step),
                                       state.step + static_cast<int64_t>(left / per_step));
-      if (state.step == 3) estimate_s = elapsed;
+      plan_s = elapsed;
+      plan_step = state.step;
       if (dp) {  // rank 0's estimate for every rank
         Tensor t = torch::tensor({lead ? static_cast<double>(state.total) * world.size : 0.0});
         dp->impl().average(t);
         state.total = static_cast<int64_t>(std::llround(t.item<double>()));
       }
-      spdlog::info("{:.2f} s a step: {} steps fit {} minutes", per_step, state.total, opt.minutes);
+      // The first two plans always; later ones when they move the end by 1 % or more.
+      if (state.step <= 20 || std::abs(state.total - before) * 100 >= before)
+        spdlog::info("{:.2f} s a step: {} steps fit {} minutes", per_step, state.total,
+                     opt.minutes);
     }
     if (state.step % opt.log_every == 0 || state.step == state.total) {
       json terms = json::object();

@@ -21,20 +21,23 @@ for l in lines:
 PY
 # --minutes: the schedule is planned from steps 1-3, then again from steps 4-20
 # (steps 1-3 include the loader's warm-up; the first plan reaches step 20 at
-# least); the run ends on the plan or the clock. 30 s: under a loaded ctest a
+# least), then every 100 steps from the speed since (logged when it moves the
+# end by 1 % or more); the run ends on the plan or the clock. 30 s: under a loaded ctest a
 # micro step can take 0.9 s; on a machine loaded far beyond that (3-7 s a
 # step seen beside two trainings and an evaluation) the clock ends the run
 # before step 20, and then the one plan and the clock are checked instead.
 "$bin" train --data "$tmp/data" --out "$tmp/timed" --minutes 0.5 "${micro[@]}" >"$tmp/log" 2>&1 &&
-  /usr/bin/python3 - "$tmp/log" "$tmp/timed/metrics.jsonl" <<'PY' && ok "--minutes plans twice" || { bad "--minutes plans twice"; tail -5 "$tmp/log"; }
+  /usr/bin/python3 - "$tmp/log" "$tmp/timed/metrics.jsonl" <<'PY' && ok "--minutes plans at steps 3 and 20, then every 100" || { bad "--minutes plans at steps 3 and 20, then every 100"; tail -5 "$tmp/log"; }
 import json, re, sys
 log = open(sys.argv[1]).read()
 plans = [int(m.group(1)) for m in re.finditer(r"s a step: (\d+) steps fit", log)]
 steps = [json.loads(l)["step"] for l in open(sys.argv[2])]
 done = re.search(r"trained (\d+) of (\d+) steps in ([\d.]+) s", log)
 assert plans and plans[0] >= 20 and done and int(done.group(1)) == steps[-1], (plans, done)
-if steps[-1] >= 20:  # reached the re-plan, and ended on it or on the clock
-    assert len(plans) == 2 and plans[1] >= 20 and steps[-1] <= plans[1], (steps[-1], plans)
+total = int(done.group(2))  # the last plan, logged or not
+if steps[-1] >= 20:  # reached the re-plans, and ended on the last or on the clock
+    assert len(plans) >= 2 and min(plans[1:]) >= 20 and steps[-1] <= total, (steps[-1], plans, total)
+    assert abs(total - plans[-1]) * 100 < plans[-1] or total == plans[-1], (plans, total)
 else:  # a machine so loaded that the clock ran out before step 20
     assert len(plans) == 1 and float(done.group(3)) >= 29, (steps[-1], plans, done.group(0))
 PY
