@@ -525,7 +525,7 @@ TrainResult train(const TrainOptions& opt) {
   // --minutes: when and at which step the schedule was last planned; after
   // step 20 it is planned again every kReplanSteps steps from the speed since.
   double plan_s = 0;
-  int64_t plan_step = 0;
+  int64_t plan_step = 0, shown_total = 0;  // shown_total: the end the log last showed
   constexpr int64_t kReplanSteps = 100;
   // Rank 0 the run's checkpoint and curves, every other rank its RNG state.
   const auto checkpoint = [&] {
@@ -585,7 +585,6 @@ TrainResult train(const TrainOptions& opt) {
       const double elapsed = since(t_start);
       const double per_step = (elapsed - plan_s) / static_cast<double>(state.step - plan_step);
       const double left = std::max(0.0, opt.minutes * 60 - elapsed);
-      const int64_t before = state.total;
       state.total = std::max<int64_t>(std::max<int64_t>(state.step == 3 ? 21 : 10, state.step),
                                       state.step + static_cast<int64_t>(left / per_step));
       plan_s = elapsed;
@@ -595,10 +594,13 @@ TrainResult train(const TrainOptions& opt) {
         dp->impl().average(t);
         state.total = static_cast<int64_t>(std::llround(t.item<double>()));
       }
-      // The first two plans always; later ones when they move the end by 1 % or more.
-      if (state.step <= 20 || std::abs(state.total - before) * 100 >= before)
+      // The first two plans always; later ones when the end has moved by 1 %
+      // or more since the log last showed it.
+      if (state.step <= 20 || std::abs(state.total - shown_total) * 100 >= shown_total) {
         spdlog::info("{:.2f} s a step: {} steps fit {} minutes", per_step, state.total,
                      opt.minutes);
+        shown_total = state.total;
+      }
     }
     if (state.step % opt.log_every == 0 || state.step == state.total) {
       json terms = json::object();

@@ -21,8 +21,8 @@ for l in lines:
 PY
 # --minutes: the schedule is planned from steps 1-3, then again from steps 4-20
 # (steps 1-3 include the loader's warm-up; the first plan reaches step 20 at
-# least), then every 100 steps from the speed since (logged when it moves the
-# end by 1 % or more); the run ends on the plan or the clock. 30 s: under a loaded ctest a
+# least), then every 100 steps from the speed since (logged when the end has
+# moved by 1 % or more since last logged); the run ends on the plan or the clock. 30 s: under a loaded ctest a
 # micro step can take 0.9 s; on a machine loaded far beyond that (3-7 s a
 # step seen beside two trainings and an evaluation) the clock ends the run
 # before step 20, and then the one plan and the clock are checked instead.
@@ -37,7 +37,7 @@ assert plans and plans[0] >= 20 and done and int(done.group(1)) == steps[-1], (p
 total = int(done.group(2))  # the last plan, logged or not
 if steps[-1] >= 20:  # reached the re-plans, and ended on the last or on the clock
     assert len(plans) >= 2 and min(plans[1:]) >= 20 and steps[-1] <= total, (steps[-1], plans, total)
-    assert abs(total - plans[-1]) * 100 < plans[-1] or total == plans[-1], (plans, total)
+    assert abs(total - plans[-1]) * 100 < plans[-1], (plans, total)  # unlogged plans move it < 1 %
 else:  # a machine so loaded that the clock ran out before step 20
     assert len(plans) == 1 and float(done.group(3)) >= 29, (steps[-1], plans, done.group(0))
 PY
