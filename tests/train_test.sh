@@ -22,10 +22,11 @@ PY
 # --minutes: the schedule is planned from steps 1-3, then again from steps 4-20
 # (steps 1-3 include the loader's warm-up; the first plan reaches step 20 at
 # least), then every 100 steps from the speed since (logged when the end has
-# moved by 1 % or more since last logged); the run ends on the plan or the clock. 30 s: under a loaded ctest a
-# micro step can take 0.9 s; on a machine loaded far beyond that (3-7 s a
-# step seen beside two trainings and an evaluation) the clock ends the run
-# before step 20, and then the one plan and the clock are checked instead.
+# moved by 1 % or more since last logged); the run ends on the plan or the
+# clock. 30 s: under a loaded ctest a micro step can take 0.9 s; on a machine
+# loaded far beyond that (3-7 s a step seen beside two trainings and an
+# evaluation) the clock ends the run before step 20, and then the one plan and
+# the clock are checked instead.
 "$bin" train --data "$tmp/data" --out "$tmp/timed" --minutes 0.5 "${micro[@]}" >"$tmp/log" 2>&1 &&
   /usr/bin/python3 - "$tmp/log" "$tmp/timed/metrics.jsonl" <<'PY' && ok "--minutes plans at steps 3 and 20, then every 100" || { bad "--minutes plans at steps 3 and 20, then every 100"; tail -5 "$tmp/log"; }
 import json, re, sys
