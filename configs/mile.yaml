@@ -89,6 +89,15 @@ defaults:
     # encoder is told where things are before the one-vector bottleneck. 0 =
     # MILE, which supervises the BEV only through x_t and the RSSM's state.
     lifted: 0.0
+    # Not MILE: a small segmentation head (3x3 conv, 1x1 conv) on the image
+    # encoder's features, the ones the lifting splats, with a weighted
+    # cross-entropy against the cameras' semantic images
+    # (/cameras/<cam>/semantic) at the model's image size, their classes
+    # grouped as other, road, lane marking, sidewalk, vehicle, pedestrian,
+    # traffic light: the encoder is told what each pixel is before the lifting
+    # places it (TransFuser and LAV supervise their cameras alike). 0 = MILE.
+    camera_segmentation: 0.0
+    camera_class_weights: [1.0, 1.0, 1.0, 1.0, 5.0, 5.0, 5.0]
   optimiser:
     lr: 0.0001          # AdamW
     weight_decay: 0.01

@@ -128,6 +128,23 @@ Tensor depthLoss(const Tensor& logits, const Tensor& depth, double min, double s
   return (kl * valid).sum() / valid.sum().clamp_min(1);
 }
 
+Tensor cameraSegmentationLoss(const Tensor& logits, const Tensor& classes,
+                              const std::vector<double>& class_weights) {
+  TORCH_CHECK(logits.dim() == 4 && classes.dim() == 3 && logits.size(0) == classes.size(0),
+              "cameraSegmentationLoss: logits (M, K, Hf, Wf) and classes (M, H, W)");
+  TORCH_CHECK(static_cast<int64_t>(class_weights.size()) == logits.size(1),
+              "cameraSegmentationLoss: ", class_weights.size(), " class weights for ",
+              logits.size(1), " classes");
+  namespace F = torch::nn::functional;
+  const Tensor up =
+      F::interpolate(logits, F::InterpolateFuncOptions()
+                                 .size(std::vector<int64_t>{classes.size(1), classes.size(2)})
+                                 .mode(torch::kBilinear)
+                                 .align_corners(false));
+  const Tensor w = torch::tensor(class_weights, torch::kDouble).to(logits.options());
+  return F::cross_entropy(up, classes, F::CrossEntropyFuncOptions().weight(w));
+}
+
 namespace {
 
 // The losses in float32 whatever the forward pass ran in (bf16 autocast,
@@ -142,6 +159,7 @@ MileOutput asFloat32(const MileOutput& o) {
   r.image = f(o.image);
   r.depth = f(o.depth);
   r.lifted = f(o.lifted);
+  r.camera = f(o.camera);
   r.prior = {f(o.prior.mu), f(o.prior.sigma)};
   r.post = {f(o.post.mu), f(o.post.sigma)};
   return r;
@@ -182,6 +200,15 @@ Losses mileLosses(const MileConfig& c, const MileOutput& output, const Targets& 
     L.terms.push_back({"bev_lifted", c.loss.lifted,
                        topKCrossEntropy(out.lifted.flatten(0, 1), bev.flatten(0, 1),
                                         c.loss.class_weights, c.loss.top_k)});
+  }
+  if (c.supervisesCamera()) {
+    TORCH_CHECK(out.camera.defined() && targets.semantic.defined(),
+                "loss.camera_segmentation > 0: the model's camera logits and the cameras' "
+                "semantic images are needed");
+    L.terms.push_back(
+        {"camera_segmentation", c.loss.camera_segmentation,
+         cameraSegmentationLoss(out.camera.flatten(0, 2), targets.semantic.flatten(0, 2),
+                                c.loss.camera_class_weights)});
   }
   L.total = torch::zeros({}, out.action.options());
   for (const auto& t : L.terms) L.total = L.total + t.weight * t.value;

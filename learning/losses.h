@@ -9,6 +9,9 @@
 //                    depth distribution, weight loss.depth (0: not built; not MILE)
 //   bev_lifted       the segmentation loss of the lifted grid's own head, labels
 //                    max-pooled to the grid, weight loss.lifted (0: not built; not MILE)
+//   camera_segmentation weighted cross-entropy of the image encoder's class
+//                    logits, upsampled to the image, against the cameras' semantic
+//                    classes, weight loss.camera_segmentation (0: not built; not MILE)
 // Each term is returned unweighted with its weight; total = sum of weight * value.
 //
 // BEV labels are bit-packed (bit k = class k, classes overlap, world/bev.h);
@@ -35,6 +38,7 @@ struct Targets {
   Tensor instance_mask;  // (B, T, 1, S, S) 1 inside an instance, else 0
   Tensor image;          // (B, T, 3, H, W) camera 0 in [0, 1]; only for the image loss
   Tensor depth;          // (B, T, N, H, W) metres along the optical axis; only for loss.depth
+  Tensor semantic;       // (B, T, N, H, W) int64 camera class; only for loss.camera_segmentation
 };
 
 struct LossTerm {
@@ -93,5 +97,11 @@ Tensor imageLoss(const Tensor& pred, const Tensor& target);
 // softmax) averaged over the cells where at least a quarter of the pixels
 // are in a bin (0 when there are none).
 Tensor depthLoss(const Tensor& logits, const Tensor& depth, double min, double step);
+
+// logits (M, K, Hf, Wf) at the encoder's resolution, classes (M, H, W) int64:
+// the logits upsampled bilinearly to H x W, cross-entropy weighted per class
+// (one weight per logit channel), the weighted mean over pixels.
+Tensor cameraSegmentationLoss(const Tensor& logits, const Tensor& classes,
+                              const std::vector<double>& class_weights);
 
 }  // namespace dt::mile

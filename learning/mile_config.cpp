@@ -181,6 +181,16 @@ const std::vector<Field>& fields() {
       field<double>("loss.image", kNonNegD, DT_REF(loss.image), nonNegativeD),
       field<double>("loss.depth", kNonNegD, DT_REF(loss.depth), nonNegativeD),
       field<double>("loss.lifted", kNonNegD, DT_REF(loss.lifted), nonNegativeD),
+      field<double>("loss.camera_segmentation", kNonNegD, DT_REF(loss.camera_segmentation),
+                    nonNegativeD),
+      field<std::vector<double>>("loss.camera_class_weights", "a list of 7 numbers >= 0",
+                                 DT_REF(loss.camera_class_weights),
+                                 [](const std::vector<double>& v) {
+                                   if (v.size() != 7) return false;
+                                   for (double x : v)
+                                     if (!(x >= 0)) return false;
+                                   return true;
+                                 }),
       field<double>("optimiser.lr", kPosD, DT_REF(optimiser.lr), positiveD),
       field<double>("optimiser.weight_decay", kNonNegD, DT_REF(optimiser.weight_decay),
                     nonNegativeD),

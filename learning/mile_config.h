@@ -88,6 +88,12 @@ struct MileConfig {
     // compression to x_t), the same weighted cross-entropy against the labels
     // max-pooled to the grid (0: not built, as MILE).
     double lifted = 0;
+    // Not MILE: a segmentation head on the image encoder's features (the
+    // ones the lifting splats), a weighted cross-entropy against the cameras'
+    // semantic images grouped into kCameraClasses (learning/sequences.h), the
+    // logits upsampled to the model's image size (0: not built, as MILE).
+    double camera_segmentation = 0;
+    std::vector<double> camera_class_weights;  // one per camera class
   } loss;
   struct Optimiser {
     double lr = 0, weight_decay = 0, beta1 = 0, beta2 = 0, eps = 0, pct_start = 0, grad_clip = 0;
@@ -105,6 +111,7 @@ struct MileConfig {
   bool hasImageDecoder() const { return loss.image > 0; }
   bool supervisesDepth() const { return loss.depth > 0; }
   bool supervisesLifted() const { return loss.lifted > 0; }
+  bool supervisesCamera() const { return loss.camera_segmentation > 0; }
   int stateSize() const { return hasRssm() ? rssm.hidden + rssm.state : embedding; }
   bool readsEmbedding() const { return hasRssm() && policy.reads_embedding; }
   int policyInputSize() const { return stateSize() + (readsEmbedding() ? embedding : 0); }

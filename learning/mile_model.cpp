@@ -1,5 +1,6 @@
 #include "learning/mile_model.h"
 
+#include "learning/sequences.h"
 #include "world/bev.h"
 
 namespace dt::mile {
@@ -62,6 +63,14 @@ MileModelImpl::MileModelImpl(const MileConfig& c) : config_(c) {
                            torch::nn::LeakyReLU(torch::nn::LeakyReLUOptions().negative_slope(0.01)),
                            torch::nn::Conv2d(torch::nn::Conv2dOptions(f, kBevClasses, 1))));
   }
+  if (c.supervisesCamera()) {
+    const int f = c.encoder.features;
+    camera_head = register_module(
+        "camera_head", torch::nn::Sequential(
+                           torch::nn::Conv2d(torch::nn::Conv2dOptions(f, f, 3).padding(1)),
+                           torch::nn::LeakyReLU(torch::nn::LeakyReLUOptions().negative_slope(0.01)),
+                           torch::nn::Conv2d(torch::nn::Conv2dOptions(f, kCameraClasses, 1))));
+  }
 }
 
 Tensor MileModelImpl::act(const Tensor& latent, const Tensor& x) {
@@ -78,11 +87,18 @@ BevPrediction MileModelImpl::decodeBev(const Tensor& latent) {
 MileOutput MileModelImpl::forward(const Observation& obs, const Tensor& action) {
   const int64_t B = obs.image.size(0), T = obs.image.size(1);
   MileOutput out;
-  Tensor depth, grid;
-  const Tensor x = unframe(encoder->forward(flattenTime(obs), lifted_head ? &grid : nullptr,
-                                            config_.supervisesDepth() ? &depth : nullptr),
-                           B);  // (B, T, embedding)
+  Tensor depth, grid, feat;
+  const Tensor x = unframe(
+      encoder->forward(flattenTime(obs), lifted_head ? &grid : nullptr,
+                       config_.supervisesDepth() ? &depth : nullptr, camera_head ? &feat : nullptr),
+      B);  // (B, T, embedding)
   if (depth.defined()) out.depth = unframe(depth, B);
+  if (camera_head) {
+    const Tensor logits = camera_head->forward(feat.flatten(0, 1));  // (M N, K, Hf, Wf)
+    out.camera = unframe(
+        logits.view({feat.size(0), feat.size(1), logits.size(1), logits.size(2), logits.size(3)}),
+        B);
+  }
   if (lifted_head) out.lifted = unframe(lifted_head->forward(grid), B);
   out.x = x;
   Tensor latent;
@@ -215,6 +231,7 @@ std::vector<std::pair<std::string, int64_t>> MileModelImpl::parameterCounts() co
   if (image_decoder) n.emplace_back("image_decoder", parameterCount(*image_decoder));
   n.emplace_back("policy", parameterCount(*policy));
   if (lifted_head) n.emplace_back("lifted_head", parameterCount(*lifted_head));
+  if (camera_head) n.emplace_back("camera_head", parameterCount(*camera_head));
   n.emplace_back("total", parameterCount(*this));
   return n;
 }

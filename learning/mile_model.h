@@ -30,6 +30,9 @@ struct MileOutput {
   Tensor x;              // (B, T, embedding): x_t, the encoder's output
   Tensor depth;          // (B, T, N, D, H/8, W/8) depth logits; only with loss.depth > 0
   Tensor lifted;  // (B, T, classes, G, G) lifted grid's class logits; only with loss.lifted > 0
+  // (B, T, N, kCameraClasses, H/8, W/8) the image features' class logits; only with
+  // loss.camera_segmentation > 0
+  Tensor camera;
 };
 
 // The recurrent state carried from one control step to the next.
@@ -89,6 +92,9 @@ class MileModelImpl : public torch::nn::Module {
   // Not MILE (loss.lifted > 0): 3x3 conv, LeakyReLU, 1x1 conv from the lifted
   // grid's C_e channels to the BEV classes.
   torch::nn::Sequential lifted_head{nullptr};
+  // Not MILE (loss.camera_segmentation > 0): the same shape of head from the
+  // image encoder's C_e channels to the camera classes.
+  torch::nn::Sequential camera_head{nullptr};
 
  private:
   MileConfig config_;

@@ -311,10 +311,11 @@ ObservationEncoderImpl::ObservationEncoderImpl(const MileConfig& c) : config(c) 
 }
 
 Tensor ObservationEncoderImpl::forward(const Observation& obs, Tensor* bev_features,
-                                       Tensor* depth_logits) {
+                                       Tensor* depth_logits, Tensor* image_features) {
   const int64_t M = obs.image.size(0), N = obs.image.size(1);
   auto [feat, depth] = image->forward(obs.image.flatten(0, 1));
   const int64_t C = feat.size(1), Hf = feat.size(2), Wf = feat.size(3);
+  if (image_features) *image_features = feat.view({M, N, C, Hf, Wf});
   Tensor bev;
   if (config.ablation.no_3d) {
     // Cameras side by side: (M, C, Hf, N Wf).

@@ -137,7 +137,10 @@ struct ObservationEncoderImpl : torch::nn::Module {
   // `bev_features`: when given, receives the pooled (M, C_e, G, G) grid (or the
   // image features with no_3d), before route and speed join it. `depth`: when
   // given, receives the depth logits (M, N, D, H/8, W/8) (undefined with no_3d).
-  Tensor forward(const Observation& obs, Tensor* bev_features = nullptr, Tensor* depth = nullptr);
+  // `image_features`: when given, receives the image encoder's features
+  // (M, N, C_e, H/8, W/8).
+  Tensor forward(const Observation& obs, Tensor* bev_features = nullptr, Tensor* depth = nullptr,
+                 Tensor* image_features = nullptr);
   MileConfig config;
   ImageEncoder image{nullptr};
   RouteEncoder route{nullptr};

@@ -11,6 +11,7 @@
 
 #include "world/bev.h"
 #include "world/episode_file.h"
+#include "world/render/semantic.h"
 
 namespace dt {
 
@@ -175,6 +176,34 @@ void modelDepth(const uint16_t* mm, int height, int width, int H, int W, float* 
       out[static_cast<size_t>(y) * W + x] = dst.at<uint16_t>(y, x) / 1000.0f;
 }
 
+uint8_t cameraClass(uint8_t semantic) {
+  switch (static_cast<SemanticClass>(semantic)) {
+    case SemanticClass::Road:
+      return 1;
+    case SemanticClass::RoadLine:
+      return 2;
+    case SemanticClass::Sidewalk:
+      return 3;
+    case SemanticClass::Vehicle:
+      return 4;
+    case SemanticClass::Pedestrian:
+      return 5;
+    case SemanticClass::TrafficLight:
+      return 6;
+    default:
+      return 0;
+  }
+}
+
+void modelSemantic(const uint8_t* semantic, int height, int width, int H, int W, uint8_t* out) {
+  const cv::Mat src(height, width, CV_8UC1, const_cast<uint8_t*>(semantic));
+  cv::Mat dst;
+  cv::resize(src, dst, cv::Size(W, H), 0, 0, cv::INTER_NEAREST);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x)
+      out[static_cast<size_t>(y) * W + x] = cameraClass(dst.at<uint8_t>(y, x));
+}
+
 void scaleIntrinsics(float* K, double sx, double sy) {
   for (int i = 0; i < 3; ++i) {
     K[i] = static_cast<float>(K[i] * sx);          // row 0: u scales with the width
@@ -215,6 +244,11 @@ void readWindow(const std::string& dir, const ManifestEpisode& ep, int stride, u
         std::memcpy(mm.data(), bytes.data(), mm.size() * sizeof(uint16_t));
         modelDepth(mm.data(), static_cast<int>(shape[1]), static_cast<int>(shape[2]), H, W,
                    &out.depth[((bs * T + t) * N + c) * H * W]);
+      }
+      if (!out.semantic.empty()) {
+        const std::vector<uint8_t> sem = r.frame(base + "/semantic", f);
+        modelSemantic(sem.data(), static_cast<int>(shape[1]), static_cast<int>(shape[2]), H, W,
+                      &out.semantic[((bs * T + t) * N + c) * H * W]);
       }
     }
   }
@@ -344,6 +378,7 @@ void SequenceLoader::work() {
     o.centre.assign(B * T * G * G, 0.f);
     o.offset.assign(B * T * 2 * G * G, 0.f);
     if (spec_.depth) o.depth.assign(B * T * N * static_cast<size_t>(o.H * o.W), 0.f);
+    if (spec_.semantic) o.semantic.assign(B * T * N * static_cast<size_t>(o.H * o.W), 0);
     o.windows.assign(B, {});
     std::string error;
     try {

@@ -33,6 +33,9 @@ struct SequenceSpec {
   double standstill_speed = 0.5;  // m/s
   // Also read each camera's depth (SequenceBatch::depth), for loss.depth.
   bool depth = false;
+  // Also read each camera's semantic image (SequenceBatch::semantic), for
+  // loss.camera_segmentation.
+  bool semantic = false;
 };
 
 struct EpisodeMotion {
@@ -100,12 +103,23 @@ struct SequenceBatch {
   // (modelDepth); empty unless the spec asks for depth. readWindow fills it
   // when it is sized.
   std::vector<float> depth;
+  // (B, T, N, H, W) camera class (cameraClass) at the model's image size
+  // (modelSemantic); empty unless the spec asks for it.
+  std::vector<uint8_t> semantic;
   std::vector<Window> windows;  // where each sequence came from
 };
 
 // A camera's RGB (height x width x 3, 8-bit) as the model reads it: resized to
 // H x W (INTER_AREA), planar (3, H, W) in [0, 1]. Training and driving share it.
 void modelImage(const uint8_t* rgb, int height, int width, int H, int W, float* out);
+// The camera classes loss.camera_segmentation learns: the semantic camera's
+// classes (world/render/semantic.h) grouped as other (0), road (1), lane
+// marking (2), sidewalk (3), vehicle (4), pedestrian (5), traffic light (6).
+constexpr int kCameraClasses = 7;
+uint8_t cameraClass(uint8_t semantic);
+// A camera's semantic image (height x width class ids) at H x W: each pixel
+// the nearest source pixel's class, grouped by cameraClass.
+void modelSemantic(const uint8_t* semantic, int height, int width, int H, int W, uint8_t* out);
 // A camera's depth_mm (height x width) at H x W: each pixel the nearest
 // source pixel's depth (no blending across an object's edge), in metres.
 void modelDepth(const uint16_t* mm, int height, int width, int H, int W, float* out);

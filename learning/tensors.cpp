@@ -30,6 +30,10 @@ Batch toTensors(const SequenceBatch& b) {
   out.targets.instance_mask = inst.unsqueeze(2).to(torch::kFloat32);
   out.targets.image = out.obs.image.select(2, 0);
   if (!b.depth.empty()) out.targets.depth = wrap(b.depth, {B, T, N, H, W});
+  if (!b.semantic.empty())
+    out.targets.semantic =
+        torch::from_blob(const_cast<uint8_t*>(b.semantic.data()), {B, T, N, H, W}, torch::kUInt8)
+            .to(torch::kLong);
   return out;
 }
 

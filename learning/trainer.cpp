@@ -25,6 +25,7 @@
 #include "world/bev.h"
 #include "world/io.h"
 #include "world/plot.h"
+#include "world/render/semantic.h"
 #include "world/town_catalog.h"
 
 namespace dt {
@@ -130,6 +131,57 @@ cv::Mat depthTile(const MileConfig& c, const Batch& batch, const mile::MileOutpu
   return tile;
 }
 
+// Camera classes (H, W) int64 as the semantic camera's colours of each
+// group's main class, at (rows, cols).
+cv::Mat cameraClassImage(const Tensor& classes, int rows, int cols) {
+  static const SemanticClass shown[kCameraClasses] = {
+      SemanticClass::Building,    SemanticClass::Road,    SemanticClass::RoadLine,
+      SemanticClass::Sidewalk,    SemanticClass::Vehicle, SemanticClass::Pedestrian,
+      SemanticClass::TrafficLight};
+  const Tensor c = classes.to(torch::kInt64).contiguous();
+  const int h = static_cast<int>(c.size(0)), w = static_cast<int>(c.size(1));
+  const int64_t* p = c.data_ptr<int64_t>();
+  cv::Mat img(h, w, CV_8UC3), out;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const int k = static_cast<int>(std::clamp<int64_t>(p[y * w + x], 0, kCameraClasses - 1));
+      const auto& col = semanticPalette()[static_cast<size_t>(shown[k])];
+      img.at<cv::Vec3b>(y, x) = {col[2], col[1], col[0]};
+    }
+  cv::resize(img, out, cv::Size(cols, rows), 0, 0, cv::INTER_NEAREST);
+  return out;
+}
+
+// With loss.camera_segmentation: camera 0 of sequence 0 at step t over its
+// camera classes and the head's (upsampled as the loss does), a tile of S x S.
+cv::Mat cameraTile(const Batch& batch, const mile::MileOutput& out, int64_t t, int S) {
+  const int h = S / 3;
+  const Tensor rgb =
+      batch.obs.image[0][t][0].permute({1, 2, 0}).mul(255).to(torch::kUInt8).contiguous();
+  const cv::Mat img(static_cast<int>(rgb.size(0)), static_cast<int>(rgb.size(1)), CV_8UC3,
+                    rgb.data_ptr<uint8_t>());
+  cv::Mat bgr, top;
+  cv::cvtColor(img, bgr, cv::COLOR_RGB2BGR);
+  cv::resize(bgr, top, cv::Size(S, h), 0, 0, cv::INTER_AREA);
+  const Tensor gt = batch.targets.semantic[0][t][0];
+  namespace F = torch::nn::functional;
+  const Tensor pred = F::interpolate(out.camera[0][t][0].to(torch::kFloat32).unsqueeze(0),
+                                     F::InterpolateFuncOptions()
+                                         .size(std::vector<int64_t>{gt.size(0), gt.size(1)})
+                                         .mode(torch::kBilinear)
+                                         .align_corners(false))
+                          .squeeze(0)
+                          .argmax(0);
+  cv::Mat mid = cameraClassImage(gt, h, S), bottom = cameraClassImage(pred, h, S);
+  label(mid, "camera classes");
+  label(bottom, "camera head");
+  cv::Mat tile(S, S, CV_8UC3, cv::Scalar(0, 0, 0));
+  top.copyTo(tile(cv::Rect(0, 0, S, h)));
+  mid.copyTo(tile(cv::Rect(0, h, S, h)));
+  bottom.copyTo(tile(cv::Rect(0, 2 * h, S, h)));
+  return tile;
+}
+
 void writePictures(mile::MileModel& model, const Batch& batch, const std::string& path) {
   fs::create_directories(fs::path(path).parent_path());
   const RngFork fork;
@@ -151,8 +203,9 @@ void writePictures(mile::MileModel& model, const Batch& batch, const std::string
                 .to(torch::kInt64);
     return classImage(cls);
   };
-  std::vector<cv::Mat> row_gt, row_pred, row_imag, row_depth, row_lifted;
+  std::vector<cv::Mat> row_gt, row_pred, row_imag, row_depth, row_lifted, row_camera;
   const bool depth = out.depth.defined() && batch.targets.depth.defined();
+  const bool camera = out.camera.defined() && batch.targets.semantic.defined();
   const int64_t t0 = std::max<int64_t>(0, T / 2 - 1);
   mile::Imagination im;
   bool imagined = false;
@@ -174,6 +227,7 @@ void writePictures(mile::MileModel& model, const Batch& batch, const std::string
     }
     row_imag.push_back(ig);
     if (depth) row_depth.push_back(depthTile(model->config(), batch, out, t, static_cast<int>(S)));
+    if (camera) row_camera.push_back(cameraTile(batch, out, t, static_cast<int>(S)));
     if (out.lifted.defined()) {
       row_lifted.push_back(up(out.lifted[0][t]));
       label(row_lifted.back(), "lifted head");
@@ -191,6 +245,11 @@ void writePictures(mile::MileModel& model, const Batch& batch, const std::string
   if (depth) {
     cv::hconcat(row_depth, d);
     rows.push_back(d);
+  }
+  if (camera) {
+    cv::Mat f;
+    cv::hconcat(row_camera, f);
+    rows.push_back(f);
   }
   cv::vconcat(rows, sheet);
   std::vector<uchar> png;
@@ -430,6 +489,7 @@ TrainResult train(const TrainOptions& opt) {
   spec.height = cfg.image.height;
   spec.width = cfg.image.width;
   spec.depth = cfg.supervisesDepth();
+  spec.semantic = cfg.supervisesCamera();
   std::unique_ptr<SequenceLoader> loader_ptr;
   try {
     loader_ptr = std::make_unique<SequenceLoader>(opt.data, spec, cfg.batch_size,

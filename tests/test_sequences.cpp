@@ -140,6 +140,46 @@ TEST(Sequences, DepthIsReadOnlyWhenAskedAtTheModelsSize) {
   EXPECT_GT(far, 20.0f);
 }
 
+TEST(Sequences, SemanticIsReadOnlyWhenAskedGroupedAtTheModelsSize) {
+  EXPECT_TRUE(SequenceLoader(dataset(), spec(), 2, 7, 1, 1).next().semantic.empty());
+  SequenceSpec s = spec();
+  s.semantic = true;
+  SequenceLoader loader(dataset(), s, 2, 7, 1, 1);
+  const SequenceBatch b = loader.next();
+  ASSERT_EQ(b.semantic.size(), 2u * 4 * 1 * 40 * 104);
+  const Window w = b.windows[1];
+  EpisodeReader r((fs::path(dataset()) / loader.manifest().episodes[w.episode].file).string());
+  const std::vector<uint8_t> sem = r.frame("/cameras/front/semantic", w.start + 2 * 3);
+  std::vector<uint8_t> want(40 * 104);
+  modelSemantic(sem.data(), 320, 832, 40, 104, want.data());
+  const uint8_t* got = &b.semantic[(4 + 3) * 40 * 104];
+  std::vector<int> seen(kCameraClasses, 0);
+  for (size_t i = 0; i < want.size(); ++i) {
+    ASSERT_EQ(got[i], want[i]) << i;
+    ASSERT_LT(got[i], kCameraClasses) << i;
+    ++seen[got[i]];
+  }
+  // The road is in view, and the ego's own bonnet is a vehicle.
+  EXPECT_GT(seen[1], 100);
+  EXPECT_GT(seen[4], 0);
+  EXPECT_GT(seen[0], 100);
+  // The grouping: CARLA's ids to the seven camera classes.
+  EXPECT_EQ(cameraClass(7), 1);   // road
+  EXPECT_EQ(cameraClass(6), 2);   // road line
+  EXPECT_EQ(cameraClass(8), 3);   // sidewalk
+  EXPECT_EQ(cameraClass(10), 4);  // vehicle
+  EXPECT_EQ(cameraClass(4), 5);   // pedestrian
+  EXPECT_EQ(cameraClass(18), 6);  // traffic light
+  EXPECT_EQ(cameraClass(1), 0);   // building
+  EXPECT_EQ(cameraClass(13), 0);  // sky
+  EXPECT_EQ(cameraClass(12), 0);  // traffic sign
+  // Nearest pixels: 4 x 4 blocks of 2 x 2 to 2 x 2, one pixel of each block.
+  const std::vector<uint8_t> blocks{10, 10, 7, 7, 10, 10, 7, 7, 6, 6, 13, 13, 6, 6, 13, 13};
+  std::vector<uint8_t> half(4);
+  modelSemantic(blocks.data(), 4, 4, 2, 2, half.data());
+  EXPECT_EQ(half, (std::vector<uint8_t>{4, 1, 2, 0}));
+}
+
 TEST(Sequences, SameSeedSameBatchesWhateverTheThreads) {
   SequenceLoader a(dataset(), spec(), 2, 3, 1, 1), b(dataset(), spec(), 2, 3, 2, 4);
   for (int i = 0; i < 4; ++i) {

@@ -63,6 +63,7 @@ inline mile::Targets randomTargets(const MileConfig& c, int64_t B, int64_t T) {
   t.offset = torch::randn({B, T, 2, S, S}) * t.instance_mask;
   t.image = torch::rand({B, T, 3, c.image.height, c.image.width});
   t.depth = torch::rand({B, T, 1, c.image.height, c.image.width}) * 40;  // one camera (front)
+  t.semantic = torch::randint(0, 7, {B, T, 1, c.image.height, c.image.width}, torch::kLong);
   return t;
 }
 

@@ -220,6 +220,12 @@ TEST(MileLosses, EveryTermByNameWithTheThesisWeights) {
                                                       {"bev_offset", 0.01},
                                                       {"kl", 1e-3},
                                                       {"bev_lifted", 0.3}});
+  check(loadMileConfig("tiny", {"loss.camera_segmentation=0.5"}), {{"action", 1.0},
+                                                                   {"bev_segmentation", 0.1},
+                                                                   {"bev_centre", 20},
+                                                                   {"bev_offset", 0.01},
+                                                                   {"kl", 1e-3},
+                                                                   {"camera_segmentation", 0.5}});
   check(loadMileConfig("tiny,single_frame"),
         {{"action", 1.0}, {"bev_segmentation", 0.1}, {"bev_centre", 20}, {"bev_offset", 0.01}});
 }
@@ -259,6 +265,65 @@ TEST(MileLosses, LiftedHeadIsScoredAtTheGridsSizeAndTrainsTheEncoder) {
   EXPECT_FALSE(plain->lifted_head);
   EXPECT_FALSE(
       plain->forward(test::randomObservation(c, 1, 2), torch::zeros({1, 2, 2})).lifted.defined());
+}
+
+// The camera loss upsamples the 1/8 logits to the image and weights each
+// pixel by its class: hand-computed on 1 x 2 logits over a 2 x 4 image.
+TEST(MileLosses, CameraSegmentationIsAWeightedCrossEntropyAtTheImagesSize) {
+  // Two classes; logits constant over the map, so upsampling keeps them.
+  Tensor logits = torch::zeros({1, 2, 1, 2});
+  logits[0][0] = 2.0;  // class 0 favoured by 2 everywhere
+  const Tensor classes = torch::tensor({0, 0, 0, 1, 0, 0, 0, 1}, torch::kLong).view({1, 2, 4});
+  const double nll0 = std::log(1 + std::exp(-2.0)), nll1 = std::log(1 + std::exp(2.0));
+  EXPECT_NEAR(value(cameraSegmentationLoss(logits, classes, {1, 1})), (6 * nll0 + 2 * nll1) / 8,
+              1e-5);
+  // Weighted mean: class 1's two pixels count 3 times.
+  EXPECT_NEAR(value(cameraSegmentationLoss(logits, classes, {1, 3})), (6 * nll0 + 6 * nll1) / 12,
+              1e-5);
+  // The right class by a wide margin: near 0. Logits vary along the row and
+  // are interpolated: left half class 0, right half class 1.
+  Tensor sharp = torch::zeros({1, 2, 1, 2});
+  sharp[0][0][0][0] = 40;
+  sharp[0][1][0][1] = 40;
+  const Tensor halves = torch::tensor({0, 0, 1, 1, 0, 0, 1, 1}, torch::kLong).view({1, 2, 4});
+  EXPECT_LT(value(cameraSegmentationLoss(sharp, halves, {1, 1})), 1e-3);
+  EXPECT_GT(value(cameraSegmentationLoss(sharp, classes, {1, 1})), 1.0);
+  EXPECT_THROW(cameraSegmentationLoss(logits, classes, {1, 1, 1}), c10::Error);
+}
+
+// loss.camera_segmentation: the head reads the image encoder's features, its
+// gradient trains the image encoder and not the lifting's compression or
+// the BEV decoder; not built unless asked.
+TEST(MileLosses, CameraHeadReadsTheImageFeaturesAndTrainsTheEncoder) {
+  torch::manual_seed(4);
+  const MileConfig c =
+      loadMileConfig("tiny", {"loss.camera_segmentation=1", "image.height=32", "image.width=64"});
+  MileModel model(c);
+  const MileOutput out = model->forward(test::randomObservation(c, 1, 2), torch::zeros({1, 2, 2}));
+  ASSERT_EQ(out.camera.sizes(), (std::vector<int64_t>{1, 2, 1, 7, 32 / 8, 64 / 8}));
+  const Targets t = test::randomTargets(c, 1, 2);
+  const Losses L = mileLosses(c, out, t);
+  EXPECT_NEAR(value(L.find("camera_segmentation")->value),
+              value(cameraSegmentationLoss(out.camera.flatten(0, 2), t.semantic.flatten(0, 2),
+                                           c.loss.camera_class_weights)),
+              1e-5);
+  model->zero_grad();
+  L.find("camera_segmentation")->value.backward();
+  const auto norm = [](torch::nn::Module& m) {
+    double n = 0;
+    for (const auto& p : m.parameters())
+      if (p.grad().defined()) n += p.grad().abs().sum().item<double>();
+    return n;
+  };
+  EXPECT_GT(norm(*model->encoder->image->backbone), 0);
+  EXPECT_GT(norm(*model->encoder->image->features), 0);
+  EXPECT_GT(norm(*model->camera_head), 0);
+  EXPECT_EQ(norm(*model->encoder->compress), 0);
+  EXPECT_EQ(norm(*model->bev_decoder), 0);
+  MileModel plain(loadMileConfig("tiny", {"image.height=32", "image.width=64"}));
+  EXPECT_FALSE(plain->camera_head);
+  EXPECT_FALSE(
+      plain->forward(test::randomObservation(c, 1, 2), torch::zeros({1, 2, 2})).camera.defined());
 }
 
 // A small tiny model learns one micro batch: the total loss falls, in float32

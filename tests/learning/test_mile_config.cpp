@@ -206,6 +206,13 @@ TEST(MileConfig, ErrorsNameTheKeyAndWhatIsValid) {
   e = errorOf("tiny", {"loss.lifted=-1"});
   EXPECT_TRUE(contains(e, "loss.lifted")) << e;
   EXPECT_FALSE(loadMileConfig("tiny").supervisesDepth());
+  EXPECT_TRUE(loadMileConfig("tiny", {"loss.camera_segmentation=0.5"}).supervisesCamera());
+  EXPECT_FALSE(loadMileConfig("tiny").supervisesCamera());
+  e = errorOf("tiny", {"loss.camera_class_weights=[1,1,1]"});
+  EXPECT_TRUE(contains(e, "loss.camera_class_weights") && contains(e, "7 numbers")) << e;
+  e = errorOf("tiny", {"loss.camera_segmentation=-1"});
+  EXPECT_TRUE(contains(e, "loss.camera_segmentation")) << e;
+
   e = errorOf("tiny", {"depth.max=0.5"});
   EXPECT_TRUE(contains(e, "depth.max")) << e;
 
