@@ -65,6 +65,12 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
         "%d observed steps at %.0f Hz\n",
         agent.c_str(), o.data.c_str(), r.sequences, o.context, r.model_hz);
   }
+  if (!r.camera.empty()) {
+    std::printf("camera head, observed frames' pixels, IoU:");
+    for (size_t k = 0; k < r.camera.size(); ++k)
+      std::printf("%s %s %.3f", k ? "," : "", r.camera_classes[k].c_str(), r.camera[k]);
+    std::printf("\n");
+  }
   std::printf(
       "policy on the observed frames: |acceleration error| %.3f, |steering error| %.3f; "
       "mean acceleration %.3f (expert %.3f)\n",
@@ -107,6 +113,7 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
     j["vpq_vehicle_steps"] = r.vpq_steps;
     j["vpq_ground_truth_instances"] = r.vpq_ground_truth_instances;
   }
+  if (!r.camera.empty()) j["camera"] = {{"classes", r.camera_classes}, {"iou", r.camera}};
   if (!json_path.empty()) writeJson(json_path, j);
   return 0;
 }

@@ -46,6 +46,7 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
   spec.frequency_hz = run.cfg.sequence.frequency_hz;
   spec.height = run.cfg.image.height;
   spec.width = run.cfg.image.width;
+  spec.semantic = !model->camera_head.is_empty();
   std::unique_ptr<SequenceLoader> loader;
   try {
     loader = std::make_unique<SequenceLoader>(o.data, spec, o.batch, 0, 1, 2);
@@ -59,6 +60,7 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
   using Sums = std::array<std::vector<double>, 2>;
   const Sums zero = {std::vector<double>(C, 0), std::vector<double>(C, 0)};
   Sums inter_obs = zero, union_obs = zero, inter_lifted = zero, union_lifted = zero;
+  std::vector<double> inter_camera(kCameraClasses, 0), union_camera(kCameraClasses, 0);
   std::vector<Sums> inter(o.horizon, zero), uni(o.horizon, zero);
   BevEvalResult r;
   // Vehicles' VPQ over the last observed step and the imagined ones, whole grid and near range.
@@ -135,6 +137,21 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
         }
       }
     }
+    if (out.camera.defined()) {
+      const Tensor gt = b.targets.semantic.slice(1, 0, o.context).flatten(0, 2);  // (M, H, W)
+      namespace F = torch::nn::functional;
+      const Tensor pred = F::interpolate(out.camera.flatten(0, 2).to(torch::kFloat32),
+                                         F::InterpolateFuncOptions()
+                                             .size(std::vector<int64_t>{gt.size(1), gt.size(2)})
+                                             .mode(torch::kBilinear)
+                                             .align_corners(false))
+                              .argmax(1);
+      for (int k = 0; k < kCameraClasses; ++k) {
+        const Tensor p = pred.eq(k), g = gt.eq(k);
+        inter_camera[k] += (p & g).sum().item<double>();
+        union_camera[k] += (p | g).sum().item<double>();
+      }
+    }
     const Tensor expert = b.targets.action.slice(1, 0, o.context);
     const Tensor err = (out.action - expert).abs();
     r.action_l1_acceleration += err.select(-1, 0).mean().item<double>() * sb.B;
@@ -164,8 +181,14 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
   r.model_hz = spec.frequency_hz;
   r.metres = run.cfg.bev.size * run.cfg.bev.resolution;
   r.bev = bev;
-  if (!bev) return r;
   auto iou = [](double i, double u) { return u > 0 ? i / u : 0.0; };
+  if (spec.semantic) {
+    r.camera_classes = {"other",   "road",       "lane marking", "sidewalk",
+                        "vehicle", "pedestrian", "traffic light"};
+    for (int k = 0; k < kCameraClasses; ++k)
+      r.camera.push_back(iou(inter_camera[k], union_camera[k]));
+  }
+  if (!bev) return r;
   for (int c : classes) r.classes.push_back(bevClassName(c));
   for (size_t k = 0; k < C; ++k) {
     r.observed.push_back(iou(inter_obs[0][k], union_obs[0][k]));

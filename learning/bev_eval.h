@@ -38,6 +38,12 @@ struct BevEvalResult {
   // grid's own head over the observed frames, whole grid and near range, at
   // the grid's resolution; empty for other runs.
   std::vector<double> lifted, lifted_near;
+  // Not MILE (a run trained with loss.camera_segmentation > 0): IoU per camera
+  // class (learning/sequences.h, cameraClass) of the camera head over the
+  // observed frames' pixels, its logits upsampled to the image as the loss
+  // does; empty for other runs.
+  std::vector<std::string> camera_classes;
+  std::vector<double> camera;
   // Vehicles' Video Panoptic Quality (learning/vpq.h) over the last observed
   // step and the imagined ones: whole grid, near range, and PQ per step (step
   // 0 observed); with how many ground-truth vehicle instances it saw.

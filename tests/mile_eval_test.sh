@@ -85,6 +85,20 @@ assert len(j["lifted"]) == 4 and len(j["near"]["lifted"]) == 4, j
 assert all(0 <= x <= 1 for x in j["lifted"] + j["near"]["lifted"]), j
 assert "lifted" not in plain and "lifted" not in plain["near"], plain
 PY
+# loss.camera_segmentation (not MILE): training reads the semantic images and
+# logs the term, and eval-bev scores the head per camera class.
+"$bin" train --data "$tmp/data" --out "$tmp/camera" --steps 2 "${micro[@]}" --set loss.camera_segmentation=0.5 >"$tmp/camera.log" 2>&1 &&
+  grep -q '"camera_segmentation"' "$tmp/camera/metrics.jsonl" &&
+  "$bin" eval-bev --agent "mile:$tmp/camera/checkpoints/last.pt" --data "$tmp/data" --context 2 --horizon 1 --sequences 2 --json "$tmp/camera.json" >"$tmp/camera.log" 2>&1 &&
+  grep -q "camera head, observed" "$tmp/camera.log" &&
+  /usr/bin/python3 - "$tmp/camera.json" "$tmp/bev.json" <<'PY' && ok "camera head: trained and scored by eval-bev" || { bad "camera head: trained and scored by eval-bev"; tail -3 "$tmp/camera.log"; }
+import json, sys
+j, plain = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+c = j["camera"]
+assert c["classes"][4] == "vehicle" and len(c["iou"]) == 7, c
+assert all(0 <= x <= 1 for x in c["iou"]) and max(c["iou"]) > 0, c
+assert "camera" not in plain, plain
+PY
 "$bin" eval-bev --agent "mile:$ck" --data "$tmp/data" --context 1 --horizon 2 --sequences 2 --json "$tmp/bev2.json" >/dev/null 2>&1
 cmp -s "$tmp/bev.json" "$tmp/bev2.json" && ok "eval-bev gives the same figures every run" || bad "eval-bev gives the same figures every run"
 [ -s "$tmp/ev/imagination.png" ] && ok "imagination plot" || bad "imagination plot"
