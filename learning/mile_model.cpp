@@ -20,6 +20,14 @@ BevPrediction unframe(const BevPrediction& p, int64_t B) {
   return {unframe(p.logits, B), unframe(p.centre, B), unframe(p.offset, B)};
 }
 
+// The not-MILE heads on feature maps: 3x3 conv, LeakyReLU, 1x1 conv to class logits.
+torch::nn::Sequential classHead(int features, int classes) {
+  return torch::nn::Sequential(
+      torch::nn::Conv2d(torch::nn::Conv2dOptions(features, features, 3).padding(1)),
+      torch::nn::LeakyReLU(torch::nn::LeakyReLUOptions().negative_slope(0.01)),
+      torch::nn::Conv2d(torch::nn::Conv2dOptions(features, classes, 1)));
+}
+
 }  // namespace
 
 Observation flattenTime(const Observation& obs) {
@@ -56,20 +64,10 @@ MileModelImpl::MileModelImpl(const MileConfig& c) : config_(c) {
   }
   policy = register_module("policy", Policy(c.policyInputSize(), c.policy.widths));
   if (c.supervisesLifted()) {
-    const int f = c.encoder.features;
-    lifted_head = register_module(
-        "lifted_head", torch::nn::Sequential(
-                           torch::nn::Conv2d(torch::nn::Conv2dOptions(f, f, 3).padding(1)),
-                           torch::nn::LeakyReLU(torch::nn::LeakyReLUOptions().negative_slope(0.01)),
-                           torch::nn::Conv2d(torch::nn::Conv2dOptions(f, kBevClasses, 1))));
+    lifted_head = register_module("lifted_head", classHead(c.encoder.features, kBevClasses));
   }
   if (c.supervisesCamera()) {
-    const int f = c.encoder.features;
-    camera_head = register_module(
-        "camera_head", torch::nn::Sequential(
-                           torch::nn::Conv2d(torch::nn::Conv2dOptions(f, f, 3).padding(1)),
-                           torch::nn::LeakyReLU(torch::nn::LeakyReLUOptions().negative_slope(0.01)),
-                           torch::nn::Conv2d(torch::nn::Conv2dOptions(f, kCameraClasses, 1))));
+    camera_head = register_module("camera_head", classHead(c.encoder.features, kCameraClasses));
   }
 }
 

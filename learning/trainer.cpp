@@ -104,10 +104,10 @@ cv::Mat depthImage(const Tensor& metres, double max, int rows, int cols) {
   return out;
 }
 
-// With loss.depth: camera 0 of sequence 0 at step t over its depth (bins'
-// range only) and the lifting's expected depth, a tile of S x S.
-cv::Mat depthTile(const MileConfig& c, const Batch& batch, const mile::MileOutput& out, int64_t t,
-                  int S) {
+// A tile of S x S: camera 0 of sequence 0 at step t on top, `mid` and
+// `bottom` (each S x S / 3) below it.
+cv::Mat cameraTile(const Batch& batch, int64_t t, int S, const cv::Mat& mid,
+                   const cv::Mat& bottom) {
   const int h = S / 3;
   const Tensor rgb =
       batch.obs.image[0][t][0].permute({1, 2, 0}).mul(255).to(torch::kUInt8).contiguous();
@@ -116,6 +116,18 @@ cv::Mat depthTile(const MileConfig& c, const Batch& batch, const mile::MileOutpu
   cv::Mat bgr, top;
   cv::cvtColor(img, bgr, cv::COLOR_RGB2BGR);
   cv::resize(bgr, top, cv::Size(S, h), 0, 0, cv::INTER_AREA);
+  cv::Mat tile(S, S, CV_8UC3, cv::Scalar(0, 0, 0));
+  top.copyTo(tile(cv::Rect(0, 0, S, h)));
+  mid.copyTo(tile(cv::Rect(0, h, S, h)));
+  bottom.copyTo(tile(cv::Rect(0, 2 * h, S, h)));
+  return tile;
+}
+
+// With loss.depth: camera 0 of sequence 0 at step t over its depth (bins'
+// range only) and the lifting's expected depth, a tile of S x S.
+cv::Mat depthTile(const MileConfig& c, const Batch& batch, const mile::MileOutput& out, int64_t t,
+                  int S) {
+  const int h = S / 3;
   const double half = c.depth.step() / 2;
   Tensor gt = batch.targets.depth[0][t][0].clone();
   gt.masked_fill_(gt.lt(c.depth.min - half) | gt.ge(c.depth.max - half), NAN);
@@ -124,11 +136,7 @@ cv::Mat depthTile(const MileConfig& c, const Batch& batch, const mile::MileOutpu
   cv::Mat mid = depthImage(gt, c.depth.max, h, S), bottom = depthImage(pred, c.depth.max, h, S);
   label(mid, "depth");
   label(bottom, "lifted");
-  cv::Mat tile(S, S, CV_8UC3, cv::Scalar(0, 0, 0));
-  top.copyTo(tile(cv::Rect(0, 0, S, h)));
-  mid.copyTo(tile(cv::Rect(0, h, S, h)));
-  bottom.copyTo(tile(cv::Rect(0, 2 * h, S, h)));
-  return tile;
+  return cameraTile(batch, t, S, mid, bottom);
 }
 
 // Camera classes (H, W) int64 as the semantic camera's colours of each
@@ -154,15 +162,8 @@ cv::Mat cameraClassImage(const Tensor& classes, int rows, int cols) {
 
 // With loss.camera_segmentation: camera 0 of sequence 0 at step t over its
 // camera classes and the head's (upsampled as the loss does), a tile of S x S.
-cv::Mat cameraTile(const Batch& batch, const mile::MileOutput& out, int64_t t, int S) {
+cv::Mat cameraClassTile(const Batch& batch, const mile::MileOutput& out, int64_t t, int S) {
   const int h = S / 3;
-  const Tensor rgb =
-      batch.obs.image[0][t][0].permute({1, 2, 0}).mul(255).to(torch::kUInt8).contiguous();
-  const cv::Mat img(static_cast<int>(rgb.size(0)), static_cast<int>(rgb.size(1)), CV_8UC3,
-                    rgb.data_ptr<uint8_t>());
-  cv::Mat bgr, top;
-  cv::cvtColor(img, bgr, cv::COLOR_RGB2BGR);
-  cv::resize(bgr, top, cv::Size(S, h), 0, 0, cv::INTER_AREA);
   const Tensor gt = batch.targets.semantic[0][t][0];
   namespace F = torch::nn::functional;
   const Tensor pred = F::interpolate(out.camera[0][t][0].to(torch::kFloat32).unsqueeze(0),
@@ -175,11 +176,7 @@ cv::Mat cameraTile(const Batch& batch, const mile::MileOutput& out, int64_t t, i
   cv::Mat mid = cameraClassImage(gt, h, S), bottom = cameraClassImage(pred, h, S);
   label(mid, "camera classes");
   label(bottom, "camera head");
-  cv::Mat tile(S, S, CV_8UC3, cv::Scalar(0, 0, 0));
-  top.copyTo(tile(cv::Rect(0, 0, S, h)));
-  mid.copyTo(tile(cv::Rect(0, h, S, h)));
-  bottom.copyTo(tile(cv::Rect(0, 2 * h, S, h)));
-  return tile;
+  return cameraTile(batch, t, S, mid, bottom);
 }
 
 void writePictures(mile::MileModel& model, const Batch& batch, const std::string& path) {
@@ -227,7 +224,7 @@ void writePictures(mile::MileModel& model, const Batch& batch, const std::string
     }
     row_imag.push_back(ig);
     if (depth) row_depth.push_back(depthTile(model->config(), batch, out, t, static_cast<int>(S)));
-    if (camera) row_camera.push_back(cameraTile(batch, out, t, static_cast<int>(S)));
+    if (camera) row_camera.push_back(cameraClassTile(batch, out, t, static_cast<int>(S)));
     if (out.lifted.defined()) {
       row_lifted.push_back(up(out.lifted[0][t]));
       label(row_lifted.back(), "lifted head");
