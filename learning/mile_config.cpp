@@ -101,6 +101,15 @@ bool widths(const std::vector<int>& v) {
   return true;
 }
 bool nonEmptyWidths(const std::vector<int>& v) { return !v.empty() && widths(v); }
+// Per-class weights: exactly n numbers, each >= 0.
+auto classWeights(size_t n) {
+  return [n](const std::vector<double>& v) {
+    if (v.size() != n) return false;
+    for (double x : v)
+      if (!(x >= 0)) return false;
+    return true;
+  };
+}
 
 const char* kPos = "a positive integer";
 const char* kPosD = "a positive number";
@@ -165,13 +174,7 @@ const std::vector<Field>& fields() {
       field<double>("loss.segmentation", kNonNegD, DT_REF(loss.segmentation), nonNegativeD),
       field<double>("loss.top_k", "a number in (0, 1]", DT_REF(loss.top_k), halfOpenUnit),
       field<std::vector<double>>("loss.class_weights", "a list of 8 numbers >= 0",
-                                 DT_REF(loss.class_weights),
-                                 [](const std::vector<double>& v) {
-                                   if (v.size() != 8) return false;
-                                   for (double x : v)
-                                     if (!(x >= 0)) return false;
-                                   return true;
-                                 }),
+                                 DT_REF(loss.class_weights), classWeights(8)),
       field<double>("loss.instance", kNonNegD, DT_REF(loss.instance), nonNegativeD),
       field<double>("loss.centre", kNonNegD, DT_REF(loss.centre), nonNegativeD),
       field<double>("loss.offset", kNonNegD, DT_REF(loss.offset), nonNegativeD),
@@ -184,13 +187,7 @@ const std::vector<Field>& fields() {
       field<double>("loss.camera_segmentation", kNonNegD, DT_REF(loss.camera_segmentation),
                     nonNegativeD),
       field<std::vector<double>>("loss.camera_class_weights", "a list of 7 numbers >= 0",
-                                 DT_REF(loss.camera_class_weights),
-                                 [](const std::vector<double>& v) {
-                                   if (v.size() != 7) return false;
-                                   for (double x : v)
-                                     if (!(x >= 0)) return false;
-                                   return true;
-                                 }),
+                                 DT_REF(loss.camera_class_weights), classWeights(7)),
       field<double>("optimiser.lr", kPosD, DT_REF(optimiser.lr), positiveD),
       field<double>("optimiser.weight_decay", kNonNegD, DT_REF(optimiser.weight_decay),
                     nonNegativeD),

@@ -21,6 +21,14 @@ Tensor t1(std::vector<float> v, std::vector<int64_t> shape) {
 
 double value(const Tensor& t) { return t.item<double>(); }
 
+// Sum of |gradient| over a module's parameters (0 when none reached it).
+double gradientSum(torch::nn::Module& m) {
+  double n = 0;
+  for (const auto& p : m.parameters())
+    if (p.grad().defined()) n += p.grad().abs().sum().item<double>();
+  return n;
+}
+
 }  // namespace
 
 TEST(MileLosses, ActionIsL1SummedOverComponents) {
@@ -250,16 +258,10 @@ TEST(MileLosses, LiftedHeadIsScoredAtTheGridsSizeAndTrainsTheEncoder) {
               1e-5);
   model->zero_grad();
   L.find("bev_lifted")->value.backward();
-  const auto norm = [](torch::nn::Module& m) {
-    double n = 0;
-    for (const auto& p : m.parameters())
-      if (p.grad().defined()) n += p.grad().abs().sum().item<double>();
-    return n;
-  };
-  EXPECT_GT(norm(*model->encoder->image), 0);
-  EXPECT_GT(norm(*model->lifted_head), 0);
-  EXPECT_EQ(norm(*model->bev_decoder), 0);
-  EXPECT_EQ(norm(*model->encoder->compress), 0);
+  EXPECT_GT(gradientSum(*model->encoder->image), 0);
+  EXPECT_GT(gradientSum(*model->lifted_head), 0);
+  EXPECT_EQ(gradientSum(*model->bev_decoder), 0);
+  EXPECT_EQ(gradientSum(*model->encoder->compress), 0);
   // Not built, nothing handed out, unless asked.
   MileModel plain(loadMileConfig("tiny", {"image.height=32", "image.width=64"}));
   EXPECT_FALSE(plain->lifted_head);
@@ -309,17 +311,11 @@ TEST(MileLosses, CameraHeadReadsTheImageFeaturesAndTrainsTheEncoder) {
               1e-5);
   model->zero_grad();
   L.find("camera_segmentation")->value.backward();
-  const auto norm = [](torch::nn::Module& m) {
-    double n = 0;
-    for (const auto& p : m.parameters())
-      if (p.grad().defined()) n += p.grad().abs().sum().item<double>();
-    return n;
-  };
-  EXPECT_GT(norm(*model->encoder->image->backbone), 0);
-  EXPECT_GT(norm(*model->encoder->image->features), 0);
-  EXPECT_GT(norm(*model->camera_head), 0);
-  EXPECT_EQ(norm(*model->encoder->compress), 0);
-  EXPECT_EQ(norm(*model->bev_decoder), 0);
+  EXPECT_GT(gradientSum(*model->encoder->image->backbone), 0);
+  EXPECT_GT(gradientSum(*model->encoder->image->features), 0);
+  EXPECT_GT(gradientSum(*model->camera_head), 0);
+  EXPECT_EQ(gradientSum(*model->encoder->compress), 0);
+  EXPECT_EQ(gradientSum(*model->bev_decoder), 0);
   MileModel plain(loadMileConfig("tiny", {"image.height=32", "image.width=64"}));
   EXPECT_FALSE(plain->camera_head);
   EXPECT_FALSE(
