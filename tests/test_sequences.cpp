@@ -4,11 +4,13 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 
 #include "agents/collect.h"
 #include "learning/sequences.h"
+#include "world/bev.h"
 #include "world/episode_file.h"
 #include "world/town_catalog.h"
 
@@ -178,6 +180,69 @@ TEST(Sequences, SemanticIsReadOnlyWhenAskedGroupedAtTheModelsSize) {
   std::vector<uint8_t> half(4);
   modelSemantic(blocks.data(), 4, 4, 2, 2, half.data());
   EXPECT_EQ(half, (std::vector<uint8_t>{4, 1, 2, 0}));
+}
+
+// The geometry the lifting relies on, end to end from the renderer: each
+// pixel of the batch's camera, moved out along its ray by its own depth with
+// the batch's intrinsics and extrinsics and put in the BEV frame as
+// world/bev.h does, lands on its own class in the frame's BEV label. Road
+// pixels on road, and the other cars' pixels (farther ahead than the ego's
+// bonnet, which the label leaves out) on a vehicle footprint: the visible
+// faces of a car lie on its footprint's edge, hence a tolerance of 2 pixels
+// (0.4 m), and 1 (0.2 m) for the road.
+TEST(Sequences, PixelsLiftedByTheirDepthLandOnTheirClassInTheBevLabel) {
+  SequenceSpec s = spec();
+  s.depth = true;
+  s.semantic = true;
+  s.height = 80;  // the tiny preset's size: enough pixels of the other cars
+  s.width = 208;
+  SequenceLoader loader(dataset(), s, 8, 3, 1, 1);
+  const SequenceBatch b = loader.next();
+  const int H = b.H, W = b.W;
+  struct Tally {
+    int lifted = 0, landed = 0;
+  };
+  Tally road, vehicle;
+  const auto near = [&](const uint8_t* bits, double row, double col, int cls, int tolerance) {
+    const int r0 = static_cast<int>(std::lround(row)), c0 = static_cast<int>(std::lround(col));
+    for (int r = r0 - tolerance; r <= r0 + tolerance; ++r)
+      for (int c = c0 - tolerance; c <= c0 + tolerance; ++c)
+        if (r >= 0 && r < kBevSize && c >= 0 && c < kBevSize && (bits[r * kBevSize + c] >> cls & 1))
+          return true;
+    return false;
+  };
+  for (int i = 0; i < b.B; ++i) {
+    const float* K = &b.intrinsics[static_cast<size_t>(i) * 9];
+    const float* E = &b.extrinsics[static_cast<size_t>(i) * 16];
+    for (int t = 0; t < b.T; ++t) {
+      const size_t frame = static_cast<size_t>(i) * b.T + t;
+      const uint8_t* bits = &b.bev_bits[frame * kBevSize * kBevSize];
+      for (int v = 0; v < H; ++v)
+        for (int u = 0; u < W; ++u) {
+          const size_t p = frame * H * W + static_cast<size_t>(v) * W + u;
+          const uint8_t cls = b.semantic[p];
+          if (cls != 1 && cls != 4) continue;
+          const double z = b.depth[p];
+          // K = [fx 0 cx; 0 fy cy; 0 0 1], pixel centres at + 0.5.
+          const double xc = (u + 0.5 - K[2]) / K[0] * z, yc = (v + 0.5 - K[5]) / K[4] * z;
+          const double x = E[0] * xc + E[1] * yc + E[2] * z + E[3];
+          const double y = E[4] * xc + E[5] * yc + E[6] * z + E[7];
+          const BevPoint q = egoToBev({x, y});
+          if (q.row < 0 || q.row > kBevSize - 1 || q.col < 0 || q.col > kBevSize - 1) continue;
+          if (cls == 1) {
+            ++road.lifted;
+            road.landed += near(bits, q.row, q.col, kBevRoad, 1);
+          } else if (x > 3) {
+            ++vehicle.lifted;
+            vehicle.landed += near(bits, q.row, q.col, kBevVehicle, 2);
+          }
+        }
+    }
+  }
+  ASSERT_GT(road.lifted, 1000);
+  EXPECT_GT(road.landed, 0.97 * road.lifted) << road.landed << " of " << road.lifted;
+  ASSERT_GT(vehicle.lifted, 20);
+  EXPECT_GT(vehicle.landed, 0.9 * vehicle.lifted) << vehicle.landed << " of " << vehicle.lifted;
 }
 
 TEST(Sequences, SameSeedSameBatchesWhateverTheThreads) {
