@@ -55,6 +55,14 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
       std::snprintf(near, sizeof near, "lifted grid's head, %.0f m", r.near_m);
       row(near, r.lifted_near);
     }
+    if (!r.ceiling.empty()) {
+      row("perfect lift, observed", r.ceiling);
+      std::snprintf(near, sizeof near, "perfect lift, %.0f m", r.near_m);
+      row(near, r.ceiling_near);
+      row("perfect lift, cells in view", r.ceiling_in_view);
+      row("observed, cells in view", r.observed_in_view);
+      row("perfect lift: label cells reached", r.ceiling_reach);
+    }
     std::printf(
         "\nvehicles' VPQ (last observed step and %d imagined): %.3f, within %.0f m: %.3f (%.0f "
         "ground-truth instances over the steps)\n",
@@ -108,6 +116,14 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
     if (!r.lifted.empty()) {
       j["lifted"] = r.lifted;
       j["near"]["lifted"] = r.lifted_near;
+    }
+    if (!r.ceiling.empty()) {
+      j["ceiling"] = {{"share", r.ceiling_share},
+                      {"iou", r.ceiling},
+                      {"reach", r.ceiling_reach},
+                      {"in_view", r.ceiling_in_view}};
+      j["observed_in_view"] = r.observed_in_view;
+      j["near"]["ceiling"] = r.ceiling_near;
     }
     j["vpq_vehicle"] = r.vpq;
     j["vpq_vehicle_steps"] = r.vpq_steps;

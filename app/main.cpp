@@ -165,6 +165,9 @@ int main(int argc, char** argv) {
   evb->add_option("--sequences", bo.max_sequences, "sequences evaluated")
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));
+  evb->add_flag("--ceiling", bo.ceiling,
+                "also score the perfect lift: the cameras' own classes and depth at the model's "
+                "image size, splatted into the lifted grid (docs/evaluation.md)");
   evb->add_option("--json", bo_json, "write the figures to FILE");
 
   // collect

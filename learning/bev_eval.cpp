@@ -2,12 +2,15 @@
 
 #include <array>
 
+#include "agents/scenario.h"
 #include "learning/losses.h"
+#include "learning/mile_modules.h"
 #include "learning/run_model.h"
 #include "learning/tensors.h"
 #include "learning/vpq.h"
 #include "world/bev.h"
 #include "world/town_catalog.h"
+#include "world/vehicle.h"
 
 namespace dt {
 
@@ -30,6 +33,54 @@ InstanceFrame vehicleFrame(const Tensor& cls, const Tensor& centre, const Tensor
   return f;
 }
 
+// The perfect lift (BevEvalOptions::ceiling) of M frames of N cameras:
+// camera classes (M, N, H, W) uint8 and depth (M, N, H, W) in metres at the
+// model's image size, intrinsics and extrinsics (M, N, ...). Returns the mass
+// (M, 5, G, G) the grid's cells receive of other, road, lane marking, vehicle
+// and pedestrian (channel = BEV class for the last four).
+Tensor perfectLift(const MileConfig& c, const Tensor& semantic, const Tensor& depth,
+                   const Tensor& K, const Tensor& E) {
+  namespace F = torch::nn::functional;
+  const int64_t M = semantic.size(0), N = semantic.size(1), H = semantic.size(2),
+                W = semantic.size(3);
+  // Camera class -> channel: other, road, lane marking, sidewalk (other),
+  // vehicle, pedestrian, traffic light (other: the lamp, not the label's band).
+  const Tensor channel = torch::tensor({0, 1, 2, 0, 3, 4, 0}, torch::kLong);
+  static_assert(kBevRoad == 1 && kBevLaneMarking == 2 && kBevVehicle == 3 && kBevPedestrian == 4);
+  const auto pool = [](const Tensor& onehot /* (MN, H, W, k) */) {
+    // The encoder's 1/8 cells: each cell's share of its pixels.
+    return F::avg_pool2d(onehot.permute({0, 3, 1, 2}).to(torch::kFloat32),
+                         F::AvgPool2dFuncOptions(8).ceil_mode(true));
+  };
+  const Tensor cls = channel.index({semantic.flatten(0, 1).to(torch::kLong)});
+  const Tensor features = pool(F::one_hot(cls, 5));
+  // Nearest depth bin; depths outside the bins give no mass.
+  const Tensor bin =
+      torch::round((depth.flatten(0, 1) - c.depth.min) / c.depth.step()).to(torch::kLong);
+  const Tensor inside = (bin >= 0) & (bin < c.depth.bins);
+  const Tensor hist =
+      pool(F::one_hot(torch::where(inside, bin, torch::zeros_like(bin)), c.depth.bins) *
+           inside.unsqueeze(-1));
+  const int64_t Hf = features.size(2), Wf = features.size(3);
+  const Tensor cells = mile::frustumCells(c, K.flatten(0, 1), E.flatten(0, 1), N, H, W, Hf, Wf);
+  return mile::splat(features, hist, cells, M, c.bev.featureSize());
+}
+
+// (G, G): the lifted grid's cells that overlap the ego's own footprint.
+Tensor egoCells(const MileConfig& c) {
+  const VehicleBlueprint& ego = blueprintByName(ScenarioSpec{}.ego_blueprint);
+  const auto& g = c.bev;
+  const int64_t G = g.featureSize();
+  const double ds = g.feature_downsample;
+  // Cell i spans label pixel-centre coordinates [i ds - 1/2, (i + 1) ds - 1/2).
+  const Tensor lo = torch::arange(G, torch::kDouble) * ds - 0.5, hi = lo + ds;
+  const Tensor x_hi = (g.ego_row - lo) * g.resolution, x_lo = (g.ego_row - hi) * g.resolution;
+  const Tensor y_hi = (g.ego_col - lo) * g.resolution, y_lo = (g.ego_col - hi) * g.resolution;
+  const Tensor rows = (x_lo < ego.length / 2) & (x_hi > -ego.length / 2);
+  const Tensor cols = (y_lo < ego.width / 2) & (y_hi > -ego.width / 2);
+  return rows.unsqueeze(1) & cols.unsqueeze(0);
+}
+
 }  // namespace
 
 BevEvalResult evaluateBev(const BevEvalOptions& o) {
@@ -46,7 +97,8 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
   spec.frequency_hz = run.cfg.sequence.frequency_hz;
   spec.height = run.cfg.image.height;
   spec.width = run.cfg.image.width;
-  spec.semantic = !model->camera_head.is_empty();
+  spec.semantic = !model->camera_head.is_empty() || o.ceiling;
+  spec.depth = o.ceiling;
   std::unique_ptr<SequenceLoader> loader;
   try {
     loader = std::make_unique<SequenceLoader>(o.data, spec, o.batch, 0, 1, 2);
@@ -60,12 +112,19 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
   using Sums = std::array<std::vector<double>, 2>;
   const Sums zero = {std::vector<double>(C, 0), std::vector<double>(C, 0)};
   Sums inter_obs = zero, union_obs = zero, inter_lifted = zero, union_lifted = zero;
+  Sums inter_ceiling = zero, union_ceiling = zero;
+  // [1] inside the cells in the cameras' view ([0]: the whole grid again).
+  Sums inter_obs_view = zero, union_obs_view = zero, inter_ceiling_view = zero,
+       union_ceiling_view = zero;
+  std::vector<double> reached(C, 0), labelled(C, 0);
   std::vector<double> inter_camera(kCameraClasses, 0), union_camera(kCameraClasses, 0);
   std::vector<Sums> inter(o.horizon, zero), uni(o.horizon, zero);
   BevEvalResult r;
   // Vehicles' VPQ over the last observed step and the imagined ones, whole grid and near range.
   VpqAccumulator vpq_all(o.horizon + 1), vpq_near(o.horizon + 1);
   Tensor near, near_lifted;  // the near range at the decoder's and at the grid's size, once known
+  const Tensor ego_cells = o.ceiling ? egoCells(run.cfg) : Tensor();
+  bool out_lifted = false;  // the run has a lifted grid's head
   // `in_range`: the near range's mask at the prediction's size.
   auto accumulate = [&](const Tensor& pred, const Tensor& gt, Sums& in, Sums& un,
                         const Tensor& in_range) {
@@ -99,12 +158,50 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
     ctx.speed = ctx.speed.slice(1, 0, o.context);
     const mile::MileOutput out =
         model->forward(ctx, b.applied.slice(1, 0, o.context));  // eval: posterior mean
+    Tensor seen;
+    if (o.ceiling) {
+      const int64_t G = run.cfg.bev.featureSize();
+      if (!near_lifted.defined()) near_lifted = nearMask(static_cast<int>(G));
+      const auto frames = [&](const Tensor& g) {  // (B, N, r, c) -> (B context, N, r, c)
+        return g.unsqueeze(1).expand({g.size(0), o.context, -1, -1, -1}).flatten(0, 1);
+      };
+      Tensor mass = perfectLift(run.cfg, b.targets.semantic.slice(1, 0, o.context).flatten(0, 1),
+                                b.targets.depth.slice(1, 0, o.context).flatten(0, 1),
+                                frames(b.obs.intrinsics), frames(b.obs.extrinsics));
+      mass.select(1, kBevVehicle).masked_fill_(ego_cells, 0);
+      const Tensor share = mass / mass.sum(1, true).clamp_min(1e-12);
+      Tensor pred = torch::zeros({mass.size(0), G, G}, torch::kLong);
+      for (int k = 1; k < 5; ++k)  // the highest class with its share wins, as in the labels
+        pred = torch::where(share.select(1, k) >= r.ceiling_share, torch::full_like(pred, k), pred);
+      const Tensor g = mile::downsampleBev(b.targets.bev, static_cast<int>(sb.bev / G))
+                           .slice(1, 0, o.context)
+                           .flatten(0, 1);
+      accumulate(pred, g, inter_ceiling, union_ceiling, near_lifted);
+      seen = mass.sum(1) > 0;  // (B context, G, G): the cells any camera pixel reaches
+      accumulate(pred, g, inter_ceiling_view, union_ceiling_view, seen);
+      for (size_t k = 0; k < C; ++k) {
+        const Tensor label = g.eq(classes[k]);
+        labelled[k] += label.sum().item<double>();
+        reached[k] += (label & (mass.select(1, classes[k]) > 0)).sum().item<double>();
+      }
+    }
     if (bev) {
       const int S = static_cast<int>(out.bev.logits.size(-1));
       if (!near.defined()) near = nearMask(S);
       const mile::Targets t = mile::downsampleTargets(b.targets, static_cast<int>(sb.bev / S));
       accumulate(out.bev.logits.argmax(2), t.bev.slice(1, 0, o.context), inter_obs, union_obs,
                  near);
+      if (seen.defined()) {
+        namespace F = torch::nn::functional;
+        const Tensor in_view =
+            F::interpolate(
+                seen.unsqueeze(1).to(torch::kFloat32),
+                F::InterpolateFuncOptions().size(std::vector<int64_t>{S, S}).mode(torch::kNearest))
+                .gt(0.5)
+                .view({sb.B, o.context, S, S});
+        accumulate(out.bev.logits.argmax(2), t.bev.slice(1, 0, o.context), inter_obs_view,
+                   union_obs_view, in_view);
+      }
       const mile::Imagination im =
           model->imagine(out.h.select(1, o.context - 1), out.s.select(1, o.context - 1), o.horizon,
                          1, out.x.select(1, o.context - 1));
@@ -112,6 +209,7 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
       for (int k = 0; k < o.horizon; ++k)
         accumulate(future.select(1, k), t.bev.select(1, o.context + k), inter[k], uni[k], near);
       if (out.lifted.defined()) {
+        out_lifted = true;
         const int G = static_cast<int>(out.lifted.size(-1));
         if (!near_lifted.defined()) near_lifted = nearMask(G);
         const Tensor g = mile::downsampleBev(b.targets.bev, static_cast<int>(sb.bev / G));
@@ -193,7 +291,14 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
   for (size_t k = 0; k < C; ++k) {
     r.observed.push_back(iou(inter_obs[0][k], union_obs[0][k]));
     r.observed_near.push_back(iou(inter_obs[1][k], union_obs[1][k]));
-    if (near_lifted.defined()) {
+    if (o.ceiling) {
+      r.ceiling.push_back(iou(inter_ceiling[0][k], union_ceiling[0][k]));
+      r.ceiling_near.push_back(iou(inter_ceiling[1][k], union_ceiling[1][k]));
+      r.ceiling_reach.push_back(labelled[k] > 0 ? reached[k] / labelled[k] : 0.0);
+      r.ceiling_in_view.push_back(iou(inter_ceiling_view[1][k], union_ceiling_view[1][k]));
+      r.observed_in_view.push_back(iou(inter_obs_view[1][k], union_obs_view[1][k]));
+    }
+    if (out_lifted) {
       r.lifted.push_back(iou(inter_lifted[0][k], union_lifted[0][k]));
       r.lifted_near.push_back(iou(inter_lifted[1][k], union_lifted[1][k]));
     }

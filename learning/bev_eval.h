@@ -17,6 +17,9 @@ struct BevEvalOptions {
   int horizon = 10;        // imagined steps (2 s)
   int max_sequences = 64;  // windows evaluated, in the sampler's seeded order
   int batch = 4;
+  // Also score the perfect lift (BevEvalResult::ceiling): what the lifted grid
+  // can hold at the model's image size, whatever the weights.
+  bool ceiling = false;
 };
 
 struct BevEvalResult {
@@ -38,6 +41,26 @@ struct BevEvalResult {
   // grid's own head over the observed frames, whole grid and near range, at
   // the grid's resolution; empty for other runs.
   std::vector<double> lifted, lifted_near;
+  // With BevEvalOptions::ceiling, not MILE: the perfect lift of the observed
+  // frames. The cameras' own classes (road, lane marking, vehicle,
+  // pedestrian; learning/sequences.h's camera classes) and their own depth at
+  // the model's image size, pooled into its 1/8 feature cells as each cell's
+  // share of each class and its histogram over the depth bins, splatted with
+  // the model's geometry into the lifted grid: a cell is the highest class
+  // holding at least `ceiling_share` of the mass it receives. Vehicle mass in
+  // the cells the ego's own body covers (its bonnet is in view; the label
+  // leaves the ego out) is dropped. IoU per class (whole grid, near range) at
+  // the grid's resolution, and `ceiling_reach`: the share of each class's
+  // label cells that receive any mass of that class, what a front camera sees
+  // of the label at all. Each feature cell carries one feature vector and one
+  // depth distribution, as the model's do; it is a ceiling of this
+  // architecture's lifting only in that sense.
+  double ceiling_share = 0.25;
+  std::vector<double> ceiling, ceiling_near, ceiling_reach;
+  // The perfect lift's and the decoder's IoU over the observed frames inside
+  // the cells in the cameras' view: those that any camera pixel reaches
+  // (the decoder's pixels take their grid cell's).
+  std::vector<double> ceiling_in_view, observed_in_view;
   // Not MILE (a run trained with loss.camera_segmentation > 0): IoU per camera
   // class (learning/sequences.h, cameraClass) of the camera head over the
   // observed frames' pixels, its logits upsampled to the image as the loss

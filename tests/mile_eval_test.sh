@@ -85,6 +85,24 @@ assert len(j["lifted"]) == 4 and len(j["near"]["lifted"]) == 4, j
 assert all(0 <= x <= 1 for x in j["lifted"] + j["near"]["lifted"]), j
 assert "lifted" not in plain and "lifted" not in plain["near"], plain
 PY
+# --ceiling: the perfect lift of the cameras' own classes and depth, the same
+# whatever the weights (the plain and the lifted micro runs share a geometry).
+for r in run lifted; do
+  "$bin" eval-bev --agent "mile:$tmp/$r/checkpoints/last.pt" --data "$tmp/data" --context 2 --horizon 1 --sequences 2 --ceiling --json "$tmp/ceil_$r.json" >"$tmp/ceil.log" 2>&1 || { bad "eval-bev --ceiling ($r)"; tail -3 "$tmp/ceil.log"; }
+done
+grep -q "perfect lift, cells in view" "$tmp/ceil.log" &&
+  /usr/bin/python3 - "$tmp/ceil_run.json" "$tmp/ceil_lifted.json" "$tmp/bev.json" <<'PY' && ok "eval-bev --ceiling" || bad "eval-bev --ceiling"
+import json, sys
+a, b, plain = (json.load(open(f)) for f in sys.argv[1:])
+c = a["ceiling"]
+for k in ("iou", "reach", "in_view"):
+    assert len(c[k]) == 4 and all(0 <= x <= 1 for x in c[k]), c
+assert len(a["near"]["ceiling"]) == 4 and len(a["observed_in_view"]) == 4, a
+assert c == b["ceiling"], (c, b["ceiling"])  # the weights do not enter it
+# The camera sees the road ahead: some of the label's road, and much of it where it looks.
+assert 0 < c["reach"][0] < 1 and c["in_view"][0] > c["iou"][0] > 0, c
+assert "ceiling" not in plain and "observed_in_view" not in plain, plain
+PY
 # loss.camera_segmentation (not MILE): training reads the semantic images and
 # logs the term, and eval-bev scores the head per camera class.
 "$bin" train --data "$tmp/data" --out "$tmp/camera" --steps 2 "${micro[@]}" --set loss.camera_segmentation=0.5 >"$tmp/camera.log" 2>&1 &&
