@@ -23,6 +23,7 @@ defaults:
   encoder:
     widths: [64, 128, 256, 512]  # ResNet-18 stages, strides 4, 8, 16, 32
     features: 64                 # C_e: strides 8/16/32 aggregated at 1/8 resolution
+    lift_stride: 8               # not MILE when 4: strides 4/8/16/32 aggregated at 1/4
   depth:
     bins: 37            # D, 1 m apart from `min`: 1, 2, ..., 37 m
     min: 1.0

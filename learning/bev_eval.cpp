@@ -47,10 +47,11 @@ Tensor perfectLift(const MileConfig& c, const Tensor& semantic, const Tensor& de
   // vehicle, pedestrian, traffic light (other: the lamp, not the label's band).
   const Tensor channel = torch::tensor({0, 1, 2, 0, 3, 4, 0}, torch::kLong);
   static_assert(kBevRoad == 1 && kBevLaneMarking == 2 && kBevVehicle == 3 && kBevPedestrian == 4);
-  const auto pool = [](const Tensor& onehot /* (MN, H, W, k) */) {
-    // The encoder's 1/8 cells: each cell's share of its pixels.
+  const auto pool = [&](const Tensor& onehot /* (MN, H, W, k) */) {
+    // The encoder's cells (1/8, or 1/4 with encoder.lift_stride 4): each cell's share of its
+    // pixels.
     return F::avg_pool2d(onehot.permute({0, 3, 1, 2}).to(torch::kFloat32),
-                         F::AvgPool2dFuncOptions(8).ceil_mode(true));
+                         F::AvgPool2dFuncOptions(c.encoder.lift_stride).ceil_mode(true));
   };
   const Tensor cls = channel.index({semantic.flatten(0, 1).to(torch::kLong)});
   const Tensor features = pool(F::one_hot(cls, 5));

@@ -136,6 +136,8 @@ const std::vector<Field>& fields() {
       field<int>("batch_size", kPos, DT_REF(batch_size), positive),
       field<std::vector<int>>("encoder.widths", kStages, DT_REF(encoder.widths), stages),
       field<int>("encoder.features", kPos, DT_REF(encoder.features), positive),
+      field<int>("encoder.lift_stride", "8 or 4", DT_REF(encoder.lift_stride),
+                 [](int v) { return v == 8 || v == 4; }),
       field<int>("depth.bins", kPos, DT_REF(depth.bins), positive),
       field<double>("depth.min", kPosD, DT_REF(depth.min), positiveD),
       field<double>("depth.max", kPosD, DT_REF(depth.max), positiveD),

@@ -25,6 +25,9 @@ struct MileConfig {
   struct Encoder {
     std::vector<int> widths;  // 4 ResNet-18 stage widths
     int features = 0;         // C_e
+    // The stride of the lifted features and depth: 8 (MILE), or 4 (not MILE:
+    // the stride-4 stage joins the aggregation; 4x the frustum cells).
+    int lift_stride = 8;
   } encoder;
   struct Depth {
     int bins = 0;  // D; bin k at min + k (max - min) / bins metres

@@ -124,24 +124,28 @@ std::vector<Tensor> ResNet18Impl::forward(const Tensor& x) {
   return out;
 }
 
-AggregationImpl::AggregationImpl(const std::vector<int>& in, int out)
+AggregationImpl::AggregationImpl(const std::vector<int>& in, int out, int in4)
     : top(register_module("top", convBnRelu(in.at(2), out))),
       skip16(register_module("skip16", convBnRelu(in.at(1), out))),
-      skip8(register_module("skip8", convBnRelu(in.at(0), out))) {}
+      skip8(register_module("skip8", convBnRelu(in.at(0), out))) {
+  if (in4 > 0) skip4 = register_module("skip4", convBnRelu(in4, out));
+}
 
-Tensor AggregationImpl::forward(const Tensor& s8, const Tensor& s16, const Tensor& s32) {
-  Tensor x = top->forward(s32);
-  x = skip16->forward(s16) + resize(x, s16);
-  return skip8->forward(s8) + resize(x, s8);
+Tensor AggregationImpl::forward(const std::vector<Tensor>& s) {
+  Tensor x = top->forward(s.at(3));
+  x = skip16->forward(s.at(2)) + resize(x, s.at(2));
+  x = skip8->forward(s.at(1)) + resize(x, s.at(1));
+  return skip4 ? skip4->forward(s.at(0)) + resize(x, s.at(0)) : x;
 }
 
 ImageEncoderImpl::ImageEncoderImpl(const MileConfig& c, bool lift) {
   const auto& w = c.encoder.widths;
   const std::vector<int> in{w.at(1), w.at(2), w.at(3)};
+  const int in4 = c.encoder.lift_stride == 4 ? w.at(0) : 0;
   backbone = register_module("backbone", ResNet18(3, w));
-  features = register_module("features", Aggregation(in, c.encoder.features));
+  features = register_module("features", Aggregation(in, c.encoder.features, in4));
   if (lift) {
-    depth = register_module("depth", Aggregation(in, c.encoder.features));
+    depth = register_module("depth", Aggregation(in, c.encoder.features, in4));
     depth_head =
         register_module("depth_head", conv(c.encoder.features, c.depth.bins, 1, 1, 0, true));
   }
@@ -151,9 +155,9 @@ ImageEncoderImpl::ImageEncoderImpl(const MileConfig& c, bool lift) {
 
 std::pair<Tensor, Tensor> ImageEncoderImpl::forward(const Tensor& images) {
   const auto s = backbone->forward((images - mean) / std);
-  Tensor f = features->forward(s[1], s[2], s[3]);
+  Tensor f = features->forward(s);
   Tensor d;
-  if (depth) d = depth_head->forward(depth->forward(s[1], s[2], s[3]));
+  if (depth) d = depth_head->forward(depth->forward(s));
   return {f, d};
 }
 

@@ -61,14 +61,18 @@ TORCH_MODULE(ResNet18);
 
 // MILE's feature aggregation: stride 32 -> 16 -> 8, each level a 3x3 conv + BN +
 // ReLU of the backbone's features added to the coarser level upsampled.
+// With `in4` > 0 (encoder.lift_stride 4, not MILE) the stride-4 stage joins
+// the same way and the output is at 1/4.
 struct AggregationImpl : torch::nn::Module {
-  AggregationImpl(const std::vector<int>& in /* stride 8, 16, 32 */, int out);
-  Tensor forward(const Tensor& s8, const Tensor& s16, const Tensor& s32);
-  torch::nn::Sequential top{nullptr}, skip16{nullptr}, skip8{nullptr};
+  AggregationImpl(const std::vector<int>& in /* stride 8, 16, 32 */, int out, int in4 = 0);
+  // The backbone's stages, strides 4, 8, 16, 32.
+  Tensor forward(const std::vector<Tensor>& stages);
+  torch::nn::Sequential top{nullptr}, skip16{nullptr}, skip8{nullptr}, skip4{nullptr};
 };
 TORCH_MODULE(Aggregation);
 
-// Image -> C_e features at 1/8 and (when lifting) D depth logits at 1/8.
+// Image -> C_e features at 1/8 and (when lifting) D depth logits at 1/8 (1/4
+// with encoder.lift_stride 4).
 // Reads RGB in [0, 1]; normalises with ImageNet's statistics.
 struct ImageEncoderImpl : torch::nn::Module {
   ImageEncoderImpl(const MileConfig& c, bool depth);

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <set>
 
 #include "tests/learning/mile_support.h"
 #include "world/bev.h"
@@ -100,6 +101,29 @@ TEST(MileModel, AblationShapes) {
   // tiny decodes at half the label's resolution; a narrow decoder at the full one.
   EXPECT_EQ(tiny().bev_decoder.outputSize(), 96);
   expectForwardShapes(tiny({"bev_decoder.widths=[8, 8, 8, 8, 8, 8, 8]"}), 1, 2, "front");
+}
+
+// encoder.lift_stride 4 (not MILE): the features, depth and camera logits at
+// 1/4, from one more skip of the aggregation in each of the two branches.
+TEST(MileLift, StrideFourLiftsQuarterResolutionFeatures) {
+  const MileConfig c =
+      tiny({"encoder.lift_stride=4", "loss.depth=0.1", "loss.camera_segmentation=0.5"});
+  expectForwardShapes(c, 1, 2, "front");
+  MileModel model(c);
+  const Observation obs = randomObservation(c, 1, 2, "front");
+  const MileOutput out = model->forward(obs, torch::zeros({1, 2, 2}));
+  const int64_t H = c.image.height / 4, W = c.image.width / 4;
+  expectShape(out.depth, {1, 2, 1, c.depth.bins, H, W}, "depth logits at 1/4");
+  expectShape(out.camera, {1, 2, 1, 7, H, W}, "camera logits at 1/4");
+  // The stride-8 model's parameters plus the two skip4 convolutions.
+  MileModel eight(tiny({"loss.depth=0.1", "loss.camera_segmentation=0.5"}));
+  std::set<std::string> names8, extra;
+  for (const auto& p : eight->named_parameters()) names8.insert(p.key());
+  for (const auto& p : model->named_parameters())
+    if (!names8.count(p.key())) extra.insert(p.key().substr(0, p.key().find(".skip4.") + 7));
+  EXPECT_EQ(extra,
+            (std::set<std::string>{"encoder.image.depth.skip4.", "encoder.image.features.skip4."}));
+  EXPECT_THROW(tiny({"encoder.lift_stride=2"}), std::invalid_argument);
 }
 
 // The thesis's table of parameters (appendix, "Network Description") against
