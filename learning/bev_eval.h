@@ -44,9 +44,10 @@ struct BevEvalResult {
   // With BevEvalOptions::ceiling, not MILE: the perfect lift of the observed
   // frames. The cameras' own classes (road, lane marking, vehicle,
   // pedestrian; learning/sequences.h's camera classes) and their own depth at
-  // the model's image size, pooled into its 1/8 feature cells as each cell's
-  // share of each class and its histogram over the depth bins, splatted with
-  // the model's geometry into the lifted grid: a cell is the highest class
+  // the model's image size, pooled into its feature cells (at
+  // encoder.lift_stride) as each cell's share of each class and its
+  // histogram over the depth bins, splatted with the model's geometry into
+  // the lifted grid: a cell is the highest class
   // holding at least `ceiling_share` of the mass it receives. Vehicle mass in
   // the cells the ego's own body covers (its bonnet is in view; the label
   // leaves the ego out) is dropped. IoU per class (whole grid, near range) at
