@@ -163,12 +163,10 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
     if (o.ceiling) {
       const int64_t G = run.cfg.bev.featureSize();
       if (!near_lifted.defined()) near_lifted = nearMask(static_cast<int>(G));
-      const auto frames = [&](const Tensor& g) {  // (B, N, r, c) -> (B context, N, r, c)
-        return g.unsqueeze(1).expand({g.size(0), o.context, -1, -1, -1}).flatten(0, 1);
-      };
+      const mile::Observation frames = mile::flattenTime(ctx);  // one geometry a frame
       Tensor mass = perfectLift(run.cfg, b.targets.semantic.slice(1, 0, o.context).flatten(0, 1),
                                 b.targets.depth.slice(1, 0, o.context).flatten(0, 1),
-                                frames(b.obs.intrinsics), frames(b.obs.extrinsics));
+                                frames.intrinsics, frames.extrinsics);
       mass.select(1, kBevVehicle).masked_fill_(ego_cells, 0);
       const Tensor share = mass / mass.sum(1, true).clamp_min(1e-12);
       Tensor pred = torch::zeros({mass.size(0), G, G}, torch::kLong);
