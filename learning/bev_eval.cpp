@@ -125,7 +125,6 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
   VpqAccumulator vpq_all(o.horizon + 1), vpq_near(o.horizon + 1);
   Tensor near, near_lifted;  // the near range at the decoder's and at the grid's size, once known
   const Tensor ego_cells = o.ceiling ? egoCells(run.cfg) : Tensor();
-  bool out_lifted = false;  // the run has a lifted grid's head
   // `in_range`: the near range's mask at the prediction's size.
   auto accumulate = [&](const Tensor& pred, const Tensor& gt, Sums& in, Sums& un,
                         const Tensor& in_range) {
@@ -208,7 +207,6 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
       for (int k = 0; k < o.horizon; ++k)
         accumulate(future.select(1, k), t.bev.select(1, o.context + k), inter[k], uni[k], near);
       if (out.lifted.defined()) {
-        out_lifted = true;
         const int G = static_cast<int>(out.lifted.size(-1));
         if (!near_lifted.defined()) near_lifted = nearMask(G);
         const Tensor g = mile::downsampleBev(b.targets.bev, static_cast<int>(sb.bev / G));
@@ -297,7 +295,7 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
       r.ceiling_in_view.push_back(iou(inter_ceiling_view[1][k], union_ceiling_view[1][k]));
       r.observed_in_view.push_back(iou(inter_obs_view[1][k], union_obs_view[1][k]));
     }
-    if (out_lifted) {
+    if (!model->lifted_head.is_empty()) {
       r.lifted.push_back(iou(inter_lifted[0][k], union_lifted[0][k]));
       r.lifted_near.push_back(iou(inter_lifted[1][k], union_lifted[1][k]));
     }
