@@ -65,6 +65,11 @@ defaults:
     # Not MILE: true = the policy also reads x_t, the observation's embedding
     # (imagined steps hold the last observed one; docs/training.md).
     reads_embedding: false
+    # Not MILE: true = the policy also reads the lifted grid's head (needs
+    # loss.lifted > 0) in a window 25.6 m ahead and 4 m either side: vehicle,
+    # pedestrian and red-light probabilities max-pooled to 8 x 5 cells, with no
+    # gradient to the head (imagined steps hold the last observed read).
+    reads_lifted: false
   imagination:
     steps: 10           # futures rolled out with the policy's own actions
     samples: 3

@@ -170,6 +170,7 @@ const std::vector<Field>& fields() {
       field<std::vector<int>>("policy.widths", "a list of positive integers", DT_REF(policy.widths),
                               widths),
       field<bool>("policy.reads_embedding", kBool, DT_REF(policy.reads_embedding), any),
+      field<bool>("policy.reads_lifted", kBool, DT_REF(policy.reads_lifted), any),
       field<int>("imagination.steps", kNonNeg, DT_REF(imagination.steps), nonNegative),
       field<int>("imagination.samples", kPos, DT_REF(imagination.samples), positive),
       field<double>("loss.action", kNonNegD, DT_REF(loss.action), nonNegativeD),
@@ -300,6 +301,20 @@ void validate(const MileConfig& c) {
         "loss.depth > 0 needs the lifting's depth distribution, which ablation.no_3d removes");
   check(!(c.supervisesLifted() && c.ablation.no_3d),
         "loss.lifted > 0 needs the lifted BEV feature grid, which ablation.no_3d removes");
+  check(!c.policy.reads_lifted || c.supervisesLifted(),
+        "policy.reads_lifted needs the lifted grid's head: set loss.lifted > 0");
+  check(!c.policy.reads_lifted || c.hasRssm(),
+        "policy.reads_lifted reads beside [h_t, s_t], which ablation.single_frame removes");
+  // The ego's centre in the lifted grid's cells (edges at integers), as MileModel::liftedRead.
+  const double cell = c.bev.resolution * c.bev.feature_downsample, G = c.bev.featureSize();
+  const double row = (c.bev.ego_row + 0.5) / c.bev.feature_downsample,
+               col = (c.bev.ego_col + 0.5) / c.bev.feature_downsample;
+  const double ahead = MileConfig::kLiftedReadAhead / cell,
+               half = MileConfig::kLiftedReadHalfWidth / cell;
+  check(
+      !c.policy.reads_lifted ||
+          (row - ahead >= 0 && row <= G && col - half >= 0 && col + half <= G),
+      "policy.reads_lifted's window (25.6 m ahead, 4 m either side) must lie inside the BEV grid");
 }
 
 std::vector<std::string> split(const std::string& s, char sep) {

@@ -75,6 +75,11 @@ struct MileConfig {
     std::vector<int> widths;
     // Not MILE: the policy reads x_t beside [h_t, s_t] (docs/training.md).
     bool reads_embedding = false;
+    // Not MILE: the policy also reads the lifted grid's own head (loss.lifted)
+    // in a window ahead of the ego, its vehicle, pedestrian and red-light
+    // probabilities max-pooled to kLiftedReadRows x kLiftedReadCols cells,
+    // without gradient to the head (docs/training.md).
+    bool reads_lifted = false;
   } policy;
   struct Imagination {
     int steps = 0, samples = 0;
@@ -117,7 +122,18 @@ struct MileConfig {
   bool supervisesCamera() const { return loss.camera_segmentation > 0; }
   int stateSize() const { return hasRssm() ? rssm.hidden + rssm.state : embedding; }
   bool readsEmbedding() const { return hasRssm() && policy.reads_embedding; }
-  int policyInputSize() const { return stateSize() + (readsEmbedding() ? embedding : 0); }
+  bool readsLifted() const { return hasRssm() && policy.reads_lifted; }
+  // policy.reads_lifted's window: kLiftedReadAhead metres ahead of the ego's
+  // centre, kLiftedReadHalfWidth either side, pooled to rows x cols cells.
+  static constexpr double kLiftedReadAhead = 25.6, kLiftedReadHalfWidth = 4.0;
+  static constexpr int kLiftedReadRows = 8, kLiftedReadCols = 5, kLiftedReadClasses = 3;
+  static constexpr int liftedReadSize() {
+    return kLiftedReadClasses * kLiftedReadRows * kLiftedReadCols;
+  }
+  int policyInputSize() const {
+    return stateSize() + (readsEmbedding() ? embedding : 0) +
+           (readsLifted() ? liftedReadSize() : 0);
+  }
 };
 
 // `spec`: comma-separated preset names and YAML files, applied left to right

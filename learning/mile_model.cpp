@@ -71,10 +71,49 @@ MileModelImpl::MileModelImpl(const MileConfig& c) : config_(c) {
   }
 }
 
-Tensor MileModelImpl::act(const Tensor& latent, const Tensor& x) {
-  if (!config_.readsEmbedding()) return policy(latent);
-  TORCH_CHECK(x.defined(), "policy.reads_embedding: the policy needs the observation's x_t");
-  return policy(torch::cat({latent, x}, -1));
+Tensor MileModelImpl::act(const Tensor& latent, const Tensor& read) {
+  if (!config_.readsEmbedding() && !config_.readsLifted()) return policy(latent);
+  TORCH_CHECK(read.defined(),
+              "policy.reads_embedding/reads_lifted: the policy needs the observation's read");
+  return policy(torch::cat({latent, read}, -1));
+}
+
+Tensor MileModelImpl::policyRead(const Tensor& x, const Tensor& lifted_logits) const {
+  std::vector<Tensor> parts;
+  if (config_.readsEmbedding()) parts.push_back(x);
+  if (config_.readsLifted()) {
+    TORCH_CHECK(lifted_logits.defined(),
+                "policy.reads_lifted: the lifted head's logits are needed");
+    // Any leading dimensions: (..., classes, G, G) -> (..., R).
+    const auto lead = lifted_logits.sizes().slice(0, lifted_logits.dim() - 3).vec();
+    std::vector<int64_t> shape = lead;
+    shape.push_back(MileConfig::liftedReadSize());
+    parts.push_back(liftedRead(lifted_logits.flatten(0, lifted_logits.dim() - 4)).view(shape));
+  }
+  if (parts.empty()) return {};
+  return parts.size() == 1 ? parts[0] : torch::cat(parts, -1);
+}
+
+Tensor MileModelImpl::liftedRead(const Tensor& lifted_logits) const {
+  const auto& b = config_.bev;
+  const double cell = b.resolution * b.feature_downsample;  // metres
+  // The ego's centre in grid coordinates (cell edges at integers).
+  const double row = (b.ego_row + 0.5) / b.feature_downsample,
+               col = (b.ego_col + 0.5) / b.feature_downsample;
+  const auto r0 = std::lround(row - MileConfig::kLiftedReadAhead / cell), r1 = std::lround(row),
+             c0 = std::lround(col - MileConfig::kLiftedReadHalfWidth / cell),
+             c1 = std::lround(col + MileConfig::kLiftedReadHalfWidth / cell);
+  const Tensor p =
+      torch::softmax(lifted_logits.detach().to(torch::kFloat), 1)
+          .index_select(
+              1, torch::tensor(
+                     {int64_t{kBevVehicle}, int64_t{kBevPedestrian}, int64_t{kBevRed}},
+                     torch::TensorOptions().dtype(torch::kLong).device(lifted_logits.device())))
+          .slice(2, r0, r1)
+          .slice(3, c0, c1);
+  return std::get<0>(torch::adaptive_max_pool2d(
+                         p, {MileConfig::kLiftedReadRows, MileConfig::kLiftedReadCols}))
+      .flatten(1);
 }
 
 BevPrediction MileModelImpl::decodeBev(const Tensor& latent) {
@@ -99,6 +138,7 @@ MileOutput MileModelImpl::forward(const Observation& obs, const Tensor& action) 
   }
   if (lifted_head) out.lifted = unframe(lifted_head->forward(grid), B);
   out.x = x;
+  out.read = policyRead(x, out.lifted);
   Tensor latent;
   std::vector<Tensor> own;  // rssm.own_actions: the policy's output at each step
   if (!rssm) {
@@ -125,7 +165,8 @@ MileOutput MileModelImpl::forward(const Observation& obs, const Tensor& action) 
       post_mu.push_back(post.mu);
       post_sigma.push_back(post.sigma);
       if (r.own_actions) {
-        own.push_back(act(torch::cat({h, s}, -1), x.select(1, t)));
+        own.push_back(
+            act(torch::cat({h, s}, -1), out.read.defined() ? out.read.select(1, t) : out.read));
         a = own.back().detach();
       } else {
         a = action.select(1, t);
@@ -137,14 +178,15 @@ MileOutput MileModelImpl::forward(const Observation& obs, const Tensor& action) 
     out.post = {torch::stack(post_mu, 1), torch::stack(post_sigma, 1)};
     latent = torch::cat({out.h, out.s}, -1);
   }
-  out.action = own.empty() ? act(latent, x) : torch::stack(own, 1);
+  out.action = own.empty() ? act(latent, out.read) : torch::stack(own, 1);
   if (bev_decoder) out.bev = unframe(decodeBev(frames(latent)), B);
   if (image_decoder) out.image = torch::sigmoid(unframe(image_decoder(frames(latent))[0], B));
   return out;
 }
 
 Tensor MileModelImpl::step(const Observation& obs, MileState& state) {
-  const Tensor x = encoder(obs);
+  Tensor grid;
+  const Tensor x = encoder->forward(obs, config_.readsLifted() ? &grid : nullptr);
   const int64_t B = x.size(0);
   if (!rssm) return policy(x);
   if (!state.h.defined()) {
@@ -156,7 +198,8 @@ Tensor MileModelImpl::step(const Observation& obs, MileState& state) {
   const Gaussian post = rssm->posterior(state.h, x);
   state.s = is_training() ? post.sample() : post.mu;
   state.x = x;
-  state.action = act(torch::cat({state.h, state.s}, -1), x);
+  state.read = policyRead(x, grid.defined() ? lifted_head->forward(grid) : grid);
+  state.action = act(torch::cat({state.h, state.s}, -1), state.read);
   return state.action;
 }
 
@@ -165,19 +208,19 @@ Tensor MileModelImpl::imagineStep(MileState& state) {
     throw std::logic_error("imagineStep needs the RSSM and a state from step()");
   state.h = rssm->transition(state.h, state.s, state.action);
   state.s = rssm->prior(state.h).mu;
-  state.action = act(torch::cat({state.h, state.s}, -1), state.x);
+  state.action = act(torch::cat({state.h, state.s}, -1), state.read);
   return state.action;
 }
 
 Imagination MileModelImpl::imagine(const Tensor& h0, const Tensor& s0, int steps, int samples,
-                                   const Tensor& x0) {
+                                   const Tensor& read0) {
   TORCH_CHECK(rssm, "imagination needs the RSSM (not with single_frame)");
   const int64_t B = h0.size(0);
   Tensor h = h0.repeat_interleave(samples, 0), s = s0.repeat_interleave(samples, 0);
-  const Tensor x = x0.defined() ? x0.repeat_interleave(samples, 0) : x0;
+  const Tensor read = read0.defined() ? read0.repeat_interleave(samples, 0) : read0;
   std::vector<Tensor> hs, ss, as;
   for (int i = 0; i < steps; ++i) {
-    const Tensor a = act(torch::cat({h, s}, -1), x);
+    const Tensor a = act(torch::cat({h, s}, -1), read);
     h = rssm->transition(h, s, a);
     s = rssm->prior(h).sample();
     hs.push_back(h);

@@ -28,7 +28,10 @@ struct MileOutput {
   Gaussian prior, post;  // (B, T, state); undefined with single_frame
   Tensor h, s;           // (B, T, hidden) and (B, T, state), the states the heads read
   Tensor x;              // (B, T, embedding): x_t, the encoder's output
-  Tensor depth;          // (B, T, N, D, H/8, W/8) depth logits; only with loss.depth > 0
+  // (B, T, R): what the policy reads beside [h_t, s_t]: x_t (policy.reads_embedding)
+  // then the lifted head's window (policy.reads_lifted); undefined with neither.
+  Tensor read;
+  Tensor depth;   // (B, T, N, D, H/8, W/8) depth logits; only with loss.depth > 0
   Tensor lifted;  // (B, T, classes, G, G) lifted grid's class logits; only with loss.lifted > 0
   // (B, T, N, kCameraClasses, H/8, W/8) the image features' class logits; only with
   // loss.camera_segmentation > 0
@@ -39,6 +42,7 @@ struct MileOutput {
 struct MileState {
   Tensor h, s, action;  // (B, hidden), (B, state), (B, 2); undefined before the first step
   Tensor x;             // (B, embedding): the last observation's x_t
+  Tensor read;          // (B, R): the last observation's read (MileOutput::read)
 };
 
 // Futures imagined from a state: (B, samples, steps, ...).
@@ -68,14 +72,21 @@ class MileModelImpl : public torch::nn::Module {
 
   // From the states (B, hidden) and (B, state): `samples` futures of `steps`,
   // each action from the policy and each s from the prior. With
-  // policy.reads_embedding the policy also needs x (B, embedding), the last
-  // observation's embedding, held through the imagined steps.
+  // policy.reads_embedding or reads_lifted the policy also needs `read`
+  // (B, R), the last observation's read (MileOutput::read), held through the
+  // imagined steps.
   Imagination imagine(const Tensor& h, const Tensor& s, int steps, int samples,
-                      const Tensor& x = {});
+                      const Tensor& read = {});
 
   // The policy's action from the latent [h_t, s_t] (or single_frame's x_t),
-  // with x_t beside it where policy.reads_embedding; any leading dimensions.
-  Tensor act(const Tensor& latent, const Tensor& x);
+  // with `read` (MileOutput::read) beside it where the policy reads one; any
+  // leading dimensions.
+  Tensor act(const Tensor& latent, const Tensor& read);
+
+  // policy.reads_lifted: the lifted head's logits (M, classes, G, G) -> the
+  // window ahead (M, MileConfig::liftedReadSize()): softmax, the vehicle,
+  // pedestrian and red channels, cropped and max-pooled, detached.
+  Tensor liftedRead(const Tensor& lifted_logits) const;
 
   BevPrediction decodeBev(const Tensor& latent);  // (M, L) -> (M, ...)
 
@@ -97,6 +108,10 @@ class MileModelImpl : public torch::nn::Module {
   torch::nn::Sequential camera_head{nullptr};
 
  private:
+  // MileOutput::read from x_t (..., embedding) and the lifted head's logits
+  // (..., classes, G, G), undefined where the policy reads neither.
+  Tensor policyRead(const Tensor& x, const Tensor& lifted_logits) const;
+
   MileConfig config_;
 };
 TORCH_MODULE(MileModel);

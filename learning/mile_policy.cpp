@@ -172,7 +172,7 @@ class MilePolicy : public Agent {
     }
     if (future_step_ == 0 || future_step_ >= steps) {
       const mile::Imagination im = d_.model->imagine(
-          state_.h, state_.s, steps, std::max(1, d_.cfg.imagination.samples), state_.x);
+          state_.h, state_.s, steps, std::max(1, d_.cfg.imagination.samples), state_.read);
       const Tensor cls = im.bev.logits.argmax(3)[0].to(torch::kUInt8).contiguous();  // (S, T, H, W)
       futures_.assign(static_cast<size_t>(cls.size(0)), {});
       for (int64_t k = 0; k < cls.size(0); ++k)
@@ -205,6 +205,8 @@ class MilePolicy : public Agent {
     const Tensor a = out.action.select(1, T - 1);
     state_.h = out.h.select(1, T - 1);  // for the view only: the next step starts afresh
     state_.s = out.s.select(1, T - 1);
+    state_.x = out.x.select(1, T - 1);
+    state_.read = out.read.defined() ? out.read.select(1, T - 1) : out.read;
     actions_.back() = a;
     while (actions_.size() > static_cast<size_t>(d_.cfg.sequence.length)) actions_.pop_front();
     return a;

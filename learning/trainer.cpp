@@ -208,7 +208,8 @@ void writePictures(mile::MileModel& model, const Batch& batch, const std::string
   bool imagined = false;
   if (out.h.defined() && T > 1) {
     im = model->imagine(out.h.select(1, t0).slice(0, 0, 1), out.s.select(1, t0).slice(0, 0, 1),
-                        static_cast<int>(T - 1 - t0), 1, out.x.select(1, t0).slice(0, 0, 1));
+                        static_cast<int>(T - 1 - t0), 1,
+                        out.read.defined() ? out.read.select(1, t0).slice(0, 0, 1) : out.read);
     imagined = true;
   }
   for (int64_t t = 0; t < T; ++t) {
@@ -391,13 +392,28 @@ std::string shapeText(const Tensor& t) {
   return s;
 }
 
+// What the policy reads beside [h_t, s_t], in the order of its input.
+std::vector<std::string> policyReads(const MileConfig& c) {
+  std::vector<std::string> r;
+  if (c.readsEmbedding()) r.push_back("x_t");
+  if (c.readsLifted()) r.push_back("lifted");
+  return r;
+}
+
 // --init: another run's weights as the starting point. Every parameter and
-// buffer is copied by name and must have this config's shape; the optimiser
+// buffer is copied by name and must have this config's shape, but for one
+// case: where this config's policy reads more beside [h_t, s_t] than the
+// other's, appended after what that one reads (e.g. policy.reads_lifted
+// added), the policy's first layer takes the other's columns and zeros for
+// the new inputs, so the run starts from the other's actions. The optimiser
 // and the schedule start afresh.
-void initFrom(const std::string& checkpoint, mile::MileModel& model) {
+void initFrom(const std::string& checkpoint, const MileConfig& cfg, mile::MileModel& model) {
   if (!fs::is_regular_file(checkpoint))
     throw InputError("--init " + checkpoint + ": no such checkpoint (RUN/checkpoints/last.pt)");
   const mile::RunModel src = mile::loadRunModel(checkpoint);
+  const std::vector<std::string> reads = policyReads(cfg), src_reads = policyReads(src.cfg);
+  const bool grows = reads.size() > src_reads.size() &&
+                     std::equal(src_reads.begin(), src_reads.end(), reads.begin());
   torch::NoGradGuard no_grad;
   const auto copy = [&](const torch::OrderedDict<std::string, Tensor>& to,
                         const torch::OrderedDict<std::string, Tensor>& from, const char* what) {
@@ -406,11 +422,22 @@ void initFrom(const std::string& checkpoint, mile::MileModel& model) {
       if (!f)
         throw InputError("--init " + checkpoint + ": has no " + what + " " + item.key() +
                          ": a model of another structure (its config.yaml)");
+      Tensor dst = item.value();
+      if (grows && item.key() == "policy.net.0.weight" && f->dim() == 2 &&
+          f->size(0) == dst.size(0) && f->size(1) == src.cfg.policyInputSize() &&
+          dst.size(1) == cfg.policyInputSize()) {
+        dst.zero_();
+        dst.slice(1, 0, f->size(1)).copy_(*f);
+        spdlog::info(
+            "--init: the policy's first layer takes {} input columns from {}, {} new ones "
+            "start at zero",
+            f->size(1), checkpoint, dst.size(1) - f->size(1));
+        continue;
+      }
       if (!f->sizes().equals(item.value().sizes()))
         throw InputError("--init " + checkpoint + ": " + what + " " + item.key() + " is " +
                          shapeText(*f) + ", this config's is " + shapeText(item.value()) +
                          ": a model of other sizes (its config.yaml)");
-      Tensor dst = item.value();
       dst.copy_(*f);
     }
     if (from.size() != to.size())
@@ -500,7 +527,7 @@ TrainResult train(const TrainOptions& opt) {
   mile::MileModel model(cfg);
   model->train();
   if (!opt.init.empty()) {
-    initFrom(opt.init, model);
+    initFrom(opt.init, cfg, model);
     spdlog::info("weights from {}", opt.init);
   }
   torch::optim::AdamW adam(model->parameters(),

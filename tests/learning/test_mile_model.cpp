@@ -372,6 +372,88 @@ TEST(MileModel, PolicyCanReadTheEmbedding) {
   expectShape(im.action, {B, 3, 2, 2}, "imagined actions");
 }
 
+// policy.reads_lifted (not MILE): the policy reads the lifted head's vehicle,
+// pedestrian and red probabilities in a window 25.6 m ahead and 4 m either
+// side, pooled to 8 x 5 cells, without gradient to the head.
+TEST(MileModel, PolicyCanReadTheLiftedHeadAhead) {
+  const MileConfig c = tiny({"loss.lifted=0.1", "policy.reads_lifted=true"});
+  ASSERT_EQ(c.policyInputSize(), c.stateSize() + 120);
+  EXPECT_THROW(tiny({"policy.reads_lifted=true"}), std::invalid_argument);
+  EXPECT_THROW(tiny({"loss.lifted=0.1", "policy.reads_lifted=true"}, "tiny,single_frame"),
+               std::invalid_argument);
+  MileModel model(c);
+  const int G = c.bev.featureSize();
+  ASSERT_EQ(G, 48);
+  // A grid cell holding (ego-frame metres) x forward, y left: label pixel
+  // (160 - x / 0.2, 96 - y / 0.2), 4 label pixels a cell.
+  const auto cellOf = [](double x, double y) {
+    return std::pair<int64_t, int64_t>{static_cast<int64_t>((160.5 - x / 0.2) / 4),
+                                       static_cast<int64_t>((96.5 - y / 0.2) / 4)};
+  };
+  const auto readWith = [&](double x, double y, int cls) {
+    Tensor logits = torch::zeros({1, kBevClasses, G, G});
+    const auto [r, col] = cellOf(x, y);
+    logits[0][cls][r][col] = 20;
+    return model->liftedRead(logits)[0];
+  };
+  const Tensor uniform = model->liftedRead(torch::zeros({1, kBevClasses, G, G}))[0];
+  ASSERT_EQ(uniform.size(0), 120);
+  EXPECT_TRUE(torch::allclose(uniform, torch::full({120}, 1.0 / kBevClasses)));
+  // A car 10 m ahead in the ego's lane: vehicle channel, pooled row 4 of 8
+  // (rows of 3.2 m from 25.6 m ahead), pooled column 2 of 5 (the middle).
+  const Tensor ahead = readWith(10, 0, kBevVehicle);
+  EXPECT_GT(ahead[4 * 5 + 2].item<float>(), 0.99f);
+  // Nothing else changes: the other classes keep their pooled maximum.
+  EXPECT_EQ((ahead - uniform).abs().gt(1e-6).sum().item<int64_t>(), 1);
+  // 3 m to the left at 20 m: column 0 (left is the image's left), row 1.
+  EXPECT_EQ(readWith(20, 3, kBevVehicle).slice(0, 0, 40).argmax().item<int64_t>(), 1 * 5 + 0);
+  EXPECT_EQ(readWith(20, -3, kBevVehicle).slice(0, 0, 40).argmax().item<int64_t>(), 1 * 5 + 4);
+  // A red light 5 m ahead: the red channel.
+  EXPECT_GT(readWith(5, 0, kBevRed)[80 + 6 * 5 + 2].item<float>(), 0.99f);
+  // Behind the ego, 6 m to the side, or beyond 25.6 m: not read.
+  for (const auto& [x, y] :
+       std::vector<std::pair<double, double>>{{-3, 0}, {10, 6}, {10, -6}, {28, 0}})
+    EXPECT_TRUE(torch::allclose(readWith(x, y, kBevVehicle), uniform)) << x << " " << y;
+
+  // The sequence's read is the head's window; the recurrent step matches it;
+  // the action depends on it; no gradient reaches the head through it.
+  const int64_t B = 2, T = 3;
+  const Observation obs = randomObservation(c, B, T);
+  const Tensor actions = torch::rand({B, T, 2}) * 2 - 1;
+  model->train();
+  const MileOutput train_out = model->forward(obs, actions);
+  train_out.action.sum().backward();
+  for (const auto& p : model->lifted_head->parameters())
+    EXPECT_TRUE(!p.grad().defined() || p.grad().abs().max().item<float>() == 0.0f);
+  model->eval();
+  torch::NoGradGuard no_grad;
+  const MileOutput seq = model->forward(obs, actions);
+  expectShape(seq.read, {B, T, 120}, "read");
+  EXPECT_TRUE(
+      torch::allclose(seq.read, model->liftedRead(seq.lifted.flatten(0, 1)).view({B, T, 120})));
+  expectStepsMatch(model, obs, seq, actions);
+  const Tensor latent = torch::cat({seq.h, seq.s}, -1).select(1, 2);
+  const Tensor read = seq.read.select(1, 2);
+  EXPECT_TRUE(torch::allclose(model->act(latent, read), seq.action.select(1, 2), 1e-5, 1e-6));
+  EXPECT_FALSE(torch::allclose(model->act(latent, read), model->act(latent, 1 - read)));
+  MileState state;
+  model->step(frameOf(obs, 0), state);
+  ASSERT_TRUE(state.read.defined());
+  EXPECT_TRUE(torch::allclose(state.read, seq.read.select(1, 0), 1e-4, 1e-5));
+  EXPECT_THROW(model->imagine(state.h, state.s, 2, 1), c10::Error);
+  expectShape(model->imagine(state.h, state.s, 2, 3, state.read).action, {B, 3, 2, 2},
+              "imagined actions");
+  // With x_t too: x_t first, then the window.
+  const MileConfig both =
+      tiny({"loss.lifted=0.1", "policy.reads_lifted=true", "policy.reads_embedding=true"});
+  EXPECT_EQ(both.policyInputSize(), both.stateSize() + both.embedding + 120);
+  MileModel m2(both);
+  m2->eval();
+  const MileOutput o2 = m2->forward(obs, actions);
+  expectShape(o2.read, {B, T, both.embedding + 120}, "read with x_t");
+  EXPECT_TRUE(torch::equal(o2.read.slice(-1, 0, both.embedding), o2.x));
+}
+
 TEST(MileModel, ImaginationRollsOutSeveralFutures) {
   const MileConfig c = tiny();
   MileModel model(c);

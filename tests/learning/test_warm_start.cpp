@@ -76,3 +76,38 @@ TEST(WarmStart, InitRefusesACheckpointOfOtherSizesOrNone) {
   EXPECT_NE(slurp(microDir() / "none.log").find("no such checkpoint"), std::string::npos);
   EXPECT_EQ(sh(train("both", "--init " + ck + " --resume")), 2);
 }
+
+// A run whose policy reads more beside [h_t, s_t] (policy.reads_lifted added)
+// starts from another run's weights with the new inputs' columns at zero, so
+// from the other's actions; the other way round is refused.
+TEST(WarmStart, InitGrowsThePolicysInputForANewRead) {
+  ASSERT_FALSE(microCheckpoint().empty()) << "collect or train failed";
+  const std::string lifted = " --set loss.lifted=0.1";
+  ASSERT_EQ(sh(train("lifted", lifted + " --set seed=3")), 0) << slurp(microDir() / "lifted.log");
+  const std::string src_ck = (microDir() / "lifted/checkpoints/last.pt").string();
+  ASSERT_EQ(sh(train("grown", "--init " + src_ck + lifted +
+                                  " --set policy.reads_lifted=true --set optimiser.lr=1e-9")),
+            0)
+      << slurp(microDir() / "grown.log");
+  const mile::RunModel src = mile::loadRunModel(src_ck),
+                       grown =
+                           mile::loadRunModel((microDir() / "grown/checkpoints/last.pt").string());
+  ASSERT_TRUE(grown.cfg.readsLifted());
+  const auto sp = src.model->named_parameters(), gp = grown.model->named_parameters();
+  for (const auto& item : sp) {
+    const torch::Tensor* g = gp.find(item.key());
+    ASSERT_NE(g, nullptr) << item.key();
+    if (item.key() == "policy.net.0.weight") {
+      const int64_t n = item.value().size(1);
+      ASSERT_EQ(g->size(1), n + 120);
+      EXPECT_LT((g->slice(1, 0, n) - item.value()).abs().max().item<double>(), 1e-6);
+      EXPECT_LT(g->slice(1, n).abs().max().item<double>(), 1e-6);
+    } else {
+      EXPECT_LT((*g - item.value()).abs().max().item<double>(), 1e-6) << item.key();
+    }
+  }
+  EXPECT_EQ(
+      sh(train("shrunk", "--init " + (microDir() / "grown/checkpoints/last.pt").string() + lifted)),
+      2);
+  EXPECT_NE(slurp(microDir() / "shrunk.log").find("policy.net.0.weight"), std::string::npos);
+}
