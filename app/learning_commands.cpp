@@ -88,6 +88,12 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
       "fed its own actions: |acceleration error| %.3f, |steering error| %.3f; without images, "
       "steering 0 errs by %.3f and repeating the expert's last action by %.3f\n",
       r.own_l1_acceleration, r.own_l1_steering, r.expert_mean_abs_steering, r.repeat_l1_steering);
+  if (r.reads_lifted)
+    std::printf(
+        "its read of the lifted head edited: a car put 3.2-12.8 m ahead in its lane moves "
+        "acceleration by %+.4f (|steering| by %.4f); no vehicles by %+.4f (%.4f)\n",
+        r.read_car_acceleration, r.read_car_steering, r.read_clear_acceleration,
+        r.read_clear_steering);
   json j = {{"agent", agent},
             {"data", o.data},
             {"sequences", r.sequences},
@@ -103,6 +109,12 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
              {{"acceleration", r.own_l1_acceleration}, {"steering", r.own_l1_steering}}},
             {"baseline_l1_steering",
              {{"zero", r.expert_mean_abs_steering}, {"repeat_last", r.repeat_l1_steering}}}};
+  if (r.reads_lifted)
+    j["lifted_read_response"] = {
+        {"car_ahead",
+         {{"acceleration", r.read_car_acceleration}, {"steering", r.read_car_steering}}},
+        {"no_vehicles",
+         {{"acceleration", r.read_clear_acceleration}, {"steering", r.read_clear_steering}}}};
   if (r.bev) {
     j["grid_m"] = r.metres;
     j["classes"] = r.classes;

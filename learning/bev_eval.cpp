@@ -265,14 +265,35 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
       r.repeat_l1_steering +=
           (expert.slice(1, 1) - expert.slice(1, 0, -1)).select(-1, 1).abs().mean().item<double>() *
           sb.B;
+    if (run.cfg.readsLifted()) {
+      const Tensor latent = torch::cat({out.h, out.s}, -1), actual = model->act(latent, out.read);
+      const int64_t v = run.cfg.readsEmbedding() ? run.cfg.embedding : 0;  // the vehicle channel
+      const auto vehicles = [&](Tensor& read) {
+        return read.slice(-1, v, v + MileConfig::kLiftedReadRows * MileConfig::kLiftedReadCols)
+            .view({sb.B, o.context, MileConfig::kLiftedReadRows, MileConfig::kLiftedReadCols});
+      };
+      Tensor car = out.read.clone(), clear = out.read.clone();
+      // Pooled rows of 3.2 m from 25.6 m ahead: rows 4-6 are 3.2-12.8 m ahead.
+      vehicles(car).slice(2, 4, 7).select(3, MileConfig::kLiftedReadCols / 2).fill_(1);
+      vehicles(clear).zero_();
+      const auto change = [&](const Tensor& read, double& acc, double& steer) {
+        const Tensor d = model->act(latent, read) - actual;
+        acc += d.select(-1, 0).mean().item<double>() * sb.B;
+        steer += d.select(-1, 1).abs().mean().item<double>() * sb.B;
+      };
+      change(car, r.read_car_acceleration, r.read_car_steering);
+      change(clear, r.read_clear_acceleration, r.read_clear_steering);
+    }
     r.mean_acceleration += out.action.select(-1, 0).mean().item<double>() * sb.B;
     r.expert_mean_acceleration += expert.select(-1, 0).mean().item<double>() * sb.B;
     r.sequences += sb.B;
   }
   for (double* x : {&r.action_l1_acceleration, &r.action_l1_steering, &r.mean_acceleration,
                     &r.expert_mean_acceleration, &r.own_l1_acceleration, &r.own_l1_steering,
-                    &r.expert_mean_abs_steering, &r.repeat_l1_steering})
+                    &r.expert_mean_abs_steering, &r.repeat_l1_steering, &r.read_car_acceleration,
+                    &r.read_car_steering, &r.read_clear_acceleration, &r.read_clear_steering})
     *x /= std::max(1, r.sequences);
+  r.reads_lifted = run.cfg.readsLifted();
   r.model_hz = spec.frequency_hz;
   r.metres = run.cfg.bev.size * run.cfg.bev.resolution;
   r.bev = bev;

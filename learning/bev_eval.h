@@ -82,6 +82,15 @@ struct BevEvalResult {
   // actions fed back (closed loop's regime); the steering error of steering 0
   // (the expert's mean |steering|) and of repeating the expert's previous action.
   double own_l1_acceleration = 0, own_l1_steering = 0;
+  // Not MILE (a run with policy.reads_lifted): how the policy's action over
+  // the observed frames moves when its read of the lifted head is edited, the
+  // latent kept: `car`, a vehicle put in the read's middle column (the ego's
+  // lane, 1.6 m wide) 3.2-12.8 m ahead of the ego's centre; `clear`, the read's
+  // vehicle channel emptied. Mean change of acceleration, mean |change| of
+  // steering; all 0 where the policy ignores its read.
+  bool reads_lifted = false;
+  double read_car_acceleration = 0, read_car_steering = 0;
+  double read_clear_acceleration = 0, read_clear_steering = 0;
   double expert_mean_abs_steering = 0, repeat_l1_steering = 0;
 };
 

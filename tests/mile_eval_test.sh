@@ -85,6 +85,26 @@ assert len(j["lifted"]) == 4 and len(j["near"]["lifted"]) == 4, j
 assert all(0 <= x <= 1 for x in j["lifted"] + j["near"]["lifted"]), j
 assert "lifted" not in plain and "lifted" not in plain["near"], plain
 PY
+# policy.reads_lifted (not MILE): the policy reads the head's window; it drives
+# closed loop (recurrent, reset, imagining) and eval-bev reports how its action
+# answers an edited read.
+rl="$tmp/reads_lifted/checkpoints/last.pt"
+"$bin" train --data "$tmp/data" --out "$tmp/reads_lifted" --steps 2 "${micro[@]}" --set loss.lifted=0.5 --set policy.reads_lifted=true >"$tmp/rl.log" 2>&1 &&
+  "$bin" eval --agent "mile:$rl,mile:$rl?mode=reset,mile:$rl?imagine=0.3" --suite "$tmp/suite.yaml" --repetitions 1 --out "$tmp/ev_rl" >>"$tmp/rl.log" 2>&1 &&
+  "$bin" eval-bev --agent "mile:$rl" --data "$tmp/data" --context 2 --horizon 1 --sequences 2 --json "$tmp/rl.json" >>"$tmp/rl.log" 2>&1 &&
+  grep -q "its read of the lifted head edited" "$tmp/rl.log" &&
+  /usr/bin/python3 - "$tmp/rl.json" "$tmp/lifted.json" "$tmp/ev_rl" <<'PY' && ok "a policy reading the lifted head drives and is probed" || { bad "a policy reading the lifted head drives and is probed"; tail -5 "$tmp/rl.log"; }
+import json, math, sys
+j, lifted = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+r = j["lifted_read_response"]
+assert all(math.isfinite(r[k][a]) for k in ("car_ahead", "no_vehicles") for a in ("acceleration", "steering")), r
+assert r["car_ahead"]["steering"] >= 0 and r["no_vehicles"]["steering"] >= 0, r
+# A freshly built policy reads its input with random weights: the edit moves it.
+assert abs(r["car_ahead"]["acceleration"]) + r["car_ahead"]["steering"] > 0, r
+assert "lifted_read_response" not in lifted, lifted
+eps = [json.loads(l) for l in open(sys.argv[3] + "/episodes.jsonl")]
+assert len(eps) == 3 and all(e["ticks"] == 30 and math.isfinite(e["driving_score"]) for e in eps), eps
+PY
 # --ceiling: the perfect lift of the cameras' own classes and depth, the same
 # whatever the weights (the plain and the lifted micro runs share a geometry).
 for r in run lifted; do
