@@ -202,7 +202,7 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
       }
       const mile::Imagination im =
           model->imagine(out.h.select(1, o.context - 1), out.s.select(1, o.context - 1), o.horizon,
-                         1, out.read.defined() ? out.read.select(1, o.context - 1) : out.read);
+                         1, mile::stepOf(out.read, o.context - 1));
       const Tensor future = im.bev.logits.select(1, 0).argmax(2);  // (B, horizon, S, S)
       for (int k = 0; k < o.horizon; ++k)
         accumulate(future.select(1, k), t.bev.select(1, o.context + k), inter[k], uni[k], near);

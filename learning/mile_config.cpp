@@ -305,15 +305,10 @@ void validate(const MileConfig& c) {
         "policy.reads_lifted needs the lifted grid's head: set loss.lifted > 0");
   check(!c.policy.reads_lifted || c.hasRssm(),
         "policy.reads_lifted reads beside [h_t, s_t], which ablation.single_frame removes");
-  // The ego's centre in the lifted grid's cells (edges at integers), as MileModel::liftedRead.
-  const double cell = c.bev.resolution * c.bev.feature_downsample, G = c.bev.featureSize();
-  const double row = (c.bev.ego_row + 0.5) / c.bev.feature_downsample,
-               col = (c.bev.ego_col + 0.5) / c.bev.feature_downsample;
-  const double ahead = MileConfig::kLiftedReadAhead / cell,
-               half = MileConfig::kLiftedReadHalfWidth / cell;
+  const MileConfig::CellWindow w = c.liftedReadWindow();
+  const long G = c.bev.featureSize();
   check(
-      !c.policy.reads_lifted ||
-          (row - ahead >= 0 && row <= G && col - half >= 0 && col + half <= G),
+      !c.policy.reads_lifted || (w.row0 >= 0 && w.row1 <= G && w.col0 >= 0 && w.col1 <= G),
       "policy.reads_lifted's window (25.6 m ahead, 4 m either side) must lie inside the BEV grid");
 }
 
@@ -342,6 +337,16 @@ std::string validPresets() {
 }
 
 }  // namespace
+
+MileConfig::CellWindow MileConfig::liftedReadWindow() const {
+  // The ego's centre in the lifted grid's cells (edges at integers).
+  const double cell = bev.resolution * bev.feature_downsample;  // metres
+  const double row = (bev.ego_row + 0.5) / bev.feature_downsample,
+               col = (bev.ego_col + 0.5) / bev.feature_downsample;
+  return {std::lround(row - kLiftedReadAhead / cell), std::lround(row),
+          std::lround(col - kLiftedReadHalfWidth / cell),
+          std::lround(col + kLiftedReadHalfWidth / cell)};
+}
 
 std::vector<std::string> milePresetNames() {
   std::vector<std::string> names;

@@ -130,6 +130,11 @@ struct MileConfig {
   static constexpr int liftedReadSize() {
     return kLiftedReadClasses * kLiftedReadRows * kLiftedReadCols;
   }
+  // The window's lifted-grid cells, rows [row0, row1) and columns [col0, col1).
+  struct CellWindow {
+    long row0, row1, col0, col1;
+  };
+  CellWindow liftedReadWindow() const;
   int policyInputSize() const {
     return stateSize() + (readsEmbedding() ? embedding : 0) +
            (readsLifted() ? liftedReadSize() : 0);

@@ -85,8 +85,7 @@ Tensor MileModelImpl::policyRead(const Tensor& x, const Tensor& lifted_logits) c
     TORCH_CHECK(lifted_logits.defined(),
                 "policy.reads_lifted: the lifted head's logits are needed");
     // Any leading dimensions: (..., classes, G, G) -> (..., R).
-    const auto lead = lifted_logits.sizes().slice(0, lifted_logits.dim() - 3).vec();
-    std::vector<int64_t> shape = lead;
+    std::vector<int64_t> shape = lifted_logits.sizes().slice(0, lifted_logits.dim() - 3).vec();
     shape.push_back(MileConfig::liftedReadSize());
     parts.push_back(liftedRead(lifted_logits.flatten(0, lifted_logits.dim() - 4)).view(shape));
   }
@@ -95,22 +94,15 @@ Tensor MileModelImpl::policyRead(const Tensor& x, const Tensor& lifted_logits) c
 }
 
 Tensor MileModelImpl::liftedRead(const Tensor& lifted_logits) const {
-  const auto& b = config_.bev;
-  const double cell = b.resolution * b.feature_downsample;  // metres
-  // The ego's centre in grid coordinates (cell edges at integers).
-  const double row = (b.ego_row + 0.5) / b.feature_downsample,
-               col = (b.ego_col + 0.5) / b.feature_downsample;
-  const auto r0 = std::lround(row - MileConfig::kLiftedReadAhead / cell), r1 = std::lround(row),
-             c0 = std::lround(col - MileConfig::kLiftedReadHalfWidth / cell),
-             c1 = std::lround(col + MileConfig::kLiftedReadHalfWidth / cell);
+  const MileConfig::CellWindow w = config_.liftedReadWindow();
   const Tensor p =
       torch::softmax(lifted_logits.detach().to(torch::kFloat), 1)
           .index_select(
               1, torch::tensor(
                      {int64_t{kBevVehicle}, int64_t{kBevPedestrian}, int64_t{kBevRed}},
                      torch::TensorOptions().dtype(torch::kLong).device(lifted_logits.device())))
-          .slice(2, r0, r1)
-          .slice(3, c0, c1);
+          .slice(2, w.row0, w.row1)
+          .slice(3, w.col0, w.col1);
   return std::get<0>(torch::adaptive_max_pool2d(
                          p, {MileConfig::kLiftedReadRows, MileConfig::kLiftedReadCols}))
       .flatten(1);
@@ -165,8 +157,7 @@ MileOutput MileModelImpl::forward(const Observation& obs, const Tensor& action) 
       post_mu.push_back(post.mu);
       post_sigma.push_back(post.sigma);
       if (r.own_actions) {
-        own.push_back(
-            act(torch::cat({h, s}, -1), out.read.defined() ? out.read.select(1, t) : out.read));
+        own.push_back(act(torch::cat({h, s}, -1), stepOf(out.read, t)));
         a = own.back().detach();
       } else {
         a = action.select(1, t);

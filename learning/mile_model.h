@@ -119,6 +119,9 @@ TORCH_MODULE(MileModel);
 // Flattens the leading (B, T) of a sequence's observation into B T frames;
 // intrinsics/extrinsics given per sequence (B, N, ...) are repeated over T.
 Observation flattenTime(const Observation& obs);
+// Step t of a (B, T, ...) tensor that may be undefined (MileOutput::read of a
+// policy that reads nothing beside [h_t, s_t]).
+inline Tensor stepOf(const Tensor& x, int64_t t) { return x.defined() ? x.select(1, t) : x; }
 // Frame t of a (B, T, ...) observation, as step() takes it; geometry given
 // once per sequence stays as it is.
 Observation frameOf(const Observation& obs, int64_t t);

@@ -206,7 +206,7 @@ class MilePolicy : public Agent {
     state_.h = out.h.select(1, T - 1);  // for the view only: the next step starts afresh
     state_.s = out.s.select(1, T - 1);
     state_.x = out.x.select(1, T - 1);
-    state_.read = out.read.defined() ? out.read.select(1, T - 1) : out.read;
+    state_.read = mile::stepOf(out.read, T - 1);
     actions_.back() = a;
     while (actions_.size() > static_cast<size_t>(d_.cfg.sequence.length)) actions_.pop_front();
     return a;
