@@ -266,7 +266,8 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
           (expert.slice(1, 1) - expert.slice(1, 0, -1)).select(-1, 1).abs().mean().item<double>() *
           sb.B;
     if (run.cfg.readsLifted()) {
-      const Tensor latent = torch::cat({out.h, out.s}, -1), actual = model->act(latent, out.read);
+      // out.action is the policy's answer to the unedited read.
+      const Tensor latent = torch::cat({out.h, out.s}, -1);
       const int64_t v = run.cfg.readsEmbedding() ? run.cfg.embedding : 0;  // the vehicle channel
       const auto vehicles = [&](Tensor& read) {
         return read.slice(-1, v, v + MileConfig::kLiftedReadRows * MileConfig::kLiftedReadCols)
@@ -277,7 +278,7 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
       vehicles(car).slice(2, 4, 7).select(3, MileConfig::kLiftedReadCols / 2).fill_(1);
       vehicles(clear).zero_();
       const auto change = [&](const Tensor& read, double& acc, double& steer) {
-        const Tensor d = model->act(latent, read) - actual;
+        const Tensor d = model->act(latent, read) - out.action;
         acc += d.select(-1, 0).mean().item<double>() * sb.B;
         steer += d.select(-1, 1).abs().mean().item<double>() * sb.B;
       };
