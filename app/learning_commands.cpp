@@ -85,6 +85,11 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
       r.action_l1_acceleration, r.action_l1_steering, r.mean_acceleration,
       r.expert_mean_acceleration);
   std::printf(
+      "frames with a vehicle or walker in the lane ahead (%d, %.1f %%): |acceleration error| "
+      "%.3f, |steering error| %.3f; mean acceleration %.3f (expert %.3f)\n",
+      r.obstacle_frames, 100 * r.obstacle_share, r.obstacle_l1_acceleration, r.obstacle_l1_steering,
+      r.obstacle_mean_acceleration, r.obstacle_expert_mean_acceleration);
+  std::printf(
       "fed its own actions: |acceleration error| %.3f, |steering error| %.3f; without images, "
       "steering 0 errs by %.3f and repeating the expert's last action by %.3f\n",
       r.own_l1_acceleration, r.own_l1_steering, r.expert_mean_abs_steering, r.repeat_l1_steering);
@@ -94,21 +99,29 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
         "acceleration by %+.4f (|steering| by %.4f); no vehicles by %+.4f (%.4f)\n",
         r.read_car_acceleration, r.read_car_steering, r.read_clear_acceleration,
         r.read_clear_steering);
-  json j = {{"agent", agent},
-            {"data", o.data},
-            {"sequences", r.sequences},
-            {"context", o.context},
-            {"horizon", o.horizon},
-            {"model_hz", r.model_hz},
-            {"bev", r.bev},
-            {"action_l1",
-             {{"acceleration", r.action_l1_acceleration}, {"steering", r.action_l1_steering}}},
-            {"mean_acceleration", r.mean_acceleration},
-            {"expert_mean_acceleration", r.expert_mean_acceleration},
-            {"own_actions_l1",
-             {{"acceleration", r.own_l1_acceleration}, {"steering", r.own_l1_steering}}},
-            {"baseline_l1_steering",
-             {{"zero", r.expert_mean_abs_steering}, {"repeat_last", r.repeat_l1_steering}}}};
+  json j = {
+      {"agent", agent},
+      {"data", o.data},
+      {"sequences", r.sequences},
+      {"context", o.context},
+      {"horizon", o.horizon},
+      {"model_hz", r.model_hz},
+      {"bev", r.bev},
+      {"action_l1",
+       {{"acceleration", r.action_l1_acceleration}, {"steering", r.action_l1_steering}}},
+      {"mean_acceleration", r.mean_acceleration},
+      {"expert_mean_acceleration", r.expert_mean_acceleration},
+      {"obstacle_ahead",
+       {{"frames", r.obstacle_frames},
+        {"share", r.obstacle_share},
+        {"action_l1",
+         {{"acceleration", r.obstacle_l1_acceleration}, {"steering", r.obstacle_l1_steering}}},
+        {"mean_acceleration", r.obstacle_mean_acceleration},
+        {"expert_mean_acceleration", r.obstacle_expert_mean_acceleration}}},
+      {"own_actions_l1",
+       {{"acceleration", r.own_l1_acceleration}, {"steering", r.own_l1_steering}}},
+      {"baseline_l1_steering",
+       {{"zero", r.expert_mean_abs_steering}, {"repeat_last", r.repeat_l1_steering}}}};
   if (r.reads_lifted)
     j["lifted_read_response"] = {
         {"car_ahead",

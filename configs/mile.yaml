@@ -75,6 +75,12 @@ defaults:
     samples: 3
   loss:
     action: 1.0         # L1 (Laplace)
+    # Not MILE: the action loss of frames whose BEV label has a vehicle or
+    # pedestrian in the ego's lane ahead (3-25.6 m ahead of its centre, 2 m
+    # either side of its heading line) counts this many times as much as
+    # another frame's: the rare frames where the expert stops behind or goes
+    # round a car weigh more than the many of an empty road. 1 = MILE.
+    action_obstacle_weight: 1.0
     segmentation: 0.1   # top-k cross-entropy
     top_k: 0.25         # the hardest 25 % of pixels of each frame
     class_weights: [1.0, 1.0, 1.0, 2.0, 3.0, 1.0, 1.0, 1.0]

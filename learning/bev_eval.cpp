@@ -251,6 +251,17 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
     const Tensor err = (out.action - expert).abs();
     r.action_l1_acceleration += err.select(-1, 0).mean().item<double>() * sb.B;
     r.action_l1_steering += err.select(-1, 1).mean().item<double>() * sb.B;
+    {  // the frames with an obstacle in the lane ahead
+      const Tensor ahead =
+          mile::obstacleAheadFrames(run.cfg, b.targets.bev.slice(1, 0, o.context)).unsqueeze(-1);
+      const Tensor n = ahead.sum();
+      r.obstacle_frames += static_cast<int>(n.item<double>());
+      const Tensor e = (err * ahead).flatten(0, 1).sum(0);
+      r.obstacle_l1_acceleration += e[0].item<double>();
+      r.obstacle_l1_steering += e[1].item<double>();
+      r.obstacle_mean_acceleration += (out.action * ahead).select(-1, 0).sum().item<double>();
+      r.obstacle_expert_mean_acceleration += (expert * ahead).select(-1, 0).sum().item<double>();
+    }
     // The same frames stepped recurrently, each action fed back as in closed
     // loop; and two baselines that see no image: steering 0, and repeating the
     // expert's previous action (what a policy copying a_{t-1} from h_t scores).
@@ -294,6 +305,11 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
                     &r.expert_mean_abs_steering, &r.repeat_l1_steering, &r.read_car_acceleration,
                     &r.read_car_steering, &r.read_clear_acceleration, &r.read_clear_steering})
     *x /= std::max(1, r.sequences);
+  for (double* x : {&r.obstacle_l1_acceleration, &r.obstacle_l1_steering,
+                    &r.obstacle_mean_acceleration, &r.obstacle_expert_mean_acceleration})
+    *x /= std::max(1, r.obstacle_frames);
+  r.obstacle_share =
+      r.obstacle_frames / std::max(1.0, static_cast<double>(r.sequences) * o.context);
   r.reads_lifted = run.cfg.readsLifted();
   r.model_hz = spec.frequency_hz;
   r.metres = run.cfg.bev.size * run.cfg.bev.resolution;

@@ -78,6 +78,14 @@ struct BevEvalResult {
   // acceleration and steering, and the mean of each (is it braking?).
   double action_l1_acceleration = 0, action_l1_steering = 0;
   double mean_acceleration = 0, expert_mean_acceleration = 0;
+  // The same over the observed frames whose label has a vehicle or walker in
+  // the lane ahead (learning/losses.h, obstacleAheadFrames; what
+  // loss.action_obstacle_weight weighs): how many, their share, the errors and
+  // the mean accelerations (does it brake for what is ahead?).
+  int obstacle_frames = 0;
+  double obstacle_share = 0;
+  double obstacle_l1_acceleration = 0, obstacle_l1_steering = 0;
+  double obstacle_mean_acceleration = 0, obstacle_expert_mean_acceleration = 0;
   // The same errors with the frames stepped one by one and the policy's own
   // actions fed back (closed loop's regime); the steering error of steering 0
   // (the expert's mean |steering|) and of repeating the expert's previous action.

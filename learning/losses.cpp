@@ -1,6 +1,9 @@
 #include "learning/losses.h"
 
 #include <algorithm>
+#include <cmath>
+
+#include "world/bev.h"
 
 namespace dt::mile {
 
@@ -55,6 +58,30 @@ Targets downsampleTargets(const Targets& t, int f) {
 
 Tensor actionLoss(const Tensor& pred, const Tensor& target) {
   return (pred - target).abs().sum(-1).mean();
+}
+
+Tensor actionLoss(const Tensor& pred, const Tensor& target, const Tensor& frame_weight) {
+  const Tensor w = frame_weight.to(pred.options());
+  return ((pred - target).abs().sum(-1) * w).sum() / w.sum().clamp_min(1e-12);
+}
+
+Tensor obstacleAheadFrames(const MileConfig& c, const Tensor& bev) {
+  TORCH_CHECK(bev.dim() == 4 && bev.size(-1) == c.bev.size && bev.size(-2) == c.bev.size,
+              "obstacleAheadFrames: labels of ", c.bev.size, " x ", c.bev.size,
+              " pixels are needed, got ", bev.sizes());
+  // Pixel centres at integers: rows whose centre lies in the corridor.
+  const double res = c.bev.resolution;
+  const long row0 = std::lround(std::ceil(c.bev.ego_row - kObstacleAheadTo / res)),
+             row1 = std::lround(std::floor(c.bev.ego_row - kObstacleAheadFrom / res)) + 1,
+             col0 = std::lround(std::ceil(c.bev.ego_col - kObstacleHalfWidth / res)),
+             col1 = std::lround(std::floor(c.bev.ego_col + kObstacleHalfWidth / res)) + 1;
+  TORCH_CHECK(row0 >= 0 && row1 <= c.bev.size && col0 >= 0 && col1 <= c.bev.size,
+              "obstacleAheadFrames: the corridor (", kObstacleAheadTo, " m ahead, ",
+              kObstacleHalfWidth, " m either side) leaves the BEV grid");
+  const Tensor box = bev.slice(2, row0, row1).slice(3, col0, col1);
+  const Tensor hit =
+      (box == static_cast<int64_t>(kBevVehicle)) | (box == static_cast<int64_t>(kBevPedestrian));
+  return hit.flatten(2).any(-1).to(torch::kFloat32);
 }
 
 Tensor topKCrossEntropy(const Tensor& logits, const Tensor& target,
@@ -170,7 +197,15 @@ MileOutput asFloat32(const MileOutput& o) {
 Losses mileLosses(const MileConfig& c, const MileOutput& output, const Targets& targets) {
   const MileOutput out = asFloat32(output);
   Losses L;
-  L.terms.push_back({"action", c.loss.action, actionLoss(out.action, targets.action)});
+  if (c.loss.action_obstacle_weight == 1) {
+    L.terms.push_back({"action", c.loss.action, actionLoss(out.action, targets.action)});
+  } else {
+    const Tensor ahead = obstacleAheadFrames(c, targets.bev);
+    L.obstacle_frames = ahead.mean();
+    L.terms.push_back(
+        {"action", c.loss.action,
+         actionLoss(out.action, targets.action, 1 + (c.loss.action_obstacle_weight - 1) * ahead)});
+  }
   if (out.bev.logits.defined()) {
     const int factor = static_cast<int>(targets.bev.size(-1) / out.bev.logits.size(-1));
     const Targets t = downsampleTargets(targets, factor);

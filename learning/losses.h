@@ -1,5 +1,7 @@
 // Every MILE loss, in one place, with the thesis's weights from MileConfig.loss:
-//   action           L1 (Laplace) of (acceleration, steering), weight loss.action
+//   action           L1 (Laplace) of (acceleration, steering), weight loss.action;
+//                    frames with an obstacle ahead weigh loss.action_obstacle_weight
+//                    times as much (1 = MILE; not MILE otherwise)
 //   bev_segmentation top-k weighted cross-entropy, weight loss.segmentation
 //   bev_centre       L2 of the instance centre heatmap, weight loss.instance * loss.centre
 //   bev_offset       L1 of the offsets inside instances, weight loss.instance * loss.offset
@@ -50,6 +52,9 @@ struct LossTerm {
 struct Losses {
   std::vector<LossTerm> terms;
   Tensor total;
+  // The share of the batch's frames with an obstacle ahead (scalar; defined
+  // only when loss.action_obstacle_weight != 1).
+  Tensor obstacle_frames;
   const LossTerm* find(const std::string& name) const;
 };
 
@@ -73,6 +78,16 @@ Tensor downsampleBev(const Tensor& bev, int factor);
 // The parts. Reductions: mean over every leading dimension.
 // L1 summed over the action's 2 components.
 Tensor actionLoss(const Tensor& pred, const Tensor& target);
+// The same with a weight per frame (B, T): sum(w L1) / sum(w).
+Tensor actionLoss(const Tensor& pred, const Tensor& target, const Tensor& frame_weight);
+
+// Frames whose label has a vehicle or pedestrian in the ego's lane ahead:
+// a pixel of either class between kObstacleAheadFrom and kObstacleAheadTo
+// metres ahead of the ego's centre and within kObstacleHalfWidth of its heading
+// line. `bev` (B, T, S, S) int64 classes in the label frame of `c.bev`; (B, T)
+// float, 1 or 0. The corridor is straight: on a bend it looks past the lane.
+constexpr double kObstacleAheadFrom = 3.0, kObstacleAheadTo = 25.6, kObstacleHalfWidth = 2.0;
+Tensor obstacleAheadFrames(const MileConfig& c, const Tensor& bev);
 // logits (M, C, H, W), target (M, H, W): per pixel w[y] * -log softmax_y, then
 // the mean of each frame's top `top_k` fraction of pixels (at least one).
 Tensor topKCrossEntropy(const Tensor& logits, const Tensor& target,

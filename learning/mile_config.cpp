@@ -174,6 +174,8 @@ const std::vector<Field>& fields() {
       field<int>("imagination.steps", kNonNeg, DT_REF(imagination.steps), nonNegative),
       field<int>("imagination.samples", kPos, DT_REF(imagination.samples), positive),
       field<double>("loss.action", kNonNegD, DT_REF(loss.action), nonNegativeD),
+      field<double>("loss.action_obstacle_weight", kPosD, DT_REF(loss.action_obstacle_weight),
+                    positiveD),
       field<double>("loss.segmentation", kNonNegD, DT_REF(loss.segmentation), nonNegativeD),
       field<double>("loss.top_k", "a number in (0, 1]", DT_REF(loss.top_k), halfOpenUnit),
       field<std::vector<double>>("loss.class_weights", "a list of 8 numbers >= 0",

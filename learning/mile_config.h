@@ -86,6 +86,10 @@ struct MileConfig {
   } imagination;
   struct Loss {
     double action = 0, segmentation = 0, top_k = 0;
+    // Not MILE: the action loss of a frame whose BEV label has a vehicle or
+    // pedestrian in the ego's lane ahead (obstacleAheadFrames, learning/
+    // losses.h) counts this many times as much as another frame's (1 = MILE).
+    double action_obstacle_weight = 1;
     std::vector<double> class_weights;  // one per BEV class
     double instance = 0, centre = 0, offset = 0;
     double kl = 0, kl_balancing = 0, image = 0;

@@ -590,6 +590,12 @@ TrainResult train(const TrainOptions& opt) {
                global_batch,
                dp ? fmt::format(" ({} ranks of {})", world.size, cfg.batch_size) : std::string(),
                cfg.precision == "fp32" ? std::string() : ", forward pass in " + cfg.precision);
+  if (cfg.loss.action_obstacle_weight != 1)
+    spdlog::info(
+        "action loss: frames with a vehicle or pedestrian in the lane ahead ({}-{} m, {} m either "
+        "side) weigh {}",
+        mile::kObstacleAheadFrom, mile::kObstacleAheadTo, mile::kObstacleHalfWidth,
+        cfg.loss.action_obstacle_weight);
   if (spec.standstill_keep < 1)
     spdlog::info(
         "standstill: kept {} of {} windows with the ego at rest and the expert not accelerating "
@@ -651,6 +657,8 @@ TrainResult train(const TrainOptions& opt) {
     // The logged losses: every rank's mean (one small allreduce).
     std::vector<Tensor> values{losses.total.detach()};
     for (const mile::LossTerm& t : losses.terms) values.push_back(t.value.detach());
+    const bool obstacles = losses.obstacle_frames.defined();
+    if (obstacles) values.push_back(losses.obstacle_frames.detach().to(losses.total.dtype()));
     Tensor logged = torch::stack(values).to(torch::kFloat64);
     if (dp) dp->impl().average(logged);
     loss_value = logged[0].item<double>();
@@ -691,11 +699,13 @@ TrainResult train(const TrainOptions& opt) {
       for (size_t i = 0; i < losses.terms.size(); ++i)
         terms[losses.terms[i].name] = logged[static_cast<int64_t>(i) + 1].item<double>();
       const double sps = logged_samples / std::max(since(t_log), 1e-9);
-      if (lead)
-        log << json{{"step", state.step}, {"loss", loss_value},   {"terms", terms},
-                    {"lr", lr},           {"samples_per_s", sps}, {"wall_s", since(t_start)}}
-                   .dump()
-            << "\n";
+      json line{{"step", state.step}, {"loss", loss_value},   {"terms", terms},
+                {"lr", lr},           {"samples_per_s", sps}, {"wall_s", since(t_start)}};
+      // loss.action_obstacle_weight: the share of this step's frames it weighed.
+      if (obstacles)
+        line["obstacle_frames"] =
+            logged[static_cast<int64_t>(losses.terms.size()) + 1].item<double>();
+      if (lead) log << line.dump() << "\n";
       log.flush();
       spdlog::info("step {}/{}: loss {:.4f} ({}), lr {:.2e}, {:.1f} samples/s", state.step,
                    state.total, loss_value, terms.dump(), lr, sps);

@@ -61,6 +61,21 @@ assert all(abs(own[k] - seq[k]) < 1e-5 for k in ("acceleration", "steering")), (
 b = j["baseline_l1_steering"]
 assert b["zero"] >= 0 and b["repeat_last"] == 0, b  # no previous action within one frame
 assert j["bev"] is True
+o = j["obstacle_ahead"]  # frames with a vehicle or walker in the lane ahead
+assert 0 <= o["frames"] <= j["sequences"] * j["context"], o
+assert abs(o["share"] - o["frames"] / (j["sequences"] * j["context"])) < 1e-9, o
+assert all(o["action_l1"][k] >= 0 for k in ("acceleration", "steering")), o
+PY
+# loss.action_obstacle_weight (not MILE): training logs each step's share of
+# frames with an obstacle ahead.
+"$bin" train --data "$tmp/data" --out "$tmp/obstacle" --steps 2 --log-every 1 "${micro[@]}" --set loss.action_obstacle_weight=4 >"$tmp/ob.log" 2>&1 &&
+  grep -q "lane ahead" "$tmp/ob.log" &&
+  /usr/bin/python3 - "$tmp/obstacle/metrics.jsonl" "$tmp/run/metrics.jsonl" <<'PY' && ok "train weighs the frames with an obstacle ahead" || { bad "train weighs the frames with an obstacle ahead"; tail -3 "$tmp/ob.log"; }
+import json, math, sys
+lines = [json.loads(l) for l in open(sys.argv[1])]
+assert len(lines) == 2, lines
+assert all(0 <= l["obstacle_frames"] <= 1 and math.isfinite(l["terms"]["action"]) for l in lines), lines
+assert all("obstacle_frames" not in json.loads(l) for l in open(sys.argv[2])), "logged without the weight"
 PY
 # A model without imagined BEV (single_frame) gets its policy scored alone.
 "$bin" train --data "$tmp/data" --out "$tmp/sf" --steps 2 "${micro[@]}" --set ablation.single_frame=true --set sequence.length=1 >"$tmp/sf.log" 2>&1 &&

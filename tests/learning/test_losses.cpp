@@ -37,6 +37,44 @@ TEST(MileLosses, ActionIsL1SummedOverComponents) {
   EXPECT_NEAR(value(actionLoss(pred, target)), (1.0 + 0.4) / 2, 1e-6);
 }
 
+TEST(MileLosses, ActionWeightedPerFrame) {
+  const Tensor pred = t1({0.5f, -0.5f, 0.2f, 0.1f}, {1, 2, 2});
+  const Tensor target = t1({0, 0, 0, 0.3f}, {1, 2, 2});
+  // Frame errors 1.0 and 0.4; the second counts three times.
+  EXPECT_NEAR(value(actionLoss(pred, target, t1({1, 3}, {1, 2}))), (1.0 + 3 * 0.4) / 4, 1e-6);
+  EXPECT_NEAR(value(actionLoss(pred, target, torch::ones({1, 2}))), value(actionLoss(pred, target)),
+              1e-7);
+}
+
+// Pixels put one at a time into an otherwise empty road: which frames have an
+// obstacle in the lane ahead (3-25.6 m ahead of the ego's centre, 2 m aside).
+TEST(MileLosses, ObstacleAheadFramesLookInTheLaneAhead) {
+  const MileConfig c = loadMileConfig("tiny");
+  ASSERT_EQ(c.bev.size, kBevSize);
+  Tensor bev = torch::full({2, 5, kBevSize, kBevSize}, int64_t{kBevRoad}, torch::kLong);
+  // Metres ahead and to the left of the ego's centre -> that pixel.
+  const auto put = [&](int b, int t, double ahead, double left, int cls) {
+    const long row = std::lround(kBevEgoRow - ahead / kBevResolution),
+               col = std::lround(kBevEgoCol - left / kBevResolution);
+    bev[b][t][row][col] = cls;
+  };
+  put(0, 1, 10, 0, kBevVehicle);        // a car 10 m ahead in the lane
+  put(0, 2, 20, 1.8, kBevPedestrian);   // a walker 20 m ahead, 1.8 m left
+  put(0, 3, 25.4, -1.8, kBevVehicle);   // the far right corner
+  put(0, 4, 3.2, 0, kBevVehicle);       // just ahead of the bonnet
+  put(1, 0, 10, 3, kBevVehicle);        // the next lane
+  put(1, 1, -3, 0, kBevVehicle);        // behind
+  put(1, 1, 1, 0, kBevVehicle);         // under the ego's own footprint
+  put(1, 2, 28, 0, kBevVehicle);        // beyond 25.6 m
+  put(1, 3, 10, 0, kBevRed);            // a red light's band is no obstacle
+  put(1, 4, 10, -2.4, kBevPedestrian);  // a walker on the kerb, right
+  const Tensor got = obstacleAheadFrames(c, bev);
+  const Tensor want = t1({0, 1, 1, 1, 1, 0, 0, 0, 0, 0}, {2, 5});
+  EXPECT_TRUE(torch::equal(got, want)) << got;
+  // Labels of another size are refused, naming the size wanted.
+  EXPECT_THROW(obstacleAheadFrames(c, torch::zeros({1, 1, 96, 96}, torch::kLong)), c10::Error);
+}
+
 // Four pixels of one frame: 0 confidently right, 1 and 2 uniform over the 8
 // classes (targets vehicle and pedestrian, weights 2 and 3), 3 confidently wrong.
 TEST(MileLosses, TopKCrossEntropyTakesTheHardestPixels) {
@@ -236,6 +274,28 @@ TEST(MileLosses, EveryTermByNameWithTheThesisWeights) {
                                                                    {"camera_segmentation", 0.5}});
   check(loadMileConfig("tiny,single_frame"),
         {{"action", 1.0}, {"bev_segmentation", 0.1}, {"bev_centre", 20}, {"bev_offset", 0.01}});
+}
+
+// loss.action_obstacle_weight: the action term weighs the frames with an
+// obstacle ahead that many times; 1 leaves MILE's mean (and no share logged).
+TEST(MileLosses, ObstacleFramesWeighMoreInTheActionTerm) {
+  torch::manual_seed(5);
+  const MileConfig mile = loadMileConfig("tiny", {"image.height=32", "image.width=64"});
+  const MileConfig weighted = loadMileConfig(
+      "tiny", {"image.height=32", "image.width=64", "loss.action_obstacle_weight=4"});
+  MileModel model(mile);
+  const MileOutput out =
+      model->forward(test::randomObservation(mile, 1, 2), torch::zeros({1, 2, 2}));
+  Targets t = test::randomTargets(mile, 1, 2);
+  t.bev.fill_(int64_t{kBevRoad});
+  t.bev[0][1][110][96] = int64_t{kBevVehicle};  // 10 m ahead in frame 1 only
+  const Losses plain = mileLosses(mile, out, t), more = mileLosses(weighted, out, t);
+  EXPECT_FALSE(plain.obstacle_frames.defined());
+  EXPECT_NEAR(value(more.obstacle_frames), 0.5, 1e-7);
+  EXPECT_NEAR(value(plain.find("action")->value), value(actionLoss(out.action, t.action)), 1e-7);
+  EXPECT_NEAR(value(more.find("action")->value),
+              value(actionLoss(out.action, t.action, t1({1, 4}, {1, 2}))), 1e-6);
+  EXPECT_THROW(loadMileConfig("tiny", {"loss.action_obstacle_weight=0"}), std::invalid_argument);
 }
 
 // loss.lifted: the head reads the lifted grid (48 x 48 for tiny), its loss is
