@@ -2,7 +2,30 @@
 
 #include <ATen/autocast_mode.h>
 
+#include <fstream>
+#include <sstream>
+
 namespace dt::mile {
+
+bool cpuHasBf16(const std::string& cpuinfo) {
+  std::istringstream in(cpuinfo);
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("flags", 0) != 0) continue;
+    std::istringstream words(
+        line.substr(line.find(':') == std::string::npos ? line.size() : line.find(':') + 1));
+    for (std::string w; words >> w;)
+      if (w == "avx512_bf16" || w == "amx_bf16") return true;
+    return false;  // the first processor's flags decide
+  }
+  return false;
+}
+
+bool cpuHasBf16() {
+  std::ifstream f("/proc/cpuinfo");
+  std::stringstream text;
+  text << f.rdbuf();
+  return cpuHasBf16(text.str());
+}
 
 AutocastScope::AutocastScope(const std::string& precision) : on_(precision == "bf16") {
   if (!on_) return;

@@ -13,6 +13,13 @@
 
 namespace dt::mile {
 
+// Whether the CPU has bfloat16 arithmetic (AVX512-BF16 or AMX-BF16), read
+// from a /proc/cpuinfo text: without it oneDNN emulates bf16 and a bf16
+// forward pass runs about 10x slower than fp32 (docs/training.md).
+bool cpuHasBf16(const std::string& cpuinfo);
+// The same for this machine (false where /proc/cpuinfo cannot be read).
+bool cpuHasBf16();
+
 class AutocastScope {
  public:
   explicit AutocastScope(const std::string& precision);

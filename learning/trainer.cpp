@@ -590,6 +590,10 @@ TrainResult train(const TrainOptions& opt) {
                global_batch,
                dp ? fmt::format(" ({} ranks of {})", world.size, cfg.batch_size) : std::string(),
                cfg.precision == "fp32" ? std::string() : ", forward pass in " + cfg.precision);
+  if (cfg.precision == "bf16" && !mile::cpuHasBf16())
+    spdlog::warn(
+        "precision bf16: this CPU has no AVX512-BF16 or AMX, so bfloat16 is emulated and the "
+        "forward pass runs about 10x slower than fp32 (docs/training.md)");
   if (cfg.loss.action_obstacle_weight != 1)
     spdlog::info(
         "action loss: frames with a vehicle or pedestrian in the lane ahead ({}-{} m, {} m either "

@@ -384,6 +384,14 @@ TEST(MileLosses, CameraHeadReadsTheImageFeaturesAndTrainsTheEncoder) {
 
 // A small tiny model learns one micro batch: the total loss falls, in float32
 // and with the forward pass under bf16 autocast.
+TEST(Precision, Bf16ArithmeticIsReadFromTheCpuFlags) {
+  EXPECT_TRUE(cpuHasBf16("processor\t: 0\nflags\t\t: fpu avx2 avx512f avx512_bf16 fma\n"));
+  EXPECT_TRUE(cpuHasBf16("flags : sse amx_bf16 amx_tile\n"));
+  EXPECT_FALSE(cpuHasBf16("processor\t: 0\nflags\t\t: fpu avx avx2 fma\nbugs\t: avx512_bf16\n"));
+  EXPECT_FALSE(cpuHasBf16("flags : avx512_bf16x\n"));
+  EXPECT_FALSE(cpuHasBf16(""));
+}
+
 class OverfitIn : public ::testing::TestWithParam<std::string> {};
 INSTANTIATE_TEST_SUITE_P(Precision, OverfitIn, ::testing::Values("fp32", "bf16"));
 
