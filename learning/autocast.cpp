@@ -11,8 +11,8 @@ bool cpuHasBf16(const std::string& cpuinfo) {
   std::istringstream in(cpuinfo);
   for (std::string line; std::getline(in, line);) {
     if (line.rfind("flags", 0) != 0) continue;
-    std::istringstream words(
-        line.substr(line.find(':') == std::string::npos ? line.size() : line.find(':') + 1));
+    const size_t colon = line.find(':');
+    std::istringstream words(colon == std::string::npos ? std::string() : line.substr(colon + 1));
     for (std::string w; words >> w;)
       if (w == "avx512_bf16" || w == "amx_bf16") return true;
     return false;  // the first processor's flags decide
