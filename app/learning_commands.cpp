@@ -90,6 +90,11 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
       r.obstacle_frames, 100 * r.obstacle_share, r.obstacle_l1_acceleration, r.obstacle_l1_steering,
       r.obstacle_mean_acceleration, r.obstacle_expert_mean_acceleration);
   std::printf(
+      "frames where the expert pulls away (slower than %.1f m/s, accelerating; %d, %.1f %%): "
+      "|acceleration error| %.3f; mean acceleration %.3f (expert %.3f)\n",
+      r.standstill_speed, r.pull_away_frames, 100 * r.pull_away_share, r.pull_away_l1_acceleration,
+      r.pull_away_mean_acceleration, r.pull_away_expert_mean_acceleration);
+  std::printf(
       "fed its own actions: |acceleration error| %.3f, |steering error| %.3f; without images, "
       "steering 0 errs by %.3f and repeating the expert's last action by %.3f\n",
       r.own_l1_acceleration, r.own_l1_steering, r.expert_mean_abs_steering, r.repeat_l1_steering);
@@ -118,6 +123,13 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
          {{"acceleration", r.obstacle_l1_acceleration}, {"steering", r.obstacle_l1_steering}}},
         {"mean_acceleration", r.obstacle_mean_acceleration},
         {"expert_mean_acceleration", r.obstacle_expert_mean_acceleration}}},
+      {"pull_away",
+       {{"frames", r.pull_away_frames},
+        {"share", r.pull_away_share},
+        {"below_mps", r.standstill_speed},
+        {"action_l1", {{"acceleration", r.pull_away_l1_acceleration}}},
+        {"mean_acceleration", r.pull_away_mean_acceleration},
+        {"expert_mean_acceleration", r.pull_away_expert_mean_acceleration}}},
       {"own_actions_l1",
        {{"acceleration", r.own_l1_acceleration}, {"steering", r.own_l1_steering}}},
       {"baseline_l1_steering",

@@ -262,6 +262,17 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
       r.obstacle_mean_acceleration += (out.action * ahead).select(-1, 0).sum().item<double>();
       r.obstacle_expert_mean_acceleration += (expert * ahead).select(-1, 0).sum().item<double>();
     }
+    {  // the frames where the expert pulls away from (nearly) at rest
+      const Tensor start = ctx.speed.lt(run.cfg.sequence.standstill_speed)
+                               .logical_and(expert.select(-1, 0).unsqueeze(-1).gt(0))
+                               .to(expert.dtype());  // (B, T, 1)
+      r.pull_away_frames += static_cast<int>(start.sum().item<double>());
+      r.pull_away_l1_acceleration += (err.select(-1, 0).unsqueeze(-1) * start).sum().item<double>();
+      r.pull_away_mean_acceleration +=
+          (out.action.select(-1, 0).unsqueeze(-1) * start).sum().item<double>();
+      r.pull_away_expert_mean_acceleration +=
+          (expert.select(-1, 0).unsqueeze(-1) * start).sum().item<double>();
+    }
     // The same frames stepped recurrently, each action fed back as in closed
     // loop; and two baselines that see no image: steering 0, and repeating the
     // expert's previous action (what a policy copying a_{t-1} from h_t scores).
@@ -310,6 +321,12 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
     *x /= std::max(1, r.obstacle_frames);
   r.obstacle_share =
       r.obstacle_frames / std::max(1.0, static_cast<double>(r.sequences) * o.context);
+  for (double* x : {&r.pull_away_l1_acceleration, &r.pull_away_mean_acceleration,
+                    &r.pull_away_expert_mean_acceleration})
+    *x /= std::max(1, r.pull_away_frames);
+  r.pull_away_share =
+      r.pull_away_frames / std::max(1.0, static_cast<double>(r.sequences) * o.context);
+  r.standstill_speed = run.cfg.sequence.standstill_speed;
   r.reads_lifted = run.cfg.readsLifted();
   r.model_hz = spec.frequency_hz;
   r.metres = run.cfg.bev.size * run.cfg.bev.resolution;

@@ -44,7 +44,7 @@ assert all(a["step_hz"] > 0 for a in s["agents"])
 assert [("bev_iou" in a) for a in s["agents"]] == [True, True, True, False]
 assert "Decoded BEV against the ground truth" in open(sys.argv[1] + "/summary.md").read()
 PY
-"$bin" eval-bev --agent "mile:$ck" --data "$tmp/data" --context 1 --horizon 2 --sequences 2 --json "$tmp/bev.json" >"$tmp/bev.log" 2>&1 && ok "eval-bev" || { bad "eval-bev"; tail -3 "$tmp/bev.log"; }
+"$bin" eval-bev --agent "mile:$ck" --data "$tmp/data" --context 1 --horizon 2 --sequences 64 --json "$tmp/bev.json" >"$tmp/bev.log" 2>&1 && ok "eval-bev" || { bad "eval-bev"; tail -3 "$tmp/bev.log"; }
 /usr/bin/python3 - "$tmp/bev.json" <<'PY' && ok "eval-bev JSON" || bad "eval-bev JSON"
 import json, sys
 j = json.load(open(sys.argv[1]))
@@ -65,6 +65,12 @@ o = j["obstacle_ahead"]  # frames with a vehicle or walker in the lane ahead
 assert 0 <= o["frames"] <= j["sequences"] * j["context"], o
 assert abs(o["share"] - o["frames"] / (j["sequences"] * j["context"])) < 1e-9, o
 assert all(o["action_l1"][k] >= 0 for k in ("acceleration", "steering")), o
+p = j["pull_away"]  # frames where the expert accelerates from (nearly) at rest
+# The micro episode starts at rest and the expert pulls away (all its windows are sampled).
+assert p["below_mps"] == 0.5 and 0 < p["frames"] <= j["sequences"] * j["context"], p
+assert abs(p["share"] - p["frames"] / (j["sequences"] * j["context"])) < 1e-9, p
+assert p["action_l1"]["acceleration"] >= 0, p
+assert p["expert_mean_acceleration"] > 0, p  # the expert accelerates there
 PY
 # loss.action_obstacle_weight (not MILE): training logs each step's share of
 # frames with an obstacle ahead.
@@ -152,7 +158,7 @@ assert c["classes"][4] == "vehicle" and len(c["iou"]) == 7, c
 assert all(0 <= x <= 1 for x in c["iou"]) and max(c["iou"]) > 0, c
 assert "camera" not in plain, plain
 PY
-"$bin" eval-bev --agent "mile:$ck" --data "$tmp/data" --context 1 --horizon 2 --sequences 2 --json "$tmp/bev2.json" >/dev/null 2>&1
+"$bin" eval-bev --agent "mile:$ck" --data "$tmp/data" --context 1 --horizon 2 --sequences 64 --json "$tmp/bev2.json" >/dev/null 2>&1
 cmp -s "$tmp/bev.json" "$tmp/bev2.json" && ok "eval-bev gives the same figures every run" || bad "eval-bev gives the same figures every run"
 [ -s "$tmp/ev/imagination.png" ] && ok "imagination plot" || bad "imagination plot"
 expect2() {  # name, then the agent spec; exit 2 and the message names the choices
