@@ -91,9 +91,11 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
       r.obstacle_mean_acceleration, r.obstacle_expert_mean_acceleration);
   std::printf(
       "frames where the expert pulls away (slower than %.1f m/s, accelerating; %d, %.1f %%): "
-      "|acceleration error| %.3f; mean acceleration %.3f (expert %.3f)\n",
+      "|acceleration error| %.3f; mean acceleration %.3f, fed its own actions %.3f (expert "
+      "%.3f)\n",
       r.standstill_speed, r.pull_away_frames, 100 * r.pull_away_share, r.pull_away_l1_acceleration,
-      r.pull_away_mean_acceleration, r.pull_away_expert_mean_acceleration);
+      r.pull_away_mean_acceleration, r.pull_away_own_mean_acceleration,
+      r.pull_away_expert_mean_acceleration);
   std::printf(
       "fed its own actions: |acceleration error| %.3f, |steering error| %.3f; without images, "
       "steering 0 errs by %.3f and repeating the expert's last action by %.3f\n",
@@ -129,6 +131,7 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
         {"below_mps", r.standstill_speed},
         {"action_l1", {{"acceleration", r.pull_away_l1_acceleration}}},
         {"mean_acceleration", r.pull_away_mean_acceleration},
+        {"own_actions_mean_acceleration", r.pull_away_own_mean_acceleration},
         {"expert_mean_acceleration", r.pull_away_expert_mean_acceleration}}},
       {"own_actions_l1",
        {{"acceleration", r.own_l1_acceleration}, {"steering", r.own_l1_steering}}},

@@ -262,10 +262,11 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
       r.obstacle_mean_acceleration += (out.action * ahead).select(-1, 0).sum().item<double>();
       r.obstacle_expert_mean_acceleration += (expert * ahead).select(-1, 0).sum().item<double>();
     }
-    {  // the frames where the expert pulls away from (nearly) at rest
-      const Tensor start = ctx.speed.lt(run.cfg.sequence.standstill_speed)
-                               .logical_and(expert.select(-1, 0).unsqueeze(-1).gt(0))
-                               .to(expert.dtype());  // (B, T, 1)
+    // The frames where the expert pulls away from (nearly) at rest.
+    const Tensor start = ctx.speed.lt(run.cfg.sequence.standstill_speed)
+                             .logical_and(expert.select(-1, 0).unsqueeze(-1).gt(0))
+                             .to(expert.dtype());  // (B, T, 1)
+    {
       r.pull_away_frames += static_cast<int>(start.sum().item<double>());
       r.pull_away_l1_acceleration += (err.select(-1, 0).unsqueeze(-1) * start).sum().item<double>();
       r.pull_away_mean_acceleration +=
@@ -279,7 +280,10 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
     mile::MileState state;
     std::vector<Tensor> own;
     for (int t = 0; t < o.context; ++t) own.push_back(model->step(mile::frameOf(ctx, t), state));
-    const Tensor own_err = (torch::stack(own, 1) - expert).abs();
+    const Tensor own_actions = torch::stack(own, 1);
+    const Tensor own_err = (own_actions - expert).abs();
+    r.pull_away_own_mean_acceleration +=
+        (own_actions.select(-1, 0).unsqueeze(-1) * start).sum().item<double>();
     r.own_l1_acceleration += own_err.select(-1, 0).mean().item<double>() * sb.B;
     r.own_l1_steering += own_err.select(-1, 1).mean().item<double>() * sb.B;
     r.expert_mean_abs_steering += expert.select(-1, 1).abs().mean().item<double>() * sb.B;
@@ -322,7 +326,7 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
   r.obstacle_share =
       r.obstacle_frames / std::max(1.0, static_cast<double>(r.sequences) * o.context);
   for (double* x : {&r.pull_away_l1_acceleration, &r.pull_away_mean_acceleration,
-                    &r.pull_away_expert_mean_acceleration})
+                    &r.pull_away_own_mean_acceleration, &r.pull_away_expert_mean_acceleration})
     *x /= std::max(1, r.pull_away_frames);
   r.pull_away_share =
       r.pull_away_frames / std::max(1.0, static_cast<double>(r.sequences) * o.context);

@@ -88,11 +88,13 @@ struct BevEvalResult {
   double obstacle_mean_acceleration = 0, obstacle_expert_mean_acceleration = 0;
   // The same over the observed frames where the expert pulls away: the ego
   // slower than sequence.standstill_speed and the expert's acceleration above
-  // 0 (does the policy start, or creep?).
+  // 0 (does the policy start, or creep?); `own`: its mean acceleration there
+  // with its own actions fed back (below).
   int pull_away_frames = 0;
   double pull_away_share = 0, standstill_speed = 0;
   double pull_away_l1_acceleration = 0;
-  double pull_away_mean_acceleration = 0, pull_away_expert_mean_acceleration = 0;
+  double pull_away_mean_acceleration = 0, pull_away_own_mean_acceleration = 0;
+  double pull_away_expert_mean_acceleration = 0;
   // The same errors with the frames stepped one by one and the policy's own
   // actions fed back (closed loop's regime); the steering error of steering 0
   // (the expert's mean |steering|) and of repeating the expert's previous action.

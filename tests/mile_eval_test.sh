@@ -71,6 +71,8 @@ assert p["below_mps"] == 0.5 and 0 < p["frames"] <= j["sequences"] * j["context"
 assert abs(p["share"] - p["frames"] / (j["sequences"] * j["context"])) < 1e-9, p
 assert p["action_l1"]["acceleration"] >= 0, p
 assert p["expert_mean_acceleration"] > 0, p  # the expert accelerates there
+# With one context frame nothing is fed back: its own actions are the sequence's.
+assert abs(p["own_actions_mean_acceleration"] - p["mean_acceleration"]) < 1e-5, p
 PY
 # loss.action_obstacle_weight (not MILE): training logs each step's share of
 # frames with an obstacle ahead.
