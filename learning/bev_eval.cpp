@@ -266,14 +266,14 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
     const Tensor start = ctx.speed.lt(run.cfg.sequence.standstill_speed)
                              .logical_and(expert.select(-1, 0).unsqueeze(-1).gt(0))
                              .to(expert.dtype());  // (B, T, 1)
-    {
-      r.pull_away_frames += static_cast<int>(start.sum().item<double>());
-      r.pull_away_l1_acceleration += (err.select(-1, 0).unsqueeze(-1) * start).sum().item<double>();
-      r.pull_away_mean_acceleration +=
-          (out.action.select(-1, 0).unsqueeze(-1) * start).sum().item<double>();
-      r.pull_away_expert_mean_acceleration +=
-          (expert.select(-1, 0).unsqueeze(-1) * start).sum().item<double>();
-    }
+    // The acceleration of (B, T, 2) actions summed over those frames.
+    const auto atStart = [&](const Tensor& actions) {
+      return (actions.select(-1, 0).unsqueeze(-1) * start).sum().item<double>();
+    };
+    r.pull_away_frames += static_cast<int>(start.sum().item<double>());
+    r.pull_away_l1_acceleration += atStart(err);
+    r.pull_away_mean_acceleration += atStart(out.action);
+    r.pull_away_expert_mean_acceleration += atStart(expert);
     // The same frames stepped recurrently, each action fed back as in closed
     // loop; and two baselines that see no image: steering 0, and repeating the
     // expert's previous action (what a policy copying a_{t-1} from h_t scores).
@@ -282,8 +282,7 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
     for (int t = 0; t < o.context; ++t) own.push_back(model->step(mile::frameOf(ctx, t), state));
     const Tensor own_actions = torch::stack(own, 1);
     const Tensor own_err = (own_actions - expert).abs();
-    r.pull_away_own_mean_acceleration +=
-        (own_actions.select(-1, 0).unsqueeze(-1) * start).sum().item<double>();
+    r.pull_away_own_mean_acceleration += atStart(own_actions);
     r.own_l1_acceleration += own_err.select(-1, 0).mean().item<double>() * sb.B;
     r.own_l1_steering += own_err.select(-1, 1).mean().item<double>() * sb.B;
     r.expert_mean_abs_steering += expert.select(-1, 1).abs().mean().item<double>() * sb.B;
