@@ -251,6 +251,10 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
     const Tensor err = (out.action - expert).abs();
     r.action_l1_acceleration += err.select(-1, 0).mean().item<double>() * sb.B;
     r.action_l1_steering += err.select(-1, 1).mean().item<double>() * sb.B;
+    // The acceleration of (B, T, 2) actions summed over the frames of a (B, T, 1) mask.
+    const auto accelerationOver = [](const Tensor& actions, const Tensor& mask) {
+      return (actions * mask).select(-1, 0).sum().item<double>();
+    };
     {  // the frames with an obstacle in the lane ahead
       const Tensor ahead =
           mile::obstacleAheadFrames(run.cfg, b.targets.bev.slice(1, 0, o.context)).unsqueeze(-1);
@@ -259,21 +263,17 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
       const Tensor e = (err * ahead).flatten(0, 1).sum(0);
       r.obstacle_l1_acceleration += e[0].item<double>();
       r.obstacle_l1_steering += e[1].item<double>();
-      r.obstacle_mean_acceleration += (out.action * ahead).select(-1, 0).sum().item<double>();
-      r.obstacle_expert_mean_acceleration += (expert * ahead).select(-1, 0).sum().item<double>();
+      r.obstacle_mean_acceleration += accelerationOver(out.action, ahead);
+      r.obstacle_expert_mean_acceleration += accelerationOver(expert, ahead);
     }
     // The frames where the expert pulls away from (nearly) at rest.
     const Tensor start = ctx.speed.lt(run.cfg.sequence.standstill_speed)
                              .logical_and(expert.select(-1, 0).unsqueeze(-1).gt(0))
                              .to(expert.dtype());  // (B, T, 1)
-    // The acceleration of (B, T, 2) actions summed over those frames.
-    const auto atStart = [&](const Tensor& actions) {
-      return (actions.select(-1, 0).unsqueeze(-1) * start).sum().item<double>();
-    };
     r.pull_away_frames += static_cast<int>(start.sum().item<double>());
-    r.pull_away_l1_acceleration += atStart(err);
-    r.pull_away_mean_acceleration += atStart(out.action);
-    r.pull_away_expert_mean_acceleration += atStart(expert);
+    r.pull_away_l1_acceleration += accelerationOver(err, start);
+    r.pull_away_mean_acceleration += accelerationOver(out.action, start);
+    r.pull_away_expert_mean_acceleration += accelerationOver(expert, start);
     // The same frames stepped recurrently, each action fed back as in closed
     // loop; and two baselines that see no image: steering 0, and repeating the
     // expert's previous action (what a policy copying a_{t-1} from h_t scores).
@@ -282,7 +282,7 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
     for (int t = 0; t < o.context; ++t) own.push_back(model->step(mile::frameOf(ctx, t), state));
     const Tensor own_actions = torch::stack(own, 1);
     const Tensor own_err = (own_actions - expert).abs();
-    r.pull_away_own_mean_acceleration += atStart(own_actions);
+    r.pull_away_own_mean_acceleration += accelerationOver(own_actions, start);
     r.own_l1_acceleration += own_err.select(-1, 0).mean().item<double>() * sb.B;
     r.own_l1_steering += own_err.select(-1, 1).mean().item<double>() * sb.B;
     r.expert_mean_abs_steering += expert.select(-1, 1).abs().mean().item<double>() * sb.B;
