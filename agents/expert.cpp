@@ -33,6 +33,30 @@ bool Expert::valid(const Pose2& s, const std::vector<Polygon>& obstacles,
   return true;
 }
 
+Polyline Expert::pullOut(const Pose2& from, double radius, double ahead, const Pose2& rejoin,
+                         const std::vector<Polygon>& obstacles,
+                         const std::vector<Polygon>& predicted, double half_len,
+                         double half_width) const {
+  const double k = 1.0 / radius;
+  for (double side : {1.0, -1.0})  // out to the left first (the far lane), then the right
+    for (double theta = 0.3; theta <= 1.0 + 1e-9; theta += 0.1) {
+      Polyline p = Polyline::arc(from.p, from.yaw, side * k, theta * radius);
+      const Vec2 a = p.points().back();
+      p.append(Polyline::arc(a, from.yaw + side * theta, -side * k, theta * radius));
+      const Vec2 b = p.points().back();
+      // Parallel to the start heading until past the blocker, then back in.
+      const double along = std::max(1.0, ahead - 2 * radius * std::sin(theta));
+      const Vec2 c = b + along * unitFromHeading(from.yaw);
+      p.append(Polyline::line(b, c));
+      p.append(Polyline::transition({c, from.yaw}, rejoin));
+      bool ok = true;
+      for (double s = 0; ok && s < p.length(); s += 0.5)
+        ok = valid(p.poseAt(s), obstacles, predicted, half_len, half_width);
+      if (ok) return p;
+    }
+  return Polyline();
+}
+
 VehicleControl Expert::act(const World& world, int vehicle) {
   const ActorState me = world.actor(vehicle);
   const Pose2 pose{Vec2(me.position[0], me.position[1]), me.yaw};
@@ -42,7 +66,7 @@ VehicleControl Expert::act(const World& world, int vehicle) {
   // Standing vehicles near the route are obstacles; moving ones that do not go
   // our way (oncoming, crossing) and walkers add their predicted footprints
   // when a detour is planned.
-  std::vector<Polygon> obstacles, predicted;
+  std::vector<Polygon> obstacles, tight, predicted;
   std::vector<int> standing;
   struct OnPath {
     double s;
@@ -77,6 +101,8 @@ VehicleControl Expert::act(const World& world, int vehicle) {
       if (qa.s < s - 10 || qa.s > s + opt_.horizon + 20) continue;
       obstacles.push_back(orientedRect(q, a.yaw, 2 * a.extent[0] + 2 * opt_.clearance,
                                        2 * a.extent[1] + 2 * opt_.clearance));
+      tight.push_back(orientedRect(q, a.yaw, 2 * a.extent[0] + 2 * opt_.pull_out_clearance,
+                                   2 * a.extent[1] + 2 * opt_.pull_out_clearance));
       standing.push_back(a.id);
     } else {
       const double along = std::cos(wrapAngle(a.yaw - view.path().poseAt(qa.s).yaw));
@@ -137,7 +163,8 @@ VehicleControl Expert::act(const World& world, int vehicle) {
       ok = ok && std::find(standing.begin(), standing.end(), id) != standing.end();
     const std::vector<Polygon> none;
     for (double a = dp.s; ok && a < detour_.length(); a += 1.0)
-      ok = valid(detour_.poseAt(a), obstacles, none, me.extent[0], me.extent[1]);
+      ok = valid(detour_.poseAt(a), pulling_out_ ? tight : obstacles, none, me.extent[0],
+                 me.extent[1]);
     if (!ok) detour_ = Polyline();
   }
   // Blocked ahead and no detour: plan one from here to past the obstacle.
@@ -153,24 +180,23 @@ VehicleControl Expert::act(const World& world, int vehicle) {
     const Vec2 hi = pose.p.cwiseMax(req.goal.p) + Vec2(opt_.corridor + 5, opt_.corridor + 5);
     req.lo = lo;
     req.hi = hi;
-    req.turning_radius =
-        vehicleBlueprints()[static_cast<size_t>(me.blueprint)].wheelbase / std::tan(0.45);
     req.time_budget_s = opt_.time_budget_s;
-    req.seed = 1 + plans_++;
     const double hl = me.extent[0], hw = me.extent[1];
     req.valid = [this, &obstacles, &predicted, hl, hw](const Pose2& st) {
       return valid(st, obstacles, predicted, hl, hw);
     };
-    MotionPlan plan = planMotion(opt_.planner, req);
     // The tracker drives forwards only: a plan that backs up is no plan.
+    const auto& bp = vehicleBlueprints()[static_cast<size_t>(me.blueprint)];
+    req.turning_radius = bp.wheelbase / std::tan(opt_.comfort_lock);
+    req.seed = 1 + plans_++;
+    MotionPlan plan = planMotion(opt_.planner, req);
     for (size_t k = 1; plan.solved && k < plan.path.size(); ++k) {
       const Vec2 step = plan.path[k].p - plan.path[k - 1].p;
       if (step.norm() > 1e-6 && step.dot(unitFromHeading(plan.path[k - 1].yaw)) < 0)
         plan.solved = false;
     }
     plan_times_.push_back(plan.plan_time_s);
-    if (!plan.solved)
-      wait_ = opt_.retry_ticks;  // no way round now: wait behind it, try again later
+    pulling_out_ = false;
     if (plan.solved) {
       std::vector<Vec2> pts;
       for (const Pose2& p : plan.path) pts.push_back(p.p);
@@ -179,7 +205,24 @@ VehicleControl Expert::act(const World& world, int vehicle) {
         pts.push_back(view.path().pointAt(a));
       detour_ = Polyline(pts);
       avoided_ = standing;
+    } else if (std::abs(me.speed) < 1.0 && block_s - s < opt_.pull_out_gap + 2.0) {
+      // Stopped close behind it, where every forward curve at a comfortable
+      // lock runs into it: pull out at nearly full lock (an S-curve out to
+      // the side, then parallel to the heading past the blocker, then back to
+      // the route), keeping pull_out_clearance to standing vehicles.
+      detour_ = pullOut(pose, bp.wheelbase / std::tan(0.9 * bp.max_steer), block_end - s + 6.0,
+                        view.path().poseAt(goal_s), tight, predicted, me.extent[0], me.extent[1]);
+      if (!detour_.empty()) {
+        std::vector<Vec2> pts = detour_.points();
+        for (double a = goal_s + 1.0; a < std::min(view.length(), goal_s + 15.0); a += 1.0)
+          pts.push_back(view.path().pointAt(a));
+        detour_ = Polyline(pts);
+        avoided_ = standing;
+        pulling_out_ = true;
+      }
     }
+    if (detour_.empty())
+      wait_ = opt_.retry_ticks;  // no way round now: wait behind it, try again later
   }
   if (detour_.empty()) {
     // No way round yet: wait well behind the blocker, leaving room to pull out.

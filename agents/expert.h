@@ -20,15 +20,17 @@ namespace dt {
 struct ExpertOptions {
   std::string planner = "rrtconnect";
   FollowerOptions follow;
-  double horizon = 30.0;         // m ahead looked at for blockages
-  double standing_speed = 0.3;   // m/s: slower than this is an obstacle to go round
-  double clearance = 0.7;        // m kept to standing vehicles
-  double corridor = 6.0;         // m either side of the route the detour may use
-  double time_budget_s = 0.05;   // per plan
-  int retry_ticks = 10;          // after a failed plan, wait this long before trying again
-  double rejoin_m = 20.0;        // m past the (last) blocker's centre where the detour ends
-  double pull_out_gap = 9.0;     // m between the blocker's centre and where to wait behind it
-  double standing_time_s = 6.0;  // a vehicle standing this long, not queueing, blocks the route
+  double horizon = 30.0;            // m ahead looked at for blockages
+  double standing_speed = 0.3;      // m/s: slower than this is an obstacle to go round
+  double clearance = 0.7;           // m kept to standing vehicles
+  double corridor = 6.0;            // m either side of the route the detour may use
+  double time_budget_s = 0.05;      // per plan
+  int retry_ticks = 10;             // after a failed plan, wait this long before trying again
+  double rejoin_m = 20.0;           // m past the (last) blocker's centre where the detour ends
+  double pull_out_gap = 9.0;        // m between the blocker's centre and where to wait behind it
+  double standing_time_s = 6.0;     // a vehicle standing this long, not queueing, blocks the route
+  double comfort_lock = 0.45;       // rad: front wheel angle detours are planned at
+  double pull_out_clearance = 0.3;  // m kept to standing vehicles when pulling out from close
 };
 
 class Expert : public Agent {
@@ -42,6 +44,12 @@ class Expert : public Agent {
   bool detouring() const { return !detour_.empty(); }
 
  private:
+  // An S-curve out of the lane at the given turning radius, parallel to the
+  // start heading for `ahead` metres, then a transition to `rejoin`; empty
+  // when no such curve (either side, out to 1 rad) is valid.
+  Polyline pullOut(const Pose2& from, double radius, double ahead, const Pose2& rejoin,
+                   const std::vector<Polygon>& obstacles, const std::vector<Polygon>& predicted,
+                   double half_len, double half_width) const;
   bool valid(const Pose2& s, const std::vector<Polygon>& obstacles,
              const std::vector<Polygon>& predicted, double half_len, double half_width) const;
   const Town& town_;
@@ -49,6 +57,7 @@ class Expert : public Agent {
   RouteFollower follower_;
   Polyline detour_;
   std::vector<int> avoided_;
+  bool pulling_out_ = false;  // the detour is a pull-out, checked with pull_out_clearance
   std::vector<double> plan_times_;
   uint64_t plans_ = 0;
   int wait_ = 0;                       // ticks until the next plan may be tried

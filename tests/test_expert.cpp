@@ -78,3 +78,35 @@ TEST(Expert, UnknownPlannerIsAnInputError) {
   opt.planner = "dijkstra";
   EXPECT_THROW(Expert(*town, rp.random(200, 400, 1), opt), InputError);
 }
+
+// Stopped close behind a standing van (as a learner that crept up to it
+// leaves the car in DAgger), every forward curve at the comfortable lock runs
+// into it; the expert pulls out at nearly full lock instead of waiting for
+// good. From 8.5 m centre to centre (3.3 m bumper to bumper) it gets round;
+// without reversing no forward curve does from 7.5 m.
+TEST(Expert, PullsOutFromCloseBehindAStandingVan) {
+  auto town = harbor();
+  const LaneId lane = longLane(*town);
+  ASSERT_NE(lane, kNone);
+  const Lane& L = town->lane(lane);
+  RoutePlanner rp(*town);
+  for (double gap : {8.5, 7.5}) {
+    const double van_s = 40.0, start = van_s - gap;
+    const Route route = rp.plan(lane, start, lane, L.length() - 6.0);
+    World w(town);
+    const int van = w.spawnVehicle("van", L.centre.poseAt(van_s));
+    const int car = w.spawnVehicle("sedan", L.centre.poseAt(start));
+    Expert expert(*town, route);
+    dt::test::Constant hold({0, 1, 0});
+    RouteMonitor mon(*town, route);
+    runEpisode(w, {car, &expert}, {{van, &hold}}, {&mon}, gap > 8 ? 400 : 150);
+    if (gap > 8) {
+      EXPECT_EQ(mon.endReason(), "completed") << "gap " << gap;
+      for (const auto& i : mon.log().infractions) ADD_FAILURE() << i.type << " at " << i.t;
+    } else {
+      EXPECT_LT(mon.progress(), 1.0) << "a forward pull-out from " << gap << " m should not exist";
+      for (const auto& i : mon.log().infractions)
+        EXPECT_EQ(i.type, "timeout") << "it waits, and hits nothing";
+    }
+  }
+}
