@@ -322,6 +322,7 @@ json settingsOf(const CollectOptions& o) {
   if (!o.learner.empty()) {
     s["learner"] = o.learner;
     s["learner_share"] = o.learner_share;
+    if (o.learner_takeover_m > 0) s["learner_takeover_m"] = o.learner_takeover_m;
   }
   if (o.vehicles >= 0) s["vehicles"] = o.vehicles;
   if (o.walkers >= 0) s["walkers"] = o.walkers;
@@ -600,6 +601,9 @@ CollectResult collect(const CollectOptions& o) {
     if (!(o.learner_share > 0 && o.learner_share <= 1))
       throw InputError("--learner-share " + std::to_string(o.learner_share) +
                        ": give a share in (0, 1]");
+    if (!(o.learner_takeover_m >= 0 && o.learner_takeover_m <= 30))
+      throw InputError("--learner-takeover " + std::to_string(o.learner_takeover_m) +
+                       ": give metres in [0, 30]");
     if (!o.make_learner) throw std::invalid_argument("collect: a learner without make_learner");
   }
   const Rig rig = loadRig(o.rig);  // InputError lists the rigs
@@ -657,6 +661,7 @@ CollectResult collect(const CollectOptions& o) {
         learner = o.make_learner(town, sc.route());
         DaggerOptions d;
         d.share = o.learner_share;
+        d.takeover_gap = o.learner_takeover_m;
         d.seed = no.seed;
         mix = std::make_unique<DaggerMix>(expert, *learner, d, sc.world().config().tick_s);
       }
@@ -689,6 +694,7 @@ CollectResult collect(const CollectOptions& o) {
       res.ego_ticks += mix ? mix->ticks() : noisy.ticks();
       res.noised_ticks += noisy.perturbedTicks();
       if (mix) res.learner_ticks += mix->learnerTicks();
+      if (mix) res.takeovers += mix->takeovers();
       res.physics_s += r.physics_s;
       res.agents_s += r.agents_s;
       ++res.episodes;

@@ -88,6 +88,9 @@ struct CollectOptions {
   // driving that led to it); the crash's own 2 s still go.
   std::string learner;
   double learner_share = 0.5;
+  // > 0: the expert takes over from the learner where something is this
+  // near in its path, plus 1 s at its speed (DaggerOptions::takeover_gap).
+  double learner_takeover_m = 0.0;
   // Traffic of every episode; -1 = drawn per episode from the episode's hash
   // (20-40 vehicles, 20-60 walkers, 0-2 parked cars a km). The `test` suite's
   // traffic is 40 / 60 / 2.
@@ -105,6 +108,7 @@ struct CollectResult {
   uint64_t frames = 0, usable_frames = 0, bytes = 0;
   uint64_t ego_ticks = 0, noised_ticks = 0;  // the ego's ticks, and those under a steering impulse
   uint64_t learner_ticks = 0;                // the ego's ticks driven by the learner
+  uint64_t takeovers = 0;                    // learner segments the expert took over
   double wall_s = 0;
   double physics_s = 0, agents_s = 0, render_s = 0, labels_s = 0, write_s = 0;
 };

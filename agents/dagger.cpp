@@ -1,9 +1,36 @@
 #include "agents/dagger.h"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace dt {
+
+namespace {
+
+// Bumper-to-bumper gap to the nearest vehicle or walker whose box overlaps
+// the ego's lane-wide corridor straight ahead (within 40 m); +inf if none.
+double gapAhead(const World& world, int vehicle) {
+  const ActorState me = world.actor(vehicle);
+  const double c = std::cos(me.yaw), s = std::sin(me.yaw);
+  double best = std::numeric_limits<double>::infinity();
+  for (const ActorState& a : world.snapshot().actors) {
+    if (a.id == vehicle || (a.kind != ActorKind::Vehicle && a.kind != ActorKind::Walker)) continue;
+    const double dx = a.position[0] - me.position[0], dy = a.position[1] - me.position[1];
+    const double x = c * dx + s * dy, y = -s * dx + c * dy;
+    // The other box's reach along and across the ego's heading.
+    const double rel = a.yaw - me.yaw;
+    const double along =
+        std::abs(std::cos(rel)) * a.extent[0] + std::abs(std::sin(rel)) * a.extent[1];
+    const double across =
+        std::abs(std::sin(rel)) * a.extent[0] + std::abs(std::cos(rel)) * a.extent[1];
+    if (x <= 0 || x > 40 || std::abs(y) > across + me.extent[1] + 0.3) continue;
+    best = std::min(best, x - along - me.extent[0]);
+  }
+  return best;
+}
+
+}  // namespace
 
 DaggerMix::DaggerMix(Agent& expert, Agent& learner, const DaggerOptions& opt, double tick_s)
     : expert_(expert), learner_(learner), opt_(opt), tick_s_(tick_s), rng_(opt.seed ^ 0xda66e7ULL) {
@@ -11,6 +38,7 @@ DaggerMix::DaggerMix(Agent& expert, Agent& learner, const DaggerOptions& opt, do
     throw std::invalid_argument("learner share must be in [0, 1]");
   if (!(opt.min_s > 0 && opt.max_s >= opt.min_s && tick_s > 0))
     throw std::invalid_argument("learner segments: bad length");
+  if (!(opt.takeover_gap >= 0)) throw std::invalid_argument("takeover gap must be >= 0");
 }
 
 VehicleControl DaggerMix::act(const World& world, int vehicle) {
@@ -21,6 +49,11 @@ VehicleControl DaggerMix::act(const World& world, int vehicle) {
     learner_on_ = u(rng_) < opt_.share;
     const double len_s = opt_.min_s + (opt_.max_s - opt_.min_s) * u(rng_);
     left_ = std::max(1, static_cast<int>(std::lround(len_s / tick_s_)));
+  }
+  if (learner_on_ && opt_.takeover_gap > 0 &&
+      gapAhead(world, vehicle) < opt_.takeover_gap + std::abs(world.actor(vehicle).speed) * 1.0) {
+    learner_on_ = false;  // the expert drives the rest of this segment
+    ++takeovers_;
   }
   --left_;
   ++ticks_;

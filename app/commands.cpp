@@ -526,6 +526,7 @@ int collectCommand(const CollectArgs& a) {
     learned.check(a.learner);
     o.learner = a.learner;
     o.learner_share = a.learner_share;
+    o.learner_takeover_m = a.learner_takeover_m;
     o.make_learner = [learned, spec = a.learner](const TownPtr& town, const Route& route) {
       return learned.make(spec, town, route);
     };
@@ -587,13 +588,15 @@ int collectCommand(const CollectArgs& a) {
       {"write", share(r.write_s)},
       {"wall_s", r.wall_s},
       {"steer_noise_share", r.ego_ticks ? static_cast<double>(r.noised_ticks) / r.ego_ticks : 0.0},
-      {"learner_share", r.ego_ticks ? static_cast<double>(r.learner_ticks) / r.ego_ticks : 0.0}};
+      {"learner_share", r.ego_ticks ? static_cast<double>(r.learner_ticks) / r.ego_ticks : 0.0},
+      {"learner_takeovers", r.takeovers}};
   if (o.steer_noise > 0)
     std::printf("steering noise on %.1f%% of the ego's ticks\n",
                 100.0 * j["steer_noise_share"].get<double>());
   if (!o.learner.empty())
-    std::printf("the learner drove %.1f%% of the ego's ticks\n",
-                100.0 * j["learner_share"].get<double>());
+    std::printf("the learner drove %.1f%% of the ego's ticks (%llu takeovers)\n",
+                100.0 * j["learner_share"].get<double>(),
+                static_cast<unsigned long long>(r.takeovers));
   std::printf(
       "collected %d episode(s) (%d already there), %llu frames (%llu usable, %d of %d file(s) "
       "discarded), %.1f frames/s, %.0f bytes/frame\n"

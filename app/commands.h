@@ -44,7 +44,7 @@ struct CollectArgs {
               shard = "0/1", json, learner;
   int episodes = 1;
   uint64_t seed = 0, max_ticks = 600;
-  double min_usable_s = 12.0, steer_noise = 0.0, learner_share = 0.5;
+  double min_usable_s = 12.0, steer_noise = 0.0, learner_share = 0.5, learner_takeover_m = 0.0;
   bool all_agents = false;
   int vehicles = -1, walkers = -1, parked_per_km = -1;  // -1: drawn per episode
   double parked_every_m = 0;                            // 0: parked_per_km's placement

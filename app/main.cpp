@@ -206,6 +206,12 @@ int main(int argc, char** argv) {
                   "with --learner: expected share of the ego's ticks it drives, in 2-6 s segments")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
+  col->add_option("--learner-takeover", ca.learner_takeover_m,
+                  "with --learner: the expert takes over when something in the learner's path "
+                  "is nearer than this many metres (plus 1 s at its speed), bumper to bumper; "
+                  "0 = never")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 30.0));
   col->add_option("--vehicles", ca.vehicles,
                   "traffic vehicles in every episode (default: 20-40, drawn per episode; the "
                   "test suite has 40)")

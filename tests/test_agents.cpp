@@ -301,6 +301,40 @@ TEST(DaggerMix, TheLearnerDrivesItsShareInSegmentsAndTheExpertsControlIsRecorded
   EXPECT_THROW(DaggerMix(expert, learner, bad, 0.1), std::invalid_argument);
 }
 
+TEST(DaggerMix, TheExpertTakesOverBeforeTheLearnerRunsIntoAStandingVan) {
+  auto town = harbor();
+  const Lane* lane = nullptr;
+  for (const auto& l : town->lanes())
+    if (!l.isConnector() && l.length() > 75) lane = &l;
+  ASSERT_NE(lane, nullptr);
+  // The learner drives at full throttle into a van 40 m on; the expert brakes.
+  auto drive = [&](double takeover) {
+    World w(town, {}, 1);
+    const int van = w.spawnVehicle("van", lane->centre.poseAt(50.0));
+    const int car = w.spawnVehicle("sedan", lane->centre.poseAt(10.0));
+    test::Constant expert({0.0, 1.0, 0.0}), learner({1.0, 0.0, 0.0}), hold({0, 1, 0});
+    DaggerOptions o;
+    o.share = 1.0;
+    o.takeover_gap = takeover;
+    DaggerMix m(expert, learner, o, w.config().tick_s);
+    bool hit = false;
+    for (int t = 0; t < 200; ++t) {
+      w.applyControl(van, hold.act(w, van));
+      w.applyControl(car, m.act(w, car));
+      w.tick();
+      for (const auto& c : w.contacts())
+        hit = hit || (c.a.id == car && c.b.id == van) || (c.a.id == van && c.b.id == car);
+    }
+    return std::make_pair(hit, m.takeovers());
+  };
+  const auto [hit_without, takeovers_without] = drive(0.0);
+  EXPECT_TRUE(hit_without);
+  EXPECT_EQ(takeovers_without, 0u);
+  const auto [hit_with, takeovers_with] = drive(4.0);
+  EXPECT_FALSE(hit_with);
+  EXPECT_GE(takeovers_with, 1u);
+}
+
 TEST(SteerNoise, TheFollowerRecoversFromImpulses) {
   // Driven with a third of its time under impulses, the follower is pushed off
   // its lane centre (more often than without them), yet corrects: it ends its
