@@ -52,7 +52,9 @@ TEST(Expert, PlansARoundAParkedVanWithEveryPlanner) {
       ADD_FAILURE() << planner << ": " << i.type << " at " << i.t;
     EXPECT_FALSE(expert.planTimes().empty()) << planner << " never planned";
     EXPECT_GT(max_offset, 2.0) << planner << " did not pull out round the van";
-    for (double t : expert.planTimes()) EXPECT_LT(t, 0.2) << planner;
+    // Wall clock: only a planner that ignores its 0.05 s budget should fail
+    // this on a loaded machine (0.2 s failed once beside two training runs).
+    for (double t : expert.planTimes()) EXPECT_LT(t, 1.0) << planner;
   }
 }
 
