@@ -185,41 +185,37 @@ VehicleControl Expert::act(const World& world, int vehicle) {
     req.valid = [this, &obstacles, &predicted, hl, hw](const Pose2& st) {
       return valid(st, obstacles, predicted, hl, hw);
     };
-    // The tracker drives forwards only: a plan that backs up is no plan.
     const auto& bp = vehicleBlueprints()[static_cast<size_t>(me.blueprint)];
     req.turning_radius = bp.wheelbase / std::tan(opt_.comfort_lock);
     req.seed = 1 + plans_++;
     MotionPlan plan = planMotion(opt_.planner, req);
+    // The tracker drives forwards only: a plan that backs up is no plan.
     for (size_t k = 1; plan.solved && k < plan.path.size(); ++k) {
       const Vec2 step = plan.path[k].p - plan.path[k - 1].p;
       if (step.norm() > 1e-6 && step.dot(unitFromHeading(plan.path[k - 1].yaw)) < 0)
         plan.solved = false;
     }
     plan_times_.push_back(plan.plan_time_s);
+    std::vector<Vec2> pts;
     pulling_out_ = false;
     if (plan.solved) {
-      std::vector<Vec2> pts;
       for (const Pose2& p : plan.path) pts.push_back(p.p);
-      // Join the route again after the goal so pure pursuit looks ahead smoothly.
-      for (double a = goal_s + 1.0; a < std::min(view.length(), goal_s + 15.0); a += 1.0)
-        pts.push_back(view.path().pointAt(a));
-      detour_ = Polyline(pts);
-      avoided_ = standing;
     } else if (std::abs(me.speed) < 1.0 && block_s - s < opt_.pull_out_gap + 2.0) {
       // Stopped close behind it, where every forward curve at a comfortable
       // lock runs into it: pull out at nearly full lock (an S-curve out to
       // the side, then parallel to the heading past the blocker, then back to
       // the route), keeping pull_out_clearance to standing vehicles.
-      detour_ = pullOut(pose, bp.wheelbase / std::tan(0.9 * bp.max_steer), block_end - s + 6.0,
-                        view.path().poseAt(goal_s), tight, predicted, me.extent[0], me.extent[1]);
-      if (!detour_.empty()) {
-        std::vector<Vec2> pts = detour_.points();
-        for (double a = goal_s + 1.0; a < std::min(view.length(), goal_s + 15.0); a += 1.0)
-          pts.push_back(view.path().pointAt(a));
-        detour_ = Polyline(pts);
-        avoided_ = standing;
-        pulling_out_ = true;
-      }
+      pts = pullOut(pose, bp.wheelbase / std::tan(0.9 * bp.max_steer), block_end - s + 6.0,
+                    view.path().poseAt(goal_s), tight, predicted, me.extent[0], me.extent[1])
+                .points();
+      pulling_out_ = !pts.empty();
+    }
+    if (!pts.empty()) {
+      // Join the route again after the goal so pure pursuit looks ahead smoothly.
+      for (double a = goal_s + 1.0; a < std::min(view.length(), goal_s + 15.0); a += 1.0)
+        pts.push_back(view.path().pointAt(a));
+      detour_ = Polyline(pts);
+      avoided_ = standing;
     }
     if (detour_.empty())
       wait_ = opt_.retry_ticks;  // no way round now: wait behind it, try again later
