@@ -8,14 +8,13 @@ namespace dt {
 
 namespace {
 
-// Bumper-to-bumper gap to the nearest vehicle or walker whose box overlaps
+// Bumper-to-bumper gap from `me` to the nearest vehicle or walker whose box overlaps
 // the ego's lane-wide corridor straight ahead (within 40 m); +inf if none.
-double gapAhead(const World& world, int vehicle) {
-  const ActorState me = world.actor(vehicle);
+double gapAhead(const World& world, const ActorState& me) {
   const double c = std::cos(me.yaw), s = std::sin(me.yaw);
   double best = std::numeric_limits<double>::infinity();
   for (const ActorState& a : world.snapshot().actors) {
-    if (a.id == vehicle || (a.kind != ActorKind::Vehicle && a.kind != ActorKind::Walker)) continue;
+    if (a.id == me.id || (a.kind != ActorKind::Vehicle && a.kind != ActorKind::Walker)) continue;
     const double dx = a.position[0] - me.position[0], dy = a.position[1] - me.position[1];
     const double x = c * dx + s * dy, y = -s * dx + c * dy;
     // The other box's reach along and across the ego's heading.
@@ -50,10 +49,12 @@ VehicleControl DaggerMix::act(const World& world, int vehicle) {
     const double len_s = opt_.min_s + (opt_.max_s - opt_.min_s) * u(rng_);
     left_ = std::max(1, static_cast<int>(std::lround(len_s / tick_s_)));
   }
-  if (learner_on_ && opt_.takeover_gap > 0 &&
-      gapAhead(world, vehicle) < opt_.takeover_gap + std::abs(world.actor(vehicle).speed) * 1.0) {
-    learner_on_ = false;  // the expert drives the rest of this segment
-    ++takeovers_;
+  if (learner_on_ && opt_.takeover_gap > 0) {
+    const ActorState me = world.actor(vehicle);
+    if (gapAhead(world, me) < opt_.takeover_gap + std::abs(me.speed) * 1.0) {
+      learner_on_ = false;  // the expert drives the rest of this segment
+      ++takeovers_;
+    }
   }
   --left_;
   ++ticks_;

@@ -12,6 +12,14 @@ inline TownPtr harbor() {
   return t;
 }
 
+// The first lane (not a junction connector) longer than 75 m: room to put a
+// car behind a standing one. kNone if the town has none.
+inline LaneId longLane(const Town& t) {
+  for (const auto& l : t.lanes())
+    if (!l.isConnector() && l.length() > 75) return l.id;
+  return kNone;
+}
+
 // Holds one control forever (a parked car: {0, 1, 0}).
 struct Constant : Agent {
   VehicleControl c;

@@ -303,10 +303,9 @@ TEST(DaggerMix, TheLearnerDrivesItsShareInSegmentsAndTheExpertsControlIsRecorded
 
 TEST(DaggerMix, TheExpertTakesOverBeforeTheLearnerRunsIntoAStandingVan) {
   auto town = harbor();
-  const Lane* lane = nullptr;
-  for (const auto& l : town->lanes())
-    if (!l.isConnector() && l.length() > 75) lane = &l;
-  ASSERT_NE(lane, nullptr);
+  const LaneId id = test::longLane(*town);
+  ASSERT_NE(id, kNone);
+  const Lane* lane = &town->lane(id);
   // The learner drives at full throttle into a van 40 m on; the expert brakes.
   auto drive = [&](double takeover) {
     World w(town, {}, 1);

@@ -8,16 +8,7 @@
 
 using namespace dt;
 using dt::test::harbor;
-
-namespace {
-
-LaneId longLane(const Town& t) {
-  for (const auto& l : t.lanes())
-    if (!l.isConnector() && l.length() > 75) return l.id;
-  return kNone;
-}
-
-}  // namespace
+using dt::test::longLane;
 
 TEST(Expert, PlansARoundAParkedVanWithEveryPlanner) {
   auto town = harbor();
