@@ -89,6 +89,11 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
       "%.3f, |steering error| %.3f; mean acceleration %.3f (expert %.3f)\n",
       r.obstacle_frames, 100 * r.obstacle_share, r.obstacle_l1_acceleration, r.obstacle_l1_steering,
       r.obstacle_mean_acceleration, r.obstacle_expert_mean_acceleration);
+  if (r.gap_head)
+    std::printf(
+        "gap head: finds %.1f %% of the frames with an obstacle in the lane ahead, and one in "
+        "%.1f %% of the others; its distance errs by %.2f m\n",
+        100 * r.gap_recall, 100 * r.gap_false_alarm, r.gap_l1_m);
   std::printf(
       "frames where the expert pulls away (slower than %.1f m/s, accelerating; %d, %.1f %%): "
       "|acceleration error| %.3f; mean acceleration %.3f, fed its own actions %.3f (expert "
@@ -137,6 +142,9 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
        {{"acceleration", r.own_l1_acceleration}, {"steering", r.own_l1_steering}}},
       {"baseline_l1_steering",
        {{"zero", r.expert_mean_abs_steering}, {"repeat_last", r.repeat_l1_steering}}}};
+  if (r.gap_head)
+    j["gap_head"] = {
+        {"recall", r.gap_recall}, {"false_alarm", r.gap_false_alarm}, {"l1_m", r.gap_l1_m}};
   if (r.reads_lifted)
     j["lifted_read_response"] = {
         {"car_ahead",

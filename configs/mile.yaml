@@ -110,6 +110,15 @@ defaults:
     # places it (TransFuser and LAV supervise their cameras alike). 0 = MILE.
     camera_segmentation: 0.0
     camera_class_weights: [1.0, 1.0, 1.0, 1.0, 5.0, 5.0, 5.0]
+    # Not MILE: a small head (one hidden layer of 256) on what the policy reads
+    # tells whether the BEV label has a vehicle or pedestrian in the ego's lane
+    # ahead (3-25.6 m ahead of its centre, 2 m either side of its heading
+    # line; binary cross-entropy) and how far the nearest is (L1 of the
+    # distance over 25.6 m, on the frames with one), each term with this
+    # weight: the state the policy acts on is told what stands in its way, an
+    # affordance as in conditional affordance learning (Sauer et al. 2018).
+    # 0 = MILE.
+    obstacle_gap: 0.0
   optimiser:
     lr: 0.0001          # AdamW
     weight_decay: 0.01

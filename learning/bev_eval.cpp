@@ -256,8 +256,18 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
       return (actions * mask).select(-1, 0).sum().item<double>();
     };
     {  // the frames with an obstacle in the lane ahead
-      const Tensor ahead =
-          mile::obstacleAheadFrames(run.cfg, b.targets.bev.slice(1, 0, o.context)).unsqueeze(-1);
+      const Tensor bev = b.targets.bev.slice(1, 0, o.context);
+      const Tensor ahead = mile::obstacleAheadFrames(run.cfg, bev).unsqueeze(-1);
+      if (out.gap.defined()) {
+        const Tensor m = ahead.squeeze(-1);  // (B, T)
+        const Tensor found = out.obstacle_logit.gt(0).to(torch::kFloat32);
+        const Tensor e =
+            (out.gap.to(torch::kFloat32) - mile::obstacleAheadGap(run.cfg, bev)).abs() *
+            mile::kObstacleAheadTo;  // metres
+        r.gap_recall += (found * m).sum().item<double>();
+        r.gap_false_alarm += (found * (1 - m)).sum().item<double>();
+        r.gap_l1_m += (e * m).sum().item<double>();
+      }
       const Tensor n = ahead.sum();
       r.obstacle_frames += static_cast<int>(n.item<double>());
       const Tensor e = (err * ahead).flatten(0, 1).sum(0);
@@ -319,9 +329,12 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
                     &r.expert_mean_abs_steering, &r.repeat_l1_steering, &r.read_car_acceleration,
                     &r.read_car_steering, &r.read_clear_acceleration, &r.read_clear_steering})
     *x /= std::max(1, r.sequences);
-  for (double* x : {&r.obstacle_l1_acceleration, &r.obstacle_l1_steering,
-                    &r.obstacle_mean_acceleration, &r.obstacle_expert_mean_acceleration})
+  for (double* x :
+       {&r.obstacle_l1_acceleration, &r.obstacle_l1_steering, &r.obstacle_mean_acceleration,
+        &r.obstacle_expert_mean_acceleration, &r.gap_recall, &r.gap_l1_m})
     *x /= std::max(1, r.obstacle_frames);
+  r.gap_false_alarm /=
+      std::max(1.0, static_cast<double>(r.sequences) * o.context - r.obstacle_frames);
   r.obstacle_share =
       r.obstacle_frames / std::max(1.0, static_cast<double>(r.sequences) * o.context);
   for (double* x : {&r.pull_away_l1_acceleration, &r.pull_away_mean_acceleration,
@@ -331,6 +344,7 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
       r.pull_away_frames / std::max(1.0, static_cast<double>(r.sequences) * o.context);
   r.standstill_speed = run.cfg.sequence.standstill_speed;
   r.reads_lifted = run.cfg.readsLifted();
+  r.gap_head = run.cfg.supervisesGap();
   r.model_hz = spec.frequency_hz;
   r.metres = run.cfg.bev.size * run.cfg.bev.resolution;
   r.bev = bev;

@@ -86,6 +86,13 @@ struct BevEvalResult {
   double obstacle_share = 0;
   double obstacle_l1_acceleration = 0, obstacle_l1_steering = 0;
   double obstacle_mean_acceleration = 0, obstacle_expert_mean_acceleration = 0;
+  // Not MILE (a run with loss.obstacle_gap > 0), over the observed frames:
+  // the share of those with an obstacle ahead that its gap head finds (logit
+  // > 0), the share of the others where it finds one, and its distance's mean
+  // |error| in metres on those with one (learning/losses.h,
+  // obstacleAheadGap); false and 0 otherwise.
+  bool gap_head = false;
+  double gap_recall = 0, gap_false_alarm = 0, gap_l1_m = 0;
   // The same over the observed frames where the expert pulls away: the ego
   // slower than sequence.standstill_speed and the expert's acceleration above
   // 0 (does the policy start, or creep?); `own`: its mean acceleration there

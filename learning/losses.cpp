@@ -65,23 +65,48 @@ Tensor actionLoss(const Tensor& pred, const Tensor& target, const Tensor& frame_
   return ((pred - target).abs().sum(-1) * w).sum() / w.sum().clamp_min(1e-12);
 }
 
-Tensor obstacleAheadFrames(const MileConfig& c, const Tensor& bev) {
-  TORCH_CHECK(bev.dim() == 4 && bev.size(-1) == c.bev.size && bev.size(-2) == c.bev.size,
-              "obstacleAheadFrames: labels of ", c.bev.size, " x ", c.bev.size,
-              " pixels are needed, got ", bev.sizes());
+namespace {
+
+// The obstacle pixels of the corridor ahead (kObstacleAheadFrom to
+// kObstacleAheadTo, kObstacleHalfWidth either side): (B, T, rows, cols) bool,
+// row 0 farthest; `row1` the label row past the corridor's nearest.
+Tensor corridorObstacles(const MileConfig& c, const Tensor& bev, const char* who, long* row1_out) {
+  TORCH_CHECK(bev.dim() == 4 && bev.size(-1) == c.bev.size && bev.size(-2) == c.bev.size, who,
+              ": labels of ", c.bev.size, " x ", c.bev.size, " pixels are needed, got ",
+              bev.sizes());
   // Pixel centres at integers: rows whose centre lies in the corridor.
   const double res = c.bev.resolution;
   const long row0 = std::lround(std::ceil(c.bev.ego_row - kObstacleAheadTo / res)),
              row1 = std::lround(std::floor(c.bev.ego_row - kObstacleAheadFrom / res)) + 1,
              col0 = std::lround(std::ceil(c.bev.ego_col - kObstacleHalfWidth / res)),
              col1 = std::lround(std::floor(c.bev.ego_col + kObstacleHalfWidth / res)) + 1;
-  TORCH_CHECK(row0 >= 0 && row1 <= c.bev.size && col0 >= 0 && col1 <= c.bev.size,
-              "obstacleAheadFrames: the corridor (", kObstacleAheadTo, " m ahead, ",
-              kObstacleHalfWidth, " m either side) leaves the BEV grid");
+  TORCH_CHECK(row0 >= 0 && row1 <= c.bev.size && col0 >= 0 && col1 <= c.bev.size, who,
+              ": the corridor (", kObstacleAheadTo, " m ahead, ", kObstacleHalfWidth,
+              " m either side) leaves the BEV grid");
+  if (row1_out) *row1_out = row1;
   const Tensor box = bev.slice(2, row0, row1).slice(3, col0, col1);
-  const Tensor hit =
-      (box == static_cast<int64_t>(kBevVehicle)) | (box == static_cast<int64_t>(kBevPedestrian));
-  return hit.flatten(2).any(-1).to(torch::kFloat32);
+  return (box == static_cast<int64_t>(kBevVehicle)) | (box == static_cast<int64_t>(kBevPedestrian));
+}
+
+}  // namespace
+
+Tensor obstacleAheadFrames(const MileConfig& c, const Tensor& bev) {
+  return corridorObstacles(c, bev, "obstacleAheadFrames", nullptr)
+      .flatten(2)
+      .any(-1)
+      .to(torch::kFloat32);
+}
+
+Tensor obstacleAheadGap(const MileConfig& c, const Tensor& bev) {
+  long row1 = 0;
+  const Tensor hit = corridorObstacles(c, bev, "obstacleAheadGap", &row1).any(-1);  // (B, T, rows)
+  const int64_t rows = hit.size(-1);
+  // Each row's distance ahead of the ego's centre; the nearest row hit.
+  const Tensor row = torch::arange(row1 - rows, row1, bev.options().dtype(torch::kFloat32));
+  const Tensor ahead = (c.bev.ego_row - row) * c.bev.resolution;  // (rows,)
+  const Tensor far = torch::full_like(ahead, kObstacleAheadTo);
+  const Tensor d = torch::where(hit, ahead.expand_as(hit), far.expand_as(hit)).amin(-1);
+  return (d / kObstacleAheadTo).clamp(0, 1);
 }
 
 Tensor topKCrossEntropy(const Tensor& logits, const Tensor& target,
@@ -187,6 +212,8 @@ MileOutput asFloat32(const MileOutput& o) {
   r.depth = f(o.depth);
   r.lifted = f(o.lifted);
   r.camera = f(o.camera);
+  r.obstacle_logit = f(o.obstacle_logit);
+  r.gap = f(o.gap);
   r.prior = {f(o.prior.mu), f(o.prior.sigma)};
   r.post = {f(o.post.mu), f(o.post.sigma)};
   return r;
@@ -244,6 +271,19 @@ Losses mileLosses(const MileConfig& c, const MileOutput& output, const Targets& 
         {"camera_segmentation", c.loss.camera_segmentation,
          cameraSegmentationLoss(out.camera.flatten(0, 2), targets.semantic.flatten(0, 2),
                                 c.loss.camera_class_weights)});
+  }
+  if (c.supervisesGap()) {
+    TORCH_CHECK(out.gap.defined() && out.obstacle_logit.defined(),
+                "loss.obstacle_gap > 0: the model's gap head is needed");
+    // Classified, then regressed where there is one: an L1 over every frame
+    // would be minimised by "nothing ahead" (the median frame's answer), where
+    // the sigmoid saturates and the head stops learning.
+    const Tensor ahead = obstacleAheadFrames(c, targets.bev);
+    L.terms.push_back({"obstacle_ahead", c.loss.obstacle_gap,
+                       F::binary_cross_entropy_with_logits(out.obstacle_logit, ahead)});
+    L.terms.push_back({"obstacle_gap", c.loss.obstacle_gap,
+                       ((out.gap - obstacleAheadGap(c, targets.bev)).abs() * ahead).sum() /
+                           ahead.sum().clamp_min(1)});
   }
   L.total = torch::zeros({}, out.action.options());
   for (const auto& t : L.terms) L.total = L.total + t.weight * t.value;

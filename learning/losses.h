@@ -14,6 +14,11 @@
 //   camera_segmentation weighted cross-entropy of the image encoder's class
 //                    logits, upsampled to the image, against the cameras' semantic
 //                    classes, weight loss.camera_segmentation (0: not built; not MILE)
+//   obstacle_ahead   binary cross-entropy of the gap head's logit that a vehicle
+//                    or walker is in the lane ahead (obstacleAheadFrames), and
+//   obstacle_gap     L1 of its distance to the nearest one (obstacleAheadGap)
+//                    over the frames with one; each weight loss.obstacle_gap
+//                    (0: not built; not MILE)
 // Each term is returned unweighted with its weight; total = sum of weight * value.
 //
 // BEV labels are bit-packed (bit k = class k, classes overlap, world/bev.h);
@@ -88,6 +93,10 @@ Tensor actionLoss(const Tensor& pred, const Tensor& target, const Tensor& frame_
 // float, 1 or 0. The corridor is straight: on a bend it looks past the lane.
 constexpr double kObstacleAheadFrom = 3.0, kObstacleAheadTo = 25.6, kObstacleHalfWidth = 2.0;
 Tensor obstacleAheadFrames(const MileConfig& c, const Tensor& bev);
+// The same corridor's nearest obstacle: the distance from the ego's centre to
+// the nearest pixel row of the corridor with a vehicle or pedestrian pixel,
+// over kObstacleAheadTo; 1 where the corridor is empty. (B, T) float in [0, 1].
+Tensor obstacleAheadGap(const MileConfig& c, const Tensor& bev);
 // logits (M, C, H, W), target (M, H, W): per pixel w[y] * -log softmax_y, then
 // the mean of each frame's top `top_k` fraction of pixels (at least one).
 Tensor topKCrossEntropy(const Tensor& logits, const Tensor& target,

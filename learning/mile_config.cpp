@@ -193,6 +193,7 @@ const std::vector<Field>& fields() {
                     nonNegativeD),
       field<std::vector<double>>("loss.camera_class_weights", "a list of 7 numbers >= 0",
                                  DT_REF(loss.camera_class_weights), classWeights(7)),
+      field<double>("loss.obstacle_gap", kNonNegD, DT_REF(loss.obstacle_gap), nonNegativeD),
       field<double>("optimiser.lr", kPosD, DT_REF(optimiser.lr), positiveD),
       field<double>("optimiser.weight_decay", kNonNegD, DT_REF(optimiser.weight_decay),
                     nonNegativeD),

@@ -106,6 +106,12 @@ struct MileConfig {
     // logits upsampled to the model's image size (0: not built, as MILE).
     double camera_segmentation = 0;
     std::vector<double> camera_class_weights;  // one per camera class
+    // Not MILE: a head on what the policy reads ([h_t, s_t] and its read)
+    // tells whether a vehicle or pedestrian is in the ego's lane ahead
+    // (binary cross-entropy) and how far (L1 of the gap over the corridor's
+    // length, on the frames with one; obstacleAheadGap, learning/losses.h),
+    // each term with this weight (0: not built, as MILE).
+    double obstacle_gap = 0;
   } loss;
   struct Optimiser {
     double lr = 0, weight_decay = 0, beta1 = 0, beta2 = 0, eps = 0, pct_start = 0, grad_clip = 0;
@@ -124,6 +130,7 @@ struct MileConfig {
   bool supervisesDepth() const { return loss.depth > 0; }
   bool supervisesLifted() const { return loss.lifted > 0; }
   bool supervisesCamera() const { return loss.camera_segmentation > 0; }
+  bool supervisesGap() const { return loss.obstacle_gap > 0; }
   int stateSize() const { return hasRssm() ? rssm.hidden + rssm.state : embedding; }
   bool readsEmbedding() const { return hasRssm() && policy.reads_embedding; }
   bool readsLifted() const { return hasRssm() && policy.reads_lifted; }

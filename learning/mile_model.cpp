@@ -69,6 +69,13 @@ MileModelImpl::MileModelImpl(const MileConfig& c) : config_(c) {
   if (c.supervisesCamera()) {
     camera_head = register_module("camera_head", classHead(c.encoder.features, kCameraClasses));
   }
+  if (c.supervisesGap()) {
+    gap_head = register_module(
+        "gap_head", torch::nn::Sequential(
+                        torch::nn::Linear(c.policyInputSize(), 256),
+                        torch::nn::LeakyReLU(torch::nn::LeakyReLUOptions().negative_slope(0.01)),
+                        torch::nn::Linear(256, 2)));
+  }
 }
 
 Tensor MileModelImpl::act(const Tensor& latent, const Tensor& read) {
@@ -170,6 +177,12 @@ MileOutput MileModelImpl::forward(const Observation& obs, const Tensor& action) 
     latent = torch::cat({out.h, out.s}, -1);
   }
   out.action = own.empty() ? act(latent, out.read) : torch::stack(own, 1);
+  if (gap_head) {
+    const Tensor in = out.read.defined() ? torch::cat({latent, out.read}, -1) : latent;
+    const Tensor g = gap_head->forward(in);
+    out.obstacle_logit = g.select(-1, 0);
+    out.gap = torch::sigmoid(g.select(-1, 1));
+  }
   if (bev_decoder) out.bev = unframe(decodeBev(frames(latent)), B);
   if (image_decoder) out.image = torch::sigmoid(unframe(image_decoder(frames(latent))[0], B));
   return out;
@@ -264,6 +277,7 @@ std::vector<std::pair<std::string, int64_t>> MileModelImpl::parameterCounts() co
   n.emplace_back("policy", parameterCount(*policy));
   if (lifted_head) n.emplace_back("lifted_head", parameterCount(*lifted_head));
   if (camera_head) n.emplace_back("camera_head", parameterCount(*camera_head));
+  if (gap_head) n.emplace_back("gap_head", parameterCount(*gap_head));
   n.emplace_back("total", parameterCount(*this));
   return n;
 }

@@ -36,6 +36,10 @@ struct MileOutput {
   // (B, T, N, kCameraClasses, H/8, W/8) the image features' class logits; only with
   // loss.camera_segmentation > 0
   Tensor camera;
+  // Only with loss.obstacle_gap > 0, (B, T): the gap head's logit that a
+  // vehicle or walker is in the lane ahead, and its distance to the nearest
+  // one over kObstacleAheadTo, in [0, 1] (learning/losses.h)
+  Tensor obstacle_logit, gap;
 };
 
 // The recurrent state carried from one control step to the next.
@@ -106,6 +110,10 @@ class MileModelImpl : public torch::nn::Module {
   // Not MILE (loss.camera_segmentation > 0): the same shape of head from the
   // image encoder's C_e channels to the camera classes.
   torch::nn::Sequential camera_head{nullptr};
+  // Not MILE (loss.obstacle_gap > 0): Linear, LeakyReLU, Linear from what the
+  // policy reads to two numbers: MileOutput::obstacle_logit, and the gap
+  // (MileOutput::gap) after a sigmoid.
+  torch::nn::Sequential gap_head{nullptr};
 
  private:
   // MileOutput::read from x_t (..., embedding) and the lifted head's logits

@@ -97,6 +97,19 @@ own, seq = j["own_actions_l1"], j["action_l1"]
 assert all(math.isfinite(seq[k]) and abs(own[k] - seq[k]) < 1e-5 for k in own), (own, seq)
 assert j["baseline_l1_steering"]["repeat_last"] >= 0
 PY
+# loss.obstacle_gap (not MILE): training logs the term; eval-bev scores the head in metres.
+"$bin" train --data "$tmp/data" --out "$tmp/gap" --steps 2 --log-every 1 "${micro[@]}" --set loss.obstacle_gap=1 >"$tmp/gap.log" 2>&1 &&
+  "$bin" eval-bev --agent "mile:$tmp/gap/checkpoints/last.pt" --data "$tmp/data" --context 2 --horizon 1 --sequences 2 --json "$tmp/gap.json" >"$tmp/gap.log" 2>&1 &&
+  grep -q "gap head" "$tmp/gap.log" &&
+  /usr/bin/python3 - "$tmp/gap.json" "$tmp/bev.json" "$tmp/gap/metrics.jsonl" <<'PY' && ok "eval-bev scores the gap head" || { bad "eval-bev scores the gap head"; tail -3 "$tmp/gap.log"; }
+import json, math, sys
+j, plain = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+g = j["gap_head"]
+assert 0 <= g["recall"] <= 1 and 0 <= g["false_alarm"] <= 1 and 0 <= g["l1_m"] <= 25.6, g
+assert "gap_head" not in plain, plain
+lines = [json.loads(l) for l in open(sys.argv[3])]
+assert len(lines) == 2 and all(math.isfinite(l["terms"][k]) for l in lines for k in ("obstacle_ahead", "obstacle_gap")), lines
+PY
 # loss.lifted (not MILE): eval-bev scores the lifted grid's own head too.
 "$bin" train --data "$tmp/data" --out "$tmp/lifted" --steps 2 "${micro[@]}" --set loss.lifted=0.5 >"$tmp/lifted.log" 2>&1 &&
   "$bin" eval-bev --agent "mile:$tmp/lifted/checkpoints/last.pt" --data "$tmp/data" --context 2 --horizon 1 --sequences 2 --json "$tmp/lifted.json" >"$tmp/lifted.log" 2>&1 &&

@@ -382,6 +382,61 @@ TEST(MileLosses, CameraHeadReadsTheImageFeaturesAndTrainsTheEncoder) {
       plain->forward(test::randomObservation(c, 1, 2), torch::zeros({1, 2, 2})).camera.defined());
 }
 
+// loss.obstacle_gap: the head reads what the policy reads; it is told whether
+// a vehicle or walker pixel is in the corridor ahead (cross-entropy) and the
+// distance to the nearest over 25.6 m (L1, on the frames with one), and its
+// gradient trains the encoder and the RSSM but not the BEV decoder; not
+// built unless asked.
+TEST(MileLosses, GapHeadRegressesTheDistanceToTheNearestObstacleAhead) {
+  torch::manual_seed(6);
+  const MileConfig c = loadMileConfig("tiny,reads_embedding",
+                                      {"loss.obstacle_gap=1", "image.height=32", "image.width=64"});
+  MileModel model(c);
+  const MileOutput out = model->forward(test::randomObservation(c, 1, 3), torch::zeros({1, 3, 2}));
+  ASSERT_EQ(out.gap.sizes(), (std::vector<int64_t>{1, 3}));
+  ASSERT_EQ(out.obstacle_logit.sizes(), (std::vector<int64_t>{1, 3}));
+  EXPECT_TRUE(out.gap.ge(0).all().item<bool>() && out.gap.le(1).all().item<bool>());
+  Targets t = test::randomTargets(c, 1, 3);
+  t.bev.fill_(int64_t{kBevRoad});
+  t.bev[0][0][100][97] = int64_t{kBevPedestrian};  // 12 m ahead
+  t.bev[0][1][60][96] = int64_t{kBevVehicle};      // 20 m ahead, and
+  t.bev[0][1][110][96] = int64_t{kBevVehicle};     // 10 m ahead: the nearer counts
+  t.bev[0][2][110][130] = int64_t{kBevVehicle};    // 10 m ahead, 6.8 m aside: not in the lane
+  const Tensor gap = obstacleAheadGap(c, t.bev);
+  ASSERT_EQ(gap.sizes(), (std::vector<int64_t>{1, 3}));
+  EXPECT_NEAR(gap[0][0].item<double>(), 12.0 / kObstacleAheadTo, 1e-6);
+  EXPECT_NEAR(gap[0][1].item<double>(), 10.0 / kObstacleAheadTo, 1e-6);
+  EXPECT_NEAR(gap[0][2].item<double>(), 1.0, 1e-6);
+  const Losses L = mileLosses(c, out, t);
+  ASSERT_NE(L.find("obstacle_gap"), nullptr);
+  ASSERT_NE(L.find("obstacle_ahead"), nullptr);
+  // Frames 0 and 1 have one: the L1 is theirs alone.
+  EXPECT_NEAR(value(L.find("obstacle_gap")->value),
+              value((out.gap.slice(1, 0, 2) - gap.slice(1, 0, 2)).abs().mean()), 1e-6);
+  const Tensor p = torch::sigmoid(out.obstacle_logit[0]);
+  const double bce = -(std::log(p[0].item<double>()) + std::log(p[1].item<double>()) +
+                       std::log(1 - p[2].item<double>())) /
+                     3;
+  EXPECT_NEAR(value(L.find("obstacle_ahead")->value), bce, 1e-5);
+  for (const char* term : {"obstacle_ahead", "obstacle_gap"}) {
+    model->zero_grad();
+    L.find(term)->value.backward({}, /*retain_graph=*/true);
+    EXPECT_GT(gradientSum(*model->gap_head), 0) << term;
+    EXPECT_GT(gradientSum(*model->encoder->compress), 0) << term;
+    EXPECT_GT(gradientSum(*model->rssm), 0) << term;
+    EXPECT_EQ(gradientSum(*model->bev_decoder), 0) << term;
+    EXPECT_EQ(gradientSum(*model->policy), 0) << term;
+  }
+  const MileConfig plain_cfg = loadMileConfig("tiny", {"image.height=32", "image.width=64"});
+  MileModel plain(plain_cfg);
+  EXPECT_FALSE(plain->gap_head);
+  const MileOutput po =
+      plain->forward(test::randomObservation(plain_cfg, 1, 2), torch::zeros({1, 2, 2}));
+  EXPECT_FALSE(po.gap.defined());
+  EXPECT_EQ(mileLosses(plain_cfg, po, test::randomTargets(plain_cfg, 1, 2)).find("obstacle_gap"),
+            nullptr);
+}
+
 // A small tiny model learns one micro batch: the total loss falls, in float32
 // and with the forward pass under bf16 autocast.
 TEST(Precision, Bf16ArithmeticIsReadFromTheCpuFlags) {

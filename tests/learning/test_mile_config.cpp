@@ -212,6 +212,10 @@ TEST(MileConfig, ErrorsNameTheKeyAndWhatIsValid) {
   EXPECT_TRUE(contains(e, "loss.camera_class_weights") && contains(e, "7 numbers")) << e;
   e = errorOf("tiny", {"loss.camera_segmentation=-1"});
   EXPECT_TRUE(contains(e, "loss.camera_segmentation")) << e;
+  EXPECT_TRUE(loadMileConfig("tiny", {"loss.obstacle_gap=1"}).supervisesGap());
+  EXPECT_FALSE(loadMileConfig("tiny").supervisesGap());
+  e = errorOf("tiny", {"loss.obstacle_gap=-1"});
+  EXPECT_TRUE(contains(e, "loss.obstacle_gap")) << e;
 
   e = errorOf("tiny", {"depth.max=0.5"});
   EXPECT_TRUE(contains(e, "depth.max")) << e;
