@@ -78,11 +78,15 @@ MileModelImpl::MileModelImpl(const MileConfig& c) : config_(c) {
   }
 }
 
-Tensor MileModelImpl::act(const Tensor& latent, const Tensor& read) {
-  if (!config_.readsEmbedding() && !config_.readsLifted()) return policy(latent);
+Tensor MileModelImpl::policyInput(const Tensor& latent, const Tensor& read) const {
+  if (!config_.readsEmbedding() && !config_.readsLifted()) return latent;
   TORCH_CHECK(read.defined(),
               "policy.reads_embedding/reads_lifted: the policy needs the observation's read");
-  return policy(torch::cat({latent, read}, -1));
+  return torch::cat({latent, read}, -1);
+}
+
+Tensor MileModelImpl::act(const Tensor& latent, const Tensor& read) {
+  return policy(policyInput(latent, read));
 }
 
 Tensor MileModelImpl::policyRead(const Tensor& x, const Tensor& lifted_logits) const {
@@ -178,8 +182,7 @@ MileOutput MileModelImpl::forward(const Observation& obs, const Tensor& action) 
   }
   out.action = own.empty() ? act(latent, out.read) : torch::stack(own, 1);
   if (gap_head) {
-    const Tensor in = out.read.defined() ? torch::cat({latent, out.read}, -1) : latent;
-    const Tensor g = gap_head->forward(in);
+    const Tensor g = gap_head->forward(policyInput(latent, out.read));
     out.obstacle_logit = g.select(-1, 0);
     out.gap = torch::sigmoid(g.select(-1, 1));
   }

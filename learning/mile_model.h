@@ -119,6 +119,9 @@ class MileModelImpl : public torch::nn::Module {
   // MileOutput::read from x_t (..., embedding) and the lifted head's logits
   // (..., classes, G, G), undefined where the policy reads neither.
   Tensor policyRead(const Tensor& x, const Tensor& lifted_logits) const;
+  // What the policy (and the gap head) reads: the latent, then `read` where
+  // the policy reads one.
+  Tensor policyInput(const Tensor& latent, const Tensor& read) const;
 
   MileConfig config_;
 };
