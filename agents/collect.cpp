@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -65,11 +66,17 @@ std::vector<std::string> resolveTowns(const std::string& spec) {
         if (t.split == name) out.push_back(t.name);
       continue;
     }
+    // A named town, a style, or STYLE:SEED (what makeTown takes).
+    const size_t colon = name.find(':');
+    const std::string style = name.substr(0, colon);
     bool known = false;
-    for (const auto& t : namedTowns()) known = known || t.name == name;
+    for (const auto& t : townStyles()) known = known || t.name == style;
+    if (colon == std::string::npos)
+      for (const auto& t : namedTowns()) known = known || t.name == name;
     if (!known)
       throw InputError("--towns: unknown town '" + name + "'; valid: train, test or " +
                        validTownNames());
+    if (colon != std::string::npos) parseSeed(name.substr(colon + 1), "--towns " + name);
     out.push_back(name);
   }
   if (out.empty()) throw InputError("--towns: give at least one town (or 'train')");
@@ -358,7 +365,9 @@ EpisodePlan planEpisode(const CollectOptions& o, int k) {
   e.spec.parked_every_m = o.parked_every_m;
   e.spec.traffic_planner = o.planner;
   char name[96];
-  std::snprintf(name, sizeof name, "ep%06d_%s_%s.h5", k, e.town.c_str(), e.weather.c_str());
+  std::string town_part = e.town;  // STYLE:SEED is written STYLE-SEED in the file name
+  std::replace(town_part.begin(), town_part.end(), ':', '-');
+  std::snprintf(name, sizeof name, "ep%06d_%s_%s.h5", k, town_part.c_str(), e.weather.c_str());
   e.file = name;
   return e;
 }

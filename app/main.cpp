@@ -174,7 +174,9 @@ int main(int argc, char** argv) {
   auto* col =
       app.add_subcommand("collect", "record expert episodes (cameras, labels, actions) as HDF5");
   dt::app::CollectArgs ca;
-  col->add_option("--towns", ca.towns, "comma-separated towns, or train")->capture_default_str();
+  col->add_option("--towns", ca.towns,
+                  "comma-separated towns (named, a style or STYLE:SEED), or train")
+      ->capture_default_str();
   col->add_option("--weathers", ca.weathers, "comma-separated weathers, or train")
       ->capture_default_str();
   col->add_option("--episodes", ca.episodes, "episodes in the dataset")

@@ -56,6 +56,8 @@ expect2() {  # name pattern args...
 }
 expect2 "other settings refused" "other settings" --towns Maple --weathers ClearNoon --episodes 3 --max-ticks 25 --out "$tmp/a" --seed 9
 expect2 "unknown town" "valid: train, test or Harbor" --towns Atlantis --episodes 1 --out "$tmp/x"
+expect2 "unknown town style" "valid: train, test or Harbor" --towns avenue:3 --episodes 1 --out "$tmp/x"
+expect2 "bad town seed" "not a valid seed" --towns grid:x --episodes 1 --out "$tmp/x"
 expect2 "unknown weather" "valid: ClearNoon" --weathers Foggy --episodes 1 --out "$tmp/x"
 expect2 "unknown rig" "valid: front, surround6" --rig fisheye --episodes 1 --out "$tmp/x"
 expect2 "unknown planner" "valid: rrtconnect" --planner astar --episodes 1 --out "$tmp/x"
@@ -203,6 +205,18 @@ for e in m["episodes"][1:]:
     assert 2 * rows[v][8] < 1.9, ("a vehicle too tall for the rig was recorded", v, rows[v][8])
     assert abs(f["ego/pose"][0][0] - rows[v][2]) < 1e-3 and abs(f["ego/pose"][0][1] - rows[v][3]) < 1e-3
     assert f["cameras/front/rgb"].shape[0] == 8
+PY
+
+# A procedural town of a style (STYLE:SEED) is collected like a named one; the
+# colon becomes a dash in the file name.
+"$bin" collect --towns village:5 --weathers ClearNoon --episodes 1 --max-ticks 12 --min-usable-s 0.5 --out "$tmp/proc" >"$tmp/log" 2>&1 &&
+  "$bin" dataset verify "$tmp/proc" >>"$tmp/log" 2>&1 &&
+  /usr/bin/python3 - "$tmp/proc" <<'PY' && ok "procedural town" || { bad "procedural town"; tail -5 "$tmp/log"; }
+import json, os, sys
+m = json.load(open(os.path.join(sys.argv[1], "manifest.json")))
+e = m["episodes"][0]
+assert e["town"] == "village:5" and e["file"] == "ep000000_village-5_ClearNoon.h5", e
+assert m["settings"]["towns"] == ["village:5"], m["settings"]
 PY
 
 # The README's snippet reads a collected episode with Debian's h5py.
