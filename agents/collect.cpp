@@ -66,17 +66,9 @@ std::vector<std::string> resolveTowns(const std::string& spec) {
         if (t.split == name) out.push_back(t.name);
       continue;
     }
-    // A named town, a style, or STYLE:SEED (what makeTown takes).
-    const size_t colon = name.find(':');
-    const std::string style = name.substr(0, colon);
-    bool known = false;
-    for (const auto& t : townStyles()) known = known || t.name == style;
-    if (colon == std::string::npos)
-      for (const auto& t : namedTowns()) known = known || t.name == name;
-    if (!known)
+    if (!findTownSpec(name, "--towns"))
       throw InputError("--towns: unknown town '" + name + "'; valid: train, test or " +
                        validTownNames());
-    if (colon != std::string::npos) parseSeed(name.substr(colon + 1), "--towns " + name);
     out.push_back(name);
   }
   if (out.empty()) throw InputError("--towns: give at least one town (or 'train')");

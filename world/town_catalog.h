@@ -31,8 +31,19 @@ std::string validTownNames();  // for error messages
 // Generates a town from a style and seed.
 Town generateTown(const std::string& style, uint64_t seed, const std::string& name = "");
 
-// Resolves a user's town spec: a named town ("Harbor"), a style ("grid") or
-// "style:seed". `seed` overrides the seed of either. Throws InputError.
+// A user's town spec read without generating the town: a named town
+// ("Harbor"), a style ("grid") or "style:seed".
+struct TownSpec {
+  const NamedTown* named = nullptr;  // set for a named town
+  std::string style;
+  std::optional<uint64_t> seed;  // the seed after the colon, if any
+};
+// nullopt when the name is neither a named town nor a style; throws InputError
+// (naming `what` and the spec) when the seed after the colon is malformed.
+std::optional<TownSpec> findTownSpec(const std::string& spec, const std::string& what = "--town");
+
+// Resolves a user's town spec (see TownSpec). `seed` overrides the seed of
+// either. Throws InputError.
 TownPtr makeTown(const std::string& spec, std::optional<uint64_t> seed = std::nullopt);
 
 // "train", "test" or "" for a procedural town.

@@ -387,22 +387,26 @@ Town generateTown(const std::string& style, uint64_t seed, const std::string& na
                    seed);
 }
 
-TownPtr makeTown(const std::string& spec, std::optional<uint64_t> seed) {
+std::optional<TownSpec> findTownSpec(const std::string& spec, const std::string& what) {
   for (const auto& t : namedTowns())
-    if (t.name == spec) {
-      const uint64_t s = seed.value_or(t.seed);
-      return std::make_shared<const Town>(
-          generateTown(t.style, s, seed ? t.style + ":" + std::to_string(s) : t.name));
-    }
-  std::string style = spec;
-  std::optional<uint64_t> s = seed;
-  if (auto colon = spec.find(':'); colon != std::string::npos) {
-    style = spec.substr(0, colon);
-    if (!s) s = parseSeed(spec.substr(colon + 1), "--town " + spec);
+    if (t.name == spec) return TownSpec{&t, t.style, std::nullopt};
+  TownSpec out;
+  const size_t colon = spec.find(':');
+  out.style = spec.substr(0, colon);
+  if (!styleFns().count(out.style)) return std::nullopt;
+  if (colon != std::string::npos) out.seed = parseSeed(spec.substr(colon + 1), what + " " + spec);
+  return out;
+}
+
+TownPtr makeTown(const std::string& spec, std::optional<uint64_t> seed) {
+  const std::optional<TownSpec> t = findTownSpec(spec);
+  if (!t) throw InputError("unknown town '" + spec + "'; valid: " + validTownNames());
+  if (t->named) {
+    const uint64_t s = seed.value_or(t->named->seed);
+    return std::make_shared<const Town>(
+        generateTown(t->style, s, seed ? t->style + ":" + std::to_string(s) : t->named->name));
   }
-  if (!styleFns().count(style))
-    throw InputError("unknown town '" + spec + "'; valid: " + validTownNames());
-  return std::make_shared<const Town>(generateTown(style, s.value_or(1)));
+  return std::make_shared<const Town>(generateTown(t->style, seed.value_or(t->seed.value_or(1))));
 }
 
 }  // namespace dt
