@@ -24,7 +24,8 @@ struct ExpertOptions {
   double standing_speed = 0.3;      // m/s: slower than this is an obstacle to go round
   double clearance = 0.7;           // m kept to standing vehicles
   double corridor = 6.0;            // m either side of the route the detour may use
-  double time_budget_s = 0.05;      // per plan
+  long max_checks = 3000;           // per plan: ~50 ms of state checks on an idle 2-core machine
+  double time_budget_s = 0.5;       // s per plan: a cap only a machine 10x slower reaches
   int retry_ticks = 10;             // after a failed plan, wait this long before trying again
   double rejoin_m = 20.0;           // m past the (last) blocker's centre where the detour ends
   double pull_out_gap = 9.0;        // m between the blocker's centre and where to wait behind it

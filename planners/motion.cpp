@@ -14,6 +14,7 @@
 #include <ompl/util/RandomNumbers.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 
 #include "world/town_catalog.h"
@@ -73,6 +74,16 @@ class SeededControlSampler : public oc::ControlSampler {
   }
 };
 
+// A planner whose own generator (goal bias, control durations) is seeded per
+// plan as well, for the planners that expose it to subclasses.
+template <class Planner, class SI>
+std::shared_ptr<Planner> seededPlanner(const SI& si, std::uint_fast32_t seed) {
+  struct Seeded : Planner {
+    Seeded(const SI& si, std::uint_fast32_t seed) : Planner(si) { this->rng_.setLocalSeed(seed); }
+  };
+  return std::make_shared<Seeded>(si, seed);
+}
+
 }  // namespace
 
 const std::vector<std::string>& motionPlanners() {
@@ -97,9 +108,28 @@ ob::RealVectorBounds boundsOf(const MotionRequest& req) {
   return b;
 }
 
-ob::StateValidityCheckerFn validityOf(const MotionRequest& req, const ob::SpaceInformationPtr& si) {
+// The work a plan has done: state validity checks, counted by the checker
+// (atomic: prmstar checks from two threads).
+using Checks = std::atomic<long>;
+
+// Stops once req.max_checks validity checks are spent (when set) or at the
+// wall-clock budget, whichever comes first. The planners look at it between
+// iterations, and each iteration's checks depend only on the request and the
+// seed, so a plan that stops on its checks repeats on any machine at any load.
+ob::PlannerTerminationCondition budgetOf(const MotionRequest& req, const Checks& checks) {
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(req.time_budget_s);
+  const long limit = req.max_checks;
+  return ob::PlannerTerminationCondition([&checks, limit, deadline] {
+    return (limit > 0 && checks.load() >= limit) || std::chrono::steady_clock::now() >= deadline;
+  });
+}
+
+ob::StateValidityCheckerFn validityOf(const MotionRequest& req, const ob::SpaceInformationPtr& si,
+                                      Checks& checks) {
   auto valid = req.valid;
-  return [valid, si](const ob::State* s) {
+  return [valid, si, &checks](const ob::State* s) {
+    ++checks;
     if (!si->satisfiesBounds(s)) return false;
     const auto* se = s->as<ob::SE2StateSpace::StateType>();
     return valid(Pose2{Vec2(se->getX(), se->getY()), se->getYaw()});
@@ -132,7 +162,8 @@ MotionPlan planSst(const MotionRequest& req) {
   cspace->setBounds(cb);
   oc::SimpleSetup ss(cspace);
   const auto si = ss.getSpaceInformation();
-  ss.setStateValidityChecker(validityOf(req, si));
+  Checks checks{0};
+  ss.setStateValidityChecker(validityOf(req, si, checks));
   ss.setStatePropagator(
       [wheelbase](const ob::State* from, const oc::Control* c, double dt, ob::State* to) {
         const auto* s = from->as<ob::SE2StateSpace::StateType>();
@@ -159,10 +190,10 @@ MotionPlan planSst(const MotionRequest& req) {
   // A control planner reaches a region, not a point: 1.5 m (and the heading
   // through SE(2)'s distance, which weighs yaw like metres).
   ss.setStartAndGoalStates(start, goal, std::max(req.goal_tolerance, 1.5));
-  auto sst = std::make_shared<oc::SST>(si);
+  const auto seed = static_cast<std::uint_fast32_t>(req.seed);
+  auto sst = seededPlanner<oc::SST>(si, seed + 2);
   ss.setPlanner(sst);
   // Seeded state and control sampling: the same request plans the same path.
-  const auto seed = static_cast<std::uint_fast32_t>(req.seed);
   space->setStateSamplerAllocator(
       [seed](const ob::StateSpace* sp) { return std::make_shared<SeededSE2Sampler>(sp, seed); });
   cspace->setControlSamplerAllocator([seed](const oc::ControlSpace* cs) {
@@ -171,7 +202,8 @@ MotionPlan planSst(const MotionRequest& req) {
   MotionPlan plan;
   plan.planner = "sst";
   const auto t0 = std::chrono::steady_clock::now();
-  const ob::PlannerStatus status = ss.solve(req.time_budget_s);
+  const ob::PlannerStatus status = ss.solve(budgetOf(req, checks));
+  plan.checks = checks.load();
   plan.solved = status == ob::PlannerStatus::EXACT_SOLUTION;
   if (plan.solved) {
     og::PathGeometric p = ss.getSolutionPath().asGeometric();
@@ -194,7 +226,8 @@ MotionPlan planMotion(const std::string& planner, const MotionRequest& req) {
   space->setBounds(boundsOf(req));
   og::SimpleSetup ss(space);
   const auto si = ss.getSpaceInformation();
-  ss.setStateValidityChecker(validityOf(req, si));
+  Checks checks{0};
+  ss.setStateValidityChecker(validityOf(req, si, checks));
   // Check motions every ~0.25 m of the workspace.
   const double extent = (req.hi - req.lo).norm();
   si->setStateValidityCheckingResolution(std::clamp(0.25 / std::max(extent, 1.0), 1e-4, 0.05));
@@ -213,17 +246,25 @@ MotionPlan planMotion(const std::string& planner, const MotionRequest& req) {
   // instead of spending their whole budget (RRT* otherwise never stops early).
   objective->setCostThreshold(ob::Cost(1.2 * space->distance(start.get(), goal.get())));
   ss.setOptimizationObjective(objective);
-  if (planner == "rrtconnect") ss.setPlanner(std::make_shared<og::RRTConnect>(si));
-  if (planner == "rrtstar") ss.setPlanner(std::make_shared<og::RRTstar>(si));
+  const auto seed = static_cast<std::uint_fast32_t>(req.seed);
+  if (planner == "rrtconnect") ss.setPlanner(seededPlanner<og::RRTConnect>(si, seed + 2));
+  if (planner == "rrtstar") ss.setPlanner(seededPlanner<og::RRTstar>(si, seed + 2));
   if (planner == "bitstar") ss.setPlanner(std::make_shared<og::BITstar>(si));
   if (planner == "prmstar") ss.setPlanner(std::make_shared<og::PRMstar>(si));
-  const auto seed = static_cast<std::uint_fast32_t>(req.seed);
   space->setStateSamplerAllocator(
       [seed](const ob::StateSpace* sp) { return std::make_shared<SeededSE2Sampler>(sp, seed); });
   MotionPlan plan;
   plan.planner = planner;
   const auto t0 = std::chrono::steady_clock::now();
-  const ob::PlannerStatus status = ss.solve(req.time_budget_s);
+  // A goal inside an obstacle cannot be reached, and OMPL's planners would
+  // wait (asleep) for a valid goal sample until the clock ran out.
+  if (!si->isValid(goal.get())) {
+    plan.checks = checks.load();
+    plan.plan_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return plan;
+  }
+  const ob::PlannerStatus status = ss.solve(budgetOf(req, checks));
+  plan.checks = checks.load();
   plan.solved = status == ob::PlannerStatus::EXACT_SOLUTION;
   if (plan.solved) {
     // Greedy shortcutting (deterministic, unlike OMPL's randomised simplifier):

@@ -80,6 +80,43 @@ TEST(Motion, ABlockedRoadIsRefusedWithinTheBudget) {
   EXPECT_LT(plan.plan_time_s, 0.3);
 }
 
+TEST(Motion, APlanStopsOnItsChecksNotTheClock) {
+  MotionRequest req = detour(true);
+  req.max_checks = 2000;
+  req.time_budget_s = 30.0;  // a cap it must not reach
+  const MotionPlan plan = planMotion("rrtconnect", req);
+  EXPECT_FALSE(plan.solved);
+  EXPECT_GE(plan.checks, 2000);
+  EXPECT_LT(plan.checks, 2600);  // one iteration's checks past the limit at most
+  EXPECT_LT(plan.plan_time_s, 5.0);
+}
+
+TEST(Motion, AChecksBudgetRepeatsEvenWhereTheClockWouldNot) {
+  // sst (and the optimising planners) refine until their budget ends: on the
+  // clock, how far they get depends on the machine; on checks it does not.
+  for (const std::string name : {"sst", "rrtstar", "rrtconnect"}) {
+    MotionRequest req = detour();
+    req.max_checks = 4000;
+    req.time_budget_s = 30.0;
+    const MotionPlan a = planMotion(name, req), b = planMotion(name, req);
+    EXPECT_EQ(a.solved, b.solved) << name;
+    EXPECT_EQ(a.checks, b.checks) << name;
+    ASSERT_EQ(a.path.size(), b.path.size()) << name;
+    for (size_t i = 0; i < a.path.size(); ++i) EXPECT_EQ(a.path[i].p, b.path[i].p) << name;
+  }
+}
+
+TEST(Motion, AGoalInsideAnObstacleIsRefusedAtOnce) {
+  for (const std::string name : {"rrtconnect", "rrtstar", "bitstar", "prmstar"}) {
+    MotionRequest req = detour();
+    req.goal = {Vec2(30, -1.75), 0};  // on the parked car
+    req.time_budget_s = 5.0;
+    const MotionPlan plan = planMotion(name, req);
+    EXPECT_FALSE(plan.solved) << name;
+    EXPECT_LT(plan.plan_time_s, 1.0) << name;  // not asleep until the cap
+  }
+}
+
 TEST(Motion, SameSeedSamePath) {
   const MotionPlan a = planMotion("rrtconnect", detour()), b = planMotion("rrtconnect", detour());
   ASSERT_TRUE(a.solved && b.solved);
