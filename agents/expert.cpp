@@ -201,9 +201,8 @@ VehicleControl Expert::act(const World& world, int vehicle) {
     pulling_out_ = false;
     if (plan.solved) {
       for (const Pose2& p : plan.path) pts.push_back(p.p);
-    } else if (std::abs(me.speed) < 1.0 && block_s - s < opt_.pull_out_gap + me.extent[0] + 2.0) {
-      // Stopped behind it (where it waits for a way round, pull_out_gap from
-      // its own front, or closer), where every forward curve at a comfortable
+    } else if (std::abs(me.speed) < 1.0 && block_s - s < opt_.pull_out_gap + 2.0) {
+      // Stopped close behind it, where every forward curve at a comfortable
       // lock runs into it: pull out at nearly full lock (an S-curve out to
       // the side, then parallel to the heading past the blocker, then back to
       // the route), keeping pull_out_clearance to standing vehicles.

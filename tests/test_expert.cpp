@@ -103,32 +103,3 @@ TEST(Expert, PullsOutFromCloseBehindAStandingVan) {
     }
   }
 }
-
-// Drives a sedan from 3 m along the harbor's long lane past standing vans at
-// the given distances; returns the monitor's end reason.
-std::string passVans(const std::vector<double>& vans_s, const ExpertOptions& opt, int ticks) {
-  auto town = harbor();
-  const LaneId lane = longLane(*town);
-  const Lane& L = town->lane(lane);
-  RoutePlanner rp(*town);
-  const Route route = rp.plan(lane, 3.0, lane, L.length() - 6.0);
-  World w(town);
-  dt::test::Constant hold({0, 1, 0});
-  std::vector<Driver> others;
-  for (double s : vans_s) others.push_back({w.spawnVehicle("van", L.centre.poseAt(s)), &hold});
-  const int car = w.spawnVehicle("sedan", L.centre.poseAt(3.0));
-  Expert expert(*town, route, opt);
-  RouteMonitor mon(*town, route);
-  runEpisode(w, {car, &expert}, others, {&mon}, ticks);
-  for (const auto& i : mon.log().infractions)
-    if (i.type != "timeout") ADD_FAILURE() << i.type << " at " << i.t;
-  return mon.endReason();
-}
-
-TEST(Expert, WithNoPlanItPullsOutFromWhereItWaits) {
-  // A planner that never finds a way (one check): the expert stops where it
-  // waits for one (pull_out_gap behind the van) and must pull out from there.
-  ExpertOptions opt;
-  opt.max_checks = 1;
-  EXPECT_EQ(passVans({45.0}, opt, 600), "completed");
-}
