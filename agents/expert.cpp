@@ -35,17 +35,25 @@ bool Expert::valid(const Pose2& s, const std::vector<Polygon>& obstacles,
 
 Polyline Expert::pullOut(const Pose2& from, double radius, double ahead, const Pose2& rejoin,
                          const std::vector<Polygon>& obstacles,
-                         const std::vector<Polygon>& predicted, double half_len,
-                         double half_width) const {
+                         const std::vector<Polygon>& predicted, double half_len, double half_width,
+                         double lead) const {
   const double k = 1.0 / radius;
   for (double side : {1.0, -1.0})  // out to the left first (the far lane), then the right
     for (double theta = 0.3; theta <= 1.0 + 1e-9; theta += 0.1) {
-      Polyline p = Polyline::arc(from.p, from.yaw, side * k, theta * radius);
+      const double out = 2 * radius * std::sin(theta);  // length along the heading of the S
+      const double straight = std::max(0.0, lead - out);
+      const Vec2 o = from.p + straight * unitFromHeading(from.yaw);
+      Polyline p = Polyline::arc(o, from.yaw, side * k, theta * radius);
+      if (straight > 0.5) {
+        Polyline q = Polyline::line(from.p, o);
+        q.append(p);
+        p = q;
+      }
       const Vec2 a = p.points().back();
       p.append(Polyline::arc(a, from.yaw + side * theta, -side * k, theta * radius));
       const Vec2 b = p.points().back();
       // Parallel to the start heading until past the blocker, then back in.
-      const double along = std::max(1.0, ahead - 2 * radius * std::sin(theta));
+      const double along = std::max(1.0, ahead - straight - out);
       const Vec2 c = b + along * unitFromHeading(from.yaw);
       p.append(Polyline::line(b, c));
       p.append(Polyline::transition({c, from.yaw}, rejoin));
@@ -199,9 +207,16 @@ VehicleControl Expert::act(const World& world, int vehicle) {
     plan_times_.push_back(plan.plan_time_s);
     std::vector<Vec2> pts;
     pulling_out_ = false;
-    if (plan.solved) {
+    if (plan.solved)
       for (const Pose2& p : plan.path) pts.push_back(p.p);
-    } else if (std::abs(me.speed) < 1.0 && block_s - s < opt_.pull_out_gap + 2.0) {
+    // No plan: change lanes, ending the curve out short of the blocker's rear.
+    const double rear = block_s - s - 2 * me.extent[0] - opt_.lane_change_margin;
+    for (size_t r = 0; pts.empty() && r < opt_.lane_change_radii.size(); ++r)
+      pts =
+          pullOut(pose, opt_.lane_change_radii[r], block_end - s + 6.0, view.path().poseAt(goal_s),
+                  obstacles, predicted, me.extent[0], me.extent[1], rear)
+              .points();
+    if (pts.empty() && std::abs(me.speed) < 1.0 && block_s - s < opt_.pull_out_gap + 2.0) {
       // Stopped close behind it, where every forward curve at a comfortable
       // lock runs into it: pull out at nearly full lock (an S-curve out to
       // the side, then parallel to the heading past the blocker, then back to

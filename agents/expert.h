@@ -32,6 +32,12 @@ struct ExpertOptions {
   double standing_time_s = 6.0;     // a vehicle standing this long, not queueing, blocks the route
   double comfort_lock = 0.45;       // rad: front wheel angle detours are planned at
   double pull_out_clearance = 0.3;  // m kept to standing vehicles when pulling out from close
+  // Where the planner finds no detour round a blocker ahead, a lane change
+  // (an S-curve at one of these radii out of the lane, ending
+  // lane_change_margin short of the blocker's rear, then past it and back
+  // in), checked with `clearance`; none when empty.
+  std::vector<double> lane_change_radii = {20.0, 14.0, 9.0};
+  double lane_change_margin = 3.0;  // m
 };
 
 class Expert : public Agent {
@@ -48,9 +54,12 @@ class Expert : public Agent {
   // An S-curve out of the lane at the given turning radius, parallel to the
   // start heading for `ahead` metres, then a transition to `rejoin`; empty
   // when no such curve (either side, out to 1 rad) is valid.
+  // With `lead` > 0, first straight on for up to that many metres, so the
+  // curve out ends that far short of the blocker (a lane change from afar),
+  // shortened as the curve out lengthens.
   Polyline pullOut(const Pose2& from, double radius, double ahead, const Pose2& rejoin,
                    const std::vector<Polygon>& obstacles, const std::vector<Polygon>& predicted,
-                   double half_len, double half_width) const;
+                   double half_len, double half_width, double lead = 0.0) const;
   bool valid(const Pose2& s, const std::vector<Polygon>& obstacles,
              const std::vector<Polygon>& predicted, double half_len, double half_width) const;
   const Town& town_;

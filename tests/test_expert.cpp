@@ -49,6 +49,53 @@ TEST(Expert, PlansARoundAParkedVanWithEveryPlanner) {
   }
 }
 
+// Where the planner finds no detour (here: a budget of one state check), the
+// expert changes lanes round a van standing ahead without stopping behind it;
+// without the lane change it stops and waits behind the van for good.
+TEST(Expert, ChangesLanesRoundAStandingVanWithoutStopping) {
+  auto town = harbor();
+  const LaneId lane = longLane(*town);
+  ASSERT_NE(lane, kNone);
+  const Lane& L = town->lane(lane);
+  RoutePlanner rp(*town);
+  const Route route = rp.plan(lane, 3.0, lane, L.length() - 6.0);
+  for (bool lane_change : {true, false}) {
+    World w(town);
+    const int van = w.spawnVehicle("van", L.centre.poseAt(70.0));
+    const int car = w.spawnVehicle("sedan", L.centre.poseAt(3.0));
+    ExpertOptions opt;
+    opt.max_checks = 1;
+    if (!lane_change) opt.lane_change_radii.clear();
+    Expert expert(*town, route, opt);
+    dt::test::Constant hold({0, 1, 0});
+    RouteMonitor mon(*town, route);
+    // Slowest speed once under way (past 20 m), and the largest offset.
+    double slowest = 1e9, max_offset = 0;
+    struct Probe : EpisodeSink {
+      const Lane& lane;
+      double &slowest, &offset;
+      Probe(const Lane& l, double& s, double& o) : lane(l), slowest(s), offset(o) {}
+      void tick(const World& w, int ego, const VehicleControl&) override {
+        const ActorState a = w.actor(ego);
+        const auto pr = lane.centre.project(Vec2(a.position[0], a.position[1]));
+        if (pr.s > 20.0 && pr.s < 90.0) slowest = std::min(slowest, std::abs(a.speed));
+        offset = std::max(offset, std::abs(pr.d));
+      }
+    } probe(L, slowest, max_offset);
+    runEpisode(w, {car, &expert}, {{van, &hold}}, {&mon, &probe}, 300);
+    if (lane_change) {
+      EXPECT_EQ(mon.endReason(), "completed") << "progress " << mon.progress();
+      for (const auto& i : mon.log().infractions) ADD_FAILURE() << i.type << " at " << i.t;
+      EXPECT_GT(max_offset, 2.0) << "did not change lanes";
+      EXPECT_GT(slowest, 2.0) << "stopped behind the van";
+    } else {
+      // Route progress counts from s = 3: it waits more than 10 m short of the van.
+      EXPECT_LT(mon.progress(), 70.0 - 3.0 - 10.0) << "without a plan or a lane change it waits";
+      EXPECT_LT(slowest, 0.3);
+    }
+  }
+}
+
 TEST(Expert, OnAClearRouteItDrivesCleanly) {
   auto town = harbor();
   RoutePlanner rp(*town);
