@@ -54,9 +54,9 @@ class Expert : public Agent {
   // An S-curve out of the lane at the given turning radius, parallel to the
   // start heading for `ahead` metres, then a transition to `rejoin`; empty
   // when no such curve (either side, out to 1 rad) is valid.
-  // With `lead` > 0, first straight on for up to that many metres, so the
-  // curve out ends that far short of the blocker (a lane change from afar),
-  // shortened as the curve out lengthens.
+  // With `lead` > 0 it first goes straight on, so that the curve out ends
+  // `lead` metres ahead of `from` (a lane change from afar; at once where
+  // the curve out is longer than that).
   Polyline pullOut(const Pose2& from, double radius, double ahead, const Pose2& rejoin,
                    const std::vector<Polygon>& obstacles, const std::vector<Polygon>& predicted,
                    double half_len, double half_width, double lead = 0.0) const;
