@@ -10,6 +10,23 @@ using namespace dt;
 using dt::test::harbor;
 using dt::test::longLane;
 
+namespace {
+// Watches the ego against a lane: its largest offset from the centreline, and
+// its slowest speed while between s_lo and s_hi along the lane.
+struct LaneProbe : EpisodeSink {
+  const Lane& lane;
+  double s_lo, s_hi;
+  double max_offset = 0, slowest = 1e9;
+  LaneProbe(const Lane& l, double lo = 0, double hi = 0) : lane(l), s_lo(lo), s_hi(hi) {}
+  void tick(const World& w, int ego, const VehicleControl&) override {
+    const ActorState a = w.actor(ego);
+    const auto pr = lane.centre.project(Vec2(a.position[0], a.position[1]));
+    max_offset = std::max(max_offset, std::abs(pr.d));
+    if (pr.s > s_lo && pr.s < s_hi) slowest = std::min(slowest, std::abs(a.speed));
+  }
+};
+}  // namespace
+
 TEST(Expert, PlansARoundAParkedVanWithEveryPlanner) {
   auto town = harbor();
   const LaneId lane = longLane(*town);
@@ -26,23 +43,13 @@ TEST(Expert, PlansARoundAParkedVanWithEveryPlanner) {
     Expert expert(*town, route, opt);
     dt::test::Constant hold({0, 1, 0});
     RouteMonitor mon(*town, route);
-    double max_offset = 0;
-    struct Probe : EpisodeSink {
-      const Lane& lane;
-      double& offset;
-      Probe(const Lane& l, double& o) : lane(l), offset(o) {}
-      void tick(const World& w, int ego, const VehicleControl&) override {
-        const ActorState a = w.actor(ego);
-        offset =
-            std::max(offset, std::abs(lane.centre.project(Vec2(a.position[0], a.position[1])).d));
-      }
-    } probe(L, max_offset);
+    LaneProbe probe(L);
     runEpisode(w, {car, &expert}, {{van, &hold}}, {&mon, &probe}, 400);
     EXPECT_EQ(mon.endReason(), "completed") << planner << " progress " << mon.progress();
     for (const auto& i : mon.log().infractions)
       ADD_FAILURE() << planner << ": " << i.type << " at " << i.t;
     EXPECT_FALSE(expert.planTimes().empty()) << planner << " never planned";
-    EXPECT_GT(max_offset, 2.0) << planner << " did not pull out round the van";
+    EXPECT_GT(probe.max_offset, 2.0) << planner << " did not pull out round the van";
     // Wall clock: only a planner that ignores its budget (3,000 checks, about
     // 0.05 s idle, capped at 0.5 s) should fail this on a loaded machine.
     for (double t : expert.planTimes()) EXPECT_LT(t, 1.0) << planner;
@@ -69,29 +76,17 @@ TEST(Expert, ChangesLanesRoundAStandingVanWithoutStopping) {
     Expert expert(*town, route, opt);
     dt::test::Constant hold({0, 1, 0});
     RouteMonitor mon(*town, route);
-    // Slowest speed once under way (past 20 m), and the largest offset.
-    double slowest = 1e9, max_offset = 0;
-    struct Probe : EpisodeSink {
-      const Lane& lane;
-      double &slowest, &offset;
-      Probe(const Lane& l, double& s, double& o) : lane(l), slowest(s), offset(o) {}
-      void tick(const World& w, int ego, const VehicleControl&) override {
-        const ActorState a = w.actor(ego);
-        const auto pr = lane.centre.project(Vec2(a.position[0], a.position[1]));
-        if (pr.s > 20.0 && pr.s < 90.0) slowest = std::min(slowest, std::abs(a.speed));
-        offset = std::max(offset, std::abs(pr.d));
-      }
-    } probe(L, slowest, max_offset);
+    LaneProbe probe(L, 20.0, 90.0);  // slowest once under way (past 20 m)
     runEpisode(w, {car, &expert}, {{van, &hold}}, {&mon, &probe}, 300);
     if (lane_change) {
       EXPECT_EQ(mon.endReason(), "completed") << "progress " << mon.progress();
       for (const auto& i : mon.log().infractions) ADD_FAILURE() << i.type << " at " << i.t;
-      EXPECT_GT(max_offset, 2.0) << "did not change lanes";
-      EXPECT_GT(slowest, 2.0) << "stopped behind the van";
+      EXPECT_GT(probe.max_offset, 2.0) << "did not change lanes";
+      EXPECT_GT(probe.slowest, 2.0) << "stopped behind the van";
     } else {
       // Route progress counts from s = 3: it waits more than 10 m short of the van.
       EXPECT_LT(mon.progress(), 70.0 - 3.0 - 10.0) << "without a plan or a lane change it waits";
-      EXPECT_LT(slowest, 0.3);
+      EXPECT_LT(probe.slowest, 0.3);
     }
   }
 }
