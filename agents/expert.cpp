@@ -22,9 +22,11 @@ bool Expert::valid(const Pose2& s, const std::vector<Polygon>& obstacles,
   for (const Vec2& c : fp)
     if (!town_.isDrivable(c)) return false;
   // Search the stretch a detour can span: from behind the car to past the
-  // horizon and the part where the detour rejoins the route.
-  const auto pr = follower_.view().locate(s.p, follower_.progress() + opt_.horizon / 2,
-                                          opt_.horizon / 2 + 40.0);
+  // last blocker in sight (horizon + 30 m) and the part where the detour
+  // rejoins the route.
+  const double reach = opt_.horizon + 30.0 + opt_.rejoin_m + 15.0;
+  const auto pr =
+      follower_.view().locate(s.p, follower_.progress() + reach / 2 - 5.0, reach / 2 + 5.0);
   if (pr.distance > opt_.corridor) return false;
   for (const Polygon& o : obstacles)
     if (polygonsOverlap(fp, o)) return false;
@@ -83,6 +85,7 @@ VehicleControl Expert::act(const World& world, int vehicle) {
   };
   std::vector<OnPath> on_path;
   std::map<int, int> still;
+  std::vector<int> moving;  // vehicles under way, anywhere
   const Snapshot snap = world.snapshot();
   for (const ActorState& a : snap.actors) {
     if (a.id == vehicle) continue;
@@ -92,6 +95,8 @@ VehicleControl Expert::act(const World& world, int vehicle) {
     // is known to block by the time the ego reaches it).
     if (a.kind == ActorKind::Vehicle && dist < 100 && std::abs(a.speed) <= opt_.standing_speed)
       still[a.id] = standing_ticks_.count(a.id) ? standing_ticks_.at(a.id) + 1 : 1;
+    if (a.kind == ActorKind::Vehicle && std::abs(a.speed) > opt_.standing_speed)
+      moving.push_back(a.id);
     if (dist > opt_.horizon + 30) continue;
     const auto qa = view.locate(q, s + opt_.horizon / 2, opt_.horizon / 2 + 30);
     const Vec2 vel(a.velocity[0], a.velocity[1]);
@@ -146,7 +151,8 @@ VehicleControl Expert::act(const World& world, int vehicle) {
   for (size_t k = 0; k < on_path.size(); ++k) {
     if (!blocked[k]) continue;
     block_s = block_end = on_path[k].s;
-    for (size_t n = k + 1; n < on_path.size() && blocked[n] && on_path[n].s - block_end < 12.0; ++n)
+    for (size_t n = k + 1;
+         n < on_path.size() && blocked[n] && on_path[n].s - block_end < opt_.chain_gap; ++n)
       block_end = on_path[n].s;
     break;
   }
@@ -162,13 +168,13 @@ VehicleControl Expert::act(const World& world, int vehicle) {
     for (const auto& en : view.junctionEntries())
       if (at > en.s_entry - 2.0 && at < en.s_exit + 2.0) hold_s = -1.0;
   }
-  // Keep a detour while every state left on it is still valid and what it
-  // goes round still stands.
+  // Keep a detour while every state left on it is still valid and none of
+  // what it goes round has moved off (one passed may be out of the obstacle
+  // window behind while the detour goes on past the next).
   if (!detour_.empty()) {
     const auto dp = detour_.project(pose.p);
     bool ok = dp.s < detour_.length() - 1.5;
-    for (int id : avoided_)
-      ok = ok && std::find(standing.begin(), standing.end(), id) != standing.end();
+    for (int id : avoided_) ok = ok && std::find(moving.begin(), moving.end(), id) == moving.end();
     const std::vector<Polygon> none;
     for (double a = dp.s; ok && a < detour_.length(); a += 1.0)
       ok = valid(detour_.poseAt(a), pulling_out_ ? tight : obstacles, none, me.extent[0],

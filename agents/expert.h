@@ -28,6 +28,7 @@ struct ExpertOptions {
   double time_budget_s = 0.5;       // s per plan: a cap only a machine 10x slower reaches
   int retry_ticks = 10;             // after a failed plan, wait this long before trying again
   double rejoin_m = 20.0;           // m past the (last) blocker's centre where the detour ends
+  double chain_gap = 28.0;          // m: blockers closer, centre to centre, are gone round as one
   double pull_out_gap = 9.0;        // m between the blocker's centre and where to wait behind it
   double standing_time_s = 6.0;     // a vehicle standing this long, not queueing, blocks the route
   double comfort_lock = 0.45;       // rad: front wheel angle detours are planned at

@@ -91,6 +91,31 @@ TEST(Expert, ChangesLanesRoundAStandingVanWithoutStopping) {
   }
 }
 
+// Two vans standing 22 m apart in the lane (as `collect --parked-every 25`
+// places them): the end of a detour round the first lies at the second, so
+// the expert goes round both at once instead of waiting behind the first.
+TEST(Expert, GoesRoundTwoVansStandingInARow) {
+  auto town = harbor();
+  const LaneId lane = longLane(*town);
+  ASSERT_NE(lane, kNone);
+  const Lane& L = town->lane(lane);
+  RoutePlanner rp(*town);
+  const Route route = rp.plan(lane, 3.0, lane, L.length() - 6.0);
+  World w(town);
+  const int van1 = w.spawnVehicle("van", L.centre.poseAt(35.0));
+  const int van2 = w.spawnVehicle("van", L.centre.poseAt(57.0));
+  const int car = w.spawnVehicle("sedan", L.centre.poseAt(3.0));
+  Expert expert(*town, route);
+  dt::test::Constant hold({0, 1, 0});
+  RouteMonitor mon(*town, route);
+  LaneProbe probe(L, 15.0, 70.0);
+  runEpisode(w, {car, &expert}, {{van1, &hold}, {van2, &hold}}, {&mon, &probe}, 400);
+  EXPECT_EQ(mon.endReason(), "completed") << "progress " << mon.progress();
+  for (const auto& i : mon.log().infractions) ADD_FAILURE() << i.type << " at " << i.t;
+  EXPECT_GT(probe.max_offset, 2.0) << "did not go round";
+  EXPECT_GT(probe.slowest, 1.0) << "stopped behind the vans";
+}
+
 TEST(Expert, OnAClearRouteItDrivesCleanly) {
   auto town = harbor();
   RoutePlanner rp(*town);
