@@ -85,7 +85,7 @@ VehicleControl Expert::act(const World& world, int vehicle) {
   };
   std::vector<OnPath> on_path;
   std::map<int, int> still;
-  std::vector<int> moving;  // vehicles under way, anywhere
+  std::vector<int> passed;  // standing vehicles more than 10 m behind
   const Snapshot snap = world.snapshot();
   for (const ActorState& a : snap.actors) {
     if (a.id == vehicle) continue;
@@ -95,8 +95,6 @@ VehicleControl Expert::act(const World& world, int vehicle) {
     // is known to block by the time the ego reaches it).
     if (a.kind == ActorKind::Vehicle && dist < 100 && std::abs(a.speed) <= opt_.standing_speed)
       still[a.id] = standing_ticks_.count(a.id) ? standing_ticks_.at(a.id) + 1 : 1;
-    if (a.kind == ActorKind::Vehicle && std::abs(a.speed) > opt_.standing_speed)
-      moving.push_back(a.id);
     if (dist > opt_.horizon + 30) continue;
     const auto qa = view.locate(q, s + opt_.horizon / 2, opt_.horizon / 2 + 30);
     const Vec2 vel(a.velocity[0], a.velocity[1]);
@@ -111,6 +109,7 @@ VehicleControl Expert::act(const World& world, int vehicle) {
     if (qa.s > s && std::abs(qa.d) < a.extent[1] + me.extent[1] + 0.3)
       on_path.push_back({qa.s, a.id, stands});
     if (stands) {
+      if (qa.s < s - 10) passed.push_back(a.id);
       if (qa.s < s - 10 || qa.s > s + opt_.horizon + 20) continue;
       obstacles.push_back(orientedRect(q, a.yaw, 2 * a.extent[0] + 2 * opt_.clearance,
                                        2 * a.extent[1] + 2 * opt_.clearance));
@@ -148,12 +147,16 @@ VehicleControl Expert::act(const World& world, int vehicle) {
   }
   // The nearest blocker and the chain of blockers right in front of it.
   double block_s = -1, block_end = -1;
+  std::vector<int> chain;  // their ids
   for (size_t k = 0; k < on_path.size(); ++k) {
     if (!blocked[k]) continue;
     block_s = block_end = on_path[k].s;
+    chain.push_back(on_path[k].id);
     for (size_t n = k + 1;
-         n < on_path.size() && blocked[n] && on_path[n].s - block_end < opt_.chain_gap; ++n)
+         n < on_path.size() && blocked[n] && on_path[n].s - block_end < opt_.chain_gap; ++n) {
       block_end = on_path[n].s;
+      chain.push_back(on_path[n].id);
+    }
     break;
   }
   // Wait well back from a vehicle standing ahead mid-block (not queueing at a
@@ -168,13 +171,17 @@ VehicleControl Expert::act(const World& world, int vehicle) {
     for (const auto& en : view.junctionEntries())
       if (at > en.s_entry - 2.0 && at < en.s_exit + 2.0) hold_s = -1.0;
   }
-  // Keep a detour while every state left on it is still valid and none of
-  // what it goes round has moved off (one passed may be out of the obstacle
-  // window behind while the detour goes on past the next).
+  // Keep a detour while every state left on it is still valid and what it
+  // goes round still stands; one round a single blocker ends once that is
+  // 10 m behind, one round a row goes on past the next.
   if (!detour_.empty()) {
     const auto dp = detour_.project(pose.p);
     bool ok = dp.s < detour_.length() - 1.5;
-    for (int id : avoided_) ok = ok && std::find(moving.begin(), moving.end(), id) == moving.end();
+    auto in = [](const std::vector<int>& v, int id) {
+      return std::find(v.begin(), v.end(), id) != v.end();
+    };
+    for (int id : avoided_)
+      ok = ok && (in(standing, id) || (chain_.size() > 1 && in(chain_, id) && in(passed, id)));
     const std::vector<Polygon> none;
     for (double a = dp.s; ok && a < detour_.length(); a += 1.0)
       ok = valid(detour_.poseAt(a), pulling_out_ ? tight : obstacles, none, me.extent[0],
@@ -238,6 +245,7 @@ VehicleControl Expert::act(const World& world, int vehicle) {
         pts.push_back(view.path().pointAt(a));
       detour_ = Polyline(pts);
       avoided_ = standing;
+      chain_ = chain;
     }
     if (detour_.empty())
       wait_ = opt_.retry_ticks;  // no way round now: wait behind it, try again later

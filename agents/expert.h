@@ -68,6 +68,7 @@ class Expert : public Agent {
   RouteFollower follower_;
   Polyline detour_;
   std::vector<int> avoided_;
+  std::vector<int> chain_;    // the blockers in a row that the detour goes round
   bool pulling_out_ = false;  // the detour is a pull-out, checked with pull_out_clearance
   std::vector<double> plan_times_;
   uint64_t plans_ = 0;
