@@ -8,6 +8,11 @@
 
 namespace dt {
 
+namespace {
+constexpr double kSightBeyondHorizon = 30.0;  // m: vehicles this far past the horizon are looked at
+constexpr double kRunOn = 15.0;               // m of route a detour follows past its goal
+}  // namespace
+
 Expert::Expert(const Town& town, const Route& route, ExpertOptions opt)
     : town_(town), opt_(opt), follower_(town, route, opt.follow) {
   const auto& names = motionPlanners();
@@ -22,9 +27,8 @@ bool Expert::valid(const Pose2& s, const std::vector<Polygon>& obstacles,
   for (const Vec2& c : fp)
     if (!town_.isDrivable(c)) return false;
   // Search the stretch a detour can span: from behind the car to past the
-  // last blocker in sight (horizon + 30 m) and the part where the detour
-  // rejoins the route.
-  const double reach = opt_.horizon + 30.0 + opt_.rejoin_m + 15.0;
+  // last blocker in sight and the part where the detour rejoins the route.
+  const double reach = opt_.horizon + kSightBeyondHorizon + opt_.rejoin_m + kRunOn;
   const auto pr =
       follower_.view().locate(s.p, follower_.progress() + reach / 2 - 5.0, reach / 2 + 5.0);
   if (pr.distance > opt_.corridor) return false;
@@ -95,8 +99,8 @@ VehicleControl Expert::act(const World& world, int vehicle) {
     // is known to block by the time the ego reaches it).
     if (a.kind == ActorKind::Vehicle && dist < 100 && std::abs(a.speed) <= opt_.standing_speed)
       still[a.id] = standing_ticks_.count(a.id) ? standing_ticks_.at(a.id) + 1 : 1;
-    if (dist > opt_.horizon + 30) continue;
-    const auto qa = view.locate(q, s + opt_.horizon / 2, opt_.horizon / 2 + 30);
+    if (dist > opt_.horizon + kSightBeyondHorizon) continue;
+    const auto qa = view.locate(q, s + opt_.horizon / 2, opt_.horizon / 2 + kSightBeyondHorizon);
     const Vec2 vel(a.velocity[0], a.velocity[1]);
     if (a.kind == ActorKind::Walker) {
       for (double t = 0; t <= 3.0; t += 0.5)
@@ -241,7 +245,7 @@ VehicleControl Expert::act(const World& world, int vehicle) {
     }
     if (!pts.empty()) {
       // Join the route again after the goal so pure pursuit looks ahead smoothly.
-      for (double a = goal_s + 1.0; a < std::min(view.length(), goal_s + 15.0); a += 1.0)
+      for (double a = goal_s + 1.0; a < std::min(view.length(), goal_s + kRunOn); a += 1.0)
         pts.push_back(view.path().pointAt(a));
       detour_ = Polyline(pts);
       avoided_ = standing;
