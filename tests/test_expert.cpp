@@ -25,15 +25,24 @@ struct LaneProbe : EpisodeSink {
     if (pr.s > s_lo && pr.s < s_hi) slowest = std::min(slowest, std::abs(a.speed));
   }
 };
+
+// Harbor's long lane (room for a car behind standing vans) and a route along
+// nearly all of it, from s = 3: where the tests below stand their vans.
+struct ExpertOnLongLane : ::testing::Test {
+  TownPtr town = harbor();
+  LaneId lane = longLane(*town);
+  RoutePlanner rp{*town};
+  Route route;
+  const Lane& L() const { return town->lane(lane); }
+  void SetUp() override {
+    ASSERT_NE(lane, kNone);
+    route = rp.plan(lane, 3.0, lane, L().length() - 6.0);
+  }
+};
 }  // namespace
 
-TEST(Expert, PlansARoundAParkedVanWithEveryPlanner) {
-  auto town = harbor();
-  const LaneId lane = longLane(*town);
-  ASSERT_NE(lane, kNone);
-  const Lane& L = town->lane(lane);
-  RoutePlanner rp(*town);
-  const Route route = rp.plan(lane, 3.0, lane, L.length() - 6.0);
+TEST_F(ExpertOnLongLane, PlansARoundAParkedVanWithEveryPlanner) {
+  const Lane& L = this->L();
   for (const std::string& planner : motionPlanners()) {
     World w(town);
     const int van = w.spawnVehicle("van", L.centre.poseAt(35.0));
@@ -59,13 +68,8 @@ TEST(Expert, PlansARoundAParkedVanWithEveryPlanner) {
 // Where the planner finds no detour (here: a budget of one state check), the
 // expert changes lanes round a van standing ahead without stopping behind it;
 // without the lane change it stops and waits behind the van for good.
-TEST(Expert, ChangesLanesRoundAStandingVanWithoutStopping) {
-  auto town = harbor();
-  const LaneId lane = longLane(*town);
-  ASSERT_NE(lane, kNone);
-  const Lane& L = town->lane(lane);
-  RoutePlanner rp(*town);
-  const Route route = rp.plan(lane, 3.0, lane, L.length() - 6.0);
+TEST_F(ExpertOnLongLane, ChangesLanesRoundAStandingVanWithoutStopping) {
+  const Lane& L = this->L();
   for (bool lane_change : {true, false}) {
     World w(town);
     const int van = w.spawnVehicle("van", L.centre.poseAt(70.0));
@@ -94,13 +98,8 @@ TEST(Expert, ChangesLanesRoundAStandingVanWithoutStopping) {
 // Two vans standing 22 m apart in the lane (as `collect --parked-every 25`
 // places them): the end of a detour round the first lies at the second, so
 // the expert goes round both at once instead of waiting behind the first.
-TEST(Expert, GoesRoundTwoVansStandingInARow) {
-  auto town = harbor();
-  const LaneId lane = longLane(*town);
-  ASSERT_NE(lane, kNone);
-  const Lane& L = town->lane(lane);
-  RoutePlanner rp(*town);
-  const Route route = rp.plan(lane, 3.0, lane, L.length() - 6.0);
+TEST_F(ExpertOnLongLane, GoesRoundTwoVansStandingInARow) {
+  const Lane& L = this->L();
   World w(town);
   const int van1 = w.spawnVehicle("van", L.centre.poseAt(35.0));
   const int van2 = w.spawnVehicle("van", L.centre.poseAt(57.0));
@@ -144,21 +143,17 @@ TEST(Expert, UnknownPlannerIsAnInputError) {
 // into it; the expert pulls out at nearly full lock instead of waiting for
 // good. From 8.5 m centre to centre (3.3 m bumper to bumper) it gets round;
 // without reversing no forward curve does from 7.5 m.
-TEST(Expert, PullsOutFromCloseBehindAStandingVan) {
-  auto town = harbor();
-  const LaneId lane = longLane(*town);
-  ASSERT_NE(lane, kNone);
-  const Lane& L = town->lane(lane);
-  RoutePlanner rp(*town);
+TEST_F(ExpertOnLongLane, PullsOutFromCloseBehindAStandingVan) {
+  const Lane& L = this->L();
   for (double gap : {8.5, 7.5}) {
     const double van_s = 40.0, start = van_s - gap;
-    const Route route = rp.plan(lane, start, lane, L.length() - 6.0);
+    const Route from_close = rp.plan(lane, start, lane, L.length() - 6.0);
     World w(town);
     const int van = w.spawnVehicle("van", L.centre.poseAt(van_s));
     const int car = w.spawnVehicle("sedan", L.centre.poseAt(start));
-    Expert expert(*town, route);
+    Expert expert(*town, from_close);
     dt::test::Constant hold({0, 1, 0});
-    RouteMonitor mon(*town, route);
+    RouteMonitor mon(*town, from_close);
     runEpisode(w, {car, &expert}, {{van, &hold}}, {&mon}, gap > 8 ? 400 : 150);
     if (gap > 8) {
       EXPECT_EQ(mon.endReason(), "completed") << "gap " << gap;
