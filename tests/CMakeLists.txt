@@ -15,6 +15,7 @@ add_executable(dreamtown_tests
   test_sequences.cpp
   test_bev_iou.cpp
   test_vpq.cpp
+  test_suites.cpp
 )
 target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_planners dreamtown_agents dreamtown_eval dreamtown_collect dreamtown_sequences dreamtown_bench GTest::gtest_main)
 
@@ -24,6 +25,8 @@ target_link_libraries(dreamtown_render_tests PRIVATE dreamtown_render dreamtown_
 target_compile_options(dreamtown_render_tests PRIVATE ${DT_WARNINGS})
 gtest_discover_tests(dreamtown_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fast TIMEOUT 300)
 target_compile_options(dreamtown_tests PRIVATE ${DT_WARNINGS})
+# The suite files under configs/suites are read from the source tree.
+target_compile_definitions(dreamtown_tests PRIVATE DT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(GoogleTest)
 gtest_discover_tests(dreamtown_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fast TIMEOUT 120)
 
