@@ -13,7 +13,7 @@ const std::filesystem::path kSuites = std::filesystem::path(DT_SOURCE_DIR) / "co
 // The suite files shipped in configs/suites are what docs/results.md scores
 // learners on beside `test`: each loads, with `test`'s traffic and 16 routes.
 TEST(SuiteFiles, EachShippedSuiteLoadsWithTestsTraffic) {
-  const Suite& test = loadSuite("test");
+  const Suite test = loadSuite("test");
   int files = 0;
   for (const auto& f : std::filesystem::directory_iterator(kSuites)) {
     if (f.path().extension() != ".yaml") continue;
@@ -30,7 +30,7 @@ TEST(SuiteFiles, EachShippedSuiteLoadsWithTestsTraffic) {
 
 // test-noparked is `test` with its parked cars taken out, route for route.
 TEST(SuiteFiles, TestNoParkedIsTestWithoutItsParkedCars) {
-  const Suite& test = loadSuite("test");
+  const Suite test = loadSuite("test");
   const Suite np = loadSuite((kSuites / "test-noparked.yaml").string());
   ASSERT_GT(test.parked_per_km, 0);
   EXPECT_EQ(np.parked_per_km, 0);
