@@ -1,6 +1,5 @@
 #include "agents/collect.h"
 
-#include <openssl/evp.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
@@ -15,15 +14,15 @@
 
 #include "agents/dagger.h"
 #include "agents/dataset.h"
+#include "agents/monitors.h"
+#include "agents/reward.h"
 #include "agents/scenario.h"
 #include "agents/steer_noise.h"
-#include "eval/monitors.h"
-#include "eval/reward.h"
 #include "world/bev.h"
 #include "world/io.h"
 #include "world/render/gl_context.h"
 #include "world/render/renderer.h"
-#include "world/render/rig.h"
+#include "world/rig.h"
 #include "world/town_catalog.h"
 #include "world/weather.h"
 
@@ -88,29 +87,6 @@ std::vector<std::string> resolveWeathers(const std::string& spec) {
   }
   if (out.empty()) throw InputError("--weathers: give at least one weather (or 'train')");
   return out;
-}
-
-std::string sha256File(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw std::runtime_error("cannot read " + path);
-  EVP_MD_CTX* ctx = EVP_MD_CTX_new();
-  EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr);
-  std::vector<char> buf(1 << 16);
-  while (f) {
-    f.read(buf.data(), static_cast<std::streamsize>(buf.size()));
-    if (f.gcount() > 0) EVP_DigestUpdate(ctx, buf.data(), static_cast<size_t>(f.gcount()));
-  }
-  unsigned char md[EVP_MAX_MD_SIZE];
-  unsigned int len = 0;
-  EVP_DigestFinal_ex(ctx, md, &len);
-  EVP_MD_CTX_free(ctx);
-  std::string hex;
-  const char* digits = "0123456789abcdef";
-  for (unsigned int i = 0; i < len; ++i) {
-    hex += digits[md[i] >> 4];
-    hex += digits[md[i] & 15];
-  }
-  return hex;
 }
 
 // ---------------------------------------------------------------------------
@@ -305,6 +281,18 @@ class Progress : public EpisodeSink {
   clk::time_point t0_ = clk::now(), last_ = clk::now();
 };
 
+}  // namespace
+
+ScenarioSpec collectionScene() {
+  ScenarioSpec s;
+  s.min_route_m = 300;
+  s.max_route_m = 1500;
+  s.vehicles = s.walkers = s.parked_per_km = -1;
+  return s;
+}
+
+namespace {
+
 json settingsOf(const CollectOptions& o) {
   // Not the episode count: a rerun with more episodes extends the dataset
   // (episode k is the same episode whatever the count).
@@ -323,10 +311,10 @@ json settingsOf(const CollectOptions& o) {
     s["learner_share"] = o.learner_share;
     if (o.learner_takeover_m > 0) s["learner_takeover_m"] = o.learner_takeover_m;
   }
-  if (o.vehicles >= 0) s["vehicles"] = o.vehicles;
-  if (o.walkers >= 0) s["walkers"] = o.walkers;
-  if (o.parked_per_km >= 0) s["parked_per_km"] = o.parked_per_km;
-  if (o.parked_every_m > 0) s["parked_every_m"] = o.parked_every_m;
+  if (o.scene.vehicles >= 0) s["vehicles"] = o.scene.vehicles;
+  if (o.scene.walkers >= 0) s["walkers"] = o.scene.walkers;
+  if (o.scene.parked_per_km >= 0) s["parked_per_km"] = o.scene.parked_per_km;
+  if (o.scene.parked_every_m > 0) s["parked_every_m"] = o.scene.parked_every_m;
   return s;
 }
 
@@ -343,18 +331,16 @@ EpisodePlan planEpisode(const CollectOptions& o, int k) {
   e.town = o.towns[static_cast<size_t>(k) % nt];
   e.weather = o.weathers[(static_cast<size_t>(k) / nt) % nw];
   const uint64_t h = mix64(o.seed * 0x100000001b3ull + static_cast<uint64_t>(k));
+  e.spec = o.scene;
   e.spec.weather = e.weather;
   e.spec.route_seed = h % 1000000007ull;
-  e.spec.min_route_m = 300;
-  e.spec.max_route_m = 1500;
   // Drawn even when fixed, so that fixing one count leaves the other draws as they were.
   const int vehicles = 20 + static_cast<int>((h >> 20) % 21);
   const int walkers = 20 + static_cast<int>((h >> 30) % 41);
   const int parked = static_cast<int>((h >> 40) % 3);
-  e.spec.vehicles = o.vehicles >= 0 ? o.vehicles : vehicles;
-  e.spec.walkers = o.walkers >= 0 ? o.walkers : walkers;
-  e.spec.parked_per_km = o.parked_per_km >= 0 ? o.parked_per_km : parked;
-  e.spec.parked_every_m = o.parked_every_m;
+  if (e.spec.vehicles < 0) e.spec.vehicles = vehicles;
+  if (e.spec.walkers < 0) e.spec.walkers = walkers;
+  if (e.spec.parked_per_km < 0) e.spec.parked_per_km = parked;
   e.spec.traffic_planner = o.planner;
   char name[96];
   std::string town_part = e.town;  // STYLE:SEED is written STYLE-SEED in the file name

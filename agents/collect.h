@@ -14,6 +14,7 @@
 #include "agents/episode.h"
 #include "agents/expert.h"
 #include "agents/route_cursor.h"
+#include "agents/scenario.h"
 #include "planners/route.h"
 #include "world/episode_file.h"
 
@@ -68,6 +69,10 @@ class Recorder : public EpisodeSink {
   double render_s_ = 0, label_s_ = 0, write_s_ = 0;
 };
 
+// What collect draws from unless told otherwise: 300-1500 m routes, traffic
+// counts drawn per episode.
+ScenarioSpec collectionScene();
+
 struct CollectOptions {
   std::vector<std::string> towns, weathers;  // names (resolved: "train" expands)
   int episodes = 1;
@@ -91,11 +96,12 @@ struct CollectOptions {
   // > 0: the expert takes over from the learner where something is this
   // near in its path, plus 1 s at its speed (DaggerOptions::takeover_gap).
   double learner_takeover_m = 0.0;
-  // Traffic of every episode; -1 = drawn per episode from the episode's hash
-  // (20-40 vehicles, 20-60 walkers, 0-2 parked cars a km). The `test` suite's
-  // traffic is 40 / 60 / 2.
-  int vehicles = -1, walkers = -1, parked_per_km = -1;
-  double parked_every_m = 0;  // > 0: a parked car about every this many metres of route instead
+  // The set-up of every episode (agents/scenario.h): each episode sets its
+  // weather and route seed and the traffic planner is `planner`; a count left
+  // at -1 is drawn per episode from the episode's hash (20-40 vehicles, 20-60
+  // walkers, 0-2 parked cars a km). The `test` suite's traffic is 40 / 60 / 2.
+  // parked_every_m > 0: a parked car about every this many metres of route.
+  ScenarioSpec scene = collectionScene();
   std::function<std::unique_ptr<Agent>(const TownPtr&, const Route&)> make_learner;
   // Off on all but one of several processes sharing one directory (MPI ranks):
   // that one writes the manifest once the others are done.
@@ -121,6 +127,5 @@ CollectResult collect(const CollectOptions& opt);
 // Rebuilds DIR/manifest.json from the whole episodes on disk (collect() calls
 // it at the end unless told not to).
 void writeCollectManifest(const CollectOptions& opt);
-std::string sha256File(const std::string& path);
 
 }  // namespace dt

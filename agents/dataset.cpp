@@ -1,5 +1,7 @@
 #include "agents/dataset.h"
 
+#include <openssl/evp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -9,9 +11,8 @@
 #include <set>
 #include <sstream>
 
-#include "agents/collect.h"
-#include "planners/route.h"
 #include "world/bev.h"
+#include "world/command.h"
 #include "world/episode_file.h"
 #include "world/plot.h"
 #include "world/town_catalog.h"
@@ -20,6 +21,29 @@ namespace dt {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
+
+std::string sha256File(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error("cannot read " + path);
+  EVP_MD_CTX* ctx = EVP_MD_CTX_new();
+  EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr);
+  std::vector<char> buf(1 << 16);
+  while (f) {
+    f.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+    if (f.gcount() > 0) EVP_DigestUpdate(ctx, buf.data(), static_cast<size_t>(f.gcount()));
+  }
+  unsigned char md[EVP_MAX_MD_SIZE];
+  unsigned int len = 0;
+  EVP_DigestFinal_ex(ctx, md, &len);
+  EVP_MD_CTX_free(ctx);
+  std::string hex;
+  const char* digits = "0123456789abcdef";
+  for (unsigned int i = 0; i < len; ++i) {
+    hex += digits[md[i] >> 4];
+    hex += digits[md[i] & 15];
+  }
+  return hex;
+}
 
 // ---------------------------------------------------------------------------
 // Cleaning

@@ -11,7 +11,7 @@
 #include <utility>
 #include <vector>
 
-#include "eval/leaderboard.h"
+#include "agents/route_log.h"
 
 namespace dt {
 
@@ -91,5 +91,8 @@ VerifyResult verifyDataset(const std::string& dir);
 // speed, steering, acceleration and commands. With a non-empty `plots_dir`,
 // also writes plots_dir/stats.png.
 nlohmann::json datasetStats(const std::string& dir, const std::string& plots_dir = "");
+
+// Lower-case hex SHA-256 of a file (the manifest's hash of each episode).
+std::string sha256File(const std::string& path);
 
 }  // namespace dt

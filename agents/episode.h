@@ -41,8 +41,46 @@ struct EpisodeResult {
   double agents_s = 0, physics_s = 0, sinks_s = 0;  // wall time in each phase
 };
 
-// Runs until a sink wants to stop or `max_ticks` pass. The ego acts last so
-// its observation of the others' controls is the same in every run.
+// One episode, a tick at a time: begin(), step() until done(), end(). The
+// ego's control comes from its agent, or from outside the loop (a Python
+// environment, a viewer, a debugger) through step(control). Each tick the
+// controllers move the walkers, the other drivers act, then the ego, so that
+// its observation of the others' controls is the same in every run; then the
+// World ticks and every sink sees the result.
+class Episode {
+ public:
+  Episode(World& world, Driver ego, std::vector<Driver> others, std::vector<EpisodeSink*> sinks,
+          uint64_t max_ticks, std::vector<WorldController*> controllers = {});
+  void begin();
+  // The ego's agent drives this tick; returns the control it applied.
+  VehicleControl step();
+  // `ego_control` (clamped) drives this tick instead of the ego's agent.
+  VehicleControl step(const VehicleControl& ego_control);
+  void end();
+
+  // A sink wants to stop, or max_ticks have passed.
+  bool done() const { return stopped_ || result_.ticks >= max_ticks_; }
+  bool begun() const { return begun_; }
+  bool ended() const { return ended_; }
+  World& world() { return world_; }
+  const World& world() const { return world_; }
+  int ego() const { return ego_.vehicle; }
+  uint64_t maxTicks() const { return max_ticks_; }
+  const EpisodeResult& result() const { return result_; }
+
+ private:
+  VehicleControl advance(const VehicleControl* ego_control);
+  World& world_;
+  Driver ego_;
+  std::vector<Driver> others_;
+  std::vector<EpisodeSink*> sinks_;
+  std::vector<WorldController*> controllers_;
+  uint64_t max_ticks_;
+  bool begun_ = false, ended_ = false, stopped_ = false;
+  EpisodeResult result_;
+};
+
+// The whole episode in one call: begin, step until done, end.
 EpisodeResult runEpisode(World& world, Driver ego, const std::vector<Driver>& others,
                          const std::vector<EpisodeSink*>& sinks, uint64_t max_ticks,
                          const std::vector<WorldController*>& controllers = {});

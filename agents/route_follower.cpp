@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "agents/traffic.h"
+#include "agents/junction_arbiter.h"
 
 namespace dt {
 

@@ -25,7 +25,8 @@ struct FollowerOptions {
   double perception = 45.0;  // m ahead along the route
   double corridor = 1.9;     // m either side of the route centre line
   bool obey_lights = true;   // false: a reckless driver that runs red lights and stop signs
-  JunctionArbiter* arbiter = nullptr;  // junction right of way (traffic.h), shared by drivers
+  JunctionArbiter* arbiter =
+      nullptr;  // junction right of way (junction_arbiter.h), shared by drivers
 };
 
 class RouteFollower : public Agent {

@@ -26,7 +26,7 @@ struct ScenarioSpec {
   // in its road lanes away from junctions, so that short episodes meet
   // several (collect --parked-every).
   double parked_every_m = 0;
-  std::string ego_blueprint = "sedan";
+  std::string ego_blueprint = kEgoBlueprint;
   std::string traffic_planner = "rrtconnect";
 };
 

@@ -1,7 +1,7 @@
 // Background traffic: vehicles that roam the town on random routes (each one
 // an Expert, so it obeys lights and stop signs, follows leaders with IDM and
 // goes round what blocks its lane), junction right of way through a shared
-// arbiter, and walkers (walkers.h). One place populates a World with traffic
+// arbiter (junction_arbiter.h), and walkers (walkers.h). One place populates a World with traffic
 // for evaluation and collection alike.
 #pragma once
 
@@ -12,32 +12,10 @@
 
 #include "agents/episode.h"
 #include "agents/expert.h"
+#include "agents/junction_arbiter.h"
 #include "agents/walkers.h"
 
 namespace dt {
-
-// Junction right of way, first come first served: a vehicle about to enter a
-// junction asks for its connector lane and may go when no other vehicle holds
-// a conflicting connector of that junction, either by an earlier grant or by
-// being on it (drivers that do not ask, such as a learned agent, count by
-// where they are). Connectors conflict when they leave from different lanes
-// (queues on one lane are the speed plan's business) and their centre lines
-// come within 3 m of each other, or they are different turns ending in
-// neighbouring lanes. Drivers release a grant once through.
-class JunctionArbiter {
- public:
-  explicit JunctionArbiter(const Town& town);
-  bool request(const World& world, int vehicle, LaneId connector);
-  void release(int vehicle);
-  bool holds(int vehicle) const { return claims_.count(vehicle) > 0; }
-  bool conflicts(LaneId a, LaneId b) const;
-  size_t claims() const { return claims_.size(); }
-
- private:
-  const Town& town_;
-  std::map<LaneId, std::vector<LaneId>> conflicts_;
-  std::map<int, LaneId> claims_;  // vehicle -> connector (ordered: deterministic)
-};
 
 // A traffic vehicle: an Expert on a random route; when the route ends it
 // plans a new one from where it is, so it drives for as long as the episode.

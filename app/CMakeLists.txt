@@ -1,7 +1,7 @@
 find_package(MPI REQUIRED COMPONENTS CXX)  # mpirun -np K dreamtown collect
-add_executable(dreamtown main.cpp commands.cpp learning_commands.cpp mpi.cpp)
+add_executable(dreamtown main.cpp commands.cpp render_commands.cpp learning_commands.cpp mpi.cpp)
 target_link_libraries(dreamtown PRIVATE MPI::MPI_CXX)
-target_link_libraries(dreamtown PRIVATE dreamtown_learning dreamtown_collect dreamtown_eval dreamtown_planners dreamtown_bench dreamtown_render spdlog::spdlog nlohmann_json::nlohmann_json)
+target_link_libraries(dreamtown PRIVATE dreamtown_learning dreamtown_policy dreamtown_collect dreamtown_eval dreamtown_planners dreamtown_bench dreamtown_render spdlog::spdlog nlohmann_json::nlohmann_json)
 if(TARGET CLI11::CLI11)
   target_link_libraries(dreamtown PRIVATE CLI11::CLI11)
 endif()

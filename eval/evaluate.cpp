@@ -12,9 +12,9 @@
 
 #include "agents/episode.h"
 #include "agents/expert.h"
+#include "agents/monitors.h"
+#include "agents/reward.h"
 #include "agents/scenario.h"
-#include "eval/monitors.h"
-#include "eval/reward.h"
 #include "eval/video.h"
 #include "world/bev.h"
 #include "world/town_catalog.h"
@@ -63,16 +63,10 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
       for (size_t ai = 0; ai < agents.size(); ++ai) {
         const std::string& spec = agents[ai];
         // Every agent meets the identical episode: same route, same seeds.
-        ScenarioSpec ss;
+        ScenarioSpec ss = suite.scene;
         ss.weather = e.weather;
         ss.route_seed = e.route_seed;
         ss.repetition = rep;
-        ss.min_route_m = suite.min_route_m;
-        ss.max_route_m = suite.max_route_m;
-        ss.vehicles = suite.vehicles;
-        ss.walkers = suite.walkers;
-        ss.jaywalkers = suite.jaywalkers;
-        ss.parked_per_km = suite.parked_per_km;
         Scenario sc(town, ss);
         World& w = sc.world();
         const Route& route = sc.route();
@@ -132,7 +126,7 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
         rec.end_reason = mon.endReason().empty() ? "tick limit" : mon.endReason();
         rec.parked = sc.parkedCars();
         rec.vehicles = sc.trafficVehicles();
-        rec.walkers = suite.walkers;
+        rec.walkers = suite.scene.walkers;
         if (expert) rec.plan_times = expert->planTimes();
         rec.video = video_path;
         if (bev) rec.bev = bev->result();

@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "agents/agent.h"
+#include "agents/monitors.h"
 #include "eval/bev_iou.h"
 #include "eval/leaderboard.h"
-#include "eval/monitors.h"
 #include "eval/suites.h"
 #include "planners/route.h"
 

@@ -8,30 +8,14 @@
 #include <utility>
 #include <vector>
 
+#include "agents/route_log.h"
+
 namespace dt {
 
 // Infraction types of a route log, with their penalty coefficient (1 = none:
 // route_deviation, blocked and timeout end a route instead of penalising it).
 const std::vector<std::pair<std::string, double>>& infractionTypes();
 std::string validInfractionTypes();
-
-struct Infraction {
-  Infraction() = default;
-  Infraction(std::string type_, double t_, std::string with_ = "")
-      : type(std::move(type_)), t(t_), with(std::move(with_)) {}
-  std::string type;
-  double t = 0;  // seconds into the route
-  // Collisions: what was hit (vehicle, parked car, walker, building, or a prop's kind).
-  std::string with;
-};
-
-struct RouteLog {
-  double route_length_m = 0;
-  double distance_completed_m = 0;  // along the route
-  double outside_lanes_m = 0;       // of the distance completed
-  bool completed = false;
-  std::vector<Infraction> infractions;
-};
 
 struct RouteScore {
   double route_completion = 0;    // %

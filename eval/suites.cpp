@@ -17,8 +17,8 @@ Suite grid(const std::string& name, const std::string& about, const std::vector<
   Suite s;
   s.name = name;
   s.description = about;
-  s.min_route_m = lo;
-  s.max_route_m = hi;
+  s.scene.min_route_m = lo;
+  s.scene.max_route_m = hi;
   uint64_t k = seed;
   for (const auto& t : towns)
     for (const auto& w : weathers)
@@ -59,9 +59,9 @@ const std::vector<Suite>& builtinSuites() {
     // Traffic, walkers, and standing cars in the route's lanes that the
     // expert's motion planner has to go round.
     for (int i : {1, 2}) {
-      v[static_cast<size_t>(i)].vehicles = 40;
-      v[static_cast<size_t>(i)].walkers = 60;
-      v[static_cast<size_t>(i)].parked_per_km = 2;
+      v[static_cast<size_t>(i)].scene.vehicles = 40;
+      v[static_cast<size_t>(i)].scene.walkers = 60;
+      v[static_cast<size_t>(i)].scene.parked_per_km = 2;
     }
     // CPU-sized versions for learned agents (which step at tens of Hz, not
     // thousands): one short route per pair, lighter traffic, a 120 s cap.
@@ -73,8 +73,8 @@ const std::vector<Suite>& builtinSuites() {
                          "walkers",
                      split(which), weathersOf(which), 1, which == std::string("train") ? 300 : 400,
                      250, 450);
-      q.vehicles = 15;
-      q.walkers = 20;
+      q.scene.vehicles = 15;
+      q.scene.walkers = 20;
       q.max_seconds = 120;
       v.push_back(q);
     }
@@ -123,11 +123,11 @@ Suite loadSuite(const std::string& spec) {
                          std::to_string(hi) + "]");
       return v;
     };
-    s.vehicles = count("vehicles", 300);
-    s.walkers = count("walkers", 500);
+    s.scene.vehicles = count("vehicles", 300);
+    s.scene.walkers = count("walkers", 500);
     if (n["jaywalkers"]) {
-      s.jaywalkers = n["jaywalkers"].as<double>();
-      if (!(s.jaywalkers >= 0 && s.jaywalkers <= 1))
+      s.scene.jaywalkers = n["jaywalkers"].as<double>();
+      if (!(s.scene.jaywalkers >= 0 && s.scene.jaywalkers <= 1))
         throw InputError("suite file " + spec + ": jaywalkers must be a fraction in [0, 1]");
     }
     if (n["max_seconds"]) {
@@ -136,8 +136,8 @@ Suite loadSuite(const std::string& spec) {
         throw InputError("suite file " + spec + ": max_seconds must be in (0, 36000]");
     }
     if (n["parked_per_km"]) {
-      s.parked_per_km = n["parked_per_km"].as<int>();
-      if (s.parked_per_km < 0 || s.parked_per_km > 50)
+      s.scene.parked_per_km = n["parked_per_km"].as<int>();
+      if (s.scene.parked_per_km < 0 || s.scene.parked_per_km > 50)
         throw InputError("suite file " + spec + ": parked_per_km must be in [0, 50]");
     }
     return s;

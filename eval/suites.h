@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "agents/scenario.h"
+
 namespace dt {
 
 struct SuiteEntry {
@@ -17,10 +19,10 @@ struct SuiteEntry {
 struct Suite {
   std::string name, description;
   std::vector<SuiteEntry> entries;
-  double min_route_m = 500, max_route_m = 2000;
-  int vehicles = 0, walkers = 0;  // traffic: roaming vehicles and walkers in the town
-  double jaywalkers = 0.1;        // fraction of walkers that cross away from crosswalks
-  int parked_per_km = 0;   // standing cars in the route's lanes, which the expert must go round
+  // The set-up every episode of the suite shares (route lengths, traffic,
+  // walkers, parked cars); each entry gives its weather and route seed, each
+  // repetition its number.
+  ScenarioSpec scene;
   double max_seconds = 0;  // > 0: an episode ends after this long (scored as it stands)
 };
 

@@ -8,7 +8,7 @@
 #include "agents/route_cursor.h"
 #include "world/bev.h"
 #include "world/render/renderer.h"
-#include "world/render/rig.h"
+#include "world/rig.h"
 
 namespace dt {
 

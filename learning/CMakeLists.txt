@@ -1,4 +1,5 @@
-# learning/: MILE's world model, losses and (next) trainer and MilePolicy (issue #6).
+# learning/: MILE's world model, losses, the trainer (dreamtown_learning: datasets and
+# world/ alone) and MilePolicy (dreamtown_policy: the closed-loop agent).
 # The only layer that includes libtorch. Its torch-free headers (mile_config.h)
 # are for the rest of the project; mile_modules.h, mile_model.h and losses.h
 # include torch and are for learning/ and its tests only. Torch is linked
@@ -24,13 +25,12 @@ add_library(dreamtown_learning
   autocast.cpp
   trainer.cpp
   distributed.cpp
-  mile_policy.cpp
   run_model.cpp
   tensors.cpp
   bev_eval.cpp
   bench_learning.cpp
 )
-target_link_libraries(dreamtown_learning PUBLIC dreamtown_agents dreamtown_sequences
+target_link_libraries(dreamtown_learning PUBLIC dreamtown_sequences dreamtown_world
   PRIVATE yaml-cpp ${TORCH_LIBRARIES} ${OpenCV_LIBS} spdlog::spdlog)
 target_include_directories(dreamtown_learning SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 target_compile_options(dreamtown_learning PRIVATE ${DT_WARNINGS})
@@ -45,9 +45,18 @@ target_precompile_headers(dreamtown_learning REUSE_FROM dreamtown_torch_pch)
 set_source_files_properties(mile_config.cpp ${CMAKE_CURRENT_BINARY_DIR}/mile_config_yaml.cpp
   PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
+# The closed-loop driver: a trained run as an Agent with its cameras. The only
+# part of learning/ that needs the agents, the planners' routes and the renderer.
+add_library(dreamtown_policy mile_policy.cpp)
+target_link_libraries(dreamtown_policy PUBLIC dreamtown_learning dreamtown_agents
+  PRIVATE dreamtown_render ${TORCH_LIBRARIES} spdlog::spdlog)
+target_include_directories(dreamtown_policy SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+target_compile_options(dreamtown_policy PRIVATE ${DT_WARNINGS})
+target_precompile_headers(dreamtown_policy REUSE_FROM dreamtown_torch_pch)
+
 # Torch-free parts: training sequences from a dataset (the trainer wraps the arrays
 # as tensors) and the VPQ metric of future instances.
 add_library(dreamtown_sequences sequences.cpp vpq.cpp)
-target_link_libraries(dreamtown_sequences PUBLIC dreamtown_collect PRIVATE ${OpenCV_LIBS} Threads::Threads)
+target_link_libraries(dreamtown_sequences PUBLIC dreamtown_dataset PRIVATE ${OpenCV_LIBS} Threads::Threads)
 target_include_directories(dreamtown_sequences SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_options(dreamtown_sequences PRIVATE ${DT_WARNINGS})

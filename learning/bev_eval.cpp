@@ -2,7 +2,6 @@
 
 #include <array>
 
-#include "agents/scenario.h"
 #include "learning/losses.h"
 #include "learning/mile_modules.h"
 #include "learning/run_model.h"
@@ -69,7 +68,7 @@ Tensor perfectLift(const MileConfig& c, const Tensor& semantic, const Tensor& de
 
 // (G, G): the lifted grid's cells that overlap the ego's own footprint.
 Tensor egoCells(const MileConfig& c) {
-  const VehicleBlueprint& ego = blueprintByName(ScenarioSpec{}.ego_blueprint);
+  const VehicleBlueprint& ego = blueprintByName(kEgoBlueprint);
   const auto& g = c.bev;
   const int64_t G = g.featureSize();
   const double ds = g.feature_downsample;

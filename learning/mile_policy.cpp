@@ -12,7 +12,7 @@
 #include "learning/sequences.h"
 #include "world/bev.h"
 #include "world/render/renderer.h"
-#include "world/render/rig.h"
+#include "world/rig.h"
 #include "world/town_catalog.h"
 
 namespace dt {

@@ -7,24 +7,6 @@
 
 namespace dt {
 
-const char* commandName(Command c) {
-  switch (c) {
-    case Command::FollowLane:
-      return "follow_lane";
-    case Command::Left:
-      return "left";
-    case Command::Right:
-      return "right";
-    case Command::Straight:
-      return "straight";
-    case Command::ChangeLaneLeft:
-      return "change_lane_left";
-    case Command::ChangeLaneRight:
-      return "change_lane_right";
-  }
-  return "?";
-}
-
 RoutePlanner::RoutePlanner(const Town& town, double lane_change_cost)
     : town_(town), lane_change_cost_(lane_change_cost) {}
 

@@ -9,13 +9,10 @@
 #include <string>
 #include <vector>
 
+#include "world/command.h"
 #include "world/town.h"
 
 namespace dt {
-
-// CARLA's RoadOption.
-enum class Command : uint8_t { FollowLane, Left, Right, Straight, ChangeLaneLeft, ChangeLaneRight };
-const char* commandName(Command c);
 
 struct RouteStep {
   LaneId lane = kNone;

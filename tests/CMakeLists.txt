@@ -6,6 +6,7 @@ add_executable(dreamtown_tests
   test_route.cpp
   test_leaderboard.cpp
   test_agents.cpp
+  test_episode.cpp
   test_monitors.cpp
   test_motion.cpp
   test_expert.cpp
@@ -43,3 +44,45 @@ set_tests_properties(collect_mpi PROPERTIES LABELS slow TIMEOUT 300)
 add_test(NAME demo COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh $<TARGET_FILE:dreamtown>)
 set_tests_properties(demo PROPERTIES LABELS slow TIMEOUT 900)
 add_subdirectory(learning)
+
+# Layers (docs/architecture.md): includes point down, no include loops, and
+# training links no renderer, planner, agent or eval library. The link closure
+# of dreamtown_learning is written at configure time from CMake's own graph.
+function(dt_link_closure target out)
+  set(seen "")
+  set(todo ${target})
+  while(todo)
+    list(POP_FRONT todo t)
+    string(REGEX REPLACE "^\\$<LINK_ONLY:(.*)>$" "\\1" t "${t}")
+    if(t IN_LIST seen OR t MATCHES "^\\$<" OR t MATCHES "^-")
+      continue()
+    endif()
+    list(APPEND seen ${t})
+    if(TARGET ${t})
+      get_target_property(kind ${t} TYPE)
+      set(deps "")
+      if(NOT kind STREQUAL "INTERFACE_LIBRARY")
+        get_target_property(own ${t} LINK_LIBRARIES)
+        if(own)
+          list(APPEND deps ${own})
+        endif()
+      endif()
+      get_target_property(iface ${t} INTERFACE_LINK_LIBRARIES)
+      if(iface)
+        list(APPEND deps ${iface})
+      endif()
+      list(APPEND todo ${deps})
+    endif()
+  endwhile()
+  list(JOIN seen "\n" text)
+  file(WRITE ${out} "${text}\n")
+endfunction()
+dt_link_closure(dreamtown_learning ${CMAKE_BINARY_DIR}/link_closure_dreamtown_learning.txt)
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME layers COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layers_test.py
+  ${PROJECT_SOURCE_DIR}
+  --closure ${CMAKE_BINARY_DIR}/link_closure_dreamtown_learning.txt
+    dreamtown_render dreamtown_planners dreamtown_agents dreamtown_collect dreamtown_eval
+    dreamtown_policy ompl EGL epoxy OpenGL
+  --ldd $<TARGET_FILE:dreamtown_learning_tests> libompl libEGL libepoxy)
+set_tests_properties(layers PROPERTIES LABELS fast TIMEOUT 60)

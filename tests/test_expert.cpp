@@ -2,7 +2,7 @@
 
 #include "agents/episode.h"
 #include "agents/expert.h"
-#include "eval/monitors.h"
+#include "agents/monitors.h"
 #include "tests/support.h"
 #include "world/town_catalog.h"
 

@@ -1,8 +1,9 @@
 #include <gtest/gtest.h>
 
 #include "agents/episode.h"
+#include "agents/monitors.h"
 #include "agents/route_follower.h"
-#include "eval/monitors.h"
+#include "eval/leaderboard.h"
 #include "tests/support.h"
 #include "world/town_catalog.h"
 
@@ -161,7 +162,7 @@ TEST(Monitor, StandingStillTimesOut) {
   EXPECT_NEAR(scoreRoute(mon.log()).driving_score, 0, 1.0);
 }
 
-#include "eval/reward.h"
+#include "agents/reward.h"
 
 TEST(Reward, TermsMatchHandComputedValues) {
   // On target, centred, aligned, steady: 1.

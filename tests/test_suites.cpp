@@ -21,9 +21,9 @@ TEST(SuiteFiles, EachShippedSuiteLoadsWithTestsTraffic) {
     const Suite s = loadSuite(f.path().string());
     EXPECT_EQ(s.name, f.path().stem().string());
     EXPECT_EQ(s.entries.size(), 16u) << s.name;
-    EXPECT_EQ(s.vehicles, test.vehicles) << s.name;
-    EXPECT_EQ(s.walkers, test.walkers) << s.name;
-    EXPECT_DOUBLE_EQ(s.jaywalkers, test.jaywalkers) << s.name;
+    EXPECT_EQ(s.scene.vehicles, test.scene.vehicles) << s.name;
+    EXPECT_EQ(s.scene.walkers, test.scene.walkers) << s.name;
+    EXPECT_DOUBLE_EQ(s.scene.jaywalkers, test.scene.jaywalkers) << s.name;
   }
   EXPECT_GE(files, 3);
 }
@@ -32,10 +32,10 @@ TEST(SuiteFiles, EachShippedSuiteLoadsWithTestsTraffic) {
 TEST(SuiteFiles, TestNoParkedIsTestWithoutItsParkedCars) {
   const Suite test = loadSuite("test");
   const Suite np = loadSuite((kSuites / "test-noparked.yaml").string());
-  ASSERT_GT(test.parked_per_km, 0);
-  EXPECT_EQ(np.parked_per_km, 0);
-  EXPECT_DOUBLE_EQ(np.min_route_m, test.min_route_m);
-  EXPECT_DOUBLE_EQ(np.max_route_m, test.max_route_m);
+  ASSERT_GT(test.scene.parked_per_km, 0);
+  EXPECT_EQ(np.scene.parked_per_km, 0);
+  EXPECT_DOUBLE_EQ(np.scene.min_route_m, test.scene.min_route_m);
+  EXPECT_DOUBLE_EQ(np.scene.max_route_m, test.scene.max_route_m);
   EXPECT_DOUBLE_EQ(np.max_seconds, test.max_seconds);
   ASSERT_EQ(np.entries.size(), test.entries.size());
   for (size_t i = 0; i < np.entries.size(); ++i) {

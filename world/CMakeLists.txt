@@ -1,6 +1,7 @@
 # world/: Town (static), World (dynamic, Bullet), weather, the town map, BEV labels and the
 # episode recording format (HDF5).
 add_library(dreamtown_world
+  command.cpp
   geometry.cpp
   io.cpp
   town.cpp
@@ -13,11 +14,12 @@ add_library(dreamtown_world
   bev.cpp
   episode_file.cpp
   plot.cpp
+  rig.cpp
 )
 target_include_directories(dreamtown_world PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dreamtown_world
   PUBLIC Eigen3::Eigen PkgConfig::BULLET nlohmann_json::nlohmann_json
-  PRIVATE ${OpenCV_LIBS} spdlog::spdlog)
+  PRIVATE ${OpenCV_LIBS} spdlog::spdlog yaml-cpp)
 target_include_directories(dreamtown_world SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(dreamtown_world PRIVATE PkgConfig::HDF5)
 target_compile_options(dreamtown_world PRIVATE ${DT_WARNINGS})
@@ -27,7 +29,6 @@ target_compile_options(dreamtown_world PRIVATE ${DT_WARNINGS})
 pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 add_library(dreamtown_render
   render/gl_context.cpp
-  render/rig.cpp
   render/scene.cpp
   render/renderer.cpp
   render/outputs.cpp

@@ -22,6 +22,9 @@ struct VehicleBlueprint {
 const std::vector<VehicleBlueprint>& vehicleBlueprints();
 // Throws InputError naming the valid blueprints.
 const VehicleBlueprint& blueprintByName(const std::string& name);
+// What the ego drives unless a scenario says otherwise; the BEV label and the
+// lifted grid mask its footprint.
+inline constexpr const char* kEgoBlueprint = "sedan";
 int blueprintIndex(const std::string& name);
 
 // CARLA / MILE conventions: throttle and brake in [0, 1], steer in [-1, 1]

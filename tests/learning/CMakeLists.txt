@@ -9,11 +9,12 @@ add_executable(dreamtown_learning_tests
   test_mile_model.cpp
   test_losses.cpp
   test_distributed.cpp
-  test_mile_policy.cpp
   test_warm_start.cpp
 )
+# Training's tests link the training library alone: no renderer, no planners, no
+# agents, no eval (tests/layers_test.sh checks the binary with ldd).
 target_link_libraries(dreamtown_learning_tests PRIVATE
-  dreamtown_learning dreamtown_render ${TORCH_LIBRARIES} GTest::gtest_main)
+  dreamtown_learning ${TORCH_LIBRARIES} GTest::gtest_main)
 target_include_directories(dreamtown_learning_tests SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_compile_options(dreamtown_learning_tests PRIVATE ${DT_WARNINGS})
 target_precompile_headers(dreamtown_learning_tests REUSE_FROM dreamtown_torch_pch)
@@ -27,4 +28,16 @@ include(GoogleTest)
 # OpenMP's threads spin while they wait: on a machine busy with other work
 # (a build) every small op then waits for a descheduled thread, 10-100x slower.
 gtest_discover_tests(dreamtown_learning_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS fast TIMEOUT 120 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+
+# The closed-loop MilePolicy: a trained run driving an Episode with its cameras.
+add_executable(dreamtown_policy_tests test_mile_policy.cpp)
+target_link_libraries(dreamtown_policy_tests PRIVATE
+  dreamtown_policy dreamtown_render ${TORCH_LIBRARIES} GTest::gtest_main)
+target_include_directories(dreamtown_policy_tests SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+target_compile_options(dreamtown_policy_tests PRIVATE ${DT_WARNINGS})
+target_precompile_headers(dreamtown_policy_tests REUSE_FROM dreamtown_torch_pch)
+target_compile_definitions(dreamtown_policy_tests PRIVATE DT_BINARY="$<TARGET_FILE:dreamtown>")
+add_dependencies(dreamtown_policy_tests dreamtown)
+gtest_discover_tests(dreamtown_policy_tests DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS fast TIMEOUT 120 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)

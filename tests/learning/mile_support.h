@@ -8,7 +8,7 @@
 
 #include "learning/losses.h"
 #include "learning/mile_model.h"
-#include "world/render/rig.h"
+#include "world/rig.h"
 
 namespace dt::test {
 

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "world/render/gl_context.h"
-#include "world/render/rig.h"
+#include "world/rig.h"
 #include "world/weather.h"
 #include "world/world.h"
 

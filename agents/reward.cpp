@@ -1,4 +1,4 @@
-#include "eval/reward.h"
+#include "agents/reward.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "world/render/rig.h"
+#include "world/rig.h"
 
 #include <yaml-cpp/yaml.h>
 

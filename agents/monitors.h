@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "agents/episode.h"
-#include "eval/leaderboard.h"
+#include "agents/route_log.h"
 #include "planners/route.h"
 #include "planners/route_view.h"
 

@@ -1,4 +1,4 @@
-#include "eval/monitors.h"
+#include "agents/monitors.h"
 
 #include <algorithm>
 #include <cmath>

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "agents/episode.h"
-#include "eval/monitors.h"
+#include "agents/monitors.h"
 #include "planners/route_view.h"
 
 namespace dt {
