@@ -182,6 +182,6 @@ no_segmentation:
 
 # Not an ablation and not MILE: the policy also reads x_t beside [h_t, s_t]
 # (`policy.reads_embedding`). At the CPU budget it steers where MILE's policy
-# does not (docs/results.md, run F). Combine with a size: `tiny,reads_embedding`.
+# does not (docs/results.md). Combine with a size: `tiny,reads_embedding`.
 reads_embedding:
   policy: {reads_embedding: true}
