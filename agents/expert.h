@@ -63,6 +63,35 @@ class Expert : public Agent {
                    double half_len, double half_width, double lead = 0.0) const;
   bool valid(const Pose2& s, const std::vector<Polygon>& obstacles,
              const std::vector<Polygon>& predicted, double half_len, double half_width) const;
+
+  // What act() sees of the others each tick.
+  struct OnPath {
+    double s;  // along the route
+    int id;
+    bool standing;
+  };
+  struct Surroundings {
+    // Standing vehicles near the route ahead, grown by `clearance` (and, in
+    // `tight`, by `pull_out_clearance`), and their ids.
+    std::vector<Polygon> obstacles, tight;
+    std::vector<int> standing;
+    // Predicted footprints of walkers and of vehicles that do not go our way.
+    std::vector<Polygon> predicted;
+    std::vector<OnPath> on_path;  // vehicles on the route ahead, nearest first
+    std::vector<int> passed;      // standing vehicles more than 10 m behind
+  };
+  // The nearest vehicle that blocks the route and the row right in front of it.
+  struct Blockage {
+    double s = -1, end = -1;  // along the route: the first blocker's and the last's
+    std::vector<int> chain;   // their ids
+  };
+  Surroundings look(const World& world, int vehicle, const ActorState& me, const Pose2& pose);
+  Blockage findBlockage(const std::vector<OnPath>& on_path, double tick_s) const;
+  double holdPoint(const std::vector<OnPath>& on_path) const;
+  bool nearJunction(double at) const;
+  void keepDetourWhileValid(const Surroundings& around, const Pose2& pose, const ActorState& me);
+  void planDetour(const Surroundings& around, const Blockage& block, const Pose2& pose,
+                  const ActorState& me);
   const Town& town_;
   ExpertOptions opt_;
   RouteFollower follower_;
