@@ -11,7 +11,9 @@ add_library(dreamtown_world
   weather.cpp
   vehicle.cpp
   world.cpp
+  world_statics.cpp
   bev.cpp
+  bev_images.cpp
   episode_file.cpp
   plot.cpp
   rig.cpp
@@ -31,6 +33,9 @@ add_library(dreamtown_render
   render/gl_context.cpp
   render/scene.cpp
   render/renderer.cpp
+  render/gl_resources.cpp
+  render/camera_math.cpp
+  render/look.cpp
   render/outputs.cpp
 )
 target_link_libraries(dreamtown_render PUBLIC dreamtown_world nlohmann_json::nlohmann_json PRIVATE PkgConfig::EPOXY yaml-cpp ${OpenCV_LIBS})

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "world/town_catalog.h"
+#include "world/world_impl.h"
 
 namespace dt {
 
@@ -43,192 +44,6 @@ const char* actorKindName(ActorKind k) {
   return "?";
 }
 
-namespace {
-
-constexpr double kClearance = 0.26;  // chassis box bottom above the road at rest
-constexpr double kSuspensionRest = 0.30;
-constexpr double kSuspensionStiffness = 22.0;  // per unit mass (Bullet's convention)
-constexpr double kAirDensity = 1.2;
-constexpr double kRollingResistance = 0.013;
-constexpr double kDryGrip = 1.0;  // tyre-road friction coefficient on dry asphalt
-
-// Tyre grip falls on wet asphalt (roughly mu 1.0 dry to 0.65 flooded).
-double gripFactor(const Weather& w) {
-  const double wet = std::max(w.wetness, w.precipitation_deposits) / 100.0;
-  return 1.0 - 0.35 * std::clamp(wet, 0.0, 1.0);
-}
-
-// Collision groups. Bit 1 is Bullet's DefaultFilter, which ray tests (the
-// vehicles' wheel rays, sensors) use: everything must accept it.
-constexpr int kGroupRay = 1, kGroupVehicle = 2, kGroupWalker = 4, kGroupStatic = 8;
-
-struct Body {
-  int id = -1;
-  ActorKind kind = ActorKind::Vehicle;
-  int blueprint = -1;
-  std::unique_ptr<btCollisionShape> shape;
-  std::unique_ptr<btDefaultMotionState> motion;
-  std::unique_ptr<btRigidBody> body;
-  std::unique_ptr<btRaycastVehicle> vehicle;
-  VehicleControl control;
-  Vec2 walk_velocity{0, 0};
-  double half_height = 0;  // walkers: capsule centre above its ground
-  std::array<double, 3> extent{0, 0, 0};
-};
-
-// Wheel rays against the town's surface (road plane and raised sidewalks), read
-// from the Town's height raster instead of Bullet's broadphase: the only things
-// wheels stand on here are those two levels, and this is the hottest call of a tick.
-class SurfaceRaycaster : public btVehicleRaycaster {
- public:
-  SurfaceRaycaster(const Town& town, btRigidBody* ground) : town_(town), ground_(ground) {}
-  void* castRay(const btVector3& from, const btVector3& to,
-                btVehicleRaycasterResult& result) override {
-    const btVector3 d = to - from;
-    if (d.z() >= 0) return nullptr;
-    // Sample the surface under the ray's end (rays are near vertical).
-    const double h = town_.groundHeight(Vec2(to.x(), to.y()));
-    const double f = (h - from.z()) / d.z();
-    if (f < 0 || f > 1) return nullptr;
-    result.m_hitPointInWorld = from + d * static_cast<btScalar>(f);
-    result.m_hitNormalInWorld = btVector3(0, 0, 1);
-    result.m_distFraction = static_cast<btScalar>(f);
-    return ground_;
-  }
-
- private:
-  const Town& town_;
-  btRigidBody* ground_;
-};
-
-}  // namespace
-
-struct World::Impl {
-  btDefaultCollisionConfiguration config;
-  btCollisionDispatcher dispatcher{&config};
-  btDbvtBroadphase broadphase;
-  btSequentialImpulseConstraintSolver solver;
-  btDiscreteDynamicsWorld dyn{&dispatcher, &broadphase, &solver, &config};
-  std::unique_ptr<btVehicleRaycaster> raycaster;
-  btRaycastVehicle::btVehicleTuning tuning;
-
-  // Statics.
-  std::vector<std::unique_ptr<btCollisionShape>> static_shapes;
-  std::vector<std::unique_ptr<btRigidBody>> statics;
-  std::unique_ptr<btTriangleMesh> kerb_mesh;
-
-  std::map<int, Body> bodies;  // ordered by id: deterministic iteration
-  int next_id = 0;
-  double substep = 0.02;
-  uint64_t substep_index = 0;
-  World* owner = nullptr;
-  std::map<std::pair<int, std::pair<int, int>>, ContactEvent> tick_contacts;
-  bool report = true;
-
-  Impl() = default;
-  ~Impl() {
-    for (auto& [id, b] : bodies) detach(b);
-    for (auto& o : statics) dyn.removeRigidBody(o.get());
-  }
-
-  void detach(Body& b) {
-    if (b.vehicle) dyn.removeAction(b.vehicle.get());
-    if (b.body) dyn.removeRigidBody(b.body.get());
-  }
-
-  void addStatic(std::unique_ptr<btCollisionShape> shape, const btTransform& tr, ActorKind kind,
-                 int index) {
-    // Static rigid bodies, not bare collision objects: btDefaultVehicleRaycaster
-    // ignores ray hits on anything that is not a btRigidBody.
-    btRigidBody::btRigidBodyConstructionInfo ci(0, nullptr, shape.get());
-    ci.m_startWorldTransform = tr;
-    auto obj = std::make_unique<btRigidBody>(ci);
-    obj->setUserIndex(static_cast<int>(kind));
-    obj->setUserIndex2(index);
-    obj->setFriction(0.9);
-    dyn.addRigidBody(obj.get(), kGroupStatic, kGroupVehicle | kGroupRay);
-    static_shapes.push_back(std::move(shape));
-    statics.push_back(std::move(obj));
-  }
-
-  static void preTick(btDynamicsWorld* w, btScalar dt) {
-    static_cast<Impl*>(w->getWorldUserInfo())->beforeSubstep(dt);
-  }
-  static void postTick(btDynamicsWorld* w, btScalar) {
-    static_cast<Impl*>(w->getWorldUserInfo())->afterSubstep();
-  }
-
-  void beforeSubstep(btScalar dt) {
-    for (auto& [id, b] : bodies) {
-      if (b.kind == ActorKind::Walker) {
-        btTransform tr;
-        b.motion->getWorldTransform(tr);
-        btVector3 p = tr.getOrigin() + btVector3(b.walk_velocity.x(), b.walk_velocity.y(), 0) * dt;
-        if (b.walk_velocity.squaredNorm() > 1e-6)
-          tr.setRotation(btQuaternion(btVector3(0, 0, 1),
-                                      std::atan2(b.walk_velocity.y(), b.walk_velocity.x())));
-        tr.setOrigin(p);
-        b.motion->setWorldTransform(tr);
-      } else if (b.vehicle) {
-        // Aerodynamic drag and rolling resistance, against the motion.
-        const auto& bp = vehicleBlueprints()[static_cast<size_t>(b.blueprint)];
-        const btVector3 v = b.body->getLinearVelocity();
-        const btScalar speed = v.length();
-        if (speed > 0.05) {
-          const double f = 0.5 * kAirDensity * bp.drag_area * speed * speed +
-                           kRollingResistance * bp.mass * 9.81;
-          b.body->applyCentralForce(-v / speed * static_cast<btScalar>(f));
-        }
-      }
-    }
-  }
-
-  static BodyRef refOf(const btCollisionObject* o) {
-    return {static_cast<ActorKind>(o->getUserIndex()), o->getUserIndex2()};
-  }
-
-  void afterSubstep() {
-    ++substep_index;
-    if (!report) return;
-    const int n = dispatcher.getNumManifolds();
-    for (int i = 0; i < n; ++i) {
-      btPersistentManifold* m = dispatcher.getManifoldByIndexInternal(i);
-      if (m->getNumContacts() == 0) continue;
-      BodyRef a = refOf(m->getBody0()), b = refOf(m->getBody1());
-      const bool a_actor = a.kind == ActorKind::Vehicle || a.kind == ActorKind::Walker;
-      const bool b_actor = b.kind == ActorKind::Vehicle || b.kind == ActorKind::Walker;
-      if (!a_actor && !b_actor) continue;
-      if (!a_actor || (b_actor && b.id < a.id)) std::swap(a, b);
-      double impulse = 0;
-      int touching = 0;
-      btVector3 point(0, 0, 0);
-      for (int c = 0; c < m->getNumContacts(); ++c) {
-        const btManifoldPoint& pt = m->getContactPoint(c);
-        if (pt.getDistance() > 0.02) continue;
-        impulse += pt.getAppliedImpulse();
-        point += pt.getPositionWorldOnA();
-        ++touching;
-      }
-      if (touching == 0) continue;
-      point /= static_cast<btScalar>(touching);
-      auto key = std::make_pair(a.id, std::make_pair(static_cast<int>(b.kind), b.id));
-      auto it = tick_contacts.find(key);
-      if (it == tick_contacts.end()) {
-        ContactEvent e;
-        e.a = a;
-        e.b = b;
-        e.tick = owner->tick_;
-        e.time = owner->time() + substep * static_cast<double>(substep_index_in_tick);
-        e.point = {point.x(), point.y(), point.z()};
-        it = tick_contacts.emplace(key, e).first;
-      }
-      it->second.impulse += impulse;
-    }
-    ++substep_index_in_tick;
-  }
-  int substep_index_in_tick = 0;
-};
-
 World::World(TownPtr town, WorldConfig cfg, uint64_t seed)
     : impl_(std::make_unique<Impl>()), town_(std::move(town)), cfg_(cfg), seed_(seed) {
   if (!town_) throw std::invalid_argument("World needs a Town");
@@ -242,72 +57,7 @@ World::World(TownPtr town, WorldConfig cfg, uint64_t seed)
   I.dyn.setInternalTickCallback(&Impl::postTick, &I, false);
   // setInternalTickCallback keeps one callback per kind; both are installed.
 
-  // Ground.
-  {
-    btTransform tr;
-    tr.setIdentity();
-    I.addStatic(std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), 0), tr, ActorKind::Ground,
-                0);
-    I.raycaster = std::make_unique<SurfaceRaycaster>(*town_, I.statics.back().get());
-  }
-  // Raised sidewalks (and their kerbs) as one triangle mesh of prisms.
-  I.kerb_mesh = std::make_unique<btTriangleMesh>();
-  auto prism = [&](const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
-    const float h = static_cast<float>(kKerbHeight);
-    auto v = [](const Vec2& p, float z) {
-      return btVector3(static_cast<float>(p.x()), static_cast<float>(p.y()), z);
-    };
-    I.kerb_mesh->addTriangle(v(a, h), v(b, h), v(c, h));
-    I.kerb_mesh->addTriangle(v(a, h), v(c, h), v(d, h));
-    const Vec2* q[4] = {&a, &b, &c, &d};
-    for (int i = 0; i < 4; ++i) {
-      const Vec2& p0 = *q[i];
-      const Vec2& p1 = *q[(i + 1) % 4];
-      if ((p1 - p0).norm() < 1e-4) continue;
-      I.kerb_mesh->addTriangle(v(p0, 0), v(p1, 0), v(p1, h));
-      I.kerb_mesh->addTriangle(v(p0, 0), v(p1, h), v(p0, h));
-    }
-  };
-  for (const auto& s : town_->sidewalks()) {
-    // bandPolygon: right offset points, then left offset points reversed.
-    const size_t n = s.area.size() / 2;
-    for (size_t i = 0; i + 1 < n; ++i)
-      prism(s.area[i], s.area[i + 1], s.area[2 * n - 2 - i], s.area[2 * n - 1 - i]);
-  }
-  for (const auto& c : town_->sidewalkCorners()) {
-    if (c.kerb.empty()) {
-      prism(c.area[0], c.area[1], c.area[2], c.area[3]);
-      continue;
-    }
-    const size_t n = c.area.size() / 2;  // a band, laid out as the sidewalks
-    for (size_t i = 0; i + 1 < n; ++i)
-      prism(c.area[i], c.area[i + 1], c.area[2 * n - 2 - i], c.area[2 * n - 1 - i]);
-  }
-  if (I.kerb_mesh->getNumTriangles() > 0) {
-    btTransform tr;
-    tr.setIdentity();
-    I.addStatic(std::make_unique<btBvhTriangleMeshShape>(I.kerb_mesh.get(), true), tr,
-                ActorKind::Kerb, 0);
-  }
-  // Buildings and props.
-  for (size_t i = 0; i < town_->buildings().size(); ++i) {
-    const Building& b = town_->buildings()[i];
-    btTransform tr;
-    tr.setIdentity();
-    tr.setOrigin(btVector3(b.centre.x(), b.centre.y(), b.height / 2));
-    tr.setRotation(btQuaternion(btVector3(0, 0, 1), b.yaw));
-    I.addStatic(std::make_unique<btBoxShape>(btVector3(b.length / 2, b.width / 2, b.height / 2)),
-                tr, ActorKind::Building, static_cast<int>(i));
-  }
-  for (size_t i = 0; i < town_->props().size(); ++i) {
-    const Prop& p = town_->props()[i];
-    const double h = p.kind == PropKind::Tree ? 3.0 : p.height;
-    btTransform tr;
-    tr.setIdentity();
-    tr.setOrigin(btVector3(p.p.x(), p.p.y(), h / 2));
-    I.addStatic(std::make_unique<btCylinderShapeZ>(btVector3(p.radius, p.radius, h / 2)), tr,
-                ActorKind::Prop, static_cast<int>(i));
-  }
+  I.addTownStatics(*town_);
 
   // Traffic lights: per-junction timing and a seeded phase offset.
   timing_.assign(town_->junctions().size(), cfg_.lights);
@@ -501,6 +251,12 @@ void World::updateWheelForces() {
 }
 
 void World::tick() {
+  if (bullet_only_) {
+    stepBulletOnly();
+    contacts_.clear();
+    ++tick_;
+    return;
+  }
   Impl& I = *impl_;
   updateWheelForces();
   // Walkers stand on the sidewalk or the road surface.

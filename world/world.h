@@ -138,12 +138,17 @@ class World {
   // For benchmarks: the raw Bullet step of the same bodies, with the vehicle
   // model's wheel forces (no walker motion, drag, lights or contact reporting).
   void stepBulletOnly();
+  // For benchmarks: from now on tick() is stepBulletOnly() and still counts
+  // the tick (time and lights go on), so a baseline World runs in the same
+  // Episode loop as the World it is measured against.
+  void setBulletOnly(bool on) { bullet_only_ = on; }
   btDiscreteDynamicsWorld* bulletWorld();
 
  private:
   void updateWheelForces();
   struct Impl;
   std::unique_ptr<Impl> impl_;
+  bool bullet_only_ = false;
   TownPtr town_;
   WorldConfig cfg_;
   uint64_t seed_;

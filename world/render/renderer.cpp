@@ -8,10 +8,15 @@
 #include <map>
 #include <stdexcept>
 
+#include "world/render/camera_math.h"
+#include "world/render/gl_resources.h"
+#include "world/render/look.h"
 #include "world/render/scene.h"
 #include "world/render/shaders.h"
 
 namespace dt {
+
+using namespace gl;
 
 namespace {
 
@@ -23,217 +28,10 @@ constexpr int kShadowSize = 1024;
 constexpr float kDrawDistance = 220.0f;
 constexpr float kDetailDistance = 90.0f;  // poles, lamp posts, signs: a few pixels beyond this
 
-GLuint compile(GLenum type, const char* src) {
-  GLuint s = glCreateShader(type);
-  glShaderSource(s, 1, &src, nullptr);
-  glCompileShader(s);
-  GLint ok = 0;
-  glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    char log[4096];
-    glGetShaderInfoLog(s, sizeof log, nullptr, log);
-    throw std::runtime_error(std::string("shader compile failed: ") + log);
-  }
-  return s;
-}
-
-GLuint program(const char* vs, const char* fs) {
-  GLuint p = glCreateProgram();
-  GLuint a = compile(GL_VERTEX_SHADER, vs), b = compile(GL_FRAGMENT_SHADER, fs);
-  glAttachShader(p, a);
-  glAttachShader(p, b);
-  glLinkProgram(p);
-  GLint ok = 0;
-  glGetProgramiv(p, GL_LINK_STATUS, &ok);
-  if (!ok) {
-    char log[4096];
-    glGetProgramInfoLog(p, sizeof log, nullptr, log);
-    throw std::runtime_error(std::string("shader link failed: ") + log);
-  }
-  glDeleteShader(a);
-  glDeleteShader(b);
-  return p;
-}
-
-struct Instance {
-  float m[16];
-  float tint[4];
-  uint32_t id;
-};
-
-// One uploaded triangle mesh with its VAO; instance attributes come from `ibo`.
-struct GpuMesh {
-  GLuint vao = 0, vbo = 0, ibo = 0;
-  GLsizei count = 0;
-  void upload(const Mesh& m) {
-    count = static_cast<GLsizei>(m.vertices.size());
-    glCreateVertexArrays(1, &vao);
-    glCreateBuffers(1, &vbo);
-    glNamedBufferStorage(vbo, static_cast<GLsizeiptr>(m.vertices.size() * sizeof(Vertex)),
-                         m.vertices.data(), 0);
-    glCreateBuffers(1, &ibo);
-    glVertexArrayVertexBuffer(vao, 0, vbo, 0, sizeof(Vertex));
-    glVertexArrayVertexBuffer(vao, 1, ibo, 0, sizeof(Instance));
-    glVertexArrayBindingDivisor(vao, 1, 1);
-    auto attr = [&](GLuint loc, GLint n, GLenum type, GLboolean norm, GLuint off, GLuint binding,
-                    bool integer) {
-      glEnableVertexArrayAttrib(vao, loc);
-      if (integer)
-        glVertexArrayAttribIFormat(vao, loc, n, type, off);
-      else
-        glVertexArrayAttribFormat(vao, loc, n, type, norm, off);
-      glVertexArrayAttribBinding(vao, loc, binding);
-    };
-    attr(0, 3, GL_FLOAT, GL_FALSE, offsetof(Vertex, pos), 0, false);
-    attr(1, 3, GL_FLOAT, GL_FALSE, offsetof(Vertex, normal), 0, false);
-    attr(2, 2, GL_FLOAT, GL_FALSE, offsetof(Vertex, uv), 0, false);
-    attr(3, 4, GL_UNSIGNED_BYTE, GL_TRUE, offsetof(Vertex, rgba), 0, false);
-    attr(4, 2, GL_UNSIGNED_BYTE, GL_FALSE, offsetof(Vertex, semantic), 0, true);
-    for (int c = 0; c < 4; ++c)
-      attr(5 + c, 4, GL_FLOAT, GL_FALSE, offsetof(Instance, m) + 16 * c, 1, false);
-    attr(9, 4, GL_FLOAT, GL_FALSE, offsetof(Instance, tint), 1, false);
-    attr(10, 1, GL_UNSIGNED_INT, GL_FALSE, offsetof(Instance, id), 1, true);
-  }
-  void setInstances(const std::vector<Instance>& inst) {
-    glNamedBufferData(ibo, static_cast<GLsizeiptr>(inst.size() * sizeof(Instance)), inst.data(),
-                      GL_STREAM_DRAW);
-  }
-  void release() {
-    glDeleteVertexArrays(1, &vao);
-    glDeleteBuffers(1, &vbo);
-    glDeleteBuffers(1, &ibo);
-  }
-};
-
-struct Targets {
-  // Two colour targets (RGB; semantic class << 24 | instance id) and a float
-  // depth buffer that readback turns into metres: fewer targets to clear,
-  // write and read than one per output.
-  GLuint fbo = 0, colour = 0, ids = 0, zbuf = 0;
-  int w = 0, h = 0;
-  void create(int width, int height) {
-    w = width;
-    h = height;
-    glCreateFramebuffers(1, &fbo);
-    auto tex = [&](GLenum fmt) {
-      GLuint t;
-      glCreateTextures(GL_TEXTURE_2D, 1, &t);
-      glTextureStorage2D(t, 1, fmt, w, h);
-      return t;
-    };
-    colour = tex(GL_RGBA8);
-    ids = tex(GL_R32UI);
-    glCreateRenderbuffers(1, &zbuf);
-    glNamedRenderbufferStorage(zbuf, GL_DEPTH_COMPONENT32F, w, h);
-    glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT0, colour, 0);
-    glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT1, ids, 0);
-    glNamedFramebufferRenderbuffer(fbo, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, zbuf);
-    const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
-    glNamedFramebufferDrawBuffers(fbo, 2, bufs);
-    if (glCheckNamedFramebufferStatus(fbo, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-      throw std::runtime_error("incomplete render framebuffer");
-  }
-};
-
-// Lighting parameters of a weather preset.
-struct Look {
-  Eigen::Vector3f sun_dir, sun_colour, ambient, zenith, horizon, fog_colour;
-  float fog_density, wet, puddles, cloud, rain, fog_sky;
-};
-
-Eigen::Vector3f mix(const Eigen::Vector3f& a, const Eigen::Vector3f& b, float t) {
-  return a + (b - a) * t;
-}
-
-Look lookOf(const Weather& w) {
-  Look L;
-  const float alt = static_cast<float>(w.sun_altitude_deg * kPi / 180),
-              az = static_cast<float>(w.sun_azimuth_deg * kPi / 180);
-  // Azimuth counter-clockwise from +x (east) in the town frame.
-  L.sun_dir =
-      Eigen::Vector3f(std::cos(alt) * std::cos(az), std::cos(alt) * std::sin(az), std::sin(alt));
-  L.cloud = static_cast<float>(w.cloudiness / 100);
-  L.rain = static_cast<float>(w.precipitation / 100);
-  const float day = std::clamp((static_cast<float>(w.sun_altitude_deg) - 5.0f) / 40.0f, 0.0f, 1.0f);
-  const Eigen::Vector3f warm(1.0f, 0.58f, 0.32f), white(1.0f, 0.97f, 0.92f);
-  L.sun_colour = mix(warm, white, day) * (1.05f - 0.8f * L.cloud) * (0.75f + 0.25f * day);
-  const Eigen::Vector3f amb_clear =
-      mix(Eigen::Vector3f(0.32f, 0.26f, 0.3f), Eigen::Vector3f(0.36f, 0.4f, 0.47f), day);
-  L.ambient =
-      mix(amb_clear, Eigen::Vector3f(0.52f, 0.53f, 0.55f) * (0.75f + 0.25f * day), L.cloud) *
-      (1.0f - 0.25f * L.rain);
-  const Eigen::Vector3f zen_clear =
-      mix(Eigen::Vector3f(0.22f, 0.26f, 0.48f), Eigen::Vector3f(0.22f, 0.45f, 0.85f), day);
-  const Eigen::Vector3f hor_clear =
-      mix(Eigen::Vector3f(1.0f, 0.55f, 0.3f), Eigen::Vector3f(0.7f, 0.8f, 0.95f), day);
-  const Eigen::Vector3f grey =
-      Eigen::Vector3f(0.62f, 0.63f, 0.66f) * (0.7f + 0.3f * day) * (1.0f - 0.3f * L.rain);
-  L.zenith = mix(zen_clear, grey * 0.9f, L.cloud);
-  L.horizon = mix(hor_clear, grey, L.cloud);
-  L.fog_colour = mix(L.horizon, grey, 0.5f);
-  L.fog_density = 0.0006f + static_cast<float>(w.fog_density / 100) * 0.02f + L.rain * 0.012f;
-  L.wet = static_cast<float>(std::max(w.wetness, w.precipitation_deposits) / 100);
-  L.puddles = static_cast<float>(w.precipitation_deposits / 100);
-  L.fog_sky = std::min(0.9f, L.fog_density * 60.0f);
-  return L;
-}
-
-constexpr float kNear = 0.1f, kFar = 1000.0f;
-
 constexpr unsigned kindBit(TileKind k) { return 1u << static_cast<unsigned>(k); }
 // Tiles that cast the sun's shadow (and are drawn with the solid shader), and the rest.
 constexpr unsigned kCasters = kindBit(TileKind::Solid) | kindBit(TileKind::Detail);
 constexpr unsigned kFlats = kindBit(TileKind::Flat) | kindBit(TileKind::Ground);
-
-Mat4f projection(const CameraSpec& c, float n = kNear, float f = kFar) {
-  const Eigen::Matrix3d K = c.intrinsics();
-  Mat4f P = Mat4f::Zero();
-  P(0, 0) = static_cast<float>(2 * K(0, 0) / c.width);
-  P(0, 2) = static_cast<float>(1 - 2 * K(0, 2) / c.width);
-  // Rows are rendered upside down (image row v at GL row v), so glReadPixels
-  // returns the image top row first with no flip.
-  P(1, 1) = static_cast<float>(-2 * K(1, 1) / c.height);
-  P(1, 2) = static_cast<float>(-(2 * K(1, 2) / c.height - 1));
-  P(2, 2) = -(f + n) / (f - n);
-  P(2, 3) = -2 * f * n / (f - n);
-  P(3, 2) = -1;
-  return P;
-}
-
-// World-to-GL-camera view matrix from an OpenCV camera-to-world pose.
-Mat4f viewOf(const Eigen::Matrix4d& cam_to_world) {
-  Mat4f cv_to_gl = Mat4f::Identity();
-  cv_to_gl(1, 1) = -1;
-  cv_to_gl(2, 2) = -1;
-  return cv_to_gl * cam_to_world.inverse().cast<float>();
-}
-
-std::array<Eigen::Vector4f, 6> frustumPlanes(const Mat4f& m) {
-  std::array<Eigen::Vector4f, 6> p;
-  for (int i = 0; i < 3; ++i) {
-    p[2 * i] = m.row(3).transpose() + m.row(i).transpose();
-    p[2 * i + 1] = m.row(3).transpose() - m.row(i).transpose();
-  }
-  return p;
-}
-
-bool boxVisible(const std::array<Eigen::Vector4f, 6>& planes, const std::array<float, 3>& lo,
-                const std::array<float, 3>& hi) {
-  for (const auto& pl : planes) {
-    const Eigen::Vector4f q(pl.x() > 0 ? hi[0] : lo[0], pl.y() > 0 ? hi[1] : lo[1],
-                            pl.z() > 0 ? hi[2] : lo[2], 1.0f);
-    if (pl.dot(q) < 0) return false;
-  }
-  return true;
-}
-
-Instance makeInstance(const Eigen::Matrix4f& m, const Eigen::Vector4f& tint, uint32_t id) {
-  Instance in;
-  std::copy(m.data(), m.data() + 16, in.m);  // column-major, as GL wants
-  for (int i = 0; i < 4; ++i) in.tint[i] = tint[i];
-  in.id = id;
-  return in;
-}
 
 Eigen::Vector4f paint(int id) {
   static const float colours[][3] = {

@@ -159,16 +159,20 @@ void Mesh::box(const V3& c, const V3& h, float yaw, const RGB& rgb, SemanticClas
   }
 }
 
-Mesh buildTownMesh(const Town& town, float tile_size) {
-  Mesh m;
+namespace {
+
+// Ground: a grid of 32 m squares, so it culls and fogs per vertex like the rest.
+void addGround(Mesh& m, const Town& town) {
   const Vec2 lo = town.minCorner() - Vec2(250, 250), hi = town.maxCorner() + Vec2(250, 250);
-  // Ground: a grid of 32 m squares, so it culls and fogs per vertex like the rest.
   const double g = 32.0;
   for (double x = std::floor(lo.x() / g) * g; x < hi.x(); x += g)
     for (double y = std::floor(lo.y() / g) * g; y < hi.y(); y += g)
       polygonFan(m, {Vec2(x, y), Vec2(x + g, y), Vec2(x + g, y + g), Vec2(x, y + g)}, -0.02, kGrass,
                  SemanticClass::Terrain, Material::Plain);
-  const size_t ground_tris = m.vertices.size() / 3;
+}
+
+// Lanes, junction boxes and connectors as asphalt.
+void addRoads(Mesh& m, const Town& town) {
   for (const auto& l : town.lanes())
     if (!l.isConnector())
       band(m, l.centre, l.width / 2, -l.width / 2, 0.0, kAsphalt, SemanticClass::Road,
@@ -179,7 +183,10 @@ Mesh buildTownMesh(const Town& town, float tile_size) {
     if (l.isConnector())
       band(m, l.centre, l.width / 2, -l.width / 2, -0.005, kAsphalt, SemanticClass::Road,
            Material::Road);
+}
 
+// Centre lines, lane dashes, edge lines, crosswalk stripes and stop lines.
+void addMarkings(Mesh& m, const Town& town) {
   const double zm = 0.012, w = 0.14;
   for (const auto& r : town.roads()) {
     const double hl = r.halfWidthLeft(), hr = r.halfWidthRight();
@@ -206,7 +213,10 @@ Mesh buildTownMesh(const Town& town, float tile_size) {
   };
   for (const auto& h : town.lights()) stopLine(h.stop_line_a, h.stop_line_b);
   for (const auto& s : town.stopSigns()) stopLine(s.stop_line_a, s.stop_line_b);
+}
 
+// Sidewalks with their kerbs, and the corners between them.
+void addSidewalks(Mesh& m, const Town& town) {
   for (const auto& s : town.sidewalks()) {
     const Road& r = town.road(s.road);
     const double hw = s.side > 0 ? r.halfWidthLeft() : r.halfWidthRight();
@@ -228,69 +238,74 @@ Mesh buildTownMesh(const Town& town, float tile_size) {
     m.tri(v3(a, 0), v3(b, 0), v3(b, kKerbHeight), kKerb, SemanticClass::Sidewalk);
     m.tri(v3(a, 0), v3(b, kKerbHeight), v3(a, kKerbHeight), kKerb, SemanticClass::Sidewalk);
   }
+}
 
+void addBuildings(Mesh& m, const Town& town) {
   for (const auto& b : town.buildings())
     m.box(v3(b.centre, b.height / 2),
           {static_cast<float>(b.length / 2), static_cast<float>(b.width / 2),
            static_cast<float>(b.height / 2)},
           static_cast<float>(b.yaw), kBuildingColours[b.colour % 8], SemanticClass::Building,
           Material::Facade);
+}
 
-  for (const auto& p : town.props()) {
-    const float yaw = static_cast<float>(p.yaw);
-    switch (p.kind) {
-      case PropKind::Tree: {
-        const float h = static_cast<float>(p.height);
-        const float r = 0.32f * h;
-        m.box(v3(p.p, h * 0.25), {0.2f, 0.2f, h * 0.25f}, 0, kTrunk, SemanticClass::Vegetation,
-              Material::Plain, false, false);
-        const RGB leaf{static_cast<uint8_t>(50 + (p.p.x() > 0 ? 10 : 0)), 105, 45};
-        m.box(v3(p.p, h * 0.5 + r * 0.7), {r, r, r * 0.8f},
-              static_cast<float>(std::fmod(p.p.x() * 0.37, 1.5)), leaf, SemanticClass::Vegetation,
-              Material::Foliage, true);
-        break;
+void addProp(Mesh& m, const Prop& p) {
+  const float yaw = static_cast<float>(p.yaw);
+  switch (p.kind) {
+    case PropKind::Tree: {
+      const float h = static_cast<float>(p.height);
+      const float r = 0.32f * h;
+      m.box(v3(p.p, h * 0.25), {0.2f, 0.2f, h * 0.25f}, 0, kTrunk, SemanticClass::Vegetation,
+            Material::Plain, false, false);
+      const RGB leaf{static_cast<uint8_t>(50 + (p.p.x() > 0 ? 10 : 0)), 105, 45};
+      m.box(v3(p.p, h * 0.5 + r * 0.7), {r, r, r * 0.8f},
+            static_cast<float>(std::fmod(p.p.x() * 0.37, 1.5)), leaf, SemanticClass::Vegetation,
+            Material::Foliage, true);
+      break;
+    }
+    case PropKind::StreetLight: {
+      m.box(v3(p.p, p.height / 2), {0.09f, 0.09f, static_cast<float>(p.height / 2)}, yaw, kMetal,
+            SemanticClass::Pole);
+      const Vec2 arm = p.p + unitFromHeading(p.yaw) * 0.9;
+      m.box(v3(arm, p.height - 0.1), {0.9f, 0.06f, 0.06f}, yaw, kMetal, SemanticClass::Pole);
+      m.box(v3(p.p + unitFromHeading(p.yaw) * 1.7, p.height - 0.2), {0.3f, 0.15f, 0.08f}, yaw,
+            {240, 235, 200}, SemanticClass::Pole, Material::Lamp, true);
+      break;
+    }
+    case PropKind::Pole:
+      m.box(v3(p.p, p.height / 2), {0.06f, 0.06f, static_cast<float>(p.height / 2)}, 0, kMetal,
+            SemanticClass::Pole);
+      break;
+    case PropKind::TrafficLight: {
+      const float k = static_cast<float>(p.scale);
+      m.box(v3(p.p, 1.9), {0.1f, 0.1f, 1.9f}, yaw, kMetal, SemanticClass::Pole);
+      // Housing for three lamps, facing traffic (lamps are drawn per frame).
+      m.box(v3(p.p + unitFromHeading(p.yaw) * (0.12 * k), 4.3), {0.12f * k, 0.22f * k, 0.62f * k},
+            yaw, {25, 25, 25}, SemanticClass::TrafficLight, Material::Plain, true);
+      break;
+    }
+    case PropKind::StopSign: {
+      m.box(v3(p.p, 1.1), {0.04f, 0.04f, 1.1f}, yaw, kMetal, SemanticClass::Pole);
+      // Octagonal plate facing traffic (+x of yaw), slightly in front of the pole.
+      const Vec2 c = p.p + unitFromHeading(p.yaw) * 0.06;
+      const Vec2 side = leftNormal(p.yaw);
+      const double zc = 2.0;
+      for (int i = 0; i < 8; ++i) {
+        const double a0 = kPi / 8 + i * kPi / 4, a1 = a0 + kPi / 4;
+        auto pt = [&](double a) {
+          return v3(c + side * (0.38 * std::cos(a)), zc + 0.38 * std::sin(a));
+        };
+        m.tri(v3(c, zc), pt(a1), pt(a0), {200, 20, 25}, SemanticClass::TrafficSign);
+        m.tri(v3(c, zc), pt(a0), pt(a1), {200, 20, 25}, SemanticClass::TrafficSign);
       }
-      case PropKind::StreetLight: {
-        m.box(v3(p.p, p.height / 2), {0.09f, 0.09f, static_cast<float>(p.height / 2)}, yaw, kMetal,
-              SemanticClass::Pole);
-        const Vec2 arm = p.p + unitFromHeading(p.yaw) * 0.9;
-        m.box(v3(arm, p.height - 0.1), {0.9f, 0.06f, 0.06f}, yaw, kMetal, SemanticClass::Pole);
-        m.box(v3(p.p + unitFromHeading(p.yaw) * 1.7, p.height - 0.2), {0.3f, 0.15f, 0.08f}, yaw,
-              {240, 235, 200}, SemanticClass::Pole, Material::Lamp, true);
-        break;
-      }
-      case PropKind::Pole:
-        m.box(v3(p.p, p.height / 2), {0.06f, 0.06f, static_cast<float>(p.height / 2)}, 0, kMetal,
-              SemanticClass::Pole);
-        break;
-      case PropKind::TrafficLight: {
-        const float k = static_cast<float>(p.scale);
-        m.box(v3(p.p, 1.9), {0.1f, 0.1f, 1.9f}, yaw, kMetal, SemanticClass::Pole);
-        // Housing for three lamps, facing traffic (lamps are drawn per frame).
-        m.box(v3(p.p + unitFromHeading(p.yaw) * (0.12 * k), 4.3), {0.12f * k, 0.22f * k, 0.62f * k},
-              yaw, {25, 25, 25}, SemanticClass::TrafficLight, Material::Plain, true);
-        break;
-      }
-      case PropKind::StopSign: {
-        m.box(v3(p.p, 1.1), {0.04f, 0.04f, 1.1f}, yaw, kMetal, SemanticClass::Pole);
-        // Octagonal plate facing traffic (+x of yaw), slightly in front of the pole.
-        const Vec2 c = p.p + unitFromHeading(p.yaw) * 0.06;
-        const Vec2 side = leftNormal(p.yaw);
-        const double zc = 2.0;
-        for (int i = 0; i < 8; ++i) {
-          const double a0 = kPi / 8 + i * kPi / 4, a1 = a0 + kPi / 4;
-          auto pt = [&](double a) {
-            return v3(c + side * (0.38 * std::cos(a)), zc + 0.38 * std::sin(a));
-          };
-          m.tri(v3(c, zc), pt(a1), pt(a0), {200, 20, 25}, SemanticClass::TrafficSign);
-          m.tri(v3(c, zc), pt(a0), pt(a1), {200, 20, 25}, SemanticClass::TrafficSign);
-        }
-        break;
-      }
+      break;
     }
   }
+}
 
-  // Tiles: bucket triangles by centroid and kind, then lay buckets out contiguously.
+// Buckets the triangles into tiles by centroid and kind (the first
+// `ground_tris` are the ground grid), laid out contiguously.
+void tile(Mesh& m, size_t ground_tris, float tile_size) {
   auto kindOf = [&](const Vertex& v, size_t t) {
     if (t < ground_tris) return TileKind::Ground;  // the ground grid comes first
     const auto c = static_cast<SemanticClass>(v.semantic);
@@ -331,6 +346,20 @@ Mesh buildTownMesh(const Town& town, float tile_size) {
     m.tiles.push_back(tile);
   }
   m.vertices = std::move(sorted);
+}
+
+}  // namespace
+
+Mesh buildTownMesh(const Town& town, float tile_size) {
+  Mesh m;
+  addGround(m, town);
+  const size_t ground_tris = m.vertices.size() / 3;
+  addRoads(m, town);
+  addMarkings(m, town);
+  addSidewalks(m, town);
+  addBuildings(m, town);
+  for (const auto& p : town.props()) addProp(m, p);
+  tile(m, ground_tris, tile_size);
   return m;
 }
 
