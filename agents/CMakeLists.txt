@@ -3,7 +3,7 @@
 # loop and what an episode records about itself (route monitor, reward).
 # Depends on planners/, world/.
 add_library(dreamtown_agents route_follower.cpp route_cursor.cpp episode.cpp expert.cpp traffic.cpp
-  walkers.cpp junction_arbiter.cpp scenario.cpp steer_noise.cpp dagger.cpp monitors.cpp reward.cpp)
+  walkers.cpp junction_arbiter.cpp scenario.cpp driven_scenario.cpp steer_noise.cpp dagger.cpp monitors.cpp reward.cpp)
 target_link_libraries(dreamtown_agents PUBLIC dreamtown_planners)
 target_compile_options(dreamtown_agents PRIVATE ${DT_WARNINGS})
 
@@ -16,7 +16,7 @@ target_link_libraries(dreamtown_dataset PUBLIC dreamtown_world nlohmann_json::nl
 target_compile_options(dreamtown_dataset PRIVATE ${DT_WARNINGS})
 
 # Dataset collection: the expert with the Recorder sink (cameras, labels, HDF5).
-add_library(dreamtown_collect collect.cpp)
+add_library(dreamtown_collect collect.cpp recorder.cpp)
 target_link_libraries(dreamtown_collect PUBLIC dreamtown_agents dreamtown_dataset dreamtown_render
   PRIVATE spdlog::spdlog)
 target_compile_options(dreamtown_collect PRIVATE ${DT_WARNINGS})

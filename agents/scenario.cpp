@@ -11,6 +11,7 @@ Scenario::Scenario(TownPtr town, const ScenarioSpec& spec)
     : route_(RoutePlanner(*town).random(spec.min_route_m, spec.max_route_m, spec.route_seed)) {
   const uint64_t rep = static_cast<uint64_t>(spec.repetition);
   WorldConfig cfg;
+  cfg.substeps = spec.substeps;
   cfg.weather = jitterWeather(weatherByName(spec.weather), spec.route_seed * 31 + rep);
   world_ = std::make_unique<World>(town, cfg, spec.route_seed * 1000 + rep);
   World& w = *world_;

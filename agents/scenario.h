@@ -28,12 +28,14 @@ struct ScenarioSpec {
   double parked_every_m = 0;
   std::string ego_blueprint = kEgoBlueprint;
   std::string traffic_planner = "rrtconnect";
+  int substeps = WorldConfig{}.substeps;  // physics substeps a tick
 };
 
 class Scenario {
  public:
   Scenario(TownPtr town, const ScenarioSpec& spec);
   World& world() { return *world_; }
+  const World& world() const { return *world_; }
   int ego() const { return ego_; }
   const Route& route() const { return route_; }
   // Every other driven vehicle (parked cars, traffic) and the walkers.

@@ -73,6 +73,7 @@ json benchJson(const SimBenchResult& r) {
           {"realtime_factor", r.realtime_factor},
           {"bullet_baseline_ticks_per_s", r.bullet_baseline_ticks_per_s},
           {"ratio", r.ratio},
+          {"episode_ticks_per_s", r.episode_ticks_per_s},
           {"vehicles", r.vehicles},
           {"walkers", r.walkers},
           {"tick_s", r.tick_s},
@@ -199,6 +200,8 @@ int benchSim(const BenchSimArgs& a) {
               r.realtime_factor);
   std::printf("  raw Bullet baseline %8.1f ticks/s\n", r.bullet_baseline_ticks_per_s);
   std::printf("  ratio               %8.3f\n", r.ratio);
+  std::printf("  whole episode steps %8.1f ticks/s  (the drivers, walkers and the world tick)\n",
+              r.episode_ticks_per_s);
   std::printf("  mean vehicle speed  %8.2f m/s, %d contact events\n", r.mean_speed,
               r.contact_events);
   if (!a.json.empty()) writeJson(a.json, benchJson(r));

@@ -8,10 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "agents/episode.h"
-#include "agents/expert.h"
-#include "agents/route_cursor.h"
-#include "agents/scenario.h"
+#include "agents/driven_scenario.h"
 #include "app/commands.h"
 #include "world/bev.h"
 #include "world/io.h"
@@ -28,44 +25,6 @@ namespace dt::app {
 using nlohmann::json;
 
 namespace {
-
-// An episode's scene with its expert-driven ego, a tick at a time, and where
-// the ego is along its route (for the route map).
-class DrivenScene {
- public:
-  DrivenScene(const TownPtr& town, const ScenarioSpec& spec)
-      : sc_(town, spec),
-        expert_(*town, sc_.route(), expertOptions()),
-        cursor_(sc_.route(), *town),
-        episode_(sc_.world(), {sc_.ego(), &expert_}, sc_.others(), {}, UINT64_MAX,
-                 sc_.controllers()) {
-    episode_.begin();
-    updateCursor();
-  }
-  ~DrivenScene() { episode_.end(); }
-  void step() {
-    episode_.step();
-    updateCursor();
-  }
-  World& world() { return sc_.world(); }
-  int ego() const { return sc_.ego(); }
-  std::vector<Vec2> routeMap() const { return cursor_.mapPoints(); }
-
- private:
-  ExpertOptions expertOptions() {
-    ExpertOptions o;
-    o.follow.arbiter = sc_.arbiter();
-    return o;
-  }
-  void updateCursor() {
-    const ActorState& e = sc_.world().actor(sc_.ego());
-    cursor_.update(Vec2(e.position[0], e.position[1]));
-  }
-  Scenario sc_;
-  Expert expert_;
-  RouteCursor cursor_;
-  Episode episode_;
-};
 
 ScenarioSpec sceneSpec(const std::string& weather, uint64_t seed, int vehicles, int walkers) {
   ScenarioSpec s;
@@ -87,7 +46,7 @@ int renderCommand(const RenderArgs& a) {
   if (a.out.empty()) throw InputError("render: --out DIR is required");
   if (a.ticks < 0) throw InputError("render: --ticks must be >= 0");
   fs::create_directories(a.out);
-  DrivenScene scene(town, sceneSpec(a.weather, seed, a.vehicles, a.walkers));
+  DrivenScenario scene(town, sceneSpec(a.weather, seed, a.vehicles, a.walkers));
   for (int i = 0; i < a.ticks; ++i) scene.step();
   World& w = scene.world();
   const int ego = scene.ego();
@@ -147,7 +106,7 @@ int benchRender(const BenchRenderArgs& a) {
   TownPtr town = makeTown(a.town);
   weatherByName(a.weather);  // InputError lists the weathers
   const Rig rig = loadRig(a.rig);
-  DrivenScene scene(town, sceneSpec(a.weather, 1, 30, 30));
+  DrivenScenario scene(town, sceneSpec(a.weather, 1, 30, 30));
   for (int i = 0; i < 20; ++i) scene.step();
   World& w = scene.world();
   const Weather& weather = w.config().weather;

@@ -1,7 +1,7 @@
 # bench/: the measured workloads behind `dreamtown bench ...`, and Google
 # Benchmark binaries over the same code.
 add_library(dreamtown_bench sim_bench.cpp)
-target_link_libraries(dreamtown_bench PUBLIC dreamtown_world)
+target_link_libraries(dreamtown_bench PUBLIC dreamtown_agents)
 target_compile_options(dreamtown_bench PRIVATE ${DT_WARNINGS})
 
 add_executable(bench_world bench_world.cpp)
@@ -9,5 +9,5 @@ target_link_libraries(bench_world PRIVATE dreamtown_bench benchmark::benchmark)
 target_compile_options(bench_world PRIVATE ${DT_WARNINGS})
 
 add_executable(bench_bev bench_bev.cpp)
-target_link_libraries(bench_bev PRIVATE dreamtown_world dreamtown_bench benchmark::benchmark)
+target_link_libraries(bench_bev PRIVATE dreamtown_bench benchmark::benchmark)
 target_compile_options(bench_bev PRIVATE ${DT_WARNINGS})

@@ -6,7 +6,7 @@
 #include <chrono>
 #include <map>
 
-#include "bench/sim_bench.h"
+#include "agents/driven_scenario.h"
 #include "world/bev.h"
 #include "world/town_catalog.h"
 
@@ -33,27 +33,28 @@ struct Recording {
   std::vector<size_t> follow, busiest;
 
   Recording() {
-    World w(town, {}, 1);
-    Population pop = populate(w, 50, 50, 1);
-    for (int i = 0; i < 30; ++i) {  // settle and get moving
-      driveSimple(w, pop, 1);
-      w.tick();
-    }
+    ScenarioSpec spec;
+    spec.route_seed = 1;
+    spec.vehicles = 50;
+    spec.walkers = 50;
+    DrivenScenario scene(town, spec);
+    World& w = scene.world();
+    for (int i = 0; i < 30; ++i) scene.step();  // settle and get moving
+    const std::vector<int> vehicles = w.actorIds(ActorKind::Vehicle);
     for (int i = 0; i < 301; ++i) {
       snaps.push_back(w.snapshot());
-      for (int id : pop.vehicles) {
+      for (int id : vehicles) {
         const ActorState a = w.actor(id);
         routes[id].emplace_back(a.position[0], a.position[1]);
       }
-      driveSimple(w, pop, 1);
-      w.tick();
+      scene.step();
     }
     for (const auto& s : snaps) {
       size_t best = 0;
       int most = -1;
       for (size_t k = 0; k < s.actors.size(); ++k) {
         if (s.actors[k].kind != ActorKind::Vehicle) continue;
-        if (s.actors[k].id == pop.vehicles.front()) follow.push_back(k);
+        if (s.actors[k].id == scene.ego()) follow.push_back(k);
         const int n = inView(s, s.actors[k]);
         if (n > most) most = n, best = k;
       }

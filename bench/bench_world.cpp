@@ -1,30 +1,33 @@
-// Google Benchmark over the world: a full tick with drivers against the raw
-// Bullet step of the same bodies, and town generation.
+// Google Benchmark over the world: an episode's full tick (its drivers,
+// walkers and the World's tick) against the raw Bullet step of the same
+// bodies, and town generation.
 #include <benchmark/benchmark.h>
 
-#include "bench/sim_bench.h"
+#include "agents/driven_scenario.h"
 #include "world/town_catalog.h"
 
 namespace {
 
+// An episode's scene with N traffic vehicles and N walkers.
+dt::ScenarioSpec scene(int64_t n) {
+  dt::ScenarioSpec s;
+  s.route_seed = 1;
+  s.vehicles = static_cast<int>(n);
+  s.walkers = static_cast<int>(n);
+  return s;
+}
+
 void BM_WorldTick(benchmark::State& st) {
-  auto town = dt::makeTown("Harbor");
-  dt::World w(town, {}, 1);
-  auto pop = dt::populate(w, static_cast<int>(st.range(0)), static_cast<int>(st.range(0)), 1);
-  for (auto _ : st) {
-    dt::driveSimple(w, pop, 1);
-    w.tick();
-  }
+  dt::DrivenScenario sc(dt::makeTown("Harbor"), scene(st.range(0)));
+  for (auto _ : st) sc.step();
   st.counters["ticks_per_s"] =
       benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_WorldTick)->Arg(10)->Arg(50)->Unit(benchmark::kMillisecond);
 
 void BM_BulletOnly(benchmark::State& st) {
-  auto town = dt::makeTown("Harbor");
-  dt::World w(town, {}, 1);
-  auto pop = dt::populate(w, static_cast<int>(st.range(0)), static_cast<int>(st.range(0)), 1);
-  for (auto _ : st) w.stepBulletOnly();
+  dt::DrivenScenario sc(dt::makeTown("Harbor"), scene(st.range(0)));
+  for (auto _ : st) sc.world().stepBulletOnly();
   st.counters["ticks_per_s"] =
       benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
 }

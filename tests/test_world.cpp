@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "bench/sim_bench.h"
+#include "agents/driven_scenario.h"
 #include "tests/support.h"
 #include "world/town_catalog.h"
 #include "world/world.h"
@@ -15,14 +15,15 @@ Vec2 openGround(const Town& t, double x = 0) {
   return {t.minCorner().x() + 60 + x, t.minCorner().y() - 80};
 }
 
+// An episode's scene with 20 vehicles and 20 walkers driven `ticks` ticks.
 uint64_t runHash(uint64_t seed, int ticks) {
-  World w(harbor(), {}, seed);
-  auto pop = populate(w, 20, 20, seed);
-  for (int i = 0; i < ticks; ++i) {
-    driveSimple(w, pop, seed);
-    w.tick();
-  }
-  return w.stateHash();
+  ScenarioSpec spec;
+  spec.route_seed = seed;
+  spec.vehicles = 20;
+  spec.walkers = 20;
+  DrivenScenario scene(harbor(), spec);
+  for (int i = 0; i < ticks; ++i) scene.step();
+  return scene.world().stateHash();
 }
 
 }  // namespace
@@ -230,12 +231,13 @@ TEST(World, LightPhasesCycleWithTheConfiguredTimings) {
 }
 
 TEST(World, SnapshotHasEveryActorAndLight) {
-  World w(harbor(), {}, 2);
-  auto pop = populate(w, 5, 7, 2);
-  for (int i = 0; i < 5; ++i) {
-    driveSimple(w, pop, 2);
-    w.tick();
-  }
+  ScenarioSpec spec;
+  spec.route_seed = 2;
+  spec.vehicles = 4;  // and the ego
+  spec.walkers = 7;
+  DrivenScenario scene(harbor(), spec);
+  for (int i = 0; i < 5; ++i) scene.step();
+  World& w = scene.world();
   const Snapshot s = w.snapshot();
   EXPECT_EQ(s.tick, 5u);
   EXPECT_NEAR(s.time, 0.5, 1e-12);
@@ -253,7 +255,7 @@ TEST(World, SnapshotHasEveryActorAndLight) {
   }
   EXPECT_EQ(vehicles, 5);
   EXPECT_EQ(s.lights.size(), w.town().lights().size());
-  w.removeActor(pop.vehicles[0]);
+  w.removeActor(scene.ego());
   EXPECT_EQ(w.snapshot().actors.size(), 11u);
 }
 
