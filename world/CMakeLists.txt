@@ -6,6 +6,7 @@ add_library(dreamtown_world
   io.cpp
   town.cpp
   town_builder.cpp
+  town_scenery.cpp
   town_styles.cpp
   town_map.cpp
   weather.cpp

@@ -4,6 +4,7 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include "world/town_builder_impl.h"
 #include "world/town_generator.h"
 
 namespace dt {
@@ -21,673 +22,436 @@ Polyline bulgedArc(const Vec2& a, const Vec2& b, double sagitta) {
   return Polyline::arc(a, chord_yaw - sgn * alpha, sgn / R, R * 2 * alpha);
 }
 
-namespace {
+Town TownBuilder::build(const std::string& name, const std::string& style, uint64_t seed) {
+  t_.name_ = name;
+  t_.style_ = style;
+  t_.seed_ = seed;
+  expandRoundabouts();
+  for (auto& e : g_.edges)
+    if (e.geom.empty()) e.geom = Polyline::line(g_.nodes[e.a].p, g_.nodes[e.b].p);
+  computeTrims();
+  makeRoads();
+  makeJunctions();
+  makeSidewalks();
+  rasteriseReserved();
+  placeBuildings();
+  placeProps();
+  makeSpawns();
+  t_.buildIndex();
+  return std::move(t_);
+}
 
-struct Arm {
-  int edge = 0;
-  RoadId road = kNone;
-  bool starts = false;                           // the road starts at this junction
-  double heading = 0;                            // outward, from the junction into the road
-  Vec2 end{0, 0};                                // centre-line end point at the junction
-  double half_out_left = 0, half_out_right = 0;  // road half widths seen looking outward
-  bool sw_out_left = false, sw_out_right = false;
-  double sidewalk_width = 3;
-  std::vector<LaneId> in, out;  // index 0 = innermost
-};
-
-}  // namespace
-
-class TownBuilder {
- public:
-  TownBuilder(RoadGraph g, const StyleParams& p, uint64_t seed)
-      : g_(std::move(g)), p_(p), rng_(seed) {}
-
-  Town build(const std::string& name, const std::string& style, uint64_t seed) {
-    t_.name_ = name;
-    t_.style_ = style;
-    t_.seed_ = seed;
-    expandRoundabouts();
-    for (auto& e : g_.edges)
-      if (e.geom.empty()) e.geom = Polyline::line(g_.nodes[e.a].p, g_.nodes[e.b].p);
-    computeTrims();
-    makeRoads();
-    makeJunctions();
-    makeSidewalks();
-    rasteriseReserved();
-    placeBuildings();
-    placeProps();
-    makeSpawns();
-    t_.buildIndex();
-    return std::move(t_);
-  }
-
- private:
-  RoadGraph g_;
-  StyleParams p_;
-  std::mt19937_64 rng_;
-  Town t_;
-  std::vector<std::pair<double, double>> trim_;  // per edge: at node a, at node b
-  std::vector<std::vector<Arm>> arms_;           // per node
-  std::vector<char> ring_node_;
-
-  double uni(double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng_); }
-
-  void expandRoundabouts() {
-    ring_node_.assign(g_.nodes.size(), 0);
-    const size_t n_nodes = g_.nodes.size();
-    for (size_t n = 0; n < n_nodes; ++n) {
-      if (!g_.nodes[n].roundabout) continue;
-      const Vec2 c = g_.nodes[n].p;
-      const double R = g_.nodes[n].ring_radius;
-      struct Spoke {
-        size_t edge;
-        double angle;
-      };
-      std::vector<Spoke> spokes;
-      for (size_t e = 0; e < g_.edges.size(); ++e) {
-        auto& ed = g_.edges[e];
-        if (ed.a != static_cast<int>(n) && ed.b != static_cast<int>(n)) continue;
-        const Vec2 other = g_.nodes[ed.a == static_cast<int>(n) ? ed.b : ed.a].p;
-        spokes.push_back({e, std::atan2(other.y() - c.y(), other.x() - c.x())});
-      }
-      std::sort(spokes.begin(), spokes.end(), [](auto& x, auto& y) { return x.angle < y.angle; });
-      std::vector<int> ring;
-      for (auto& s : spokes) {
-        RoadGraph::Node rn;
-        rn.p = c + unitFromHeading(s.angle) * R;
-        ring.push_back(static_cast<int>(g_.nodes.size()));
-        g_.nodes.push_back(rn);
-        ring_node_.push_back(1);
-        auto& ed = g_.edges[s.edge];
-        if (ed.a == static_cast<int>(n))
-          ed.a = ring.back();
-        else
-          ed.b = ring.back();
-        ed.geom = Polyline();  // straight from the ring node
-      }
-      const size_t k = spokes.size();
-      for (size_t i = 0; i < k; ++i) {
-        const double a0 = spokes[i].angle;
-        double a1 = spokes[(i + 1) % k].angle;
-        if (a1 <= a0) a1 += 2 * kPi;
-        RoadGraph::Edge re;
-        re.a = ring[i];
-        re.b = ring[(i + 1) % k];
-        re.forward = 1;
-        re.backward = 0;
-        re.lane_width = 4.0;
-        re.speed_limit = 8.3;
-        re.sidewalk_left = false;  // the central island
-        re.geom = Polyline::arc(g_.nodes[re.a].p, a0 + kPi / 2, 1.0 / R, R * (a1 - a0));
-        g_.edges.push_back(re);
-      }
-      g_.nodes[n].roundabout = false;
-      t_.roundabouts_++;
-      island_centres_.push_back({c, R});
-    }
-    // Drop the ring centres, which no road touches any more, and renumber.
-    std::vector<int> deg(g_.nodes.size(), 0), remap(g_.nodes.size(), kNone);
-    for (const auto& e : g_.edges) deg[e.a]++, deg[e.b]++;
-    std::vector<RoadGraph::Node> kept;
-    std::vector<char> kept_ring;
-    for (size_t i = 0; i < g_.nodes.size(); ++i)
-      if (deg[i] > 0) {
-        remap[i] = static_cast<int>(kept.size());
-        kept.push_back(g_.nodes[i]);
-        kept_ring.push_back(ring_node_[i]);
-      }
-    for (auto& e : g_.edges) e.a = remap[e.a], e.b = remap[e.b];
-    g_.nodes = std::move(kept);
-    ring_node_ = std::move(kept_ring);
-  }
-  std::vector<std::pair<Vec2, double>> island_centres_;
-
-  std::vector<std::vector<std::pair<int, bool>>> incidence() const {
-    std::vector<std::vector<std::pair<int, bool>>> inc(g_.nodes.size());
+void TownBuilder::expandRoundabouts() {
+  ring_node_.assign(g_.nodes.size(), 0);
+  const size_t n_nodes = g_.nodes.size();
+  for (size_t n = 0; n < n_nodes; ++n) {
+    if (!g_.nodes[n].roundabout) continue;
+    const Vec2 c = g_.nodes[n].p;
+    const double R = g_.nodes[n].ring_radius;
+    struct Spoke {
+      size_t edge;
+      double angle;
+    };
+    std::vector<Spoke> spokes;
     for (size_t e = 0; e < g_.edges.size(); ++e) {
-      inc[g_.edges[e].a].push_back({static_cast<int>(e), true});
-      inc[g_.edges[e].b].push_back({static_cast<int>(e), false});
+      auto& ed = g_.edges[e];
+      if (ed.a != static_cast<int>(n) && ed.b != static_cast<int>(n)) continue;
+      const Vec2 other = g_.nodes[ed.a == static_cast<int>(n) ? ed.b : ed.a].p;
+      spokes.push_back({e, std::atan2(other.y() - c.y(), other.x() - c.x())});
     }
-    return inc;
-  }
-
-  // How far each road end is cut back from its node: far enough to clear the
-  // half widths of the roads crossing it (more when they cross at a slant).
-  void computeTrims() {
-    auto inc = incidence();
-    trim_.assign(g_.edges.size(), {0.0, 0.0});
-    for (size_t n = 0; n < g_.nodes.size(); ++n) {
-      struct End {
-        int edge;
-        bool starts;
-        double heading, half;
-      };
-      std::vector<End> ends;
-      for (auto [e, starts] : inc[n]) {
-        const auto& ed = g_.edges[e];
-        const double h =
-            starts ? ed.geom.headingAt(0) : wrapAngle(ed.geom.headingAt(ed.geom.length()) + kPi);
-        ends.push_back({e, starts, h, ed.lane_width * std::max(ed.forward, ed.backward)});
-      }
-      const double margin = ring_node_[n] ? 2.5 : (ends.size() == 2 ? 2.0 : 4.0);
-      for (const End& a : ends) {
-        double t = 0;
-        for (const End& b : ends) {
-          if (&a == &b) continue;
-          const double sn = std::abs(std::sin(wrapAngle(b.heading - a.heading)));
-          if (sn > 0.25) t = std::max(t, b.half / sn);
-        }
-        (a.starts ? trim_[a.edge].first : trim_[a.edge].second) = t + margin;
-      }
+    std::sort(spokes.begin(), spokes.end(), [](auto& x, auto& y) { return x.angle < y.angle; });
+    std::vector<int> ring;
+    for (auto& s : spokes) {
+      RoadGraph::Node rn;
+      rn.p = c + unitFromHeading(s.angle) * R;
+      ring.push_back(static_cast<int>(g_.nodes.size()));
+      g_.nodes.push_back(rn);
+      ring_node_.push_back(1);
+      auto& ed = g_.edges[s.edge];
+      if (ed.a == static_cast<int>(n))
+        ed.a = ring.back();
+      else
+        ed.b = ring.back();
+      ed.geom = Polyline();  // straight from the ring node
     }
+    const size_t k = spokes.size();
+    for (size_t i = 0; i < k; ++i) {
+      const double a0 = spokes[i].angle;
+      double a1 = spokes[(i + 1) % k].angle;
+      if (a1 <= a0) a1 += 2 * kPi;
+      RoadGraph::Edge re;
+      re.a = ring[i];
+      re.b = ring[(i + 1) % k];
+      re.forward = 1;
+      re.backward = 0;
+      re.lane_width = 4.0;
+      re.speed_limit = 8.3;
+      re.sidewalk_left = false;  // the central island
+      re.geom = Polyline::arc(g_.nodes[re.a].p, a0 + kPi / 2, 1.0 / R, R * (a1 - a0));
+      g_.edges.push_back(re);
+    }
+    g_.nodes[n].roundabout = false;
+    t_.roundabouts_++;
+    island_centres_.push_back({c, R});
   }
+  // Drop the ring centres, which no road touches any more, and renumber.
+  std::vector<int> deg(g_.nodes.size(), 0), remap(g_.nodes.size(), kNone);
+  for (const auto& e : g_.edges) deg[e.a]++, deg[e.b]++;
+  std::vector<RoadGraph::Node> kept;
+  std::vector<char> kept_ring;
+  for (size_t i = 0; i < g_.nodes.size(); ++i)
+    if (deg[i] > 0) {
+      remap[i] = static_cast<int>(kept.size());
+      kept.push_back(g_.nodes[i]);
+      kept_ring.push_back(ring_node_[i]);
+    }
+  for (auto& e : g_.edges) e.a = remap[e.a], e.b = remap[e.b];
+  g_.nodes = std::move(kept);
+  ring_node_ = std::move(kept_ring);
+}
 
-  void makeRoads() {
-    for (size_t e = 0; e < g_.edges.size(); ++e) {
+std::vector<std::vector<std::pair<int, bool>>> TownBuilder::incidence() const {
+  std::vector<std::vector<std::pair<int, bool>>> inc(g_.nodes.size());
+  for (size_t e = 0; e < g_.edges.size(); ++e) {
+    inc[g_.edges[e].a].push_back({static_cast<int>(e), true});
+    inc[g_.edges[e].b].push_back({static_cast<int>(e), false});
+  }
+  return inc;
+}
+
+void TownBuilder::computeTrims() {
+  auto inc = incidence();
+  trim_.assign(g_.edges.size(), {0.0, 0.0});
+  for (size_t n = 0; n < g_.nodes.size(); ++n) {
+    struct End {
+      int edge;
+      bool starts;
+      double heading, half;
+    };
+    std::vector<End> ends;
+    for (auto [e, starts] : inc[n]) {
       const auto& ed = g_.edges[e];
-      const double L = ed.geom.length();
-      const double s0 = trim_[e].first, s1 = L - trim_[e].second;
-      if (s1 - s0 < 8.0)
-        throw std::runtime_error("town generator: road " + std::to_string(e) +
-                                 " is too short after junction trimming");
-      Road r;
-      r.id = static_cast<RoadId>(t_.roads_.size());
-      r.from = ed.a;
-      r.to = ed.b;
-      r.centre = ed.geom.sub(s0, s1);
-      r.lane_width = ed.lane_width;
-      r.sidewalk_width = ed.sidewalk_width;
-      r.speed_limit = ed.speed_limit;
-      auto addLanes = [&](int count, bool fwd) {
-        std::vector<LaneId> ids;
-        for (int i = 0; i < count; ++i) {
-          Lane l;
-          l.id = static_cast<LaneId>(t_.lanes_.size());
-          l.road = r.id;
-          l.index = i;
-          l.width = ed.lane_width;
-          l.speed_limit = ed.speed_limit;
-          const double d = (i + 0.5) * ed.lane_width;
-          l.centre = fwd ? r.centre.offset(-d) : r.centre.offset(d).reversed();
-          const bool two_way = ed.forward > 0 && ed.backward > 0;
-          l.left_marking =
-              i == 0 ? (two_way ? Marking::DoubleSolid : Marking::Solid) : Marking::Dashed;
-          l.right_marking = i == count - 1 ? Marking::Solid : Marking::Dashed;
-          ids.push_back(l.id);
-          t_.lanes_.push_back(std::move(l));
-        }
-        for (int i = 0; i < count; ++i) {
-          if (i > 0) t_.lanes_[ids[i]].left = ids[i - 1];
-          if (i + 1 < count) t_.lanes_[ids[i]].right = ids[i + 1];
-        }
-        return ids;
-      };
-      r.forward = addLanes(ed.forward, true);
-      r.backward = addLanes(ed.backward, false);
-      t_.roads_.push_back(std::move(r));
+      const double h =
+          starts ? ed.geom.headingAt(0) : wrapAngle(ed.geom.headingAt(ed.geom.length()) + kPi);
+      ends.push_back({e, starts, h, ed.lane_width * std::max(ed.forward, ed.backward)});
+    }
+    const double margin = ring_node_[n] ? 2.5 : (ends.size() == 2 ? 2.0 : 4.0);
+    for (const End& a : ends) {
+      double t = 0;
+      for (const End& b : ends) {
+        if (&a == &b) continue;
+        const double sn = std::abs(std::sin(wrapAngle(b.heading - a.heading)));
+        if (sn > 0.25) t = std::max(t, b.half / sn);
+      }
+      (a.starts ? trim_[a.edge].first : trim_[a.edge].second) = t + margin;
     }
   }
+}
 
-  static Turn classify(double theta) {
-    if (std::abs(theta) < 35.0 * kPi / 180) return Turn::Straight;
-    return theta > 0 ? Turn::Left : Turn::Right;
-  }
-
-  void link(LaneId from, LaneId to, JunctionId j, Turn turn) {
-    const Lane& a = t_.lanes_[from];
-    const Lane& b = t_.lanes_[to];
-    Lane c;
-    c.id = static_cast<LaneId>(t_.lanes_.size());
-    c.junction = j;
-    c.width = std::min(a.width, b.width);
-    c.speed_limit = std::min(a.speed_limit, b.speed_limit);
-    if (turn != Turn::Straight) c.speed_limit = std::min(c.speed_limit, 8.3);
-    c.turn = turn;
-    c.centre = Polyline::transition(a.centre.poseAt(a.length()), b.centre.poseAt(0));
-    c.predecessors = {from};
-    c.successors = {to};
-    t_.lanes_[from].successors.push_back(c.id);
-    t_.lanes_[to].predecessors.push_back(c.id);
-    t_.junctions_[j].connectors.push_back(c.id);
-    t_.lanes_.push_back(std::move(c));
-  }
-
-  void makeJunctions() {
-    auto inc = incidence();
-    arms_.assign(g_.nodes.size(), {});
-    for (size_t n = 0; n < g_.nodes.size(); ++n) {
-      Junction j;
-      j.id = static_cast<JunctionId>(t_.junctions_.size());
-      j.centre = g_.nodes[n].p;
-      j.roundabout = ring_node_[n];
-      j.bend = inc[n].size() == 2 && !j.roundabout;
-      t_.junctions_.push_back(j);
-      std::vector<Vec2> corners;
-      for (auto [e, starts] : inc[n]) {
-        const Road& r = t_.roads_[e];
-        const auto& ed = g_.edges[e];
-        Arm a;
-        a.edge = e;
-        a.road = r.id;
-        a.starts = starts;
-        a.end = starts ? r.centre.points().front() : r.centre.points().back();
-        a.heading =
-            starts ? r.centre.headingAt(0) : wrapAngle(r.centre.headingAt(r.centre.length()) + kPi);
-        const double hl = r.halfWidthLeft(), hr = r.halfWidthRight();
-        a.half_out_left = starts ? hl : hr;
-        a.half_out_right = starts ? hr : hl;
-        a.sw_out_left = starts ? ed.sidewalk_left : ed.sidewalk_right;
-        a.sw_out_right = starts ? ed.sidewalk_right : ed.sidewalk_left;
-        a.sidewalk_width = ed.sidewalk_width;
-        a.in = starts ? r.backward : r.forward;
-        a.out = starts ? r.forward : r.backward;
-        corners.push_back(a.end + leftNormal(a.heading) * a.half_out_left);
-        corners.push_back(a.end - leftNormal(a.heading) * a.half_out_right);
-        t_.junctions_[j.id].roads.push_back(r.id);
-        arms_[n].push_back(std::move(a));
+void TownBuilder::makeRoads() {
+  for (size_t e = 0; e < g_.edges.size(); ++e) {
+    const auto& ed = g_.edges[e];
+    const double L = ed.geom.length();
+    const double s0 = trim_[e].first, s1 = L - trim_[e].second;
+    if (s1 - s0 < 8.0)
+      throw std::runtime_error("town generator: road " + std::to_string(e) +
+                               " is too short after junction trimming");
+    Road r;
+    r.id = static_cast<RoadId>(t_.roads_.size());
+    r.from = ed.a;
+    r.to = ed.b;
+    r.centre = ed.geom.sub(s0, s1);
+    r.lane_width = ed.lane_width;
+    r.sidewalk_width = ed.sidewalk_width;
+    r.speed_limit = ed.speed_limit;
+    auto addLanes = [&](int count, bool fwd) {
+      std::vector<LaneId> ids;
+      for (int i = 0; i < count; ++i) {
+        Lane l;
+        l.id = static_cast<LaneId>(t_.lanes_.size());
+        l.road = r.id;
+        l.index = i;
+        l.width = ed.lane_width;
+        l.speed_limit = ed.speed_limit;
+        const double d = (i + 0.5) * ed.lane_width;
+        l.centre = fwd ? r.centre.offset(-d) : r.centre.offset(d).reversed();
+        const bool two_way = ed.forward > 0 && ed.backward > 0;
+        l.left_marking =
+            i == 0 ? (two_way ? Marking::DoubleSolid : Marking::Solid) : Marking::Dashed;
+        l.right_marking = i == count - 1 ? Marking::Solid : Marking::Dashed;
+        ids.push_back(l.id);
+        t_.lanes_.push_back(std::move(l));
       }
-      std::sort(arms_[n].begin(), arms_[n].end(),
-                [](const Arm& x, const Arm& y) { return x.heading < y.heading; });
-      t_.junctions_[j.id].area = convexHull(corners);
-      // Connectors: every movement except U-turns.
-      for (const Arm& ai : arms_[n]) {
-        if (ai.in.empty()) continue;
-        const double h_in = wrapAngle(ai.heading + kPi);
-        for (const Arm& ao : arms_[n]) {
-          if (&ao == &ai || ao.out.empty()) continue;
-          const Turn turn = classify(wrapAngle(ao.heading - h_in));
-          const int ni = static_cast<int>(ai.in.size()), no = static_cast<int>(ao.out.size());
-          if (turn == Turn::Straight) {
-            for (int i = 0; i < std::max(ni, no); ++i)
-              link(ai.in[std::min(i, ni - 1)], ao.out[std::min(i, no - 1)], j.id, turn);
-          } else if (turn == Turn::Left) {
-            link(ai.in[0], ao.out[0], j.id, turn);
-          } else {
-            link(ai.in[ni - 1], ao.out[no - 1], j.id, turn);
-          }
-        }
-        // Lanes with no movement yet (middle lanes where there is no straight on,
-        // as at T-junction stems and bends) turn in parallel with their neighbours:
-        // inner half to the leftmost movement, outer half to the rightmost.
-        const Arm* leftmost = nullptr;
-        const Arm* rightmost = nullptr;
-        double lo = 1e9, hi = -1e9;
-        for (const Arm& ao : arms_[n]) {
-          if (&ao == &ai || ao.out.empty()) continue;
-          const double th = wrapAngle(ao.heading - h_in);
-          if (th > hi) hi = th, leftmost = &ao;
-          if (th < lo) lo = th, rightmost = &ao;
-        }
-        const int ni = static_cast<int>(ai.in.size());
-        for (int i = 0; i < ni; ++i) {
-          if (!t_.lanes_[ai.in[i]].successors.empty() || !leftmost) continue;
-          const bool inner = 2 * i < ni;
-          const Arm& ao = inner ? *leftmost : *rightmost;
-          const int no = static_cast<int>(ao.out.size());
-          const int k = inner ? std::min(i, no - 1) : std::max(0, no - (ni - i));
-          link(ai.in[i], ao.out[k], j.id, classify(wrapAngle(ao.heading - h_in)));
-        }
+      for (int i = 0; i < count; ++i) {
+        if (i > 0) t_.lanes_[ids[i]].left = ids[i - 1];
+        if (i + 1 < count) t_.lanes_[ids[i]].right = ids[i + 1];
       }
-      makeControl(n);
+      return ids;
+    };
+    r.forward = addLanes(ed.forward, true);
+    r.backward = addLanes(ed.backward, false);
+    t_.roads_.push_back(std::move(r));
+  }
+}
+
+Turn TownBuilder::classify(double theta) {
+  if (std::abs(theta) < 35.0 * kPi / 180) return Turn::Straight;
+  return theta > 0 ? Turn::Left : Turn::Right;
+}
+
+void TownBuilder::link(LaneId from, LaneId to, JunctionId j, Turn turn) {
+  const Lane& a = t_.lanes_[from];
+  const Lane& b = t_.lanes_[to];
+  Lane c;
+  c.id = static_cast<LaneId>(t_.lanes_.size());
+  c.junction = j;
+  c.width = std::min(a.width, b.width);
+  c.speed_limit = std::min(a.speed_limit, b.speed_limit);
+  if (turn != Turn::Straight) c.speed_limit = std::min(c.speed_limit, 8.3);
+  c.turn = turn;
+  c.centre = Polyline::transition(a.centre.poseAt(a.length()), b.centre.poseAt(0));
+  c.predecessors = {from};
+  c.successors = {to};
+  t_.lanes_[from].successors.push_back(c.id);
+  t_.lanes_[to].predecessors.push_back(c.id);
+  t_.junctions_[j].connectors.push_back(c.id);
+  t_.lanes_.push_back(std::move(c));
+}
+
+void TownBuilder::makeJunctions() {
+  auto inc = incidence();
+  arms_.assign(g_.nodes.size(), {});
+  for (size_t n = 0; n < g_.nodes.size(); ++n) {
+    Junction j;
+    j.id = static_cast<JunctionId>(t_.junctions_.size());
+    j.centre = g_.nodes[n].p;
+    j.roundabout = ring_node_[n];
+    j.bend = inc[n].size() == 2 && !j.roundabout;
+    t_.junctions_.push_back(j);
+    std::vector<Vec2> corners;
+    for (auto [e, starts] : inc[n]) {
+      const Road& r = t_.roads_[e];
+      const auto& ed = g_.edges[e];
+      Arm a;
+      a.edge = e;
+      a.road = r.id;
+      a.starts = starts;
+      a.end = starts ? r.centre.points().front() : r.centre.points().back();
+      a.heading =
+          starts ? r.centre.headingAt(0) : wrapAngle(r.centre.headingAt(r.centre.length()) + kPi);
+      const double hl = r.halfWidthLeft(), hr = r.halfWidthRight();
+      a.half_out_left = starts ? hl : hr;
+      a.half_out_right = starts ? hr : hl;
+      a.sw_out_left = starts ? ed.sidewalk_left : ed.sidewalk_right;
+      a.sw_out_right = starts ? ed.sidewalk_right : ed.sidewalk_left;
+      a.sidewalk_width = ed.sidewalk_width;
+      a.in = starts ? r.backward : r.forward;
+      a.out = starts ? r.forward : r.backward;
+      corners.push_back(a.end + leftNormal(a.heading) * a.half_out_left);
+      corners.push_back(a.end - leftNormal(a.heading) * a.half_out_right);
+      t_.junctions_[j.id].roads.push_back(r.id);
+      arms_[n].push_back(std::move(a));
     }
+    std::sort(arms_[n].begin(), arms_[n].end(),
+              [](const Arm& x, const Arm& y) { return x.heading < y.heading; });
+    t_.junctions_[j.id].area = convexHull(corners);
+    // Connectors: every movement except U-turns.
+    for (const Arm& ai : arms_[n]) {
+      if (ai.in.empty()) continue;
+      const double h_in = wrapAngle(ai.heading + kPi);
+      for (const Arm& ao : arms_[n]) {
+        if (&ao == &ai || ao.out.empty()) continue;
+        const Turn turn = classify(wrapAngle(ao.heading - h_in));
+        const int ni = static_cast<int>(ai.in.size()), no = static_cast<int>(ao.out.size());
+        if (turn == Turn::Straight) {
+          for (int i = 0; i < std::max(ni, no); ++i)
+            link(ai.in[std::min(i, ni - 1)], ao.out[std::min(i, no - 1)], j.id, turn);
+        } else if (turn == Turn::Left) {
+          link(ai.in[0], ao.out[0], j.id, turn);
+        } else {
+          link(ai.in[ni - 1], ao.out[no - 1], j.id, turn);
+        }
+      }
+      // Lanes with no movement yet (middle lanes where there is no straight on,
+      // as at T-junction stems and bends) turn in parallel with their neighbours:
+      // inner half to the leftmost movement, outer half to the rightmost.
+      const Arm* leftmost = nullptr;
+      const Arm* rightmost = nullptr;
+      double lo = 1e9, hi = -1e9;
+      for (const Arm& ao : arms_[n]) {
+        if (&ao == &ai || ao.out.empty()) continue;
+        const double th = wrapAngle(ao.heading - h_in);
+        if (th > hi) hi = th, leftmost = &ao;
+        if (th < lo) lo = th, rightmost = &ao;
+      }
+      const int ni = static_cast<int>(ai.in.size());
+      for (int i = 0; i < ni; ++i) {
+        if (!t_.lanes_[ai.in[i]].successors.empty() || !leftmost) continue;
+        const bool inner = 2 * i < ni;
+        const Arm& ao = inner ? *leftmost : *rightmost;
+        const int no = static_cast<int>(ao.out.size());
+        const int k = inner ? std::min(i, no - 1) : std::max(0, no - (ni - i));
+        link(ai.in[i], ao.out[k], j.id, classify(wrapAngle(ao.heading - h_in)));
+      }
+    }
+    makeControl(n);
   }
+}
 
-  // The far-side head of an incoming arm: on the right kerb of the road
-  // straight on, just past its crosswalk; at a T's stem (no road straight on),
-  // on the far kerb ahead.
-  void farSide(const Junction& j, const std::vector<Arm>& arms, const Arm& in,
-               TrafficLightHead& head) {
-    const double travel = wrapAngle(in.heading + kPi);
-    for (const Arm& ao : arms) {
-      if (&ao == &in || ao.out.empty() ||
-          classify(wrapAngle(ao.heading - travel)) != Turn::Straight)
-        continue;
-      const Lane& outer = t_.lanes_[ao.out.back()];
-      const double s = std::min(5.0, outer.length());
-      head.far_p =
-          outer.centre.pointAt(s) - leftNormal(outer.centre.headingAt(s)) * (outer.width / 2 + 0.8);
+void TownBuilder::farSide(const Junction& j, const std::vector<Arm>& arms, const Arm& in,
+                          TrafficLightHead& head) {
+  const double travel = wrapAngle(in.heading + kPi);
+  for (const Arm& ao : arms) {
+    if (&ao == &in || ao.out.empty() || classify(wrapAngle(ao.heading - travel)) != Turn::Straight)
+      continue;
+    const Lane& outer = t_.lanes_[ao.out.back()];
+    const double s = std::min(5.0, outer.length());
+    head.far_p =
+        outer.centre.pointAt(s) - leftNormal(outer.centre.headingAt(s)) * (outer.width / 2 + 0.8);
+    head.has_far = true;
+    return;
+  }
+  const Vec2 mid = (head.stop_line_a + head.stop_line_b) * 0.5;
+  const Vec2 dir = unitFromHeading(wrapAngle(head.yaw + kPi));
+  bool inside = false;
+  for (double d = 0; d < 80; d += 0.25) {
+    const bool now = pointInPolygon(j.area, mid + dir * d);
+    if (inside && !now) {
+      head.far_p = mid + dir * (d + 1.0);
       head.has_far = true;
       return;
     }
-    const Vec2 mid = (head.stop_line_a + head.stop_line_b) * 0.5;
-    const Vec2 dir = unitFromHeading(wrapAngle(head.yaw + kPi));
-    bool inside = false;
-    for (double d = 0; d < 80; d += 0.25) {
-      const bool now = pointInPolygon(j.area, mid + dir * d);
-      if (inside && !now) {
-        head.far_p = mid + dir * (d + 1.0);
-        head.has_far = true;
-        return;
-      }
-      inside = inside || now;
-    }
+    inside = inside || now;
   }
+}
 
-  void makeControl(size_t n) {
-    Junction& j = t_.junctions_[n];
-    auto& arms = arms_[n];
-    if (j.bend || j.roundabout || arms.size() < 3) return;
-    const bool signal = uni(0, 1) < g_.nodes[n].signal_probability;
-    // Stop lines and crosswalks on every incoming arm.
-    auto stopLine = [&](const Arm& a, Vec2& p0, Vec2& p1, Vec2& pole, double& yaw) {
-      const Lane& inner = t_.lanes_[a.in.front()];
-      const Lane& outer = t_.lanes_[a.in.back()];
-      const double s_in = inner.length() - 5.0, s_out = outer.length() - 5.0;
-      const double h = inner.centre.headingAt(s_in);
-      p0 = inner.centre.pointAt(s_in) + leftNormal(h) * (inner.width / 2);
-      p1 = outer.centre.pointAt(s_out) - leftNormal(h) * (outer.width / 2);
-      pole = p1 - leftNormal(h) * 0.8;
-      yaw = wrapAngle(h + kPi);
-    };
-    for (const Arm& a : arms) {
-      const Road& r = t_.roads_[a.road];
-      if (r.centre.length() < 16) continue;
-      const double s0 = a.starts ? 0.5 : r.centre.length() - 4.0;
-      const double s1 = s0 + 3.5;
-      Crosswalk cw;
-      cw.junction = j.id;
-      cw.road = r.id;
-      cw.area = bandPolygon(r.centre.sub(s0, s1), r.halfWidthLeft(), -r.halfWidthRight());
-      const double sm = (s0 + s1) / 2;
-      const Vec2 c = r.centre.pointAt(sm);
-      const Vec2 nl = leftNormal(r.centre.headingAt(sm));
-      cw.a = c + nl * r.halfWidthLeft();
-      cw.b = c - nl * r.halfWidthRight();
-      t_.crosswalks_.push_back(cw);
+void TownBuilder::makeControl(size_t n) {
+  Junction& j = t_.junctions_[n];
+  auto& arms = arms_[n];
+  if (j.bend || j.roundabout || arms.size() < 3) return;
+  const bool signal = uni(0, 1) < g_.nodes[n].signal_probability;
+  // Stop lines and crosswalks on every incoming arm.
+  auto stopLine = [&](const Arm& a, Vec2& p0, Vec2& p1, Vec2& pole, double& yaw) {
+    const Lane& inner = t_.lanes_[a.in.front()];
+    const Lane& outer = t_.lanes_[a.in.back()];
+    const double s_in = inner.length() - 5.0, s_out = outer.length() - 5.0;
+    const double h = inner.centre.headingAt(s_in);
+    p0 = inner.centre.pointAt(s_in) + leftNormal(h) * (inner.width / 2);
+    p1 = outer.centre.pointAt(s_out) - leftNormal(h) * (outer.width / 2);
+    pole = p1 - leftNormal(h) * 0.8;
+    yaw = wrapAngle(h + kPi);
+  };
+  for (const Arm& a : arms) {
+    const Road& r = t_.roads_[a.road];
+    if (r.centre.length() < 16) continue;
+    const double s0 = a.starts ? 0.5 : r.centre.length() - 4.0;
+    const double s1 = s0 + 3.5;
+    Crosswalk cw;
+    cw.junction = j.id;
+    cw.road = r.id;
+    cw.area = bandPolygon(r.centre.sub(s0, s1), r.halfWidthLeft(), -r.halfWidthRight());
+    const double sm = (s0 + s1) / 2;
+    const Vec2 c = r.centre.pointAt(sm);
+    const Vec2 nl = leftNormal(r.centre.headingAt(sm));
+    cw.a = c + nl * r.halfWidthLeft();
+    cw.b = c - nl * r.halfWidthRight();
+    t_.crosswalks_.push_back(cw);
+  }
+  if (signal) {
+    // Arms roughly opposite each other share a green.
+    std::vector<int> group_of(arms.size(), kNone);
+    for (size_t a = 0; a < arms.size(); ++a) {
+      if (group_of[a] != kNone) continue;
+      group_of[a] = static_cast<int>(j.signal_groups.size());
+      j.signal_groups.emplace_back();
+      for (size_t b = a + 1; b < arms.size(); ++b)
+        if (group_of[b] == kNone &&
+            std::abs(wrapAngle(arms[a].heading - arms[b].heading)) > 135.0 * kPi / 180)
+          group_of[b] = group_of[a];
     }
-    if (signal) {
-      // Arms roughly opposite each other share a green.
-      std::vector<int> group_of(arms.size(), kNone);
-      for (size_t a = 0; a < arms.size(); ++a) {
-        if (group_of[a] != kNone) continue;
-        group_of[a] = static_cast<int>(j.signal_groups.size());
-        j.signal_groups.emplace_back();
-        for (size_t b = a + 1; b < arms.size(); ++b)
-          if (group_of[b] == kNone &&
-              std::abs(wrapAngle(arms[a].heading - arms[b].heading)) > 135.0 * kPi / 180)
-            group_of[b] = group_of[a];
-      }
-      for (size_t a = 0; a < arms.size(); ++a) {
-        if (arms[a].in.empty()) continue;
-        SignalGroup& g = j.signal_groups[group_of[a]];
-        g.roads.push_back(arms[a].road);
-        TrafficLightHead head;
-        head.junction = j.id;
-        head.group = group_of[a];
-        head.road = arms[a].road;
-        stopLine(arms[a], head.stop_line_a, head.stop_line_b, head.p, head.yaw);
-        farSide(j, arms, arms[a], head);
-        g.heads.push_back(static_cast<int>(t_.lights_.size()));
-        t_.lights_.push_back(head);
-        for (LaneId l : arms[a].in) {
-          g.lanes.push_back(l);
-          t_.lanes_[l].ends_at = j.id;
-          t_.lanes_[l].signal_group = group_of[a];
-        }
-      }
-      return;
-    }
-    // Unsignalised: all-way stop, or two-way stop when one road clearly dominates.
-    size_t max_lanes = 0, min_lanes = 99;
-    for (const Arm& a : arms) {
-      max_lanes = std::max(max_lanes, a.in.size() + a.out.size());
-      min_lanes = std::min(min_lanes, a.in.size() + a.out.size());
-    }
-    for (const Arm& a : arms) {
-      if (a.in.empty()) continue;
-      if (max_lanes > min_lanes && a.in.size() + a.out.size() == max_lanes) continue;  // major road
-      StopSign s;
-      s.junction = j.id;
-      s.road = a.road;
-      stopLine(a, s.stop_line_a, s.stop_line_b, s.p, s.yaw);
-      t_.stop_signs_.push_back(s);
-      for (LaneId l : a.in) {
+    for (size_t a = 0; a < arms.size(); ++a) {
+      if (arms[a].in.empty()) continue;
+      SignalGroup& g = j.signal_groups[group_of[a]];
+      g.roads.push_back(arms[a].road);
+      TrafficLightHead head;
+      head.junction = j.id;
+      head.group = group_of[a];
+      head.road = arms[a].road;
+      stopLine(arms[a], head.stop_line_a, head.stop_line_b, head.p, head.yaw);
+      farSide(j, arms, arms[a], head);
+      g.heads.push_back(static_cast<int>(t_.lights_.size()));
+      t_.lights_.push_back(head);
+      for (LaneId l : arms[a].in) {
+        g.lanes.push_back(l);
         t_.lanes_[l].ends_at = j.id;
-        t_.lanes_[l].stop_sign = true;
+        t_.lanes_[l].signal_group = group_of[a];
       }
     }
+    return;
   }
+  // Unsignalised: all-way stop, or two-way stop when one road clearly dominates.
+  size_t max_lanes = 0, min_lanes = 99;
+  for (const Arm& a : arms) {
+    max_lanes = std::max(max_lanes, a.in.size() + a.out.size());
+    min_lanes = std::min(min_lanes, a.in.size() + a.out.size());
+  }
+  for (const Arm& a : arms) {
+    if (a.in.empty()) continue;
+    if (max_lanes > min_lanes && a.in.size() + a.out.size() == max_lanes) continue;  // major road
+    StopSign s;
+    s.junction = j.id;
+    s.road = a.road;
+    stopLine(a, s.stop_line_a, s.stop_line_b, s.p, s.yaw);
+    t_.stop_signs_.push_back(s);
+    for (LaneId l : a.in) {
+      t_.lanes_[l].ends_at = j.id;
+      t_.lanes_[l].stop_sign = true;
+    }
+  }
+}
 
-  void makeSidewalks() {
-    for (const Road& r : t_.roads_) {
-      const auto& ed = g_.edges[r.id];
-      for (int side : {+1, -1}) {
-        if ((side > 0 && !ed.sidewalk_left) || (side < 0 && !ed.sidewalk_right)) continue;
-        const double hw = side > 0 ? r.halfWidthLeft() : r.halfWidthRight();
-        Sidewalk s;
-        s.road = r.id;
-        s.side = side;
-        const double d0 = side * hw, d1 = side * (hw + r.sidewalk_width);
-        s.area = bandPolygon(r.centre, std::max(d0, d1), std::min(d0, d1));
-        s.path = r.centre.offset(side * (hw + r.sidewalk_width / 2));
-        t_.sidewalks_.push_back(std::move(s));
-      }
-    }
-    // Corners: between consecutive arms (counter-clockwise), a's outward-left to b's outward-right.
-    for (size_t n = 0; n < arms_.size(); ++n) {
-      const auto& arms = arms_[n];
-      if (arms.size() < 2) continue;
-      for (size_t i = 0; i < arms.size(); ++i) {
-        const Arm& a = arms[i];
-        const Arm& b = arms[(i + 1) % arms.size()];
-        if (!a.sw_out_left || !b.sw_out_right) continue;
-        const Vec2 na = leftNormal(a.heading), nb = leftNormal(b.heading);
-        SidewalkCorner c;
-        c.junction = static_cast<JunctionId>(n);
-        const Vec2 ea = a.end + na * a.half_out_left, eb = b.end - nb * b.half_out_right;
-        double gap = b.heading - a.heading;
-        if (gap <= 0) gap += 2 * kPi;
-        if (gap < kPi - 0.02) {
-          c.area = {ea, a.end + na * (a.half_out_left + a.sidewalk_width),
-                    b.end - nb * (b.half_out_right + b.sidewalk_width), eb};
-        } else {
-          // Outer corner: the road edge runs in along a and out along b with the
-          // road on its left; a chamfer here would cut across the outer lanes.
-          c.kerb = Polyline::transition({ea, wrapAngle(a.heading + kPi)}, {eb, b.heading});
-          c.area = bandPolygon(c.kerb, 0.0, -std::min(a.sidewalk_width, b.sidewalk_width));
-        }
-        if (std::abs(polygonArea(c.area)) > 0.5) t_.corners_.push_back(std::move(c));
-      }
+void TownBuilder::makeSidewalks() {
+  for (const Road& r : t_.roads_) {
+    const auto& ed = g_.edges[r.id];
+    for (int side : {+1, -1}) {
+      if ((side > 0 && !ed.sidewalk_left) || (side < 0 && !ed.sidewalk_right)) continue;
+      const double hw = side > 0 ? r.halfWidthLeft() : r.halfWidthRight();
+      Sidewalk s;
+      s.road = r.id;
+      s.side = side;
+      const double d0 = side * hw, d1 = side * (hw + r.sidewalk_width);
+      s.area = bandPolygon(r.centre, std::max(d0, d1), std::min(d0, d1));
+      s.path = r.centre.offset(side * (hw + r.sidewalk_width / 2));
+      t_.sidewalks_.push_back(std::move(s));
     }
   }
-
-  // Occupancy raster (0.5 m) of everything buildings and props must stay clear of.
-  static constexpr double kRes = 0.5;
-  cv::Mat reserved_;
-  Vec2 origin_{0, 0};
-  Vec2 lo_{0, 0}, hi_{0, 0};
-
-  std::vector<cv::Point> toPixels(const Polygon& poly) const {
-    std::vector<cv::Point> pts;
-    for (const auto& p : poly)
-      pts.emplace_back(static_cast<int>(std::lround((p.x() - origin_.x()) / kRes)),
-                       static_cast<int>(std::lround((p.y() - origin_.y()) / kRes)));
-    return pts;
-  }
-  void reserve(const Polygon& poly) {
-    std::vector<std::vector<cv::Point>> v{toPixels(poly)};
-    cv::fillPoly(reserved_, v, cv::Scalar(255));
-  }
-  bool isFree(const Polygon& poly) const {
-    auto pts = toPixels(poly);
-    cv::Rect box = cv::boundingRect(pts) & cv::Rect(0, 0, reserved_.cols, reserved_.rows);
-    if (box.area() == 0) return false;
-    cv::Mat mask = cv::Mat::zeros(box.size(), CV_8U);
-    for (auto& p : pts) p -= box.tl();
-    std::vector<std::vector<cv::Point>> v{pts};
-    cv::fillPoly(mask, v, cv::Scalar(255));
-    cv::Mat overlap;
-    cv::bitwise_and(mask, reserved_(box), overlap);
-    // The footprint must lie wholly inside the raster, too.
-    return cv::countNonZero(overlap) == 0 && cv::countNonZero(mask) > 0 &&
-           box.area() == cv::boundingRect(toPixels(poly)).area();
-  }
-
-  void rasteriseReserved() {
-    lo_ = Vec2(1e18, 1e18);
-    hi_ = Vec2(-1e18, -1e18);
-    for (const auto& n : g_.nodes) {
-      lo_ = lo_.cwiseMin(n.p);
-      hi_ = hi_.cwiseMax(n.p);
-    }
-    const double margin = 45;
-    lo_ -= Vec2(margin, margin);
-    hi_ += Vec2(margin, margin);
-    origin_ = lo_;
-    reserved_ = cv::Mat::zeros(static_cast<int>((hi_.y() - lo_.y()) / kRes) + 1,
-                               static_cast<int>((hi_.x() - lo_.x()) / kRes) + 1, CV_8U);
-    for (const Road& r : t_.roads_) {
-      const auto& ed = g_.edges[r.id];
-      const double l = r.halfWidthLeft() + (ed.sidewalk_left ? r.sidewalk_width : 0) + 1.0;
-      const double rr = r.halfWidthRight() + (ed.sidewalk_right ? r.sidewalk_width : 0) + 1.0;
-      reserve(bandPolygon(r.centre, l, -rr));
-    }
-    for (const Junction& j : t_.junctions_) {
-      // The junction box grown a little, so corners stay clear.
-      Polygon grown;
-      for (const auto& p : j.area)
-        grown.push_back(j.centre + (p - j.centre) * 1.25 + (p - j.centre).normalized() * 2.0);
-      reserve(grown);
-    }
-    for (const auto& c : t_.corners_) reserve(c.area);
-    for (const auto& [c, R] : island_centres_) {
-      Polygon disc;
-      for (int i = 0; i < 24; ++i) disc.push_back(c + unitFromHeading(2 * kPi * i / 24) * (R + 1));
-      reserve(disc);
-    }
-  }
-
-  void placeBuildings() {
-    for (const Sidewalk& s : t_.sidewalks_) {
-      const Road& r = t_.roads_[s.road];
-      const double hw = (s.side > 0 ? r.halfWidthLeft() : r.halfWidthRight()) + r.sidewalk_width;
-      const Polyline edge = r.centre.offset(s.side * hw);
-      double pos = uni(1, 5);
-      while (pos < edge.length() - 4) {
-        const double w = uni(p_.building_width_min, p_.building_width_max);
-        const double dpt = uni(p_.building_depth_min, p_.building_depth_max);
-        const double setback = uni(1.0, 3.0);
-        if (uni(0, 1) < p_.building_gap_probability) {
-          pos += uni(8, 20);
-          continue;
-        }
-        const double sm = pos + w / 2;
-        if (sm > edge.length()) break;
-        const double yaw = edge.headingAt(sm);
-        const Vec2 out = leftNormal(yaw) * static_cast<double>(s.side);
-        const Vec2 c = edge.pointAt(sm) + out * (setback + dpt / 2);
-        Polygon fp = orientedRect(c, yaw, w, dpt);
-        if (isFree(orientedRect(c, yaw, w + 1.0, dpt + 1.0))) {
-          Building b;
-          b.footprint = fp;
-          b.centre = c;
-          b.yaw = yaw;
-          b.length = w;
-          b.width = dpt;
-          b.height = uni(p_.building_height_min, p_.building_height_max);
-          b.colour = static_cast<int>(rng_() % 8);
-          reserve(orientedRect(c, yaw, w + 1.0, dpt + 1.0));
-          t_.buildings_.push_back(std::move(b));
-          pos += w + uni(1.0, 4.0);
-        } else {
-          pos += 2.0;
-        }
-      }
-    }
-  }
-
-  void addProp(PropKind k, const Vec2& p, double yaw, double height, double radius, int ref = kNone,
-               double scale = 1) {
-    Prop pr;
-    pr.scale = scale;
-    pr.kind = k;
-    pr.p = p;
-    pr.yaw = yaw;
-    pr.height = height;
-    pr.radius = radius;
-    pr.ref = ref;
-    t_.props_.push_back(pr);
-  }
-
-  bool nearCrosswalkOrEnd(const Road& r, double s) const {
-    return s < 9 || s > r.centre.length() - 9;
-  }
-
-  void placeProps() {
-    for (size_t i = 0; i < t_.lights_.size(); ++i) {
-      const TrafficLightHead& h = t_.lights_[i];
-      addProp(PropKind::TrafficLight, h.p, h.yaw, 5.5, 0.15, static_cast<int>(i));
-      if (h.has_far)
-        addProp(PropKind::TrafficLight, h.far_p, h.yaw, 5.5, 0.15, static_cast<int>(i),
-                kFarHeadScale);
-    }
-    for (const auto& s : t_.stop_signs_) addProp(PropKind::StopSign, s.p, s.yaw, 2.3, 0.05);
-    for (const Sidewalk& s : t_.sidewalks_) {
-      const Road& r = t_.roads_[s.road];
-      const double hw = s.side > 0 ? r.halfWidthLeft() : r.halfWidthRight();
-      if (p_.street_light_spacing > 0) {
-        const Polyline kerb = r.centre.offset(s.side * (hw + 0.5));
-        for (double pos = uni(4, 12); pos < kerb.length(); pos += p_.street_light_spacing)
-          if (!nearCrosswalkOrEnd(r, pos))
-            addProp(PropKind::StreetLight, kerb.pointAt(pos),
-                    kerb.headingAt(pos) + s.side * kPi / 2, 7.5, 0.12);
-      }
-      if (p_.tree_spacing > 0) {
-        const Polyline line = r.centre.offset(s.side * (hw + r.sidewalk_width - 0.7));
-        for (double pos = uni(2, p_.tree_spacing); pos < line.length();
-             pos += p_.tree_spacing * uni(0.7, 1.3))
-          if (!nearCrosswalkOrEnd(r, pos))
-            addProp(PropKind::Tree, line.pointAt(pos), 0, uni(4, 9), 0.25);
-      }
-    }
-    for (const auto& c : t_.corners_) {
-      // A sign pole in the middle of the pavement, half way between kerb and back edge.
-      if (std::abs(polygonArea(c.area)) <= 6) continue;
-      Vec2 m;
-      if (c.kerb.empty()) {
-        m = (c.area[0] + c.area[3]) * 0.25 + (c.area[1] + c.area[2]) * 0.25;
+  // Corners: between consecutive arms (counter-clockwise), a's outward-left to b's outward-right.
+  for (size_t n = 0; n < arms_.size(); ++n) {
+    const auto& arms = arms_[n];
+    if (arms.size() < 2) continue;
+    for (size_t i = 0; i < arms.size(); ++i) {
+      const Arm& a = arms[i];
+      const Arm& b = arms[(i + 1) % arms.size()];
+      if (!a.sw_out_left || !b.sw_out_right) continue;
+      const Vec2 na = leftNormal(a.heading), nb = leftNormal(b.heading);
+      SidewalkCorner c;
+      c.junction = static_cast<JunctionId>(n);
+      const Vec2 ea = a.end + na * a.half_out_left, eb = b.end - nb * b.half_out_right;
+      double gap = b.heading - a.heading;
+      if (gap <= 0) gap += 2 * kPi;
+      if (gap < kPi - 0.02) {
+        c.area = {ea, a.end + na * (a.half_out_left + a.sidewalk_width),
+                  b.end - nb * (b.half_out_right + b.sidewalk_width), eb};
       } else {
-        const double sm = c.kerb.length() / 2;
-        m = c.kerb.pointAt(sm) - leftNormal(c.kerb.headingAt(sm)) * 1.2;
+        // Outer corner: the road edge runs in along a and out along b with the
+        // road on its left; a chamfer here would cut across the outer lanes.
+        c.kerb = Polyline::transition({ea, wrapAngle(a.heading + kPi)}, {eb, b.heading});
+        c.area = bandPolygon(c.kerb, 0.0, -std::min(a.sidewalk_width, b.sidewalk_width));
       }
-      addProp(PropKind::Pole, m, 0, 3.0, 0.08);
-    }
-    // Parks: trees on open ground, and on roundabout islands.
-    for (const auto& [c, R] : island_centres_) addProp(PropKind::Tree, c, 0, 9, 0.4);
-    int placed = 0;
-    for (int tries = 0; tries < p_.park_trees * 30 && placed < p_.park_trees; ++tries) {
-      const Vec2 q(uni(lo_.x() + 5, hi_.x() - 5), uni(lo_.y() + 5, hi_.y() - 5));
-      Polygon box = orientedRect(q, 0, 4.0, 4.0);
-      if (!isFree(box)) continue;
-      reserve(box);
-      addProp(PropKind::Tree, q, 0, uni(5, 11), 0.3);
-      ++placed;
+      if (std::abs(polygonArea(c.area)) > 0.5) t_.corners_.push_back(std::move(c));
     }
   }
-
-  void makeSpawns() {
-    for (const Lane& l : t_.lanes_) {
-      if (l.isConnector()) continue;
-      for (double s = 8; s < l.length() - 12; s += 15) {
-        SpawnPoint sp;
-        sp.pose = l.centre.poseAt(s);
-        sp.lane = l.id;
-        sp.s = s;
-        t_.vehicle_spawns_.push_back(sp);
-      }
-    }
-    for (size_t i = 0; i < t_.sidewalks_.size(); ++i) {
-      const auto& path = t_.sidewalks_[i].path;
-      for (double s = 3; s < path.length() - 3; s += 10) {
-        SpawnPoint sp;
-        sp.pose = path.poseAt(s);
-        sp.sidewalk = static_cast<int>(i);
-        sp.s = s;
-        t_.walker_spawns_.push_back(sp);
-      }
-    }
-  }
-};
+}
 
 Town buildTown(RoadGraph graph, const StyleParams& params, const std::string& name,
                const std::string& style, uint64_t seed) {
