@@ -15,8 +15,7 @@ Scenario::Scenario(TownPtr town, const ScenarioSpec& spec)
   cfg.weather = jitterWeather(weatherByName(spec.weather), spec.route_seed * 31 + rep);
   world_ = std::make_unique<World>(town, cfg, spec.route_seed * 1000 + rep);
   World& w = *world_;
-  const RouteStep& s0 = route_.steps.front();
-  const Pose2 start = town->lane(s0.lane).centre.poseAt(s0.s_begin);
+  const Pose2 start = route_.start(*town);
   ego_ = w.spawnVehicle(spec.ego_blueprint, start);
   // Parked cars in the route's road lanes, away from junctions and the start.
   std::mt19937_64 rng(spec.route_seed * 7919 + 17);

@@ -153,6 +153,11 @@ Route RoutePlanner::randomFrom(LaneId lane, double s, double min_length, double 
                 town_.name());
 }
 
+Pose2 Route::start(const Town& town) const {
+  const RouteStep& s0 = steps.front();
+  return town.lane(s0.lane).centre.poseAt(s0.s_begin);
+}
+
 std::vector<Waypoint> Route::waypoints(const Town& town, double spacing) const {
   std::vector<Waypoint> out;
   for (size_t i = 0; i < steps.size(); ++i) {

@@ -31,6 +31,8 @@ struct Route {
   std::vector<RouteStep> steps;
   double length = 0;  // metres along the lanes driven (a lane change counts its lane-change cost)
   std::vector<Waypoint> waypoints(const Town& town, double spacing = 2.0) const;
+  // Where a vehicle driving it starts: on its first lane, facing along it.
+  Pose2 start(const Town& town) const;
 };
 
 struct NoRoute : std::runtime_error {

@@ -120,8 +120,7 @@ TEST(Expert, OnAClearRouteItDrivesCleanly) {
   RoutePlanner rp(*town);
   const Route route = rp.random(250, 450, 11);
   World w(town, {}, 11);
-  const RouteStep& s0 = route.steps.front();
-  const int car = w.spawnVehicle("sedan", town->lane(s0.lane).centre.poseAt(s0.s_begin));
+  const int car = w.spawnVehicle("sedan", route.start(*town));
   Expert expert(*town, route);
   RouteMonitor mon(*town, route);
   runEpisode(w, {car, &expert}, {}, {&mon}, 3000);

@@ -39,8 +39,7 @@ TEST(Monitor, ACarefulDriverCompletesItsRouteCleanly) {
   RoutePlanner rp(*town);
   const Route route = rp.random(250, 450, 11);
   World w(town, {}, 11);
-  const RouteStep& s0 = route.steps.front();
-  const int car = w.spawnVehicle("sedan", town->lane(s0.lane).centre.poseAt(s0.s_begin));
+  const int car = w.spawnVehicle("sedan", route.start(*town));
   RouteFollower driver(*town, route);
   RouteMonitor mon(*town, route);
   const auto r = runEpisode(w, {car, &driver}, {}, {&mon}, 3000);
@@ -59,7 +58,7 @@ TEST(Monitor, SpeedStatsTellAPlannedDriverFromFullThrottle) {
   RoutePlanner rp(*town);
   const Route route = rp.random(250, 450, 11);
   const RouteStep& s0 = route.steps.front();
-  const Pose2 start = town->lane(s0.lane).centre.poseAt(s0.s_begin);
+  const Pose2 start = route.start(*town);
   World w(town, {}, 11);
   RouteFollower driver(*town, route);
   SpeedMonitor careful(*town);
@@ -132,8 +131,7 @@ TEST(Monitor, LeavingTheRouteEndsItAsADeviation) {
   RoutePlanner rp(*town);
   const Route route = rp.random(300, 600, 2);
   World w(town);
-  const RouteStep& s0 = route.steps.front();
-  const int car = w.spawnVehicle("compact", town->lane(s0.lane).centre.poseAt(s0.s_begin));
+  const int car = w.spawnVehicle("compact", route.start(*town));
   // A gentle constant right turn: a circle of about 25 m radius that leaves the route.
   Constant wander({0.35, 0, 0.15});
   RouteMonitor tight(*town, route);
@@ -196,11 +194,11 @@ TEST(Reward, CarefulDrivingEarnsMoreThanStandingStillOrCrashing) {
     return std::make_pair(rew.normalized(), rew.total());
   };
   World w1(town, {}, 11);
-  const int c1 = w1.spawnVehicle("sedan", town->lane(s0.lane).centre.poseAt(s0.s_begin));
+  const int c1 = w1.spawnVehicle("sedan", route.start(*town));
   RouteFollower careful(*town, route);
   const auto good = run(careful, {}, w1, c1);
   World w2(town, {}, 11);
-  const int c2 = w2.spawnVehicle("sedan", town->lane(s0.lane).centre.poseAt(s0.s_begin));
+  const int c2 = w2.spawnVehicle("sedan", route.start(*town));
   Constant still({0, 1, 0});
   const auto idle = run(still, {}, w2, c2);
   EXPECT_GT(good.first, 0.3);

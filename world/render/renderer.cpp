@@ -453,17 +453,25 @@ void beginFrame(Renderer::Impl& I, const World& world, RenderStats& st) {
   I.updateInstances(world);
 }
 
+// A rig frame's start: the frame begun, the look of the weather and the sun's
+// shadow map round the ego.
+Look beginRigFrame(Renderer::Impl& I, const World& world, const ActorState& ego,
+                   const Weather& weather, RenderStats& st) {
+  beginFrame(I, world, st);
+  const Look L = lookOf(weather);
+  I.shadowPass(
+      Eigen::Vector3f(static_cast<float>(ego.position[0]), static_cast<float>(ego.position[1]), 0),
+      L.sun_dir, st.draw_calls);
+  return L;
+}
+
 }  // namespace
 
 std::vector<CameraImage> Renderer::render(const World& world, int ego, const Rig& rig,
                                           const Weather& weather, uint64_t frame) {
   Impl& I = *impl_;
-  beginFrame(I, world, stats_);
   const ActorState e = world.actor(ego);
-  const Look L = lookOf(weather);
-  I.shadowPass(
-      Eigen::Vector3f(static_cast<float>(e.position[0]), static_cast<float>(e.position[1]), 0),
-      L.sun_dir, stats_.draw_calls);
+  const Look L = beginRigFrame(I, world, e, weather, stats_);
   std::vector<CameraImage> out;
   for (const auto& cam : rig.cameras) {
     drawCamera(I, cam, cameraToWorld(e, cam), L, frame, stats_);
@@ -475,12 +483,8 @@ std::vector<CameraImage> Renderer::render(const World& world, int ego, const Rig
 void Renderer::renderNoReadback(const World& world, int ego, const Rig& rig, const Weather& weather,
                                 uint64_t frame) {
   Impl& I = *impl_;
-  beginFrame(I, world, stats_);
   const ActorState e = world.actor(ego);
-  const Look L = lookOf(weather);
-  I.shadowPass(
-      Eigen::Vector3f(static_cast<float>(e.position[0]), static_cast<float>(e.position[1]), 0),
-      L.sun_dir, stats_.draw_calls);
+  const Look L = beginRigFrame(I, world, e, weather, stats_);
   for (const auto& cam : rig.cameras) drawCamera(I, cam, cameraToWorld(e, cam), L, frame, stats_);
   glFinish();
 }
