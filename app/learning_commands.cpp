@@ -18,67 +18,63 @@ namespace dt::app {
 
 using nlohmann::json;
 
-int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string& json_path) {
-  o.checkpoint = parseMileSpec(agent).checkpoint;
-  const BevEvalResult r = evaluateBev(o);
-  if (r.bev) {
-    std::printf(
-        "BEV IoU of %s on %s: %d sequences, %d observed then %d imagined steps at %.0f Hz, "
-        "%.1f m grid\n",
-        agent.c_str(), o.data.c_str(), r.sequences, o.context, o.horizon, r.model_hz, r.metres);
-    std::printf("| | %s |\n|---|",
-                [&] {
-                  std::string h;
-                  for (const auto& c : r.classes) h += (h.empty() ? "" : " | ") + c;
-                  return h;
-                }()
-                    .c_str());
-    for (size_t k = 0; k < r.classes.size(); ++k) std::printf("---|");
-    auto row = [&](const std::string& name, const std::vector<double>& v) {
-      std::printf("\n| %s |", name.c_str());
-      for (double x : v) std::printf(" %.3f |", x);
-    };
-    row("observed", r.observed);
-    for (size_t s = 0; s < r.future.size(); ++s) {
-      char name[32];
-      std::snprintf(name, sizeof name, "+%.1f s", (s + 1) / r.model_hz);
-      row(name, r.future[s]);
-    }
-    row("imagined mean", r.future_mean);
-    char near[48];
-    std::snprintf(near, sizeof near, "observed, %.0f m", r.near_m);
-    row(near, r.observed_near);
-    std::snprintf(near, sizeof near, "imagined mean, %.0f m", r.near_m);
-    row(near, r.future_mean_near);
-    if (!r.lifted.empty()) {
-      row("lifted grid's head, observed", r.lifted);
-      std::snprintf(near, sizeof near, "lifted grid's head, %.0f m", r.near_m);
-      row(near, r.lifted_near);
-    }
-    if (!r.ceiling.empty()) {
-      row("perfect lift, observed", r.ceiling);
-      std::snprintf(near, sizeof near, "perfect lift, %.0f m", r.near_m);
-      row(near, r.ceiling_near);
-      row("perfect lift, cells in view", r.ceiling_in_view);
-      row("observed, cells in view", r.observed_in_view);
-      row("perfect lift: label cells reached", r.ceiling_reach);
-    }
-    std::printf(
-        "\nvehicles' VPQ (last observed step and %d imagined): %.3f, within %.0f m: %.3f (%.0f "
-        "ground-truth instances over the steps)\n",
-        o.horizon, r.vpq, r.near_m, r.vpq_near, r.vpq_ground_truth_instances);
-  } else {
-    std::printf(
-        "%s has no imagined BEV (no RSSM or no BEV decoder): its policy on %s, %d sequences, "
-        "%d observed steps at %.0f Hz\n",
-        agent.c_str(), o.data.c_str(), r.sequences, o.context, r.model_hz);
+namespace {
+
+// eval-bev's table of BEV IoU per class: the observed frames, each imagined
+// step and their mean, the near range, the lifted grid's head and the perfect
+// lift where there are, then the vehicles' VPQ.
+void printBevTable(const std::string& agent, const BevEvalOptions& o, const BevEvalResult& r) {
+  std::printf(
+      "BEV IoU of %s on %s: %d sequences, %d observed then %d imagined steps at %.0f Hz, "
+      "%.1f m grid\n",
+      agent.c_str(), o.data.c_str(), r.sequences, o.context, o.horizon, r.model_hz, r.metres);
+  std::printf("| | %s |\n|---|",
+              [&] {
+                std::string h;
+                for (const auto& c : r.classes) h += (h.empty() ? "" : " | ") + c;
+                return h;
+              }()
+                  .c_str());
+  for (size_t k = 0; k < r.classes.size(); ++k) std::printf("---|");
+  auto row = [&](const std::string& name, const std::vector<double>& v) {
+    std::printf("\n| %s |", name.c_str());
+    for (double x : v) std::printf(" %.3f |", x);
+  };
+  row("observed", r.observed);
+  for (size_t s = 0; s < r.future.size(); ++s) {
+    char name[32];
+    std::snprintf(name, sizeof name, "+%.1f s", (s + 1) / r.model_hz);
+    row(name, r.future[s]);
   }
-  if (!r.camera.empty()) {
-    std::printf("camera head, observed frames' pixels, IoU:");
-    for (size_t k = 0; k < r.camera.size(); ++k)
-      std::printf("%s %s %.3f", k ? "," : "", r.camera_classes[k].c_str(), r.camera[k]);
-    std::printf("\n");
+  row("imagined mean", r.future_mean);
+  char near[48];
+  std::snprintf(near, sizeof near, "observed, %.0f m", r.near_m);
+  row(near, r.observed_near);
+  std::snprintf(near, sizeof near, "imagined mean, %.0f m", r.near_m);
+  row(near, r.future_mean_near);
+  if (!r.lifted.empty()) {
+    row("lifted grid's head, observed", r.lifted);
+    std::snprintf(near, sizeof near, "lifted grid's head, %.0f m", r.near_m);
+    row(near, r.lifted_near);
   }
+  if (!r.ceiling.empty()) {
+    row("perfect lift, observed", r.ceiling);
+    std::snprintf(near, sizeof near, "perfect lift, %.0f m", r.near_m);
+    row(near, r.ceiling_near);
+    row("perfect lift, cells in view", r.ceiling_in_view);
+    row("observed, cells in view", r.observed_in_view);
+    row("perfect lift: label cells reached", r.ceiling_reach);
+  }
+  std::printf(
+      "\nvehicles' VPQ (last observed step and %d imagined): %.3f, within %.0f m: %.3f (%.0f "
+      "ground-truth instances over the steps)\n",
+      o.horizon, r.vpq, r.near_m, r.vpq_near, r.vpq_ground_truth_instances);
+}
+
+// eval-bev's lines on the policy: against the expert over the observed
+// frames, those with an obstacle ahead (and the gap head), those where the
+// expert pulls away, fed its own actions, and its edited read of the lifted head.
+void printPolicy(const BevEvalResult& r) {
   std::printf(
       "policy on the observed frames: |acceleration error| %.3f, |steering error| %.3f; "
       "mean acceleration %.3f (expert %.3f)\n",
@@ -111,6 +107,10 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
         "acceleration by %+.4f (|steering| by %.4f); no vehicles by %+.4f (%.4f)\n",
         r.read_car_acceleration, r.read_car_steering, r.read_clear_acceleration,
         r.read_clear_steering);
+}
+
+// eval-bev's figures on the policy for --json.
+json policyJson(const std::string& agent, const BevEvalOptions& o, const BevEvalResult& r) {
   json j = {
       {"agent", agent},
       {"data", o.data},
@@ -151,32 +151,59 @@ int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string
          {{"acceleration", r.read_car_acceleration}, {"steering", r.read_car_steering}}},
         {"no_vehicles",
          {{"acceleration", r.read_clear_acceleration}, {"steering", r.read_clear_steering}}}};
-  if (r.bev) {
-    j["grid_m"] = r.metres;
-    j["classes"] = r.classes;
-    j["observed"] = r.observed;
-    j["future"] = r.future;
-    j["future_mean"] = r.future_mean;
-    j["near"] = {{"metres", r.near_m},
-                 {"observed", r.observed_near},
-                 {"future_mean", r.future_mean_near},
-                 {"vpq_vehicle", r.vpq_near}};
-    if (!r.lifted.empty()) {
-      j["lifted"] = r.lifted;
-      j["near"]["lifted"] = r.lifted_near;
-    }
-    if (!r.ceiling.empty()) {
-      j["ceiling"] = {{"share", r.ceiling_share},
-                      {"iou", r.ceiling},
-                      {"reach", r.ceiling_reach},
-                      {"in_view", r.ceiling_in_view}};
-      j["observed_in_view"] = r.observed_in_view;
-      j["near"]["ceiling"] = r.ceiling_near;
-    }
-    j["vpq_vehicle"] = r.vpq;
-    j["vpq_vehicle_steps"] = r.vpq_steps;
-    j["vpq_ground_truth_instances"] = r.vpq_ground_truth_instances;
+  return j;
+}
+
+// eval-bev's BEV figures added to its --json.
+void addBevJson(const BevEvalResult& r, json& j) {
+  j["grid_m"] = r.metres;
+  j["classes"] = r.classes;
+  j["observed"] = r.observed;
+  j["future"] = r.future;
+  j["future_mean"] = r.future_mean;
+  j["near"] = {{"metres", r.near_m},
+               {"observed", r.observed_near},
+               {"future_mean", r.future_mean_near},
+               {"vpq_vehicle", r.vpq_near}};
+  if (!r.lifted.empty()) {
+    j["lifted"] = r.lifted;
+    j["near"]["lifted"] = r.lifted_near;
   }
+  if (!r.ceiling.empty()) {
+    j["ceiling"] = {{"share", r.ceiling_share},
+                    {"iou", r.ceiling},
+                    {"reach", r.ceiling_reach},
+                    {"in_view", r.ceiling_in_view}};
+    j["observed_in_view"] = r.observed_in_view;
+    j["near"]["ceiling"] = r.ceiling_near;
+  }
+  j["vpq_vehicle"] = r.vpq;
+  j["vpq_vehicle_steps"] = r.vpq_steps;
+  j["vpq_ground_truth_instances"] = r.vpq_ground_truth_instances;
+}
+
+}  // namespace
+
+int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string& json_path) {
+  o.checkpoint = parseMileSpec(agent).checkpoint;
+  const BevEvalResult r = evaluateBev(o);
+  if (r.bev) {
+    printBevTable(agent, o, r);
+  } else {
+    std::printf(
+        "%s has no imagined BEV (no RSSM or no BEV decoder): its policy on %s, %d sequences, "
+        "%d observed steps at %.0f Hz\n",
+        agent.c_str(), o.data.c_str(), r.sequences, o.context, r.model_hz);
+  }
+  if (!r.camera.empty()) {
+    std::printf("camera head, observed frames' pixels, IoU:");
+    for (size_t k = 0; k < r.camera.size(); ++k)
+      std::printf("%s %s %.3f", k ? "," : "", r.camera_classes[k].c_str(), r.camera[k]);
+    std::printf("\n");
+  }
+  printPolicy(r);
+  json j = policyJson(agent, o, r);
+  if (r.bev) addBevJson(r, j);
   if (!r.camera.empty()) j["camera"] = {{"classes", r.camera_classes}, {"iou", r.camera}};
   if (!json_path.empty()) writeJson(json_path, j);
   return 0;

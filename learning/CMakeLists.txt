@@ -1,10 +1,11 @@
 # learning/: MILE's world model, losses, the trainer (dreamtown_learning: datasets and
 # world/ alone) and MilePolicy (dreamtown_policy: the closed-loop agent).
 # The only layer that includes libtorch. Its torch-free headers (mile_config.h)
-# are for the rest of the project; mile_modules.h, mile_model.h and losses.h
-# include torch and are for learning/ and its tests only. Torch is linked
-# PRIVATE, so targets that link dreamtown_learning get torch's libraries but
-# not its include paths: a TU outside learning/ cannot include torch by accident.
+# are for the rest of the project; mile_modules.h (and the modules' headers it
+# includes), mile_model.h, losses.h and the trainer's parts include torch and are
+# for learning/ and its tests only. Torch is linked PRIVATE, so targets that link
+# dreamtown_learning get torch's libraries but not its include paths: a TU
+# outside learning/ cannot include torch by accident.
 find_package(Torch REQUIRED)
 
 # configs/mile.yaml compiled in, so the presets need no source tree.
@@ -19,15 +20,23 @@ configure_file(mile_config_yaml.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/mile_config_y
 add_library(dreamtown_learning
   mile_config.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/mile_config_yaml.cpp
-  mile_modules.cpp
+  backbone.cpp
+  lift_splat.cpp
+  encoder.cpp
+  transition.cpp
+  decoder.cpp
+  policy.cpp
   mile_model.cpp
   losses.cpp
   autocast.cpp
+  checkpoint.cpp
+  train_pictures.cpp
   trainer.cpp
   distributed.cpp
   run_model.cpp
   tensors.cpp
   bev_eval.cpp
+  perfect_lift.cpp
   bench_learning.cpp
 )
 target_link_libraries(dreamtown_learning PUBLIC dreamtown_sequences dreamtown_world

@@ -7,6 +7,7 @@ find_package(Torch REQUIRED QUIET)
 add_executable(dreamtown_learning_tests
   test_mile_config.cpp
   test_mile_model.cpp
+  test_mile_modules.cpp
   test_losses.cpp
   test_distributed.cpp
   test_warm_start.cpp

@@ -1,0 +1,26 @@
+// The trainer's pictures: a sheet of BEV ground truth, prediction and
+// imagination (with the lifted head, depth and camera classes where the run
+// supervises them) for the first sequence of a batch, and curves.png of a
+// run's metrics.jsonl (total loss, each term, the learning rate).
+//
+// Internal to learning/: includes libtorch (see mile_modules.h).
+#pragma once
+
+#include <string>
+
+#include "learning/mile_model.h"
+#include "learning/tensors.h"
+
+namespace dt::mile {
+
+// Ground truth, prediction (posterior) and imagination (prior + own actions
+// from the middle of the sequence) for the first sequence of `batch`, as a
+// PNG at `path`. Leaves torch's RNG as it found it (imagination samples the
+// prior: pictures must not change what training draws next) and the model in
+// training mode.
+void writePictures(MileModel& model, const Batch& batch, const std::string& path);
+
+// RUN/curves.png from RUN/metrics.jsonl; nothing while it has no lines.
+void writeCurves(const std::string& run);
+
+}  // namespace dt::mile
