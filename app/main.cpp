@@ -75,7 +75,7 @@ void addBenchSim(CLI::App& bench, Commands& cmds) {
   bsim->add_option("--town", bs->town, "town to drive in")->capture_default_str();
   bsim->add_option("--weather", bs->weather, "weather preset (see `list weathers`)")
       ->capture_default_str();
-  bsim->add_option("--vehicles", bs->vehicles, "vehicles driving")
+  bsim->add_option("--vehicles", bs->vehicles, "traffic vehicles beside the ego")
       ->capture_default_str()
       ->check(CLI::Range(0, 2000));
   bsim->add_option("--walkers", bs->walkers, "walkers")
@@ -149,13 +149,14 @@ void addRender(CLI::App& app, Commands& cmds) {
       ->capture_default_str();
   render->add_option("--rig", ra->rig, "camera rig (see `list rigs`) or a rig YAML file")
       ->capture_default_str();
-  render->add_option("--seed", ra->seed, "traffic seed")->capture_default_str();
+  render->add_option("--seed", ra->seed, "the episode's seed (route, traffic, weather jitter)")
+      ->capture_default_str();
   render->add_option("--ticks", ra->ticks, "ticks to simulate before the frame")
       ->capture_default_str()
       ->check(CLI::Range(0, 100000));
-  render->add_option("--vehicles", ra->vehicles, "vehicles")
+  render->add_option("--vehicles", ra->vehicles, "traffic vehicles beside the ego")
       ->capture_default_str()
-      ->check(CLI::Range(1, 2000));
+      ->check(CLI::Range(0, 2000));
   render->add_option("--walkers", ra->walkers, "walkers")
       ->capture_default_str()
       ->check(CLI::Range(0, 5000));
