@@ -504,10 +504,7 @@ CollectResult collect(const CollectOptions& o) {
       }
       const TownPtr town = towns[ep.town];
       Scenario sc(town, ep.spec);
-      ExpertOptions eo;
-      eo.planner = o.planner;
-      eo.follow.arbiter = sc.arbiter();
-      Expert expert(*town, sc.route(), eo);
+      Expert expert(*town, sc.route(), sc.expertOptions(o.planner));
       SteerNoiseOptions no;
       no.share = o.steer_noise;
       no.seed = o.seed * 1000003ULL + static_cast<uint64_t>(k);

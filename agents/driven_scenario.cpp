@@ -4,17 +4,9 @@
 
 namespace dt {
 
-namespace {
-ExpertOptions withArbiter(Scenario& sc) {
-  ExpertOptions o;
-  o.follow.arbiter = sc.arbiter();
-  return o;
-}
-}  // namespace
-
 DrivenScenario::DrivenScenario(const TownPtr& town, const ScenarioSpec& spec)
     : sc_(town, spec),
-      expert_(*town, sc_.route(), withArbiter(sc_)),
+      expert_(*town, sc_.route(), sc_.expertOptions()),
       cursor_(sc_.route(), *town),
       episode_(sc_.world(), {sc_.ego(), &expert_}, sc_.others(), {}, UINT64_MAX,
                sc_.controllers()) {

@@ -44,6 +44,13 @@ class Scenario {
   const Traffic& traffic() const { return *traffic_; }
   // Junction right of way shared with the traffic: give it to the ego's expert.
   JunctionArbiter* arbiter() { return traffic_->arbiter(); }
+  // The ego's expert's options: the named planner and the traffic's arbiter.
+  ExpertOptions expertOptions(const std::string& planner = "rrtconnect") {
+    ExpertOptions o;
+    o.planner = planner;
+    o.follow.arbiter = arbiter();
+    return o;
+  }
   int parkedCars() const { return static_cast<int>(parked_.size()); }
   const std::vector<int>& parkedIds() const { return parked_; }
   int trafficVehicles() const { return static_cast<int>(traffic_->vehicleIds().size()); }

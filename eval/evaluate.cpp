@@ -73,10 +73,7 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
         std::unique_ptr<Agent> agent;
         Expert* expert = nullptr;
         if (spec.rfind("expert:", 0) == 0) {
-          ExpertOptions opt;
-          opt.planner = spec.substr(7);
-          opt.follow.arbiter = sc.arbiter();
-          auto e = std::make_unique<Expert>(*town, route, opt);
+          auto e = std::make_unique<Expert>(*town, route, sc.expertOptions(spec.substr(7)));
           expert = e.get();
           agent = std::move(e);
         } else {

@@ -34,13 +34,8 @@ struct Driven {
   RouteMonitor mon;
   explicit Driven(const ScenarioSpec& spec)
       : sc(test::harbor(), spec),
-        expert(*test::harbor(), sc.route(), options(sc)),
+        expert(*test::harbor(), sc.route(), sc.expertOptions()),
         mon(*test::harbor(), sc.route()) {}
-  static ExpertOptions options(Scenario& s) {
-    ExpertOptions o;
-    o.follow.arbiter = s.arbiter();
-    return o;
-  }
 };
 
 // Every actor's pose and velocity, bit for bit.
