@@ -10,6 +10,12 @@ RouteMonitor::RouteMonitor(const Town& town, const Route& route, MonitorRules ru
   log_.route_length_m = view_.length();
 }
 
+uint64_t RouteMonitor::tickLimit(double tick_s) const {
+  return static_cast<uint64_t>(
+             (rules_.timeout_s_per_m * log_.route_length_m + rules_.timeout_extra_s) / tick_s) +
+         10;
+}
+
 void RouteMonitor::begin(const World& world, int ego) {
   const ActorState a = world.actor(ego);
   last_p_ = Vec2(a.position[0], a.position[1]);

@@ -36,6 +36,9 @@ class RouteMonitor : public EpisodeSink {
   void markParked(std::vector<int> ids) { parked_ = std::move(ids); }
 
   const RouteLog& log() const { return log_; }  // as `score` reads it
+  // Enough ticks for the timeout rule to end the route (and 10 more), so
+  // that a loop run to this many ticks ends by the monitor's rules.
+  uint64_t tickLimit(double tick_s) const;
   double progress() const { return best_s_; }
   const std::string& endReason() const { return reason_; }
 

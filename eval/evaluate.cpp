@@ -82,8 +82,7 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
         RouteMonitor mon(*town, route);
         mon.markParked(sc.parkedIds());
         RewardMonitor rew(*town, route, mon);
-        uint64_t max_ticks =
-            static_cast<uint64_t>((0.8 * mon.log().route_length_m + 5.0) / w.config().tick_s) + 10;
+        uint64_t max_ticks = mon.tickLimit(w.config().tick_s);
         if (suite.max_seconds > 0)
           max_ticks =
               std::min(max_ticks, static_cast<uint64_t>(suite.max_seconds / w.config().tick_s));

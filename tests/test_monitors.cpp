@@ -158,6 +158,10 @@ TEST(Monitor, StandingStillTimesOut) {
   EXPECT_EQ(mon.endReason(), "timeout");
   EXPECT_NEAR(r.sim_seconds, 0.8 * mon.log().route_length_m + 5, 0.25);
   EXPECT_NEAR(scoreRoute(mon.log()).driving_score, 0, 1.0);
+  // A loop run to the monitor's tick limit ends by the timeout, just before it.
+  const uint64_t limit = mon.tickLimit(w.config().tick_s);
+  EXPECT_GT(limit, r.ticks);
+  EXPECT_LE(limit, r.ticks + 12);
 }
 
 #include "agents/reward.h"
