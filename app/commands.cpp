@@ -190,8 +190,8 @@ int benchSim(const BenchSimArgs& a) {
   o.vehicles = a.vehicles;
   o.walkers = a.walkers;
   o.ticks = a.ticks;
-  o.world.substeps = a.substeps;
-  o.world.weather = weatherByName(a.weather);
+  o.substeps = a.substeps;
+  o.weather = weatherByName(a.weather).name;  // InputError lists the weathers
   const auto r = runSimBench(o);
   std::printf("bench sim: %s in %s, %d vehicles + %d walkers, %d ticks of %.2f s (%d substeps)\n",
               r.town.c_str(), r.weather.c_str(), r.vehicles, r.walkers, r.ticks, r.tick_s,

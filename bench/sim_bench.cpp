@@ -12,11 +12,11 @@ SimBenchResult runSimBench(const SimBenchOptions& opt) {
   using clock = std::chrono::steady_clock;
   auto town = makeTown(opt.town);
   ScenarioSpec spec;
-  spec.weather = opt.world.weather.name;
+  spec.weather = opt.weather;
   spec.route_seed = opt.seed;
   spec.vehicles = opt.vehicles;
   spec.walkers = opt.walkers;
-  spec.substeps = opt.world.substeps;
+  spec.substeps = opt.substeps;
   // Two identical scenes stepped through the Episode loop, `raw` with a World
   // whose tick is Bullet's step alone; only the World's ticks are compared.
   DrivenScenario live(town, spec), raw(town, spec);
@@ -46,14 +46,14 @@ SimBenchResult runSimBench(const SimBenchOptions& opt) {
   const double raw_s = raw.result().physics_s - raw0.physics_s;
   SimBenchResult r;
   r.town = town->name();
-  r.weather = opt.world.weather.name;
+  r.weather = opt.weather;
   r.vehicles = static_cast<int>(vehicles.size());
   r.walkers = static_cast<int>(live.world().actorIds(ActorKind::Walker).size());
   r.ticks = opt.ticks;
-  r.tick_s = opt.world.tick_s;
-  r.substeps = opt.world.substeps;
+  r.tick_s = live.world().config().tick_s;
+  r.substeps = live.world().config().substeps;
   r.ticks_per_s = opt.ticks / live_s;
-  r.realtime_factor = r.ticks_per_s * opt.world.tick_s;
+  r.realtime_factor = r.ticks_per_s * r.tick_s;
   r.bullet_baseline_ticks_per_s = opt.ticks / raw_s;
   r.ratio = r.ticks_per_s / r.bullet_baseline_ticks_per_s;
   r.episode_ticks_per_s = opt.ticks / episode_s;

@@ -16,8 +16,9 @@ namespace dt {
 struct SimBenchOptions {
   std::string town = "Harbor";
   int vehicles = 50, walkers = 50, ticks = 1000;  // vehicles: traffic beside the ego
-  uint64_t seed = 1;
-  WorldConfig world;
+  uint64_t seed = 1;                              // the scene's route seed
+  std::string weather = "ClearNoon";
+  int substeps = WorldConfig{}.substeps;
 };
 
 struct SimBenchResult {
