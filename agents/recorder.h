@@ -8,7 +8,6 @@
 #include <memory>
 
 #include "agents/episode.h"
-#include "agents/expert.h"
 #include "agents/route_cursor.h"
 #include "planners/route.h"
 #include "world/episode_file.h"

@@ -25,8 +25,6 @@
 #include "world/bev.h"
 #include "world/io.h"
 #include "world/plot.h"
-#include "world/render/outputs.h"
-#include "world/render/renderer.h"
 #include "world/rig.h"
 #include "world/town_catalog.h"
 #include "world/town_map.h"
