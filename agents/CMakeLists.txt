@@ -16,7 +16,7 @@ target_link_libraries(dreamtown_dataset PUBLIC dreamtown_world nlohmann_json::nl
 target_compile_options(dreamtown_dataset PRIVATE ${DT_WARNINGS})
 
 # Dataset collection: the expert with the Recorder sink (cameras, labels, HDF5).
-add_library(dreamtown_collect collect.cpp recorder.cpp)
+add_library(dreamtown_collect collect.cpp recorder.cpp frame.cpp observer.cpp)
 target_link_libraries(dreamtown_collect PUBLIC dreamtown_agents dreamtown_dataset dreamtown_render
   PRIVATE spdlog::spdlog)
 target_compile_options(dreamtown_collect PRIVATE ${DT_WARNINGS})

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "agents/frame.h"
 #include "agents/monitors.h"
 #include "agents/reward.h"
 #include "world/bev.h"
@@ -17,8 +18,25 @@ namespace {
 using clk = std::chrono::steady_clock;
 double since(clk::time_point t0) { return std::chrono::duration<double>(clk::now() - t0).count(); }
 
-// One row per actor: id, kind, x, y, z, yaw, half length, half width, half height, vx, vy.
-constexpr size_t kActorRow = 11;
+// Each field becomes the next frame of its dataset in the file.
+struct FileFields : FieldSink {
+  explicit FileFields(EpisodeWriter& w) : out(w) {}
+  void put(const std::string& name, Dtype type, const std::vector<size_t>& shape,
+           const void* data) override {
+    out.append(name, type, shape, data);
+  }
+  EpisodeWriter& out;
+};
+
+// The per-episode constants (camera calibration) are written once.
+struct ConstantFields : FieldSink {
+  explicit ConstantFields(EpisodeWriter& w) : out(w) {}
+  void put(const std::string& name, Dtype type, const std::vector<size_t>& shape,
+           const void* data) override {
+    out.constant(name, type, shape, data);
+  }
+  EpisodeWriter& out;
+};
 
 }  // namespace
 
@@ -46,17 +64,8 @@ Recorder::Recorder(EpisodeWriter& out, Renderer& renderer, BevRenderer& bev, con
 Recorder::~Recorder() = default;
 
 void Recorder::begin(const World& /*world*/, int /*ego*/) {
-  for (const CameraSpec& c : rig_.cameras) {
-    const Eigen::Matrix3d K = c.intrinsics();
-    const Eigen::Matrix4d E = c.extrinsics();
-    double k[9], e[16];
-    for (int r = 0; r < 3; ++r)
-      for (int col = 0; col < 3; ++col) k[r * 3 + col] = K(r, col);
-    for (int r = 0; r < 4; ++r)
-      for (int col = 0; col < 4; ++col) e[r * 4 + col] = E(r, col);
-    out_.constant("cameras/" + c.name + "/intrinsics", Dtype::F64, {3, 3}, k);
-    out_.constant("cameras/" + c.name + "/extrinsics", Dtype::F64, {4, 4}, e);
-  }
+  ConstantFields constants(out_);
+  putCameraConstants(rig_, constants);
 }
 
 void Recorder::tick(const World& world, int ego, const VehicleControl& applied) {
@@ -91,69 +100,28 @@ void Recorder::flush(const Snapshot* next) {
   const BevFrame f = bev_.frame(p.snap, next, p.ego, route_pts);
   label_s_ += since(t0);
   t0 = clk::now();
-  for (size_t c = 0; c < p.images.size(); ++c) {
-    const CameraImage& im = p.images[c];
-    const std::string base = "cameras/" + im.camera + "/";
-    const size_t h = static_cast<size_t>(im.height), w = static_cast<size_t>(im.width);
-    if (!im.rgb.empty()) out_.append(base + "rgb", Dtype::U8, {h, w, 3}, im.rgb.data());
-    if (!im.depth.empty()) {
-      std::vector<uint16_t> mm(im.depth.size());
-      for (size_t i = 0; i < mm.size(); ++i)
-        mm[i] = static_cast<uint16_t>(std::clamp(std::lround(im.depth[i] * 1000.0), 0L, 65535L));
-      out_.append(base + "depth_mm", Dtype::U16, {h, w}, mm.data());
-    }
-    if (!im.semantic.empty()) out_.append(base + "semantic", Dtype::U8, {h, w}, im.semantic.data());
-    if (!im.instance.empty())
-      out_.append(base + "instance", Dtype::U32, {h, w}, im.instance.data());
-  }
-  const size_t B = kBevSize;
-  out_.append("bev/label", Dtype::U8, {B, B}, f.label.bits.data());
-  out_.append("bev/centre", Dtype::F32, {B, B}, f.instances.centre.data());
-  out_.append("bev/offset", Dtype::F32, {B, B, 2}, f.instances.offset.data());
-  out_.append("bev/flow", Dtype::F32, {B, B, 2}, f.instances.flow.data());
-  out_.append("route_map", Dtype::U8, {kRouteSize, kRouteSize}, f.route.data());
-  const ActorState& e = p.ego;
-  const double pose[6] = {e.position[0], e.position[1], e.position[2], e.yaw, e.pitch, e.roll};
-  out_.append("ego/pose", Dtype::F64, {6}, pose);
-  const float vel[3] = {static_cast<float>(e.velocity[0]), static_cast<float>(e.velocity[1]),
-                        static_cast<float>(e.velocity[2])};
-  out_.append("ego/velocity", Dtype::F32, {3}, vel);
-  const float speed = static_cast<float>(e.speed);
-  out_.append("ego/speed", Dtype::F32, {}, &speed);
-  const float action[2] = {static_cast<float>(p.control.acceleration()),
-                           static_cast<float>(p.control.steer)};
-  out_.append("expert/action", Dtype::F32, {2}, action);
-  const float control[3] = {static_cast<float>(p.control.throttle),
-                            static_cast<float>(p.control.brake),
-                            static_cast<float>(p.control.steer)};
-  out_.append("expert/control", Dtype::F32, {3}, control);
-  out_.append("expert/command", Dtype::U8, {}, &p.command);
-  out_.append("expert/steer_noise", Dtype::F32, {}, &p.steer_noise);
-  const float drove[2] = {static_cast<float>(p.applied.acceleration()),
-                          static_cast<float>(p.applied.steer)};
-  out_.append("ego/applied_action", Dtype::F32, {2}, drove);
+  FileFields out(out_);
+  putCameras(p.images, out);
+  putBev(f, out);
+  putRouteMap(f.route, out);
+  putEgo(p.ego, out);
+  putAction("expert/action", p.control, out);
+  putControl("expert/control", p.control, out);
+  out.put("expert/command", Dtype::U8, {}, &p.command);
+  out.put("expert/steer_noise", Dtype::F32, {}, &p.steer_noise);
+  putAction("ego/applied_action", p.applied, out);
   // Every other actor, as rows indexed per tick by (first, count).
+  const std::vector<float> rows = actorRows(p.snap, p.ego.id);
   const uint32_t first = static_cast<uint32_t>(actor_rows_);
-  uint32_t count = 0;
-  for (const ActorState& a : p.snap.actors) {
-    if (a.id == e.id) continue;
-    const float row[kActorRow] = {
-        static_cast<float>(a.id),          static_cast<float>(a.kind),
-        static_cast<float>(a.position[0]), static_cast<float>(a.position[1]),
-        static_cast<float>(a.position[2]), static_cast<float>(a.yaw),
-        static_cast<float>(a.extent[0]),   static_cast<float>(a.extent[1]),
-        static_cast<float>(a.extent[2]),   static_cast<float>(a.velocity[0]),
-        static_cast<float>(a.velocity[1])};
-    out_.append("actors/rows", Dtype::F32, {kActorRow}, row);
-    ++count;
-  }
+  const uint32_t count = static_cast<uint32_t>(rows.size() / kActorRow);
+  for (uint32_t k = 0; k < count; ++k)
+    out.put("actors/rows", Dtype::F32, {kActorRow}, rows.data() + k * kActorRow);
   actor_rows_ += count;
-  out_.append("actors/first", Dtype::U32, {}, &first);
-  out_.append("actors/count", Dtype::U32, {}, &count);
+  out.put("actors/first", Dtype::U32, {}, &first);
+  out.put("actors/count", Dtype::U32, {}, &count);
   if (!p.snap.lights.empty()) {
-    std::vector<uint8_t> lights;
-    for (const auto& l : p.snap.lights) lights.push_back(static_cast<uint8_t>(l.state));
-    out_.append("lights", Dtype::U8, {lights.size()}, lights.data());
+    const std::vector<uint8_t> lights = lightStates(p.snap);
+    out.put("lights", Dtype::U8, {lights.size()}, lights.data());
   }
   out_.append("infractions", Dtype::U8, {}, &p.infractions);
   out_.append("reward", Dtype::F32, {}, &p.reward);
