@@ -49,8 +49,11 @@ VehicleControl VehicleControl::fromAction(double acceleration, double steering) 
 }
 
 VehicleControl VehicleControl::clamped() const {
+  // Rounded to float, the precision of the dataset's controls (and of
+  // CARLA's), so that a control read back from a file or handed in from
+  // Python drives exactly as the one it was recorded from.
   auto fin = [](double v, double lo, double hi) {
-    return std::isfinite(v) ? std::clamp(v, lo, hi) : 0.0;
+    return std::isfinite(v) ? static_cast<double>(static_cast<float>(std::clamp(v, lo, hi))) : 0.0;
   };
   return {fin(throttle, 0, 1), fin(brake, 0, 1), fin(steer, -1, 1)};
 }

@@ -34,6 +34,7 @@ struct VehicleControl {
   double throttle = 0, brake = 0, steer = 0;
   static VehicleControl fromAction(double acceleration, double steering);
   double acceleration() const { return throttle > 0 ? throttle : -brake; }
+  // Each value in its range (NaN and infinities as 0) and rounded to float.
   VehicleControl clamped() const;
 };
 
