@@ -35,12 +35,23 @@ VehicleControl Episode::step() {
 
 VehicleControl Episode::step(const VehicleControl& ego_control) { return advance(&ego_control); }
 
-VehicleControl Episode::advance(const VehicleControl* ego_control) {
-  if (!begun_ || ended_) throw std::logic_error("Episode::step: the episode is not running");
-  if (done()) throw std::logic_error("Episode::step: the episode is over");
+void Episode::prepare() {
+  if (!begun_ || ended_) throw std::logic_error("Episode::prepare: the episode is not running");
+  if (done()) throw std::logic_error("Episode::prepare: the episode is over");
+  if (prepared_) return;
   const auto t0 = clk::now();
   for (WorldController* c : controllers_) c->control(world_);
   for (const Driver& d : others_) world_.applyControl(d.vehicle, d.agent->act(world_, d.vehicle));
+  result_.agents_s += secs(t0, clk::now());
+  prepared_ = true;
+}
+
+VehicleControl Episode::advance(const VehicleControl* ego_control) {
+  if (!begun_ || ended_) throw std::logic_error("Episode::step: the episode is not running");
+  if (done()) throw std::logic_error("Episode::step: the episode is over");
+  prepare();
+  prepared_ = false;
+  const auto t0 = clk::now();
   const VehicleControl c =
       (ego_control ? *ego_control : ego_.agent->act(world_, ego_.vehicle)).clamped();
   world_.applyControl(ego_.vehicle, c);

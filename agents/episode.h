@@ -52,6 +52,12 @@ class Episode {
   Episode(World& world, Driver ego, std::vector<Driver> others, std::vector<EpisodeSink*> sinks,
           uint64_t max_ticks, std::vector<WorldController*> controllers = {});
   void begin();
+  // The first half of a tick: the controllers move the walkers and the other
+  // drivers choose their controls. step() does it when it has not been done;
+  // calling it first lets an outside driver observe the World exactly as the
+  // ego's agent would inside the loop, before it chooses (Python's Env).
+  void prepare();
+  bool prepared() const { return prepared_; }
   // The ego's agent drives this tick; returns the control it applied.
   VehicleControl step();
   // `ego_control` (clamped) drives this tick instead of the ego's agent.
@@ -76,7 +82,7 @@ class Episode {
   std::vector<EpisodeSink*> sinks_;
   std::vector<WorldController*> controllers_;
   uint64_t max_ticks_;
-  bool begun_ = false, ended_ = false, stopped_ = false;
+  bool begun_ = false, ended_ = false, stopped_ = false, prepared_ = false;
   EpisodeResult result_;
 };
 
