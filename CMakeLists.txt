@@ -8,6 +8,8 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Every library also goes into the Python extension (a shared object).
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 find_program(CCACHE ccache)
 if(CCACHE)
@@ -31,6 +33,11 @@ find_package(Threads REQUIRED)
 find_package(OpenSSL REQUIRED)  # SHA-256 of dataset files
 # HDF5 through pkg-config: FindHDF5 needs the C language enabled.
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5)
+# The Python package: Debian's interpreter, whatever python3 is first on PATH
+# (it must see Debian's numpy, torch and pytest), and Debian's pybind11.
+set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "the interpreter the Python package is built for")
+find_package(Python3 REQUIRED COMPONENTS Interpreter Development)
+find_package(pybind11 CONFIG REQUIRED)
 
 add_compile_definitions(DT_VERSION="${PROJECT_VERSION}")
 
@@ -45,4 +52,5 @@ add_subdirectory(learning)
 add_subdirectory(eval)
 add_subdirectory(bench)
 add_subdirectory(app)
+add_subdirectory(python)
 add_subdirectory(tests)

@@ -20,6 +20,8 @@ PACKAGES=(
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # the Python package (pybind11 extension), its tests and the PyTorch examples
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-torch
 )
 
 missing=()

@@ -19,6 +19,9 @@ target_link_libraries(dreamtown_learning_tests PRIVATE
 target_include_directories(dreamtown_learning_tests SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_compile_options(dreamtown_learning_tests PRIVATE ${DT_WARNINGS})
 target_precompile_headers(dreamtown_learning_tests REUSE_FROM dreamtown_torch_pch)
+# The header was compiled for libraries (-fPIC): an executable reusing it must match.
+set_target_properties(dreamtown_learning_tests PROPERTIES POSITION_INDEPENDENT_CODE OFF)
+target_compile_options(dreamtown_learning_tests PRIVATE -fPIC)
 set_source_files_properties(test_mile_config.cpp PROPERTIES
   SKIP_PRECOMPILE_HEADERS ON
   COMPILE_DEFINITIONS DT_MILE_YAML_PATH="${PROJECT_SOURCE_DIR}/configs/mile.yaml")
@@ -38,6 +41,9 @@ target_link_libraries(dreamtown_policy_tests PRIVATE
 target_include_directories(dreamtown_policy_tests SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_compile_options(dreamtown_policy_tests PRIVATE ${DT_WARNINGS})
 target_precompile_headers(dreamtown_policy_tests REUSE_FROM dreamtown_torch_pch)
+# The header was compiled for libraries (-fPIC): an executable reusing it must match.
+set_target_properties(dreamtown_policy_tests PROPERTIES POSITION_INDEPENDENT_CODE OFF)
+target_compile_options(dreamtown_policy_tests PRIVATE -fPIC)
 target_compile_definitions(dreamtown_policy_tests PRIVATE DT_BINARY="$<TARGET_FILE:dreamtown>")
 add_dependencies(dreamtown_policy_tests dreamtown)
 gtest_discover_tests(dreamtown_policy_tests DISCOVERY_TIMEOUT 60

@@ -1,0 +1,145 @@
+"""``dreamtown.Env``: one car in a dreamtown town, with gymnasium's API.
+
+The episode is the one ``dreamtown eval`` and ``dreamtown collect`` would set
+up from the same arguments (the C++ Scenario), stepped through the same C++
+Episode loop; the observation is one frame of the episode file format
+(docs/datasets.md), the reward the Roach reward, the end the leaderboard's.
+"""
+
+import math
+
+import numpy as np
+
+from . import _core
+from .spaces import box, space_of
+
+
+def _action_to_control(action):
+    """(kind, values): an [acceleration, steering] array or a control dict."""
+    if isinstance(action, dict):
+        unknown = set(action) - {"throttle", "brake", "steer"}
+        if unknown:
+            raise ValueError(f"action: unknown keys {sorted(unknown)}; "
+                             "valid: throttle, brake, steer")
+        vals = [action.get(k, 0.0) for k in ("throttle", "brake", "steer")]
+        kind = "control"
+    else:
+        a = np.asarray(action)
+        if a.shape != (2,):
+            raise ValueError(f"action: expected shape (2,) [acceleration, steering] "
+                             f"or a dict of throttle, brake, steer; got shape {a.shape}")
+        vals = list(a)
+        kind = "action"
+    try:
+        vals = [float(v) for v in vals]
+    except (TypeError, ValueError):
+        raise ValueError(f"action: numbers expected, got {action!r}") from None
+    if not all(math.isfinite(v) for v in vals):
+        raise ValueError(f"action: not finite: {action!r}")
+    return kind, vals
+
+
+class Env:
+    """One car driven from Python. See docs/python.md for every argument.
+
+    ``reset(seed=None, options=None) -> (obs, info)`` and
+    ``step(action) -> (obs, reward, terminated, truncated, info)``.
+    ``seed`` (or ``options["route_seed"]``) picks the episode's route seed;
+    without one, each reset takes the next seed after the previous episode's,
+    starting at ``route_seed``. ``options["repetition"]`` is eval's repetition.
+    """
+
+    def __init__(self, town="Metro", weather="WetSunset", rig="front",
+                 route_seed=0, route_length_m=(500, 2000), vehicles=40,
+                 walkers=60, jaywalkers=0.1, parked_per_km=0, max_seconds=None,
+                 privileged=False, expert=None, render_mode=None):
+        try:
+            lo, hi = (float(x) for x in route_length_m)
+        except (TypeError, ValueError):
+            raise ValueError("route_length_m: give (min, max) metres, "
+                             f"got {route_length_m!r}") from None
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode: {render_mode!r}; valid: None, 'rgb_array'")
+        self._core = _core.EnvCore(
+            town=str(town), weather=str(weather),
+            rig=None if rig is None else str(rig), min_route_m=lo, max_route_m=hi,
+            vehicles=int(vehicles), walkers=int(walkers),
+            jaywalkers=float(jaywalkers), parked_per_km=int(parked_per_km),
+            max_seconds=0.0 if max_seconds is None else float(max_seconds),
+            privileged=bool(privileged), expert="" if expert is None else str(expert))
+        self.town, self.weather, self.rig = town, weather, rig
+        self.privileged, self.expert = bool(privileged), expert
+        self.render_mode = render_mode
+        self.route_seed = int(route_seed)
+        self._next_seed = self.route_seed
+        self._closed = False
+        self.action_space = box(low=[-1.0, -1.0], high=[1.0, 1.0], shape=(2,),
+                                dtype=np.float32)
+        self.observation_space = None  # set by the first reset
+        self.metadata = {"render_modes": ["rgb_array"], "render_fps": None}
+
+    # gymnasium API -----------------------------------------------------
+    def reset(self, seed=None, options=None):
+        self._check_open()
+        options = dict(options or {})
+        unknown = set(options) - {"route_seed", "repetition"}
+        if unknown:
+            raise ValueError(f"reset options: unknown keys {sorted(unknown)}; "
+                             "valid: route_seed, repetition")
+        if seed is not None:
+            self._next_seed = int(seed)
+        if "route_seed" in options:
+            self._next_seed = int(options["route_seed"])
+        route_seed = self._next_seed
+        self._next_seed += 1
+        obs, _, _, _, info = self._core.reset(
+            route_seed, int(options.get("repetition", 0)))
+        self.episode_route_seed = route_seed
+        if self.observation_space is None:
+            self.observation_space = space_of(obs)
+            self.metadata["render_fps"] = 1.0 / self._core.tick_s
+        info["route_seed"] = route_seed
+        info["route_length_m"] = self._core.route_length_m
+        return obs, info
+
+    def step(self, action):
+        self._check_open()
+        if not self._core.running:
+            raise RuntimeError("Env.step: call reset() first")
+        if self._core.done:
+            raise RuntimeError("Env.step: the episode is over; call reset()")
+        kind, vals = _action_to_control(action)
+        if kind == "action":
+            return self._core.step_action(*vals)
+        return self._core.step(*vals)
+
+    def render(self):
+        """The first camera's RGB frame (H x W x 3, uint8), or None without a rig."""
+        self._check_open()
+        return self._core.video_frame()
+
+    def close(self):
+        self._closed = True
+        self._core = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    # helpers -----------------------------------------------------------
+    @property
+    def tick_s(self):
+        """Seconds of simulated time per step."""
+        return self._core.tick_s
+
+    @property
+    def max_ticks(self):
+        """Steps after which the episode is truncated (the route's timeout or max_seconds)."""
+        return self._core.max_ticks
+
+    def _check_open(self):
+        if self._closed:
+            raise RuntimeError("Env: closed")
