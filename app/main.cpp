@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/python_run.h"
 #include "world/town_catalog.h"
 #include "world/town_map.h"
 
@@ -105,6 +106,15 @@ void addBenchRender(CLI::App& bench, Commands& cmds) {
   brender->add_option("--json", br->json, "write the figures to FILE");
 
   cmds.add(brender, [br] { return dt::app::benchRender(*br); });
+}
+
+void addBenchPython(CLI::App& bench, Commands& cmds) {
+  auto* bpy = bench.add_subcommand(
+      "python",
+      "Env steps/s from a Python loop against the C++ loop on the same episode "
+      "(options: bench python --help)");
+  bpy->prefix_command();  // everything after goes to python -m dreamtown.bench
+  cmds.add(bpy, [bpy] { return dt::app::runPythonModule("dreamtown.bench", bpy->remaining()); });
 }
 
 void addBenchLearning(CLI::App& bench, Commands& cmds) {
@@ -401,6 +411,7 @@ int main(int argc, char** argv) {
   addRender(app, cmds);
   addBenchRender(*bench, cmds);
   addBenchLearning(*bench, cmds);
+  addBenchPython(*bench, cmds);
   addEval(app, cmds);
   addEvalBev(app, cmds);
   addCollect(app, cmds);

@@ -1,0 +1,47 @@
+#include "app/python_run.h"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
+
+namespace dt::app {
+
+std::string pythonPackageDir() {
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) throw std::runtime_error("cannot find the dreamtown binary: " + ec.message());
+  return (exe.parent_path() / "python").string();
+}
+
+int runPythonModule(const std::string& module, const std::vector<std::string>& args) {
+  const std::string dir = pythonPackageDir();
+  if (!std::filesystem::exists(std::filesystem::path(dir) / "dreamtown"))
+    throw std::runtime_error("no Python package at " + dir + "/dreamtown; run `make build`");
+  const char* old = std::getenv("PYTHONPATH");
+  const std::string path = old && *old ? dir + ":" + old : dir;
+  std::vector<std::string> argv{DT_PYTHON3, "-m", module};
+  argv.insert(argv.end(), args.begin(), args.end());
+  std::vector<char*> cargv;
+  for (std::string& a : argv) cargv.push_back(a.data());
+  cargv.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
+  if (pid == 0) {
+    setenv("PYTHONPATH", path.c_str(), 1);
+    execv(DT_PYTHON3, cargv.data());
+    std::fprintf(stderr, "cannot run %s: %s\n", DT_PYTHON3, std::strerror(errno));
+    _exit(127);
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) throw std::runtime_error(std::string("waitpid: ") + std::strerror(errno));
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+}
+
+}  // namespace dt::app

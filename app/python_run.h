@@ -1,0 +1,16 @@
+// Runs a module of the Python package (build/python/dreamtown) with the
+// interpreter it was built for: commands whose work is done in Python
+// (`bench python` steps the Env from a Python loop).
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace dt::app {
+
+// The folder that holds the package: python/ beside the dreamtown binary.
+std::string pythonPackageDir();
+// `python3 -m MODULE ARGS...` with the package on PYTHONPATH; its exit code.
+int runPythonModule(const std::string& module, const std::vector<std::string>& args);
+
+}  // namespace dt::app
