@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -11,6 +12,15 @@
 #include "world/world.h"
 
 namespace dt {
+
+class EpisodeSink;
+
+// An agent could not choose a control: a user's Python agent raised, or
+// returned NaN or a wrong shape. The message names the agent and the tick.
+// Evaluation ends that episode with it and goes on with the others.
+struct AgentError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 
 // What an agent believes, for evaluation videos: a learned agent's decoded
 // BEV (classes, size x size, ego-centred like the label) at its last step.
@@ -38,6 +48,11 @@ class Agent {
   // expert's segments of DAgger): the control the car drove with. An agent
   // whose belief reads its own last control (MilePolicy) takes this instead.
   virtual void drove(const VehicleControl& /*applied*/) {}
+  // An agent that observes each tick's outcome as a sink does (a Python
+  // agent's observation is made right after the World ticks, as in Env and
+  // in a collected frame) returns that sink; the loop adds it after the
+  // monitors.
+  virtual EpisodeSink* observer() { return nullptr; }
 };
 
 // An agent that drives with a control other than the demonstration it stands

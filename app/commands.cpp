@@ -12,7 +12,9 @@
 
 #include "agents/collect.h"
 #include "agents/dataset.h"
+#include "app/eval_run.h"
 #include "app/mpi.h"
+#include "app/python_run.h"
 #include "app/registry.h"
 #include "bench/sim_bench.h"
 #include "eval/evaluate.h"
@@ -138,95 +140,20 @@ int benchSim(const BenchSimArgs& a) {
   return 0;
 }
 
-// mile:RUN/checkpoints/last.pt[?mode=..&imagine=..]: one loaded model per spec.
-LearnedAgents mileAgents(std::map<std::string, std::unique_ptr<MileDriver>>& drivers) {
-  LearnedAgents l;
-  l.prefix = "mile:";
-  l.check = [](const std::string& spec) { parseMileSpec(spec); };
-  l.make = [&drivers](const std::string& spec, const TownPtr& town, const Route& route) {
-    auto& d = drivers[spec];
-    if (!d) d = std::make_unique<MileDriver>(parseMileSpec(spec));
-    return d->agent(town, route);
-  };
-  return l;
-}
-
-// Driving score (and, with --bev-iou, the decoded BEV's IoU) against the
-// imagination ratio, one line per checkpoint (and class), when the agents
-// include one checkpoint at several ratios.
-void writeImaginationPlot(const std::vector<AgentSummary>& sum, const std::string& path) {
-  namespace fs = std::filesystem;
-  std::map<std::string, PlotSeries> score, iou;
-  for (const AgentSummary& s : sum) {
-    if (s.agent.rfind("mile:", 0) != 0) continue;
-    const MileSpec m = parseMileSpec(s.agent);
-    if (m.mode != "recurrent") continue;
-    // Legends name the run (RUN of RUN/checkpoints/last.pt), not the whole path.
-    const std::string run = fs::path(m.checkpoint).parent_path().parent_path().filename().string();
-    PlotSeries& l = score[m.checkpoint];
-    l.name = run;
-    l.x.push_back(m.imagine);
-    l.y.push_back(s.driving_score.mean);
-    if (s.bev.ticks == 0) continue;
-    const std::vector<double> v = s.bev.iou();
-    for (size_t k = 0; k < v.size(); ++k) {
-      const std::string cls = bevClassName(bevScoredClasses()[k]);
-      PlotSeries& b = iou[m.checkpoint + " " + cls];
-      b.name = cls + ", " + run;
-      b.x.push_back(m.imagine);
-      b.y.push_back(v[k]);
-    }
-  }
-  const auto panel = [](std::map<std::string, PlotSeries>& lines, const char* title,
-                        const char* ylabel) {
-    PlotPanel p{PlotPanel::Kind::Lines, title, "share of each 2 s imagined", ylabel, {}, {}, false};
-    for (auto& [name, l] : lines) {
-      if (l.x.size() < 2) continue;
-      std::vector<std::pair<double, double>> xy;
-      for (size_t i = 0; i < l.x.size(); ++i) xy.emplace_back(l.x[i], l.y[i]);
-      std::sort(xy.begin(), xy.end());
-      for (size_t i = 0; i < xy.size(); ++i) l.x[i] = xy[i].first, l.y[i] = xy[i].second;
-      p.series.push_back(l);
-    }
-    return p;
-  };
-  std::vector<PlotPanel> panels;
-  PlotPanel p = panel(score, "driving score against imagination", "driving score");
-  if (p.series.empty()) return;
-  panels.push_back(p);
-  PlotPanel b = panel(iou, "decoded BEV IoU against imagination (closed loop)", "IoU");
-  if (!b.series.empty()) panels.push_back(b);
-  writePlots(path, panels, static_cast<int>(panels.size()));
-}
-
 int evalCommand(const EvalArgs& a) {
-  namespace fs = std::filesystem;
-  std::map<std::string, std::unique_ptr<MileDriver>> drivers;
-  const LearnedAgents learned = mileAgents(drivers);
-  const auto agents = parseAgentSpecs(a.agents, learned);
-  const Suite suite = loadSuite(a.suite);
-  if (a.repetitions < 1) throw InputError("--repetitions must be >= 1");
-  if (a.video && a.out.empty())
-    throw InputError("--video needs --out DIR (videos go to DIR/videos)");
-  spdlog::info("evaluating {} agent(s) on suite {}: {} route(s) x {} repetition(s)", agents.size(),
-               suite.name, suite.entries.size(), a.repetitions);
-  EvalOutputs outputs;
-  if (a.video) outputs.video_dir = (fs::path(a.out) / "videos").string();
-  outputs.bev_iou = a.bev_iou;
-  const auto eps = evaluate(suite, agents, a.repetitions, learned, outputs);
-  const auto sum = summariseAgents(eps, a.repetitions);
-  const json j = summaryJson(suite.name, sum);
-  const std::string md = summaryMarkdown(suite.name, sum);
+  MileAgents mile;
+  LearnedAgents kinds = mile.kinds();
+  if (a.agents.find("python:") != std::string::npos) kinds.kinds.push_back(embeddedPythonAgents());
+  EvalRequest r;
+  r.agents = parseAgentSpecs(a.agents, kinds);
+  r.suite = a.suite;
+  r.repetitions = a.repetitions;
+  r.out = a.out;
+  r.video = a.video;
+  r.bev_iou = a.bev_iou;
+  std::string md;
+  const json j = runEval(r, kinds, &md);
   std::cout << md;
-  if (!a.out.empty()) {
-    fs::create_directories(a.out);
-    std::string lines;
-    for (const auto& e : eps) lines += episodeJson(e).dump() + "\n";
-    writeFileAtomic((fs::path(a.out) / "episodes.jsonl").string(), lines);
-    writeJson((fs::path(a.out) / "summary.json").string(), j);
-    writeFileAtomic((fs::path(a.out) / "summary.md").string(), md);
-  }
-  if (!a.out.empty()) writeImaginationPlot(sum, (fs::path(a.out) / "imagination.png").string());
   if (!a.json.empty()) writeJson(a.json, j);
   return 0;
 }
@@ -279,18 +206,18 @@ int collectCommand(const CollectArgs& a) {
   if (a.parked_every_m > 0 && a.parked_per_km >= 0)
     throw InputError("--parked-every and --parked-per-km: give one of them, not both");
   o.scene.parked_every_m = a.parked_every_m;
-  std::map<std::string, std::unique_ptr<MileDriver>> drivers;
+  MileAgents drivers;
   if (!a.learner.empty()) {
-    const LearnedAgents learned = mileAgents(drivers);
-    if (a.learner.rfind(learned.prefix, 0) != 0)
-      throw InputError("--learner '" + a.learner + "': give " + learned.prefix +
-                       "RUN/checkpoints/last.pt");
-    learned.check(a.learner);
+    const LearnedAgents learned = drivers.kinds();
+    const AgentKind& mile = learned.kinds.front();
+    if (!mile.matches(a.learner))
+      throw InputError("--learner '" + a.learner + "': give " + mile.usage);
+    mile.check(a.learner);
     o.learner = a.learner;
     o.learner_share = a.learner_share;
     o.learner_takeover_m = a.learner_takeover_m;
     o.make_learner = [learned, spec = a.learner](const TownPtr& town, const Route& route) {
-      return learned.make(spec, town, route);
+      return learned.kinds.front().make(spec, town, route, nullptr);
     };
   }
   const auto slash = a.shard.find('/');

@@ -1,5 +1,6 @@
 #include "app/python_run.h"
 
+#include <pybind11/embed.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -7,7 +8,10 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 #include <stdexcept>
+
+#include "python/bridge/python_agent.h"
 
 namespace dt::app {
 
@@ -42,6 +46,16 @@ int runPythonModule(const std::string& module, const std::vector<std::string>& a
     if (errno != EINTR) throw std::runtime_error(std::string("waitpid: ") + std::strerror(errno));
   if (WIFEXITED(status)) return WEXITSTATUS(status);
   return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+}
+
+AgentKind embeddedPythonAgents() {
+  // One interpreter for the process, finalised at exit.
+  static std::unique_ptr<pybind11::scoped_interpreter> interpreter;
+  if (!interpreter) {
+    interpreter = std::make_unique<pybind11::scoped_interpreter>();
+    pybind11::module_::import("sys").attr("path").attr("insert")(0, pythonPackageDir());
+  }
+  return dt::py::pythonFileAgents();
 }
 
 }  // namespace dt::app

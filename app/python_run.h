@@ -6,11 +6,18 @@
 #include <string>
 #include <vector>
 
+#include "eval/evaluate.h"
+
 namespace dt::app {
 
 // The folder that holds the package: python/ beside the dreamtown binary.
 std::string pythonPackageDir();
 // `python3 -m MODULE ARGS...` with the package on PYTHONPATH; its exit code.
 int runPythonModule(const std::string& module, const std::vector<std::string>& args);
+
+// `python:FILE.py:Class` agents for `eval`: an interpreter embedded in this
+// process (started on first use; the package beside the binary importable,
+// and the agent file's folder first on sys.path).
+AgentKind embeddedPythonAgents();
 
 }  // namespace dt::app

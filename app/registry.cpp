@@ -51,6 +51,10 @@ json registryItems(const std::string& what) {
                      {"split", nullptr},
                      {"description",
                       "a `dreamtown train` checkpoint on its own cameras, route map and speed"}});
+    items.push_back(
+        {{"name", "python:FILE.py:Class"},
+         {"split", nullptr},
+         {"description", "your Python agent: act(obs) on the Env's observation (docs/python.md)"}});
   } else if (what == "planners") {
     const std::map<std::string, std::string> about{
         {"rrtconnect", "OMPL RRT-Connect, Reeds-Shepp SE(2): fast, first solution"},

@@ -22,6 +22,12 @@
 
 namespace dt {
 
+const AgentKind* LearnedAgents::find(const std::string& spec) const {
+  for (const AgentKind& k : kinds)
+    if (k.matches(spec)) return &k;
+  return nullptr;
+}
+
 std::vector<std::string> parseAgentSpecs(const std::string& specs, const LearnedAgents& learned) {
   std::vector<std::string> out;
   std::stringstream ss(specs);
@@ -33,14 +39,14 @@ std::vector<std::string> parseAgentSpecs(const std::string& specs, const Learned
       if (std::find(names.begin(), names.end(), planner) == names.end())
         throw InputError("--agent " + spec + ": unknown planner '" + planner +
                          "'; valid: " + validMotionPlanners());
-    } else if (!learned.prefix.empty() && spec.rfind(learned.prefix, 0) == 0) {
-      learned.check(spec);
+    } else if (const AgentKind* k = learned.find(spec)) {
+      k->check(spec);
     } else {
-      throw InputError(
-          "--agent '" + spec + "': valid agents are expert:<planner> with planner one of " +
-          validMotionPlanners() +
-          (learned.prefix.empty() ? std::string()
-                                  : ", or " + learned.prefix + "RUN/checkpoints/last.pt"));
+      std::string others;
+      for (const AgentKind& k : learned.kinds) others += ", or " + k.usage;
+      throw InputError("--agent '" + spec +
+                       "': valid agents are expert:<planner> with planner one of " +
+                       validMotionPlanners() + others);
     }
     out.push_back(spec);
   }
@@ -77,7 +83,7 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
           expert = e.get();
           agent = std::move(e);
         } else {
-          agent = learned.make(spec, town, route);
+          agent = learned.find(spec)->make(spec, town, route, &sc);
         }
         RouteMonitor mon(*town, route);
         mon.markParked(sc.parkedIds());
@@ -103,11 +109,23 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
           bev = std::make_unique<BevIouSink>(town, *agent);
           sinks.push_back(bev.get());
         }
+        if (EpisodeSink* o = agent->observer()) sinks.push_back(o);
         const auto t0 = std::chrono::steady_clock::now();
-        const EpisodeResult r =
-            runEpisode(w, {sc.ego(), agent.get()}, sc.others(), sinks, max_ticks, sc.controllers());
+        Episode episode(w, {sc.ego(), agent.get()}, sc.others(), sinks, max_ticks,
+                        sc.controllers());
+        std::string agent_error;
+        try {
+          episode.begin();
+          while (!episode.done()) episode.step();
+        } catch (const AgentError& err) {
+          // A user's agent failed: this episode ends here, the others go on.
+          agent_error = err.what();
+          spdlog::error("{}", agent_error);
+        }
+        episode.end();
+        const EpisodeResult& r = episode.result();
         EpisodeRecord rec;
-        rec.agent = spec;
+        rec.agent = outputs.names.count(spec) ? outputs.names.at(spec) : spec;
         rec.town = e.town;
         rec.weather = e.weather;
         rec.repetition = rep;
@@ -119,7 +137,10 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
         rec.normalized_reward = rew.normalized();
         rec.ticks = r.ticks;
         rec.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        rec.end_reason = mon.endReason().empty() ? "tick limit" : mon.endReason();
+        rec.end_reason = !agent_error.empty()      ? "agent error"
+                         : mon.endReason().empty() ? "tick limit"
+                                                   : mon.endReason();
+        rec.error = agent_error;
         rec.parked = sc.parkedCars();
         rec.vehicles = sc.trafficVehicles();
         rec.walkers = suite.scene.walkers;
@@ -249,6 +270,7 @@ nlohmann::json episodeJson(const EpisodeRecord& e) {
                          return ms;
                        }()}};
   if (e.bev.ticks > 0) j["bev_iou"] = bevIouJson(e.bev);
+  if (!e.error.empty()) j["error"] = e.error;
   return j;
 }
 

@@ -11,6 +11,7 @@
 
 #include "agents/agent.h"
 #include "agents/monitors.h"
+#include "agents/scenario.h"
 #include "eval/bev_iou.h"
 #include "eval/leaderboard.h"
 #include "eval/suites.h"
@@ -34,6 +35,7 @@ struct EpisodeRecord {
   std::string video;               // the episode's MP4 (--video)
   BevIou bev;                      // --bev-iou, for an agent with a decoded BEV (ticks > 0)
   SpeedStats speed;                // how fast it drove (not scored)
+  std::string error;               // the agent's error that ended the episode (AgentError)
 };
 
 struct AgentSummary {
@@ -49,14 +51,21 @@ struct AgentSummary {
   BevIou bev;                 // summed over the agent's episodes
 };
 
-// Learned agents come from outside eval/ (learning/ holds torch): `check`
-// validates a spec (throws InputError), `make` builds its agent for one episode.
-struct LearnedAgents {
-  std::string prefix;  // "mile:"
+// Agents from outside eval/ (learning/'s MILE holds torch; Python's agents
+// an interpreter): `matches` says whether a spec is of this kind, `check`
+// validates it (throws InputError), `make` builds its agent for one episode
+// (`scenario` may be null outside evaluation, e.g. a DAgger learner).
+struct AgentKind {
+  std::string usage;  // how a spec of this kind is written, for error messages
+  std::function<bool(const std::string& spec)> matches;
   std::function<void(const std::string& spec)> check;
   std::function<std::unique_ptr<Agent>(const std::string& spec, const TownPtr& town,
-                                       const Route& route)>
+                                       const Route& route, Scenario* scenario)>
       make;
+};
+struct LearnedAgents {
+  std::vector<AgentKind> kinds;
+  const AgentKind* find(const std::string& spec) const;
 };
 
 // Agent specs: expert:<planner>, or a learned agent's prefix. Throws
@@ -67,6 +76,8 @@ struct EvalOutputs {
   // Each episode also becomes an MP4 here (eval/video.h), named
   // <agent index>_<town>_<weather>_r<repetition>_<route>.mp4.
   std::string video_dir;
+  // The name a spec gets in the records and summaries (default: the spec).
+  std::map<std::string, std::string> names;
   // Learned agents' decoded BEV against the ground truth, every tick
   // (eval/bev_iou.h); decoding costs them time, so step Hz drops.
   bool bev_iou = false;

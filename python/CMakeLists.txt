@@ -1,18 +1,23 @@
-# python/: the dreamtown Python package. The top layer: it may use every
-# library below it. Built into build/python/dreamtown/ (the C++ extension
-# _core beside the package's .py files), importable with
+# python/: the dreamtown Python package, built into build/python/dreamtown/
+# (the C++ extension _core beside the package's .py files), importable with
 # PYTHONPATH=build/python and Debian's /usr/bin/python3.
+#
+# Two layers (docs/architecture.md): python/bridge/ (the environment's C++
+# half, numpy conversions, Python objects as agents of the Episode loop),
+# below app/ because `eval --agent python:...` embeds it; and python/ itself,
+# the extension module, the top layer.
 
-# The environment's C++ half (no Python in it).
-add_library(dreamtown_envcore env_core.cpp)
-target_include_directories(dreamtown_envcore PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(dreamtown_envcore PUBLIC dreamtown_collect dreamtown_eval)
-target_compile_options(dreamtown_envcore PRIVATE ${DT_WARNINGS})
+add_library(dreamtown_pybridge bridge/env_core.cpp bridge/convert.cpp bridge/python_agent.cpp)
+target_include_directories(dreamtown_pybridge PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(dreamtown_pybridge PUBLIC dreamtown_collect dreamtown_eval pybind11::pybind11)
+# pybind11's types are hidden in the extension; code holding them must be too.
+set_target_properties(dreamtown_pybridge PROPERTIES CXX_VISIBILITY_PRESET hidden)
+target_compile_options(dreamtown_pybridge PRIVATE ${DT_WARNINGS})
 
 set(DT_PYTHON_DIR ${PROJECT_BINARY_DIR}/python/dreamtown)
 # NO_EXTRAS: no link-time optimisation (slow to link, and noisy) and no stripping.
 pybind11_add_module(_core NO_EXTRAS module.cpp)
-target_link_libraries(_core PRIVATE dreamtown_envcore dreamtown_registry)
+target_link_libraries(_core PRIVATE dreamtown_pybridge dreamtown_registry dreamtown_evalrun)
 target_compile_options(_core PRIVATE ${DT_WARNINGS})
 set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${DT_PYTHON_DIR})
 

@@ -5,67 +5,26 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <map>
 #include <memory>
+#include <set>
 
+#include "app/eval_run.h"
 #include "app/registry.h"
-#include "python/env_core.h"
+#include "python/bridge/convert.h"
+#include "python/bridge/env_core.h"
+#include "python/bridge/python_agent.h"
 #include "world/town_catalog.h"
 
 namespace py = pybind11;
 using dt::py::EnvConfig;
 using dt::py::EnvCore;
 using dt::py::Field;
+using dt::py::insertField;
+using dt::py::toArray;
+using dt::py::toDict;
 
 namespace {
-
-py::dtype dtypeOf(dt::Dtype t) {
-  switch (t) {
-    case dt::Dtype::U8:
-      return py::dtype::of<uint8_t>();
-    case dt::Dtype::U16:
-      return py::dtype::of<uint16_t>();
-    case dt::Dtype::U32:
-      return py::dtype::of<uint32_t>();
-    case dt::Dtype::I32:
-      return py::dtype::of<int32_t>();
-    case dt::Dtype::F32:
-      return py::dtype::of<float>();
-    case dt::Dtype::F64:
-      return py::dtype::of<double>();
-  }
-  throw std::logic_error("unknown dtype");
-}
-
-// Hands the field's buffer to numpy: the array keeps it alive.
-py::array toArray(Field&& f) {
-  auto* bytes = new std::vector<uint8_t>(std::move(f.bytes));
-  py::capsule owner(bytes, [](void* p) { delete static_cast<std::vector<uint8_t>*>(p); });
-  std::vector<py::ssize_t> shape(f.shape.begin(), f.shape.end());
-  py::array a(dtypeOf(f.type), shape, bytes->data(), owner);
-  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
-  return a;
-}
-
-// "cameras/front/rgb" goes to d["cameras"]["front"]["rgb"].
-void insert(py::dict& root, const std::string& name, py::object value) {
-  py::dict d = root;
-  size_t from = 0;
-  for (size_t slash; (slash = name.find('/', from)) != std::string::npos; from = slash + 1) {
-    const py::str key(name.substr(from, slash - from));
-    if (!d.contains(key)) d[key] = py::dict();
-    d = d[key].cast<py::dict>();
-  }
-  d[py::str(name.substr(from))] = std::move(value);
-}
-
-py::dict toDict(std::vector<Field> fields) {
-  py::dict out;
-  for (Field& f : fields) {
-    const std::string name = f.name;
-    insert(out, name, toArray(std::move(f)));
-  }
-  return out;
-}
 
 py::dict infoDict(const dt::py::StepInfo& i, uint64_t max_ticks) {
   py::list inf;
@@ -88,8 +47,54 @@ py::dict infoDict(const dt::py::StepInfo& i, uint64_t max_ticks) {
   return d;
 }
 
-py::object registry(const std::string& what) {
-  return py::module_::import("json").attr("loads")(dt::app::registryItems(what).dump());
+py::object fromJson(const nlohmann::json& j) {
+  return py::module_::import("json").attr("loads")(j.dump());
+}
+
+py::object registry(const std::string& what) { return fromJson(dt::app::registryItems(what)); }
+
+// dreamtown.evaluate: `agents` maps each name to a spec string (built-in,
+// mile:, python:FILE.py:Class) or to an object with act(obs).
+py::object evaluate(const py::dict& agents, const std::string& suite, int repetitions,
+                    const std::string& out, bool video, bool bev_iou) {
+  dt::app::MileAgents mile;
+  dt::LearnedAgents kinds = mile.kinds();
+  kinds.kinds.push_back(dt::py::pythonFileAgents());
+  std::map<std::string, py::object> objects;
+  dt::app::EvalRequest r;
+  std::vector<std::pair<std::string, std::string>> named;  // (name, spec)
+  for (auto kv : agents) {
+    const std::string name = py::str(kv.first);
+    if (py::isinstance<py::str>(kv.second)) {
+      named.emplace_back(name, kv.second.cast<std::string>());
+    } else {
+      objects[name] = py::reinterpret_borrow<py::object>(kv.second);
+      named.emplace_back(name, name);
+    }
+  }
+  kinds.kinds.push_back(dt::py::pythonObjectAgents(objects));
+  std::set<std::string> seen;
+  for (const auto& [name, spec] : named) {
+    if (spec.find(',') != std::string::npos)
+      throw dt::InputError("agent '" + name + "': one spec per agent, got '" + spec + "'");
+    dt::parseAgentSpecs(spec, kinds);  // throws naming the valid agents
+    if (!seen.insert(spec).second)
+      throw dt::InputError("agent '" + name + "': '" + spec + "' is given twice");
+    r.agents.push_back(spec);
+    if (name != spec) r.names[spec] = name;
+  }
+  if (r.agents.empty()) throw dt::InputError("evaluate: give at least one agent");
+  r.suite = suite;
+  r.repetitions = repetitions;
+  r.out = out;
+  r.video = video;
+  r.bev_iou = bev_iou;
+  nlohmann::json j;
+  {
+    py::gil_scoped_release nogil;
+    j = dt::app::runEval(r, kinds, nullptr);
+  }
+  return fromJson(j);
 }
 
 py::tuple observation(EnvCore& env) {
@@ -108,7 +113,7 @@ py::tuple observation(EnvCore& env) {
   // The per-episode camera calibration, in every observation as in the file.
   for (Field f : env.constants()) {
     const std::string name = f.name;
-    insert(o, name, toArray(std::move(f)));
+    insertField(o, name, toArray(std::move(f)));
   }
   return py::make_tuple(o, i.reward, i.terminated, i.truncated, info);
 }
@@ -122,6 +127,9 @@ PYBIND11_MODULE(_core, m) {
   m.def("registry", &registry, py::arg("what"),
         "the items of one registry, as `dreamtown list WHAT --json` gives them");
   m.def("registry_names", &dt::app::registryNames);
+  m.def("evaluate", &evaluate, py::arg("agents"), py::arg("suite"), py::arg("repetitions"),
+        py::arg("out"), py::arg("video"), py::arg("bev_iou"),
+        "runs `dreamtown eval` on these agents; returns its summary JSON");
 
   py::class_<EnvCore>(m, "EnvCore")
       .def(py::init([](const std::string& town, const std::string& weather,
@@ -160,30 +168,16 @@ PYBIND11_MODULE(_core, m) {
           py::arg("route_seed"), py::arg("repetition") = 0,
           "a new episode; returns (obs, reward, terminated, truncated, info)")
       .def(
-          "step",
-          [](EnvCore& e, double throttle, double brake, double steer) {
+          "act",
+          [](EnvCore& e, py::handle action) {
+            const dt::VehicleControl c = dt::py::controlFrom(action);
             {
               py::gil_scoped_release nogil;
-              dt::VehicleControl c;
-              c.throttle = throttle;
-              c.brake = brake;
-              c.steer = steer;
               e.step(c);
             }
             return observation(e);
           },
-          py::arg("throttle"), py::arg("brake"), py::arg("steer"))
-      .def(
-          "step_action",
-          [](EnvCore& e, double acceleration, double steering) {
-            {
-              py::gil_scoped_release nogil;
-              e.step(dt::VehicleControl::fromAction(acceleration, steering));
-            }
-            return observation(e);
-          },
-          py::arg("acceleration"), py::arg("steering"),
-          "one tick with the dataset's [acceleration, steering] action")
+          py::arg("action"), "one tick with an [acceleration, steering] array or a control dict")
       .def(
           "drive_expert",
           [](EnvCore& e, uint64_t steps) {

@@ -3,7 +3,7 @@
 
 1. Every `#include "folder/..."` under the source folders points to the same
    layer or a lower one (world < world/render < planners < agents < learning <
-   eval < bench < app < python).
+   eval < bench < python/bridge < app < python).
 2. No two source files include each other, directly or round a longer loop
    (a file's .h, .cpp and _impl.h count as one module).
 3. With --closure FILE NAME...: the link closure CMake wrote for a target
@@ -19,8 +19,8 @@ import re
 import subprocess
 import sys
 
-LAYERS = ["world", "world/render", "planners", "agents", "learning", "eval", "bench", "app",
-          "python"]
+LAYERS = ["world", "world/render", "planners", "agents", "learning", "eval", "bench",
+          "python/bridge", "app", "python"]
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"')
 SOURCES = (".h", ".hpp", ".cpp", ".cc")
 

@@ -9,6 +9,7 @@ from ._core import __version__
 from .listing import (agents, blueprints, planners, presets, rigs, styles,
                       suites, towns, weathers)
 from .env import Env
+from .evaluate import evaluate
 
-__all__ = ["__version__", "Env", "towns", "weathers", "styles", "rigs",
+__all__ = ["__version__", "Env", "evaluate", "towns", "weathers", "styles", "rigs",
            "planners", "suites", "agents", "blueprints", "presets"]

@@ -6,37 +6,10 @@ Episode loop; the observation is one frame of the episode file format
 (docs/datasets.md), the reward the Roach reward, the end the leaderboard's.
 """
 
-import math
-
 import numpy as np
 
 from . import _core
 from .spaces import box, space_of
-
-
-def _action_to_control(action):
-    """(kind, values): an [acceleration, steering] array or a control dict."""
-    if isinstance(action, dict):
-        unknown = set(action) - {"throttle", "brake", "steer"}
-        if unknown:
-            raise ValueError(f"action: unknown keys {sorted(unknown)}; "
-                             "valid: throttle, brake, steer")
-        vals = [action.get(k, 0.0) for k in ("throttle", "brake", "steer")]
-        kind = "control"
-    else:
-        a = np.asarray(action)
-        if a.shape != (2,):
-            raise ValueError(f"action: expected shape (2,) [acceleration, steering] "
-                             f"or a dict of throttle, brake, steer; got shape {a.shape}")
-        vals = list(a)
-        kind = "action"
-    try:
-        vals = [float(v) for v in vals]
-    except (TypeError, ValueError):
-        raise ValueError(f"action: numbers expected, got {action!r}") from None
-    if not all(math.isfinite(v) for v in vals):
-        raise ValueError(f"action: not finite: {action!r}")
-    return kind, vals
 
 
 class Env:
@@ -108,10 +81,7 @@ class Env:
             raise RuntimeError("Env.step: call reset() first")
         if self._core.done:
             raise RuntimeError("Env.step: the episode is over; call reset()")
-        kind, vals = _action_to_control(action)
-        if kind == "action":
-            return self._core.step_action(*vals)
-        return self._core.step(*vals)
+        return self._core.act(action)
 
     def render(self):
         """The first camera's RGB frame (H x W x 3, uint8), or None without a rig."""

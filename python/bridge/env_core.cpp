@@ -1,4 +1,4 @@
-#include "python/env_core.h"
+#include "python/bridge/env_core.h"
 
 #include <algorithm>
 #include <cstring>

@@ -1,0 +1,44 @@
+// One evaluation run as `dreamtown eval` makes it, shared with Python's
+// dreamtown.evaluate: the agents over a suite through eval/evaluate.h, then
+// the summary JSON and, with an output folder, episodes.jsonl, summary.json,
+// summary.md and the imagination plot.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "eval/evaluate.h"
+
+namespace dt {
+class MileDriver;
+}
+
+namespace dt::app {
+
+// mile:RUN/checkpoints/last.pt[?mode=..&imagine=..]: one loaded model per
+// spec, kept for the life of this object (the kinds refer to it).
+class MileAgents {
+ public:
+  MileAgents();
+  ~MileAgents();
+  LearnedAgents kinds();
+
+ private:
+  std::shared_ptr<std::map<std::string, std::unique_ptr<MileDriver>>> drivers_;
+};
+
+struct EvalRequest {
+  std::vector<std::string> agents;           // parsed specs (parseAgentSpecs)
+  std::map<std::string, std::string> names;  // the name a spec gets in the results
+  std::string suite, out;
+  int repetitions = 3;
+  bool video = false, bev_iou = false;
+};
+
+// Runs it and returns the summary JSON (`eval --json`); `markdown` gets the table.
+nlohmann::json runEval(const EvalRequest& r, const LearnedAgents& kinds, std::string* markdown);
+
+}  // namespace dt::app
