@@ -12,6 +12,7 @@
 #include "world/bev.h"
 #include "world/episode_file.h"
 #include "world/render/semantic.h"
+#include "world/town_catalog.h"
 
 namespace dt {
 
@@ -211,10 +212,40 @@ void scaleIntrinsics(float* K, double sx, double sy) {
   }
 }
 
+bool chosenFromFrame(const std::string& field) {
+  return field == "expert/action" || field == "expert/control" || field == "expert/steer_noise" ||
+         field == "ego/applied_action";
+}
+
+namespace {
+
+// SequenceSpec::fields of one window, as stored, into batch row b.
+void readFields(EpisodeReader& r, const std::string& path, int stride, uint32_t start,
+                SequenceBatch& out, int b) {
+  const size_t T = static_cast<size_t>(out.T), bs = static_cast<size_t>(b);
+  for (auto& [name, f] : out.fields) {
+    const std::vector<size_t> shape = r.shape("/" + name);
+    if (r.dtype("/" + name) != f.type ||
+        std::vector<size_t>(shape.begin() + 1, shape.end()) != f.frame)
+      throw std::runtime_error(path + ": /" + name +
+                               " has another dtype or shape than in the first episode");
+    const size_t frame_bytes = f.bytes.size() / (static_cast<size_t>(out.B) * T);
+    const uint32_t shift = chosenFromFrame(name) ? 1 : 0;
+    for (size_t t = 0; t < T; ++t) {
+      const std::vector<uint8_t> v = r.frame("/" + name, start + shift + t * stride);
+      std::memcpy(&f.bytes[(bs * T + t) * frame_bytes], v.data(), frame_bytes);
+    }
+  }
+}
+
+}  // namespace
+
 void readWindow(const std::string& dir, const ManifestEpisode& ep, int stride, uint32_t start,
                 SequenceBatch& out, int b) {
   const std::string path = (fs::path(dir) / ep.file).string();
   EpisodeReader& r = readerFor(path);
+  readFields(r, path, stride, start, out, b);
+  if (!out.model_arrays) return;
   const std::vector<std::string> names = r.datasets();
   const std::vector<std::string> cams = cameraNames(names);
   const int T = out.T, N = out.N, H = out.H, W = out.W, G = out.bev, R = out.route;
@@ -287,6 +318,36 @@ void readWindow(const std::string& dir, const ManifestEpisode& ep, int stride, u
 // ---------------------------------------------------------------------------
 // Loader
 
+namespace {
+
+// Each field's dtype and frame shape; throws InputError for a name that is
+// not a per-frame dataset of the file, naming those that are.
+std::map<std::string, SequenceBatch::FieldArray> shapesOfFields(
+    EpisodeReader& r, const std::vector<std::string>& names, const std::string& file) {
+  std::map<std::string, SequenceBatch::FieldArray> out;
+  if (names.empty()) return out;
+  const size_t frames = r.shape("/reward").at(0);
+  std::vector<std::string> valid;
+  for (const std::string& d : r.datasets()) {
+    const std::vector<size_t> s = r.shape(d);
+    // Per frame: one entry a frame (actors/rows has one a row, not a frame).
+    if (!s.empty() && s[0] == frames && d != "/actors/rows") valid.push_back(d.substr(1));
+  }
+  for (const std::string& n : names) {
+    if (std::find(valid.begin(), valid.end(), n) == valid.end()) {
+      std::string list;
+      for (const std::string& v : valid) list += (list.empty() ? "" : ", ") + v;
+      throw InputError("field '" + n + "' is not a per-frame field of " + file +
+                       "; valid: " + list);
+    }
+    const std::vector<size_t> s = r.shape("/" + n);
+    out[n] = {r.dtype("/" + n), std::vector<size_t>(s.begin() + 1, s.end()), {}};
+  }
+  return out;
+}
+
+}  // namespace
+
 struct SequenceLoader::Job {
   uint64_t index = 0;
   std::vector<Window> windows;
@@ -312,8 +373,9 @@ SequenceLoader::SequenceLoader(const std::string& dir, const SequenceSpec& spec,
     throw std::invalid_argument("shard " + std::to_string(shard) + " of " + std::to_string(shards));
   for (const ManifestEpisode& e : manifest_.episodes)
     if (e.discarded.empty()) {
-      cameras_ = static_cast<int>(
-          cameraNames(readerFor((fs::path(dir) / e.file).string()).datasets()).size());
+      EpisodeReader& r = readerFor((fs::path(dir) / e.file).string());
+      cameras_ = static_cast<int>(cameraNames(r.datasets()).size());
+      fields_ = shapesOfFields(r, spec.fields, e.file);
       break;
     }
   for (int i = 0; i < std::max(1, workers); ++i) threads_.emplace_back([this] { work(); });
@@ -365,21 +427,34 @@ void SequenceLoader::work() {
     SequenceBatch& o = job->batch;
     o.B = batch_, o.T = spec_.length, o.N = cameras_, o.H = spec_.height, o.W = spec_.width;
     o.bev = kBevSize, o.route = kRouteSize;
+    o.model_arrays = spec_.model_arrays;
     const size_t B = static_cast<size_t>(o.B), T = static_cast<size_t>(o.T),
                  N = static_cast<size_t>(o.N), G = static_cast<size_t>(o.bev);
-    o.image.assign(B * T * N * 3 * static_cast<size_t>(o.H * o.W), 0.f);
-    o.intrinsics.assign(B * N * 9, 0.f);
-    o.extrinsics.assign(B * N * 16, 0.f);
-    o.route_map.assign(B * T * static_cast<size_t>(o.route * o.route), 0.f);
-    o.speed.assign(B * T, 0.f);
-    o.action.assign(B * T * 2, 0.f);
-    o.applied.assign(B * T * 2, 0.f);
-    o.bev_bits.assign(B * T * G * G, 0);
-    o.centre.assign(B * T * G * G, 0.f);
-    o.offset.assign(B * T * 2 * G * G, 0.f);
-    if (spec_.depth) o.depth.assign(B * T * N * static_cast<size_t>(o.H * o.W), 0.f);
-    if (spec_.semantic) o.semantic.assign(B * T * N * static_cast<size_t>(o.H * o.W), 0);
-    o.windows.assign(B, {});
+    o.fields = fields_;
+    for (auto& [name, f] : o.fields) {
+      size_t n = B * T * dtypeSize(f.type);
+      for (size_t d : f.frame) n *= d;
+      f.bytes.assign(n, 0);
+    }
+    if (!spec_.model_arrays) {
+      o.N = o.H = o.W = 0;
+      o.windows.assign(B, {});
+    }
+    if (spec_.model_arrays) {
+      o.image.assign(B * T * N * 3 * static_cast<size_t>(o.H * o.W), 0.f);
+      o.intrinsics.assign(B * N * 9, 0.f);
+      o.extrinsics.assign(B * N * 16, 0.f);
+      o.route_map.assign(B * T * static_cast<size_t>(o.route * o.route), 0.f);
+      o.speed.assign(B * T, 0.f);
+      o.action.assign(B * T * 2, 0.f);
+      o.applied.assign(B * T * 2, 0.f);
+      o.bev_bits.assign(B * T * G * G, 0);
+      o.centre.assign(B * T * G * G, 0.f);
+      o.offset.assign(B * T * 2 * G * G, 0.f);
+      if (spec_.depth) o.depth.assign(B * T * N * static_cast<size_t>(o.H * o.W), 0.f);
+      if (spec_.semantic) o.semantic.assign(B * T * N * static_cast<size_t>(o.H * o.W), 0);
+      o.windows.assign(B, {});
+    }
     std::string error;
     try {
       for (size_t b = 0; b < B; ++b) {

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "agents/dataset.h"
+#include "world/episode_file.h"
 
 namespace dt {
 
@@ -36,7 +37,20 @@ struct SequenceSpec {
   // Also read each camera's semantic image (SequenceBatch::semantic), for
   // loss.camera_segmentation.
   bool semantic = false;
+  // The model's arrays (image, route map, speed, actions, BEV; the trainer's);
+  // off when only `fields` are wanted.
+  bool model_arrays = true;
+  // Fields of the episode file read as stored (SequenceBatch::fields; Python's
+  // dreamtown.data): any per-frame dataset, "cameras/front/rgb", "bev/label",
+  // "ego/pose", ... What the expert chose and the vehicle drove with
+  // (expert/action, expert/control, expert/steer_noise, ego/applied_action)
+  // is read as the trainer reads its actions: the one chosen from frame t,
+  // which the file holds at frame t + 1.
+  std::vector<std::string> fields;
 };
+
+// Whether a field is one chosen from a frame (stored one frame later).
+bool chosenFromFrame(const std::string& field);
 
 struct EpisodeMotion {
   std::vector<float> speed, acceleration;  // per frame
@@ -107,6 +121,14 @@ struct SequenceBatch {
   // (modelSemantic); empty unless the spec asks for it.
   std::vector<uint8_t> semantic;
   std::vector<Window> windows;  // where each sequence came from
+  // SequenceSpec::fields: (B, T, frame shape...) in the file's dtype.
+  struct FieldArray {
+    Dtype type = Dtype::U8;
+    std::vector<size_t> frame;  // one frame's shape
+    std::vector<uint8_t> bytes;
+  };
+  std::map<std::string, FieldArray> fields;
+  bool model_arrays = true;
 };
 
 // A camera's RGB (height x width x 3, 8-bit) as the model reads it: resized to
@@ -151,6 +173,9 @@ class SequenceLoader {
   size_t windows() const { return sampler_.windows(); }
   const SequenceSampler& sampler() const { return sampler_; }
   int cameras() const { return cameras_; }
+  // Each of SequenceSpec::fields' dtype and frame shape, from the first kept
+  // episode (every episode must match it).
+  const std::map<std::string, SequenceBatch::FieldArray>& fieldShapes() const { return fields_; }
 
  private:
   struct Job;
@@ -160,6 +185,7 @@ class SequenceLoader {
   Manifest manifest_;
   SequenceSpec spec_;
   int batch_ = 0, cameras_ = 0, prefetch_ = 0, shard_ = 0, shards_ = 1;
+  std::map<std::string, SequenceBatch::FieldArray> fields_;  // shapes, no bytes
   SequenceSampler sampler_;
   std::vector<SequenceSampler::State> states_;  // the sampler state after each submitted batch
   uint64_t submitted_ = 0, returned_ = 0;

@@ -124,6 +124,8 @@ std::unique_ptr<mile::DataParallel> joinRanks(const mile::WorldInfo& world) {
   return std::make_unique<mile::DataParallel>(world);
 }
 
+}  // namespace
+
 SequenceSpec sequenceSpec(const MileConfig& cfg) {
   SequenceSpec spec;
   spec.length = cfg.sequence.length;
@@ -136,6 +138,8 @@ SequenceSpec sequenceSpec(const MileConfig& cfg) {
   spec.semantic = cfg.supervisesCamera();
   return spec;
 }
+
+namespace {
 
 std::unique_ptr<SequenceLoader> openLoader(const TrainOptions& opt, const MileConfig& cfg,
                                            const SequenceSpec& spec, const mile::WorldInfo& world) {

@@ -11,6 +11,9 @@
 #include <string>
 #include <vector>
 
+#include "learning/mile_config.h"
+#include "learning/sequences.h"
+
 namespace dt {
 
 struct TrainOptions {
@@ -35,5 +38,9 @@ struct TrainResult {
 // Throws InputError (bad preset, key, data directory, or a run made with other
 // settings) and std::runtime_error (I/O).
 TrainResult train(const TrainOptions& opt);
+// The windows a config's model trains on: its sequence length and rate, the
+// standstill rule, its image size, and depth and semantic images where its
+// losses need them (dreamtown.data.Sequences reads with the same spec).
+SequenceSpec sequenceSpec(const MileConfig& cfg);
 
 }  // namespace dt
