@@ -3,6 +3,7 @@
 #include <cmath>
 #include <random>
 
+#include "world/town_catalog.h"
 #include "world/weather.h"
 
 namespace dt {
@@ -17,6 +18,30 @@ Scenario::Scenario(TownPtr town, const ScenarioSpec& spec)
   World& w = *world_;
   const Pose2 start = route_.start(*town);
   ego_ = w.spawnVehicle(spec.ego_blueprint, start);
+  egos_ = {ego_};
+  ego_routes_ = {route_};
+  std::vector<Vec2> starts{start.p};
+  for (int k = 1; k <= spec.extra_egos; ++k) {
+    // Each extra car's route from its own seed; a start nearer than 20 m to
+    // another car's takes the next seed.
+    bool placed = false;
+    for (uint64_t attempt = 0; attempt < 200 && !placed; ++attempt) {
+      const uint64_t seed =
+          spec.route_seed * 1000003ull + static_cast<uint64_t>(k) * 7919ull + attempt * 104729ull;
+      Route r = RoutePlanner(*town).random(spec.min_route_m, spec.max_route_m, seed);
+      const Pose2 p = r.start(*town);
+      bool clear = true;
+      for (const Vec2& q : starts) clear = clear && (p.p - q).norm() >= 20.0;
+      if (!clear) continue;
+      starts.push_back(p.p);
+      egos_.push_back(w.spawnVehicle(spec.ego_blueprint, p));
+      ego_routes_.push_back(std::move(r));
+      placed = true;
+    }
+    if (!placed)
+      throw InputError("scenario: no start 20 m clear of the other " + std::to_string(k) +
+                       " cars for car " + std::to_string(k) + " in town " + town->name());
+  }
   // Parked cars in the route's road lanes, away from junctions and the start.
   std::mt19937_64 rng(spec.route_seed * 7919 + 17);
   const auto park = [&](const Lane& l, double at) {

@@ -29,6 +29,9 @@ struct ScenarioSpec {
   std::string ego_blueprint = kEgoBlueprint;
   std::string traffic_planner = "rrtconnect";
   int substeps = WorldConfig{}.substeps;  // physics substeps a tick
+  // More cars driven from outside (Python's MultiAgentEnv), each at the start
+  // of its own seeded route, at least 20 m from every other such car.
+  int extra_egos = 0;
 };
 
 class Scenario {
@@ -38,6 +41,9 @@ class Scenario {
   const World& world() const { return *world_; }
   int ego() const { return ego_; }
   const Route& route() const { return route_; }
+  // The ego and the extra egos (ScenarioSpec::extra_egos), and their routes.
+  const std::vector<int>& egos() const { return egos_; }
+  const std::vector<Route>& egoRoutes() const { return ego_routes_; }
   // Every other driven vehicle (parked cars, traffic) and the walkers.
   const std::vector<Driver>& others() const { return others_; }
   std::vector<WorldController*> controllers() { return traffic_->controllers(); }
@@ -64,6 +70,8 @@ class Scenario {
   Route route_;
   std::unique_ptr<World> world_;
   int ego_ = -1;
+  std::vector<int> egos_;
+  std::vector<Route> ego_routes_;
   Parked hold_;
   std::vector<int> parked_;
   std::unique_ptr<Traffic> traffic_;

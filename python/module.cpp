@@ -14,6 +14,7 @@
 #include "python/bridge/convert.h"
 #include "python/bridge/env_core.h"
 #include "python/bridge/python_agent.h"
+#include "python/sequences_binding.h"
 #include "world/town_catalog.h"
 
 namespace py = pybind11;
@@ -97,9 +98,10 @@ py::object evaluate(const py::dict& agents, const std::string& suite, int repeti
   return fromJson(j);
 }
 
-py::tuple observation(EnvCore& env) {
-  std::vector<Field> obs = env.observation();
-  const dt::py::StepInfo& i = env.info();
+// Car k's (obs, reward, terminated, truncated, info).
+py::tuple observation(EnvCore& env, int k = 0) {
+  std::vector<Field> obs = env.observation(k);
+  const dt::py::StepInfo& i = env.info(k);
   py::dict info = infoDict(i, env.maxTicks());
   if (!i.previous_flow.empty()) {
     Field f{"bev_flow",
@@ -115,7 +117,15 @@ py::tuple observation(EnvCore& env) {
     const std::string name = f.name;
     insertField(o, name, toArray(std::move(f)));
   }
+  info["route_length_m"] = env.log(k).route_length_m;
   return py::make_tuple(o, i.reward, i.terminated, i.truncated, info);
+}
+
+// Every car's, as a list (MultiAgentEnv keys them by agent id).
+py::list observations(EnvCore& env) {
+  py::list out;
+  for (int k = 0; k < env.agents(); ++k) out.append(observation(env, k));
+  return out;
 }
 
 }  // namespace
@@ -127,6 +137,7 @@ PYBIND11_MODULE(_core, m) {
   m.def("registry", &registry, py::arg("what"),
         "the items of one registry, as `dreamtown list WHAT --json` gives them");
   m.def("registry_names", &dt::app::registryNames);
+  dt::py_bindings::addSequences(m);
   m.def("evaluate", &evaluate, py::arg("agents"), py::arg("suite"), py::arg("repetitions"),
         py::arg("out"), py::arg("video"), py::arg("bev_iou"),
         "runs `dreamtown eval` on these agents; returns its summary JSON");
@@ -135,7 +146,7 @@ PYBIND11_MODULE(_core, m) {
       .def(py::init([](const std::string& town, const std::string& weather,
                        std::optional<std::string> rig, double min_route_m, double max_route_m,
                        int vehicles, int walkers, double jaywalkers, int parked_per_km,
-                       double max_seconds, bool privileged, const std::string& expert) {
+                       double max_seconds, bool privileged, const std::string& expert, int agents) {
              EnvConfig c;
              c.town = town;
              c.scene.weather = weather;
@@ -149,13 +160,14 @@ PYBIND11_MODULE(_core, m) {
              c.max_seconds = max_seconds;
              c.privileged = privileged;
              c.expert = expert;
+             c.agents = agents;
              py::gil_scoped_release nogil;
              return std::make_unique<EnvCore>(c);
            }),
            py::arg("town"), py::arg("weather"), py::arg("rig"), py::arg("min_route_m"),
            py::arg("max_route_m"), py::arg("vehicles"), py::arg("walkers"), py::arg("jaywalkers"),
            py::arg("parked_per_km"), py::arg("max_seconds"), py::arg("privileged"),
-           py::arg("expert"))
+           py::arg("expert"), py::arg("agents") = 1)
       .def(
           "reset",
           [](EnvCore& e, uint64_t route_seed, int repetition) {
@@ -163,7 +175,7 @@ PYBIND11_MODULE(_core, m) {
               py::gil_scoped_release nogil;
               e.reset(route_seed, repetition);
             }
-            return observation(e);
+            return observations(e);
           },
           py::arg("route_seed"), py::arg("repetition") = 0,
           "a new episode; returns (obs, reward, terminated, truncated, info)")
@@ -178,6 +190,25 @@ PYBIND11_MODULE(_core, m) {
             return observation(e);
           },
           py::arg("action"), "one tick with an [acceleration, steering] array or a control dict")
+      .def(
+          "act_all",
+          [](EnvCore& e, const py::list& actions) {
+            if (static_cast<int>(actions.size()) != e.agents())
+              throw std::invalid_argument("one action per car expected");
+            std::vector<dt::VehicleControl> c;
+            for (size_t k = 0; k < actions.size(); ++k)
+              c.push_back(actions[k].is_none() ? dt::VehicleControl{0, 1, 0}
+                                               : dt::py::controlFrom(actions[k]));
+            {
+              py::gil_scoped_release nogil;
+              e.step(c);
+            }
+            return observations(e);
+          },
+          py::arg("actions"), "one tick with every car's action (None: a finished car)")
+      .def("observations", &observations)
+      .def("car_done", &EnvCore::carDone)
+      .def_property_readonly("agents", &EnvCore::agents)
       .def(
           "drive_expert",
           [](EnvCore& e, uint64_t steps) {

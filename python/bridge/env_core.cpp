@@ -55,112 +55,190 @@ EnvCore::EnvCore(const EnvConfig& cfg) : cfg_(cfg) {
   if (!(cfg_.scene.jaywalkers >= 0 && cfg_.scene.jaywalkers <= 1))
     throw InputError("jaywalkers: a share in [0, 1]");
   if (!(cfg_.max_seconds >= 0)) throw InputError("max_seconds: give seconds > 0, or None");
+  if (cfg_.agents < 1 || cfg_.agents > 64) throw InputError("agents: give 1 to 64 cars");
+  cfg_.scene.extra_egos = cfg_.agents - 1;
   town_ = townFor(cfg_.town);  // throws naming the valid towns and styles
 }
 
+// One car driven from outside: its route's monitor, reward and speed, what
+// it observes, its expert, and what it was told last.
+struct EnvCore::Car {
+  int vehicle = -1;
+  std::unique_ptr<RouteMonitor> monitor;
+  std::unique_ptr<RewardMonitor> reward;
+  std::unique_ptr<SpeedMonitor> speed;
+  std::unique_ptr<Observer> observer;
+  std::unique_ptr<Expert> expert;
+  Fields obs;
+  StepInfo info;
+  size_t infractions_seen = 0;
+  uint64_t tick_limit = 0;
+  bool done = false;              // reported ended
+  VehicleControl expert_control;  // the last observation's expert/control, as f32
+};
+
+// Every car's monitors as the Episode's sinks, each ticked with its own
+// vehicle and the control it drove with; a finished car's no longer. The
+// episode's end is the cars' (EnvCore decides), not any one monitor's.
+class EnvCore::CarSinks : public EpisodeSink {
+ public:
+  explicit CarSinks(std::vector<std::unique_ptr<Car>>& cars) : cars_(cars) {}
+  void begin(const World& w, int) override {
+    for (auto& c : cars_) {
+      c->monitor->begin(w, c->vehicle);
+      c->reward->begin(w, c->vehicle);
+      c->speed->begin(w, c->vehicle);
+    }
+  }
+  void tick(const World& w, int ego, const VehicleControl& applied) override {
+    for (auto& c : cars_) {
+      if (c->done) continue;
+      const VehicleControl u = c->vehicle == ego ? applied : w.actor(c->vehicle).control;
+      c->monitor->tick(w, c->vehicle, u);
+      c->reward->tick(w, c->vehicle, u);
+      c->speed->tick(w, c->vehicle, u);
+    }
+  }
+
+ private:
+  std::vector<std::unique_ptr<Car>>& cars_;
+};
+
 EnvCore::~EnvCore() = default;
+
+EnvCore::Car& EnvCore::car(int k) { return *cars_.at(static_cast<size_t>(k)); }
+const EnvCore::Car& EnvCore::car(int k) const { return *cars_.at(static_cast<size_t>(k)); }
+const std::vector<Field>& EnvCore::observation(int k) const { return car(k).obs.items; }
+const StepInfo& EnvCore::info(int k) const { return car(k).info; }
+bool EnvCore::carDone(int k) const { return car(k).done; }
+const RouteLog& EnvCore::log(int k) const { return car(k).monitor->log(); }
 
 void EnvCore::reset(uint64_t route_seed, int repetition) {
   episode_.reset();
-  observer_.reset();
-  expert_.reset();
+  sinks_.reset();
+  cars_.clear();
   route_seed_ = route_seed;
   repetition_ = repetition;
   ScenarioSpec spec = cfg_.scene;
   spec.route_seed = route_seed;
   spec.repetition = repetition;
   scenario_ = std::make_unique<Scenario>(town_, spec);
-  const Route& route = scenario_->route();
-  monitor_ = std::make_unique<RouteMonitor>(*town_, route);
-  monitor_->markParked(scenario_->parkedIds());
-  reward_ = std::make_unique<RewardMonitor>(*town_, route, *monitor_);
-  speed_ = std::make_unique<SpeedMonitor>(*town_);
-  if (!cfg_.expert.empty())
-    expert_ = std::make_unique<Expert>(*town_, route, scenario_->expertOptions(cfg_.expert));
-  observer_ = std::make_unique<Observer>(town_, route, rig_, cfg_.privileged);
-  episode_ = std::make_unique<Episode>(
-      scenario_->world(), Driver{scenario_->ego(), nullptr}, scenario_->others(),
-      std::vector<EpisodeSink*>{monitor_.get(), reward_.get(), speed_.get()}, maxTicks(),
-      scenario_->controllers());
+  const double tick_s = scenario_->world().config().tick_s;
+  max_ticks_ = 0;
+  for (size_t k = 0; k < scenario_->egos().size(); ++k) {
+    const Route& route = scenario_->egoRoutes()[k];
+    auto c = std::make_unique<Car>();
+    c->vehicle = scenario_->egos()[k];
+    c->monitor = std::make_unique<RouteMonitor>(*town_, route);
+    c->monitor->markParked(scenario_->parkedIds());
+    c->reward = std::make_unique<RewardMonitor>(*town_, route, *c->monitor);
+    c->speed = std::make_unique<SpeedMonitor>(*town_);
+    if (!cfg_.expert.empty())
+      c->expert = std::make_unique<Expert>(*town_, route, scenario_->expertOptions(cfg_.expert));
+    c->observer = std::make_unique<Observer>(town_, route, rig_, cfg_.privileged);
+    c->tick_limit = c->monitor->tickLimit(tick_s);
+    if (cfg_.max_seconds > 0)  // cut as eval cuts a suite
+      c->tick_limit = std::min(c->tick_limit, static_cast<uint64_t>(cfg_.max_seconds / tick_s));
+    max_ticks_ = std::max(max_ticks_, c->tick_limit);
+    cars_.push_back(std::move(c));
+  }
+  sinks_ = std::make_unique<CarSinks>(cars_);
+  episode_ = std::make_unique<Episode>(scenario_->world(), Driver{scenario_->ego(), nullptr},
+                                       scenario_->others(), std::vector<EpisodeSink*>{sinks_.get()},
+                                       max_ticks_, scenario_->controllers());
   episode_->begin();
   constants_ = Fields();
-  observer_->constants(constants_);
-  infractions_seen_ = 0;
-  info_ = StepInfo();
+  cars_.front()->observer->constants(constants_);
   observe();
 }
 
-uint64_t EnvCore::maxTicks() const {
-  const double tick_s = scenario_->world().config().tick_s;
-  uint64_t n = monitor_->tickLimit(tick_s);
-  if (cfg_.max_seconds > 0)
-    n = std::min(n, static_cast<uint64_t>(cfg_.max_seconds / tick_s));  // as eval cuts a suite
-  return n;
+bool EnvCore::done() const {
+  if (!episode_ || episode_->done()) return true;
+  for (const auto& c : cars_)
+    if (!c->done) return false;
+  return true;
 }
 
-const RouteLog& EnvCore::log() const { return monitor_->log(); }
-
-bool EnvCore::done() const { return !episode_ || episode_->done(); }
-
-void EnvCore::step(const VehicleControl& control) {
+void EnvCore::step(const std::vector<VehicleControl>& controls) {
   if (!episode_) throw std::logic_error("Env.step: call reset() first");
-  if (episode_->done())
+  if (done())
     throw std::logic_error("Env.step: the episode is over (terminated or truncated); call reset()");
-  episode_->step(control);
-  info_ = StepInfo();
-  info_.previous_flow = observer_->previousFlow(scenario_->world());
-  info_.reward = reward_->last().total();
-  const auto& all = monitor_->log().infractions;
-  info_.infractions.assign(all.begin() + static_cast<long>(infractions_seen_), all.end());
-  infractions_seen_ = all.size();
-  if (episode_->done()) {
-    // The route's end may add the reward's terminal penalty (unfinished: -1):
-    // it belongs to this last tick, so that the rewards sum to eval's.
-    const double before = reward_->total();
-    episode_->end();
-    info_.reward += reward_->total() - before;
-    info_.terminated = monitor_->wantsStop() && monitor_->endReason() != "timeout";
-    info_.truncated = !info_.terminated;
-    info_.end_reason = monitor_->endReason().empty() ? "tick limit" : monitor_->endReason();
+  if (controls.size() != cars_.size())
+    throw std::logic_error("Env.step: one control per car expected");
+  World& w = scenario_->world();
+  // The ego's control goes through the Episode; the other cars' onto the
+  // World now, after prepare(), as the Episode puts the ego's. A finished car stands.
+  for (size_t k = 1; k < cars_.size(); ++k)
+    w.applyControl(cars_[k]->vehicle,
+                   cars_[k]->done ? VehicleControl{0, 1, 0} : controls[k].clamped());
+  episode_->step(cars_[0]->done ? VehicleControl{0, 1, 0} : controls[0]);
+  const uint64_t tick = episode_->result().ticks;
+  for (auto& c : cars_) {
+    if (c->done) {
+      c->info = StepInfo();
+      continue;
+    }
+    StepInfo& i = c->info;
+    i = StepInfo();
+    i.previous_flow = c->observer->previousFlow(w);
+    i.reward = c->reward->last().total();
+    const auto& all = c->monitor->log().infractions;
+    i.infractions.assign(all.begin() + static_cast<long>(c->infractions_seen), all.end());
+    c->infractions_seen = all.size();
+    if (c->monitor->wantsStop() || tick >= c->tick_limit) {
+      // The route's end may add the reward's terminal penalty (unfinished:
+      // -1): it belongs to this last tick, so that the rewards sum to eval's.
+      const double before = c->reward->total();
+      c->reward->end(w, c->vehicle);
+      i.reward += c->reward->total() - before;
+      i.terminated = c->monitor->wantsStop() && c->monitor->endReason() != "timeout";
+      i.truncated = !i.terminated;
+      i.end_reason = c->monitor->endReason().empty() ? "tick limit" : c->monitor->endReason();
+      c->done = true;
+    }
   }
+  if (done()) episode_->end();
   observe();
 }
 
 void EnvCore::driveExpert(uint64_t steps) {
-  if (!expert_) throw std::logic_error("EnvCore::driveExpert: the Env has no expert");
+  if (cars_.empty() || !cars_[0]->expert)
+    throw std::logic_error("EnvCore::driveExpert: the Env has no expert");
   for (uint64_t k = 0; k < steps; ++k) {
     if (done()) reset(route_seed_ + 1, repetition_);
-    step(expert_control_);
+    step(cars_[0]->expert_control);
   }
 }
 
 void EnvCore::observe() {
-  obs_ = Fields();
-  observer_->observe(scenario_->world(), scenario_->ego(), obs_);
-  // The expert chooses in the state the ego's agent would see in the loop:
-  // after the walkers and the other drivers have made their choices.
-  if (!episode_->done()) episode_->prepare();
-  if (expert_) {
-    const VehicleControl c = expert_->act(scenario_->world(), scenario_->ego());
-    putAction("expert/action", c, obs_);
-    putControl("expert/control", c, obs_);
-    expert_control_ = {static_cast<float>(c.throttle), static_cast<float>(c.brake),
-                       static_cast<float>(c.steer)};
+  World& w = scenario_->world();
+  for (auto& c : cars_) {
+    c->obs = Fields();
+    c->observer->observe(w, c->vehicle, c->obs);
   }
-  scoreSoFar();
-}
-
-void EnvCore::scoreSoFar() {
-  const RouteScore s = scoreRoute(monitor_->log());
-  info_.route_completion = s.route_completion;
-  info_.driving_score = s.driving_score;
-  info_.infraction_penalty = s.infraction_penalty;
-  info_.tick = episode_->result().ticks;
-  info_.sim_time = episode_->result().sim_seconds;
+  // The experts choose in the state the ego's agent would see in the loop:
+  // after the walkers and the other drivers have made their choices.
+  if (!done()) episode_->prepare();
+  const uint64_t tick = episode_->result().ticks;
+  for (auto& c : cars_) {
+    if (c->expert) {
+      const VehicleControl e = c->expert->act(w, c->vehicle);
+      putAction("expert/action", e, c->obs);
+      putControl("expert/control", e, c->obs);
+      c->expert_control = {static_cast<float>(e.throttle), static_cast<float>(e.brake),
+                           static_cast<float>(e.steer)};
+    }
+    const RouteScore s = scoreRoute(c->monitor->log());
+    c->info.route_completion = s.route_completion;
+    c->info.driving_score = s.driving_score;
+    c->info.infraction_penalty = s.infraction_penalty;
+    c->info.tick = tick;
+    c->info.sim_time = episode_->result().sim_seconds;
+  }
 }
 
 const Field* EnvCore::videoFrame() const {
-  for (const Field& f : obs_.items)
+  for (const Field& f : cars_.front()->obs.items)
     if (f.name.rfind("cameras/", 0) == 0 && f.name.size() > 4 &&
         f.name.compare(f.name.size() - 4, 4, "/rgb") == 0)
       return &f;

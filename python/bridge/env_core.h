@@ -49,9 +49,10 @@ struct EnvConfig {
   bool privileged = false;
   std::string expert;      // a planner: also the expert's action for the observed state
   double max_seconds = 0;  // > 0: truncate the episode then (beside the route's own timeout)
+  int agents = 1;          // cars driven from outside (MultiAgentEnv); Env has one
 };
 
-// What a step reports besides the observation (`info` in Python).
+// What a step reports to one car besides its observation (`info` in Python).
 struct StepInfo {
   double reward = 0;
   bool terminated = false, truncated = false;
@@ -66,6 +67,12 @@ struct StepInfo {
 // Throws InputError for an unknown town, weather, rig or planner.
 TownPtr townFor(const std::string& spec);
 
+// The C++ half of Env and MultiAgentEnv: config.agents cars, each with its
+// own route (Scenario's extra egos), route monitor, reward, observer and
+// expert, in one World stepped through one Episode. Car 0 is the Episode's
+// ego; the others' controls are put on the World between prepare() and the
+// step, as the ego's is. A car whose route has ended stands with its brake
+// on while the others drive on; the episode ends when every car's has.
 class EnvCore {
  public:
   explicit EnvCore(const EnvConfig& cfg);
@@ -75,45 +82,47 @@ class EnvCore {
 
   // A new episode: the Scenario of (config, route_seed, repetition).
   void reset(uint64_t route_seed, int repetition = 0);
-  // One tick with this control (clamped); throws std::logic_error after the end.
-  void step(const VehicleControl& control);
-
+  // One tick with each running car's control (clamped); `controls` has one
+  // per car (those of finished cars are ignored). Throws std::logic_error
+  // after the end.
+  void step(const std::vector<VehicleControl>& controls);
+  void step(const VehicleControl& control) { step(std::vector<VehicleControl>{control}); }
   // The benchmark's C++ side: up to `steps` ticks driven by the expert's
   // control from each observation (as a Python loop feeding back
   // obs["expert"]["control"] would), observing every tick; a finished
-  // episode is followed by the next route. Needs `expert`.
+  // episode is followed by the next route. Needs `expert`; car 0 only.
   void driveExpert(uint64_t steps);
 
-  const std::vector<Field>& observation() const { return obs_.items; }
+  int agents() const { return cfg_.agents; }
+  const std::vector<Field>& observation(int car = 0) const;
   // Camera calibration (cameras/NAME/intrinsics|extrinsics), per episode.
   const std::vector<Field>& constants() const { return constants_.items; }
-  const StepInfo& info() const { return info_; }
+  const StepInfo& info(int car = 0) const;
+  bool carDone(int car) const;  // its route has ended (it was reported so)
   bool done() const;
   bool running() const { return episode_ != nullptr; }
   const EnvConfig& config() const { return cfg_; }
   const Scenario& scenario() const { return *scenario_; }
-  const RouteLog& log() const;
-  uint64_t maxTicks() const;
+  const RouteLog& log(int car = 0) const;
+  uint64_t maxTicks() const { return max_ticks_; }
   // The ego's camera picture for people: the first camera's RGB (none without a rig).
   const Field* videoFrame() const;
 
  private:
+  struct Car;
+  class CarSinks;
   void observe();
-  void scoreSoFar();
+  Car& car(int k);
+  const Car& car(int k) const;
   EnvConfig cfg_;
   TownPtr town_;
   std::optional<Rig> rig_;
   std::unique_ptr<Scenario> scenario_;
-  std::unique_ptr<RouteMonitor> monitor_;
-  std::unique_ptr<RewardMonitor> reward_;
-  std::unique_ptr<SpeedMonitor> speed_;
-  std::unique_ptr<Expert> expert_;
-  std::unique_ptr<Observer> observer_;
+  std::vector<std::unique_ptr<Car>> cars_;
+  std::unique_ptr<CarSinks> sinks_;
   std::unique_ptr<Episode> episode_;
-  Fields obs_, constants_;
-  StepInfo info_;
-  size_t infractions_seen_ = 0;
-  VehicleControl expert_control_;  // the last observation's expert/control, as f32
+  Fields constants_;
+  uint64_t max_ticks_ = 0;
   uint64_t route_seed_ = 0;
   int repetition_ = 0;
 };

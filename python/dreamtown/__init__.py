@@ -9,7 +9,9 @@ from ._core import __version__
 from .listing import (agents, blueprints, planners, presets, rigs, styles,
                       suites, towns, weathers)
 from .env import Env
+from .multi import MultiAgentEnv
 from .evaluate import evaluate
+from . import data
 
-__all__ = ["__version__", "Env", "evaluate", "towns", "weathers", "styles", "rigs",
+__all__ = ["__version__", "Env", "MultiAgentEnv", "evaluate", "data", "towns", "weathers", "styles", "rigs",
            "planners", "suites", "agents", "blueprints", "presets"]

@@ -66,13 +66,12 @@ class Env:
         route_seed = self._next_seed
         self._next_seed += 1
         obs, _, _, _, info = self._core.reset(
-            route_seed, int(options.get("repetition", 0)))
+            route_seed, int(options.get("repetition", 0)))[0]
         self.episode_route_seed = route_seed
         if self.observation_space is None:
             self.observation_space = space_of(obs)
             self.metadata["render_fps"] = 1.0 / self._core.tick_s
         info["route_seed"] = route_seed
-        info["route_length_m"] = self._core.route_length_m
         return obs, info
 
     def step(self, action):

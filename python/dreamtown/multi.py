@@ -1,0 +1,114 @@
+"""``dreamtown.MultiAgentEnv``: several cars driven from Python in one street.
+
+PettingZoo's parallel API: ``reset()`` gives ``(observations, infos)`` and
+``step(actions)`` five dicts keyed by agent id (``"car_0"``, ...). Each car
+has its own route, route monitor and Roach reward, among the usual traffic
+and walkers; collisions between two of them are infractions of both. It is
+``Env`` with more cars (the same C++ core; car 0's episode is ``Env``'s).
+"""
+
+import numpy as np
+
+from . import _core
+from .spaces import box, space_of
+
+
+class MultiAgentEnv:
+    """``agents`` cars; every other argument as ``Env``'s (docs/python.md).
+
+    A car whose route has ended (terminated or truncated) leaves ``agents``
+    and stands with its brake on; the episode ends when every car has.
+    """
+
+    metadata = {"name": "dreamtown_multi_v0", "render_modes": ["rgb_array"]}
+
+    def __init__(self, agents=2, town="Metro", weather="WetSunset", rig="front",
+                 route_seed=0, route_length_m=(500, 2000), vehicles=40, walkers=60,
+                 jaywalkers=0.1, parked_per_km=0, max_seconds=None, privileged=False,
+                 expert=None):
+        try:
+            lo, hi = (float(x) for x in route_length_m)
+        except (TypeError, ValueError):
+            raise ValueError("route_length_m: give (min, max) metres, "
+                             f"got {route_length_m!r}") from None
+        n = int(agents)
+        self._core = _core.EnvCore(
+            town=str(town), weather=str(weather),
+            rig=None if rig is None else str(rig), min_route_m=lo, max_route_m=hi,
+            vehicles=int(vehicles), walkers=int(walkers), jaywalkers=float(jaywalkers),
+            parked_per_km=int(parked_per_km),
+            max_seconds=0.0 if max_seconds is None else float(max_seconds),
+            privileged=bool(privileged), expert="" if expert is None else str(expert),
+            agents=n)
+        self.possible_agents = [f"car_{k}" for k in range(n)]
+        self.agents = []
+        self.route_seed = int(route_seed)
+        self._next_seed = self.route_seed
+        self._spaces = None
+        self._action_space = box(low=[-1.0, -1.0], high=[1.0, 1.0], shape=(2,),
+                                 dtype=np.float32)
+
+    def observation_space(self, agent):
+        if self._spaces is None:
+            raise RuntimeError("MultiAgentEnv.observation_space: call reset() first")
+        return self._spaces
+
+    def action_space(self, agent):
+        return self._action_space
+
+    def reset(self, seed=None, options=None):
+        options = dict(options or {})
+        unknown = set(options) - {"route_seed", "repetition"}
+        if unknown:
+            raise ValueError(f"reset options: unknown keys {sorted(unknown)}; "
+                             "valid: route_seed, repetition")
+        if seed is not None:
+            self._next_seed = int(seed)
+        if "route_seed" in options:
+            self._next_seed = int(options["route_seed"])
+        route_seed = self._next_seed
+        self._next_seed += 1
+        out = self._core.reset(route_seed, int(options.get("repetition", 0)))
+        self.agents = list(self.possible_agents)
+        self.episode_route_seed = route_seed
+        obs = {a: o[0] for a, o in zip(self.possible_agents, out)}
+        infos = {a: dict(o[4], route_seed=route_seed) for a, o in zip(self.possible_agents, out)}
+        if self._spaces is None:
+            self._spaces = space_of(obs[self.possible_agents[0]])
+        return obs, infos
+
+    def step(self, actions):
+        if not self.agents:
+            raise RuntimeError("MultiAgentEnv.step: no car is driving; call reset()")
+        unknown = set(actions) - set(self.possible_agents)
+        if unknown:
+            raise ValueError(f"actions: unknown agents {sorted(unknown)}; "
+                             f"valid: {self.possible_agents}")
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise ValueError(f"actions: none given for {missing}")
+        live = set(self.agents)
+        out = self._core.act_all([actions[a] if a in live else None
+                                  for a in self.possible_agents])
+        obs, rewards, terms, truncs, infos = {}, {}, {}, {}, {}
+        for a, (o, r, te, tr, i) in zip(self.possible_agents, out):
+            if a not in live:
+                continue
+            obs[a], rewards[a], terms[a], truncs[a], infos[a] = o, r, te, tr, i
+        self.agents = [a for a in self.agents if not (terms[a] or truncs[a])]
+        return obs, rewards, terms, truncs, infos
+
+    def render(self):
+        """Car 0's first camera frame, or None without a rig."""
+        return self._core.video_frame()
+
+    def close(self):
+        self._core = None
+        self.agents = []
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
