@@ -16,8 +16,9 @@ target_compile_options(dreamtown_pybridge PRIVATE ${DT_WARNINGS})
 
 set(DT_PYTHON_DIR ${PROJECT_BINARY_DIR}/python/dreamtown)
 # NO_EXTRAS: no link-time optimisation (slow to link, and noisy) and no stripping.
-pybind11_add_module(_core NO_EXTRAS module.cpp)
-target_link_libraries(_core PRIVATE dreamtown_pybridge dreamtown_registry dreamtown_evalrun)
+pybind11_add_module(_core NO_EXTRAS module.cpp sequences_binding.cpp)
+target_link_libraries(_core PRIVATE dreamtown_pybridge dreamtown_registry dreamtown_evalrun
+  dreamtown_learning)
 target_compile_options(_core PRIVATE ${DT_WARNINGS})
 set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${DT_PYTHON_DIR})
 
