@@ -152,7 +152,16 @@ int evalCommand(const EvalArgs& a) {
   r.video = a.video;
   r.bev_iou = a.bev_iou;
   std::string md;
-  const json j = runEval(r, kinds, &md);
+  json j;
+  try {
+    j = runEval(r, kinds, &md);
+  } catch (...) {
+    kinds = {};
+    finishPython();
+    throw;
+  }
+  kinds = {};  // the Python agents' kinds go before their interpreter
+  finishPython();
   std::cout << md;
   if (!a.json.empty()) writeJson(a.json, j);
   return 0;

@@ -48,9 +48,18 @@ int runPythonModule(const std::string& module, const std::vector<std::string>& a
   return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
 }
 
+namespace {
+std::unique_ptr<pybind11::scoped_interpreter> interpreter;
+}
+
+void finishPython() {
+  // Before exit: modules loaded into it (torch) would have run their static
+  // destructors first, and finalising after them crashes.
+  interpreter.reset();
+}
+
 AgentKind embeddedPythonAgents() {
-  // One interpreter for the process, finalised at exit.
-  static std::unique_ptr<pybind11::scoped_interpreter> interpreter;
+  // One interpreter for the process, finalised by finishPython().
   if (!interpreter) {
     interpreter = std::make_unique<pybind11::scoped_interpreter>();
     pybind11::module_::import("sys").attr("path").attr("insert")(0, pythonPackageDir());

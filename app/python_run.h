@@ -19,5 +19,7 @@ int runPythonModule(const std::string& module, const std::vector<std::string>& a
 // process (started on first use; the package beside the binary importable,
 // and the agent file's folder first on sys.path).
 AgentKind embeddedPythonAgents();
+// Finalises that interpreter, if one was started; no Python agent may be used after.
+void finishPython();
 
 }  // namespace dt::app
