@@ -34,9 +34,14 @@ foreach(src ${DT_PY_SOURCES})
 endforeach()
 add_custom_target(dreamtown_python ALL DEPENDS ${DT_PY_COPIES} _core)
 
-# pytest through ctest, with Debian's interpreter.
-add_test(NAME python COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
-  ${CMAKE_CURRENT_SOURCE_DIR}/tests -m "not slow")
-set_tests_properties(python PROPERTIES
-  ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=${PROJECT_BINARY_DIR}/python;DREAMTOWN=${PROJECT_BINARY_DIR}/dreamtown;OMP_WAIT_POLICY=PASSIVE"
-  TIMEOUT 900)
+# pytest through ctest, with Debian's interpreter: one test per file, so that
+# ctest -j runs them beside each other and the C++ tests.
+file(GLOB DT_PY_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.py)
+foreach(t ${DT_PY_TESTS})
+  get_filename_component(name ${t} NAME_WE)
+  string(REPLACE "test_" "python_" test_name ${name})
+  add_test(NAME ${test_name} COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${t})
+  set_tests_properties(${test_name} PROPERTIES
+    ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=${PROJECT_BINARY_DIR}/python;DREAMTOWN=${PROJECT_BINARY_DIR}/dreamtown;OMP_WAIT_POLICY=PASSIVE"
+    LABELS python TIMEOUT 900)
+endforeach()

@@ -128,20 +128,8 @@ py::list observations(EnvCore& env) {
   return out;
 }
 
-}  // namespace
-
-PYBIND11_MODULE(_core, m) {
-  m.doc() = "dreamtown's C++ core (use the dreamtown package, not this module)";
-  m.attr("__version__") = DT_VERSION;
-  py::register_exception<dt::InputError>(m, "InputError", PyExc_ValueError);
-  m.def("registry", &registry, py::arg("what"),
-        "the items of one registry, as `dreamtown list WHAT --json` gives them");
-  m.def("registry_names", &dt::app::registryNames);
-  dt::py_bindings::addSequences(m);
-  m.def("evaluate", &evaluate, py::arg("agents"), py::arg("suite"), py::arg("repetitions"),
-        py::arg("out"), py::arg("video"), py::arg("bev_iou"),
-        "runs `dreamtown eval` on these agents; returns its summary JSON");
-
+// EnvCore: the C++ half of Env and MultiAgentEnv (python/dreamtown/env.py, multi.py).
+void addEnv(py::module_& m) {
   py::class_<EnvCore>(m, "EnvCore")
       .def(py::init([](const std::string& town, const std::string& weather,
                        std::optional<std::string> rig, double min_route_m, double max_route_m,
@@ -237,4 +225,21 @@ PYBIND11_MODULE(_core, m) {
             out.push_back(py::make_tuple(c.name, c.height, c.width, c.outputs));
         return out;
       });
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "dreamtown's C++ core (use the dreamtown package, not this module)";
+  m.attr("__version__") = DT_VERSION;
+  py::register_exception<dt::InputError>(m, "InputError", PyExc_ValueError);
+  m.def("registry", &registry, py::arg("what"),
+        "the items of one registry, as `dreamtown list WHAT --json` gives them");
+  m.def("registry_names", &dt::app::registryNames);
+  dt::py_bindings::addSequences(m);
+  m.def("evaluate", &evaluate, py::arg("agents"), py::arg("suite"), py::arg("repetitions"),
+        py::arg("out"), py::arg("video"), py::arg("bev_iou"),
+        "runs `dreamtown eval` on these agents; returns its summary JSON");
+
+  addEnv(m);
 }

@@ -26,10 +26,10 @@ class Policy(nn.Module):
     def __init__(self):
         super().__init__()
         self.camera = nn.Sequential(
-            nn.Conv2d(3, 32, 5, stride=2, padding=2), nn.ReLU(),
-            nn.Conv2d(32, 64, 3, stride=2, padding=1), nn.ReLU(),
-            nn.Conv2d(64, 96, 3, stride=2, padding=1), nn.ReLU(),
-            nn.Conv2d(96, 128, 3, stride=2, padding=1), nn.ReLU(),
+            nn.Conv2d(3, 24, 5, stride=2, padding=2), nn.ReLU(),
+            nn.Conv2d(24, 32, 3, stride=2, padding=1), nn.ReLU(),
+            nn.Conv2d(32, 48, 3, stride=2, padding=1), nn.ReLU(),
+            nn.Conv2d(48, 128, 3, stride=2, padding=1), nn.ReLU(),
             nn.AdaptiveAvgPool2d((2, 6)), nn.Flatten())
         self.route = nn.Sequential(
             nn.Conv2d(1, 16, 5, stride=2, padding=2), nn.ReLU(),

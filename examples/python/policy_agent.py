@@ -24,6 +24,7 @@ class PolicyAgent:
         self.model = Policy()
         self.model.load_state_dict(torch.load(path)["model"])
         self.model.eval()
+        torch.set_num_threads(max(1, os.cpu_count() or 1))
 
     def reset(self, info):
         pass

@@ -29,12 +29,12 @@ def main(argv=None):
     ap.add_argument("--batch-size", type=int, default=32)
     ap.add_argument("--lr", type=float, default=1e-3)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--threads", type=int, default=0, help="torch threads (0: torch's choice)")
+    ap.add_argument("--threads", type=int, default=os.cpu_count(),
+                    help="torch threads (Debian's torch starts with one)")
     ap.add_argument("--out", default="policy.pt")
     args = ap.parse_args(argv)
     torch.manual_seed(args.seed)
-    if args.threads:
-        torch.set_num_threads(args.threads)
+    torch.set_num_threads(max(1, args.threads))
     data = dreamtown.data.TorchSequences(args.data, sequence_length=1,
                                          batch_size=args.batch_size, seed=args.seed,
                                          fields=FIELDS, batches=args.steps)
