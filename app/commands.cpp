@@ -17,6 +17,7 @@
 #include "app/python_run.h"
 #include "app/registry.h"
 #include "bench/sim_bench.h"
+#include "eval/compare.h"
 #include "eval/evaluate.h"
 #include "eval/leaderboard.h"
 #include "learning/bench_learning.h"
@@ -167,6 +168,23 @@ int evalCommand(const EvalArgs& a) {
   return 0;
 }
 
+int compareCommand(const CompareArgs& a) {
+  if (a.logs.size() != 2) throw InputError("compare: give --log A --log B");
+  std::vector<std::vector<EpisodeFigures>> logs;
+  for (const std::string& path : a.logs) {
+    std::ifstream in(path);
+    if (!in || std::filesystem::is_directory(path))
+      throw InputError("compare: cannot read --log " + path);
+    std::stringstream buf;
+    buf << in.rdbuf();
+    logs.push_back(parseEpisodes(buf.str(), path));
+  }
+  const Comparison c = compareEpisodes(logs[0], logs[1], a.agent_a, a.agent_b);
+  std::cout << comparisonMarkdown(c);
+  if (!a.json.empty()) writeJson(a.json, comparisonJson(c));
+  return 0;
+}
+
 int scoreCommand(const std::string& log_path, const std::string& json_path) {
   std::ifstream in(log_path);
   if (!in) throw InputError("score: cannot read --log " + log_path);
@@ -174,7 +192,7 @@ int scoreCommand(const std::string& log_path, const std::string& json_path) {
   buf << in.rdbuf();
   const auto routes = parseRouteLog(buf.str(), log_path);
   const LeaderboardSummary s = summarise(routes);
-  auto ms = [](const MeanStd& m) { return json{{"mean", m.mean}, {"std", m.std}}; };
+  const auto ms = meanStdJson;
   json per = json::array();
   for (const auto& r : s.routes)
     per.push_back({{"driving_score", r.driving_score},
@@ -188,7 +206,7 @@ int scoreCommand(const std::string& log_path, const std::string& json_path) {
             {"infractions_per_km", s.infractions_per_km}};
   std::printf(
       "%zu routes, %.2f km: driving score %.2f +- %.2f, route completion %.2f +- %.2f, "
-      "infraction penalty %.2f +- %.2f\n",
+      "infraction penalty %.3f +- %.3f\n",
       s.routes.size(), s.km_driven, s.driving_score.mean, s.driving_score.std,
       s.route_completion.mean, s.route_completion.std, s.infraction_penalty.mean,
       s.infraction_penalty.std);

@@ -58,6 +58,11 @@ int benchTrainCommand(const std::string& preset, const std::string& json_path, i
                       const std::string& precision = "");
 int benchInferCommand(const std::string& preset, const std::string& json_path, int threads = 0);
 int scoreCommand(const std::string& log_path, const std::string& json_path);
+struct CompareArgs {
+  std::vector<std::string> logs;  // a, b
+  std::string agent_a, agent_b, json;
+};
+int compareCommand(const CompareArgs& a);
 int demo(const std::string& out_dir, double minutes, const std::string& json_path);
 
 // Writes pretty JSON atomically (X.partial, then rename).

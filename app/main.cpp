@@ -366,6 +366,19 @@ void addScore(CLI::App& app, Commands& cmds) {
   cmds.add(score, [a] { return dt::app::scoreCommand(a->first, a->second); });
 }
 
+void addCompare(CLI::App& app, Commands& cmds) {
+  auto* cmp = app.add_subcommand(
+      "compare", "two evaluations of the same episodes, paired: differences with ci95 and p");
+  auto a = std::make_shared<dt::app::CompareArgs>();
+  cmp->add_option("--log", a->logs, "episodes.jsonl of a, then of b (eval --out)")
+      ->required()
+      ->expected(2);
+  cmp->add_option("--agent-a", a->agent_a, "the agent of log a, when it holds several");
+  cmp->add_option("--agent-b", a->agent_b, "the agent of log b, when it holds several");
+  cmp->add_option("--json", a->json, "write the comparison to FILE");
+  cmds.add(cmp, [a] { return dt::app::compareCommand(*a); });
+}
+
 void addDemo(CLI::App& app, Commands& cmds) {
   auto* demo = app.add_subcommand("demo",
                                   "the main job on embedded defaults: collect, train MILE tiny, "
@@ -418,6 +431,7 @@ int main(int argc, char** argv) {
   addTrain(app, cmds);
   addDataset(app, cmds);
   addScore(app, cmds);
+  addCompare(app, cmds);
   addDemo(app, cmds);
 
   try {

@@ -204,6 +204,23 @@ std::vector<AgentSummary> summariseAgents(const std::vector<EpisodeRecord>& eps,
     s.infraction_penalty = meanStd(ip);
     s.reward = meanStd(rw);
     s.normalized_reward = meanStd(nr);
+    // Intervals over the agent's episodes: routes, and repetitions within them.
+    const auto interval = [&](MeanStd& m, double (*of)(const EpisodeRecord&)) {
+      std::map<std::string, std::vector<double>> routes;
+      for (const auto& e : eps)
+        if (e.agent == agent)
+          routes[e.town + "\n" + e.weather + "\n" + std::to_string(e.route_seed)].push_back(of(e));
+      std::vector<std::vector<double>> groups;
+      for (auto& [key, v] : routes) groups.push_back(std::move(v));
+      m.n = static_cast<size_t>(s.episodes);
+      m.ci95 = bootstrapMean(groups);
+    };
+    interval(s.driving_score, [](const EpisodeRecord& e) { return e.score.driving_score; });
+    interval(s.route_completion, [](const EpisodeRecord& e) { return e.score.route_completion; });
+    interval(s.infraction_penalty,
+             [](const EpisodeRecord& e) { return e.score.infraction_penalty; });
+    interval(s.reward, [](const EpisodeRecord& e) { return e.reward; });
+    interval(s.normalized_reward, [](const EpisodeRecord& e) { return e.normalized_reward; });
     const double km = std::max(s.km_driven, 1e-9);
     s.infractions_per_km = {
         {"pedestrian", counts["collision_pedestrian"] / km},
@@ -275,7 +292,7 @@ nlohmann::json episodeJson(const EpisodeRecord& e) {
 }
 
 nlohmann::json summaryJson(const std::string& suite, const std::vector<AgentSummary>& s) {
-  auto ms = [](const MeanStd& m) { return nlohmann::json{{"mean", m.mean}, {"std", m.std}}; };
+  const auto ms = meanStdJson;
   nlohmann::json agents = nlohmann::json::array();
   for (const auto& a : s) {
     agents.push_back({{"agent", a.agent},
@@ -298,19 +315,23 @@ nlohmann::json summaryJson(const std::string& suite, const std::vector<AgentSumm
 
 std::string summaryMarkdown(const std::string& suite, const std::vector<AgentSummary>& s) {
   std::ostringstream o;
-  o << "Suite `" << suite << "` (mean +- std over repetitions)\n\n"
+  o << "Suite `" << suite << "` (mean [95 % bootstrap interval over routes and repetitions])\n\n"
     << "| agent | episodes | driving score | route completion | infraction penalty | reward | "
        "norm. reward | km | step Hz |\n"
     << "|---|---|---|---|---|---|---|---|---|\n";
   char buf[512];
   for (const auto& a : s) {
-    std::snprintf(buf, sizeof buf,
-                  "| %s | %d | %.1f +- %.1f | %.1f +- %.1f | %.1f +- %.1f | %.0f +- %.0f | %.2f +- "
-                  "%.2f | %.1f | %.0f |\n",
-                  a.agent.c_str(), a.episodes, a.driving_score.mean, a.driving_score.std,
-                  a.route_completion.mean, a.route_completion.std, a.infraction_penalty.mean,
-                  a.infraction_penalty.std, a.reward.mean, a.reward.std, a.normalized_reward.mean,
-                  a.normalized_reward.std, a.km_driven, a.step_hz);
+    const auto f = [](const MeanStd& m, const char* fmt) {
+      char b[96];
+      std::snprintf(b, sizeof b, fmt, m.mean, m.ci95.lo, m.ci95.hi);
+      return std::string(b);
+    };
+    std::snprintf(buf, sizeof buf, "| %s | %d | %s | %s | %s | %s | %s | %.1f | %.0f |\n",
+                  a.agent.c_str(), a.episodes, f(a.driving_score, "%.1f [%.1f, %.1f]").c_str(),
+                  f(a.route_completion, "%.1f [%.1f, %.1f]").c_str(),
+                  f(a.infraction_penalty, "%.3f [%.3f, %.3f]").c_str(),
+                  f(a.reward, "%.0f [%.0f, %.0f]").c_str(),
+                  f(a.normalized_reward, "%.2f [%.2f, %.2f]").c_str(), a.km_driven, a.step_hz);
     o << buf;
   }
   if (std::any_of(s.begin(), s.end(), [](const AgentSummary& a) { return a.bev.ticks > 0; })) {

@@ -43,7 +43,7 @@ RouteScore scoreRoute(const RouteLog& r) {
   // completed route driven there.
   if (r.distance_completed_m > 0)
     penalty *= std::clamp(1.0 - r.outside_lanes_m / r.distance_completed_m, 0.0, 1.0);
-  s.infraction_penalty = 100.0 * penalty;
+  s.infraction_penalty = penalty;
   s.driving_score = std::max(s.route_completion * penalty, 0.0);
   return s;
 }
@@ -55,7 +55,15 @@ MeanStd meanStd(const std::vector<double>& v) {
   m.mean /= static_cast<double>(v.size());
   for (double x : v) m.std += (x - m.mean) * (x - m.mean);
   m.std = std::sqrt(m.std / static_cast<double>(v.size()));
+  m.n = v.size();
+  std::vector<std::vector<double>> singles;
+  for (double x : v) singles.push_back({x});
+  m.ci95 = bootstrapMean(singles);
   return m;
+}
+
+nlohmann::json meanStdJson(const MeanStd& m) {
+  return {{"mean", m.mean}, {"std", m.std}, {"n", m.n}, {"ci95", intervalJson(m.ci95)}};
 }
 
 LeaderboardSummary summarise(const std::vector<RouteLog>& routes) {

@@ -1,14 +1,18 @@
 // CARLA Leaderboard 1.0 arithmetic: per-route route completion, infraction
 // penalty and driving score from an infraction log, and their aggregation.
-// Percentages throughout (0-100), as the papers print them.
+// Route completion and driving score in % (0-100), the infraction penalty as
+// the leaderboard's own factor in [0, 1] (LB 1.0: "0.63"), so that figures sit
+// beside published tables.
 #pragma once
 
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "agents/route_log.h"
+#include "eval/stats.h"
 
 namespace dt {
 
@@ -19,14 +23,19 @@ std::string validInfractionTypes();
 
 struct RouteScore {
   double route_completion = 0;    // %
-  double infraction_penalty = 0;  // %: 100 x product of coefficient^count x outside-lanes factor
-  double driving_score = 0;       // % = max(RC x IP / 100, 0)
+  double infraction_penalty = 0;  // [0, 1]: product of coefficient^count x outside-lanes factor
+  double driving_score = 0;       // % = max(RC x IP, 0)
 };
 
 struct MeanStd {
-  double mean = 0, std = 0;  // population standard deviation over routes
+  double mean = 0, std = 0;  // population standard deviation of the values
+  size_t n = 0;              // the values (episodes) behind the mean
+  Interval ci95;             // 95 % bootstrap interval of the mean (eval/stats.h)
 };
+// Of independent values: the interval resamples them one by one.
 MeanStd meanStd(const std::vector<double>& v);
+// {"mean", "std", "n", "ci95": [lo, hi]}
+nlohmann::json meanStdJson(const MeanStd& m);
 
 struct LeaderboardSummary {
   MeanStd driving_score, route_completion, infraction_penalty;

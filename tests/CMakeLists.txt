@@ -5,6 +5,7 @@ add_executable(dreamtown_tests
   test_bev.cpp
   test_route.cpp
   test_leaderboard.cpp
+  test_stats.cpp
   test_agents.cpp
   test_episode.cpp
   test_monitors.cpp

@@ -77,11 +77,11 @@ assert cam["name"] == "front" and cam["width"] == 832 and cam["height"] == 320
 assert abs(cam["intrinsics"][0][2] - 416) < 1e-9 and len(cam["extrinsics"]) == 4
 assert not [f for f in os.listdir(r) if f.endswith(".partial")]
 sc = json.load(open(f"{d}/score.json"))
-# Route 1: completed, one vehicle collision: RC 100, IP 60, DS 60.
-# Route 2: 25 % done, 10 % of it outside lanes: RC 25, IP 90, DS 22.5.
+# Route 1: completed, one vehicle collision: RC 100, IP 0.6, DS 60.
+# Route 2: 25 % done, 10 % of it outside lanes: RC 25, IP 0.9, DS 22.5.
 assert [round(x["driving_score"], 6) for x in sc["routes"]] == [60.0, 22.5], sc["routes"]
 assert abs(sc["driving_score"]["mean"] - 41.25) < 1e-9 and abs(sc["driving_score"]["std"] - 18.75) < 1e-9
-assert abs(sc["route_completion"]["mean"] - 62.5) < 1e-9 and abs(sc["infraction_penalty"]["mean"] - 75.0) < 1e-9
+assert abs(sc["route_completion"]["mean"] - 62.5) < 1e-9 and abs(sc["infraction_penalty"]["mean"] - 0.75) < 1e-9
 ev = json.load(open(f"{d}/ev.json"))
 assert ev["suite"] == "smoke" and [a["agent"] for a in ev["agents"]] == ["expert:rrtconnect", "expert:prmstar"]
 for a in ev["agents"]:

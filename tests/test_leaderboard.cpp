@@ -31,7 +31,7 @@ TEST(Leaderboard, EachInfractionTypeHasItsCoefficient) {
                                                    {"timeout", 100}};
   for (const auto& [type, ip] : expect) {
     const RouteScore s = scoreRoute(route(500, 500, true, {type}));
-    EXPECT_NEAR(s.infraction_penalty, ip, 1e-9) << type;
+    EXPECT_NEAR(s.infraction_penalty, ip / 100.0, 1e-9) << type;
     EXPECT_NEAR(s.route_completion, 100, 1e-12);
     EXPECT_NEAR(s.driving_score, ip, 1e-9) << type;
   }
@@ -42,15 +42,15 @@ TEST(Leaderboard, PenaltiesMultiply) {
   const RouteScore s = scoreRoute(route(
       1000, 1000, true,
       {"collision_pedestrian", "collision_vehicle", "collision_static", "red_light", "red_light"}));
-  EXPECT_NEAR(s.infraction_penalty, 9.555, 1e-9);
+  EXPECT_NEAR(s.infraction_penalty, 0.09555, 1e-9);
   EXPECT_NEAR(s.driving_score, 9.555, 1e-9);
 }
 
 TEST(Leaderboard, OutsideLanesScalesByTheShareOfTheCompletedRoute) {
-  // 30 m of 200 m completed outside lanes: factor 0.85; with a stop sign 0.8 -> 68 %.
+  // 30 m of 200 m completed outside lanes: factor 0.85; with a stop sign 0.8 -> 0.68.
   const RouteScore s = scoreRoute(route(400, 200, false, {"stop_sign"}, 30));
   EXPECT_NEAR(s.route_completion, 50, 1e-12);
-  EXPECT_NEAR(s.infraction_penalty, 68, 1e-9);
+  EXPECT_NEAR(s.infraction_penalty, 0.68, 1e-9);
   EXPECT_NEAR(s.driving_score, 34, 1e-9);
 }
 
@@ -59,7 +59,7 @@ TEST(Leaderboard, TerminationsEndTheRouteWithoutAPenalty) {
   for (const char* t : {"route_deviation", "timeout", "blocked"}) {
     const RouteScore s = scoreRoute(route(1200, 300, false, {t}));
     EXPECT_NEAR(s.route_completion, 25, 1e-12) << t;
-    EXPECT_NEAR(s.infraction_penalty, 100, 1e-12) << t;
+    EXPECT_NEAR(s.infraction_penalty, 1.0, 1e-12) << t;
     EXPECT_NEAR(s.driving_score, 25, 1e-12) << t;
   }
   // Completion is capped at 100 % even when the logged distance over-runs the route.
@@ -73,7 +73,7 @@ TEST(Leaderboard, DrivingScoreIsTheMeanOfPerRouteProducts) {
   EXPECT_NEAR(s.driving_score.mean, 55, 1e-9);
   EXPECT_NEAR(s.driving_score.std, 5, 1e-9);
   EXPECT_NEAR(s.route_completion.mean, 75, 1e-9);
-  EXPECT_NEAR(s.infraction_penalty.mean, 80, 1e-9);
+  EXPECT_NEAR(s.infraction_penalty.mean, 0.8, 1e-9);
   EXPECT_NEAR(s.km_driven, 0.15, 1e-12);
   EXPECT_NEAR(s.infractions_per_km.at("collision_vehicle"), 1 / 0.15, 1e-9);
   EXPECT_NEAR(s.infractions_per_km.at("red_light"), 0, 1e-12);

@@ -94,7 +94,7 @@ TEST(Monitor, RunningARedLightIsCountedOnce) {
   RouteMonitor mon(*town, route);
   runEpisode(w, {car, &driver}, {}, {&mon}, 600);
   EXPECT_EQ(count(mon.log(), "red_light"), 1);
-  EXPECT_NEAR(scoreRoute(mon.log()).infraction_penalty, 70, 1.0);
+  EXPECT_NEAR(scoreRoute(mon.log()).infraction_penalty, 0.70, 0.01);
 }
 
 TEST(Monitor, ARearEndCollisionIsOneVehicleCollision) {

@@ -28,7 +28,7 @@ def main(argv=None):
     for a in summary["agents"]:
         print(f"{a['agent']:10s} driving score {a['driving_score']['mean']:5.1f}  "
               f"route completion {a['route_completion']['mean']:5.1f}  "
-              f"infraction penalty {a['infraction_penalty']['mean']:5.1f}  "
+              f"infraction penalty {a['infraction_penalty']['mean']:5.3f}  "
               f"({a['episodes']} episodes, {a['km_driven']:.2f} km)")
     print(json.dumps(summary))
 

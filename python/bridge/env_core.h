@@ -57,7 +57,8 @@ struct StepInfo {
   double reward = 0;
   bool terminated = false, truncated = false;
   std::vector<Infraction> infractions;                                     // new this tick
-  double route_completion = 0, driving_score = 0, infraction_penalty = 0;  // % so far
+  // So far: route completion and driving score in %, the penalty a factor in [0, 1].
+  double route_completion = 0, driving_score = 0, infraction_penalty = 1;
   std::string end_reason;                                                  // empty while running
   uint64_t tick = 0;
   double sim_time = 0;

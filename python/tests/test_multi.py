@@ -71,7 +71,7 @@ def test_a_collision_between_two_python_cars_is_reported_to_both():
             break
     assert hit["car_1"] == ["collision_vehicle"] and hit["car_2"] == ["collision_vehicle"]
     assert hit["car_0"] == []
-    assert infos["car_1"]["infraction_penalty"] < 100 and infos["car_2"]["infraction_penalty"] < 100
+    assert infos["car_1"]["infraction_penalty"] < 1 and infos["car_2"]["infraction_penalty"] < 1
 
 
 def test_finished_cars_leave_and_bad_actions_are_value_errors():

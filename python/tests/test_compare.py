@@ -1,0 +1,77 @@
+"""`dreamtown compare`: paired differences of two evaluations, on hand-made logs."""
+
+import json
+import random
+
+from conftest import run_cli
+
+
+def write_log(path, agent, scores, reps=2):
+    """episodes.jsonl with one line per (route, repetition); scores[i] per line."""
+    lines, i = [], 0
+    for route in range(len(scores) // reps):
+        for rep in range(reps):
+            s = scores[i]
+            i += 1
+            lines.append(json.dumps({
+                "agent": agent, "town": "Metro" if route % 2 else "Orbit",
+                "weather": "WetSunset", "route_seed": 100 + route, "repetition": rep,
+                "driving_score": s, "route_completion": min(100.0, s + 10),
+                "infraction_penalty": 1.0, "reward": s * 3, "normalized_reward": s / 100}))
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def compare(tmp_path, a, b, *extra):
+    out = tmp_path / "c.json"
+    run_cli("compare", "--log", a, "--log", b, "--json", out, *extra)
+    return json.loads(out.read_text())
+
+
+def test_a_log_with_itself_is_zero_with_p_one(tmp_path):
+    rng = random.Random(1)
+    a = write_log(tmp_path / "a.jsonl", "mine", [rng.uniform(0, 100) for _ in range(16)])
+    c = compare(tmp_path, a, a)
+    assert c["pairs"] == 16
+    for f in c["figures"].values():
+        assert f["difference"] == 0 and f["ci95"] == [0, 0] and f["p"] == 1
+
+
+def test_a_planted_ten_point_difference_over_64_episodes_is_significant(tmp_path):
+    rng = random.Random(2)
+    base = [rng.uniform(20, 70) for _ in range(64)]
+    a = write_log(tmp_path / "a.jsonl", "old", [x + rng.gauss(0, 4) for x in base])
+    b = write_log(tmp_path / "b.jsonl", "new", [x + 10 + rng.gauss(0, 4) for x in base])
+    ds = compare(tmp_path, a, b)["figures"]["driving_score"]
+    assert 8 < ds["difference"] < 12
+    assert ds["ci95"][0] > 0 and ds["p"] < 0.001
+
+
+def test_logs_that_do_not_pair_exit_2(tmp_path):
+    a = write_log(tmp_path / "a.jsonl", "x", [50.0] * 8)
+    b = write_log(tmp_path / "b.jsonl", "x", [50.0] * 6)
+    r = run_cli("compare", "--log", a, "--log", b, check=False)
+    assert r.returncode == 2 and "is in log a but not in log b" in r.stderr
+    # Several agents in one log need --agent-a.
+    two = tmp_path / "two.jsonl"
+    two.write_text(a.read_text() + a.read_text().replace('"agent": "x"', '"agent": "y"'))
+    r = run_cli("compare", "--log", two, "--log", a, check=False)
+    assert r.returncode == 2 and "several agents (x, y)" in r.stderr
+    c = compare(tmp_path, two, a, "--agent-a", "y")
+    assert c["a"] == "y" and c["pairs"] == 8
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text('{"agent": "x"}\n')
+    r = run_cli("compare", "--log", bad, "--log", a, check=False)
+    assert r.returncode == 2 and "bad.jsonl:1: no 'town'" in r.stderr
+
+
+def test_eval_summaries_carry_n_and_ci95(tmp_path):
+    suite = tmp_path / "s.yaml"
+    suite.write_text("name: s\ntowns: [Harbor]\nweathers: [ClearNoon]\nroutes_per_pair: 2\n"
+                     "route_length_m: [150, 300]\nseed: 3\nvehicles: 0\nwalkers: 0\n"
+                     "max_seconds: 8\n")
+    out = tmp_path / "s.json"
+    run_cli("eval", "--agent", "expert:rrtconnect", "--suite", suite, "--repetitions", "2",
+            "--json", out)
+    ds = json.loads(out.read_text())["agents"][0]["driving_score"]
+    assert ds["n"] == 4 and ds["ci95"][0] <= ds["mean"] <= ds["ci95"][1]
