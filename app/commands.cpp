@@ -43,6 +43,23 @@ void writeJson(const std::string& path, const json& j) { writeFileAtomic(path, j
 
 namespace {
 
+// "I/N" with 0 <= I < N; throws InputError naming the value.
+void parseShard(const std::string& text, int& shard, int& shards) {
+  const auto slash = text.find('/');
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument("no /");
+    size_t used = 0;
+    shard = std::stoi(text.substr(0, slash), &used);
+    if (used != slash) throw std::invalid_argument("junk");
+    shards = std::stoi(text.substr(slash + 1), &used);
+    if (used != text.size() - slash - 1) throw std::invalid_argument("junk");
+  } catch (const std::exception&) {
+    throw InputError("--shard '" + text + "': give I/N, e.g. 0/4");
+  }
+  if (shards < 1 || shard < 0 || shard >= shards)
+    throw InputError("--shard '" + text + "': give I/N with 0 <= I < N");
+}
+
 json townJson(const Town& t) {
   const auto s = t.stats();
   const std::string split = townSplit(t.name());
@@ -142,6 +159,8 @@ int benchSim(const BenchSimArgs& a) {
 }
 
 int evalCommand(const EvalArgs& a) {
+  int shard = 0, shards = 1;
+  parseShard(a.shard, shard, shards);
   MileAgents mile;
   LearnedAgents kinds = mile.kinds();
   if (a.agents.find("python:") != std::string::npos) kinds.kinds.push_back(embeddedPythonAgents());
@@ -152,6 +171,8 @@ int evalCommand(const EvalArgs& a) {
   r.out = a.out;
   r.video = a.video;
   r.bev_iou = a.bev_iou;
+  r.shard = shard;
+  r.shards = shards;
   std::string md;
   json j;
   try {
@@ -185,12 +206,32 @@ int compareCommand(const CompareArgs& a) {
   return 0;
 }
 
-int scoreCommand(const std::string& log_path, const std::string& json_path) {
-  std::ifstream in(log_path);
-  if (!in) throw InputError("score: cannot read --log " + log_path);
-  std::stringstream buf;
-  buf << in.rdbuf();
-  const auto routes = parseRouteLog(buf.str(), log_path);
+int scoreCommand(const ScoreArgs& a) {
+  if (a.logs.empty()) throw InputError("score: give --log FILE (one or more)");
+  std::vector<RouteLog> routes;
+  std::vector<EpisodeRecord> episodes;
+  for (const std::string& path : a.logs) {
+    std::ifstream in(path);
+    if (!in || std::filesystem::is_directory(path))
+      throw InputError("score: cannot read --log " + path);
+    std::stringstream buf;
+    buf << in.rdbuf();
+    const std::vector<RouteLog> r = parseRouteLog(buf.str(), path);
+    routes.insert(routes.end(), r.begin(), r.end());
+    if (a.summary.empty()) continue;
+    std::istringstream lines(buf.str());
+    std::string line;
+    for (int n = 1; std::getline(lines, line); ++n)
+      if (line.find_first_not_of(" \t\r") != std::string::npos)
+        episodes.push_back(episodeFromJson(line, path + ":" + std::to_string(n)));
+  }
+  if (!a.summary.empty()) {
+    // Shards back in the unsharded order: eval's own summary, to the byte.
+    int repetitions = 1;
+    const std::vector<EpisodeRecord> merged = mergeEpisodes(std::move(episodes), &repetitions);
+    writeJson(a.summary, summaryJson(merged.front().suite, summariseAgents(merged, repetitions)));
+  }
+  const std::string json_path = a.json;
   const LeaderboardSummary s = summarise(routes);
   const auto ms = meanStdJson;
   json per = json::array();
@@ -247,17 +288,7 @@ int collectCommand(const CollectArgs& a) {
       return learned.kinds.front().make(spec, town, route, nullptr);
     };
   }
-  const auto slash = a.shard.find('/');
-  try {
-    if (slash == std::string::npos) throw std::invalid_argument("no /");
-    size_t used = 0;
-    o.shard = std::stoi(a.shard.substr(0, slash), &used);
-    if (used != slash) throw std::invalid_argument("junk");
-    o.shards = std::stoi(a.shard.substr(slash + 1), &used);
-    if (used != a.shard.size() - slash - 1) throw std::invalid_argument("junk");
-  } catch (const std::exception&) {
-    throw InputError("--shard '" + a.shard + "': give I/N, e.g. 0/4");
-  }
+  parseShard(a.shard, o.shard, o.shards);
   // Under mpirun each rank takes its share of this shard: episodes k with
   // k % (N K) == I K + rank. Rank 0 writes the manifest once all are done.
   MpiSession mpi;

@@ -32,7 +32,7 @@ struct BenchRenderArgs {
 };
 int benchRender(const BenchRenderArgs& a);
 struct EvalArgs {
-  std::string agents, suite, out, json;
+  std::string agents, suite, out, json, shard = "0/1";
   int repetitions = 3;
   bool video = false;
   bool bev_iou = false;
@@ -57,7 +57,11 @@ int trainCommand(const TrainOptions& o);
 int benchTrainCommand(const std::string& preset, const std::string& json_path, int threads = 0,
                       const std::string& precision = "");
 int benchInferCommand(const std::string& preset, const std::string& json_path, int threads = 0);
-int scoreCommand(const std::string& log_path, const std::string& json_path);
+struct ScoreArgs {
+  std::vector<std::string> logs;
+  std::string json, summary;
+};
+int scoreCommand(const ScoreArgs& a);
 struct CompareArgs {
   std::vector<std::string> logs;  // a, b
   std::string agent_a, agent_b, json;

@@ -99,6 +99,8 @@ json runEval(const EvalRequest& r, const LearnedAgents& kinds, std::string* mark
   if (r.video) outputs.video_dir = (fs::path(r.out) / "videos").string();
   outputs.bev_iou = r.bev_iou;
   outputs.names = r.names;
+  outputs.shard = r.shard;
+  outputs.shards = r.shards;
   const auto eps = evaluate(suite, r.agents, r.repetitions, kinds, outputs);
   const auto sum = summariseAgents(eps, r.repetitions);
   const json j = summaryJson(suite.name, sum);

@@ -36,6 +36,7 @@ struct EvalRequest {
   std::string suite, out;
   int repetitions = 3;
   bool video = false, bev_iou = false;
+  int shard = 0, shards = 1;  // --shard I/N: the episodes k with k % N == I
 };
 
 // Runs it and returns the summary JSON (`eval --json`); `markdown` gets the table.

@@ -187,6 +187,9 @@ void addEval(CLI::App& app, Commands& cmds) {
       ->capture_default_str()
       ->check(CLI::Range(1, 100));
   ev->add_option("--out", ea->out, "write episodes.jsonl, summary.json and summary.md to DIR");
+  ev->add_option("--shard", ea->shard,
+                 "I/N: run only the episodes k with k % N == I (merge with score --summary)")
+      ->capture_default_str();
   ev->add_option("--json", ea->json, "write the summary JSON to FILE");
   ev->add_flag("--video", ea->video,
                "an MP4 per episode in --out DIR/videos (cameras, BEV, belief, route, control)");
@@ -357,13 +360,17 @@ void addDataset(CLI::App& app, Commands& cmds) {
 }
 
 void addScore(CLI::App& app, Commands& cmds) {
-  auto* score =
-      app.add_subcommand("score", "leaderboard figures recomputed from an infraction log (JSONL)");
-  auto a = std::make_shared<std::pair<std::string, std::string>>();
-  score->add_option("--log", a->first, "episodes.jsonl: one route per line")->required();
-  score->add_option("--json", a->second, "write the figures to FILE");
+  auto* score = app.add_subcommand(
+      "score", "leaderboard figures recomputed from infraction logs (JSONL); shards merged");
+  auto a = std::make_shared<dt::app::ScoreArgs>();
+  score->add_option("--log", a->logs, "episodes.jsonl: one route per line (several: shards)")
+      ->required();
+  score->add_option("--json", a->json, "write the figures to FILE");
+  score->add_option("--summary", a->summary,
+                    "write eval's summary JSON of the logs' episodes (shards merged: the same "
+                    "as one unsharded eval --json)");
 
-  cmds.add(score, [a] { return dt::app::scoreCommand(a->first, a->second); });
+  cmds.add(score, [a] { return dt::app::scoreCommand(*a); });
 }
 
 void addCompare(CLI::App& app, Commands& cmds) {

@@ -61,12 +61,19 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
   std::map<std::string, TownPtr> towns;
   std::vector<EpisodeRecord> out;
   std::map<std::string, int> routes_seen;
+  if (outputs.shards < 1 || outputs.shard < 0 || outputs.shard >= outputs.shards)
+    throw InputError("--shard " + std::to_string(outputs.shard) + "/" +
+                     std::to_string(outputs.shards) + ": give I/N with 0 <= I < N");
+  uint64_t index = 0;
   for (const SuiteEntry& e : suite.entries) {
     const int route_index = routes_seen[e.town + "_" + e.weather]++;
-    if (!towns.count(e.town)) towns[e.town] = makeTown(e.town);
-    const TownPtr town = towns[e.town];
     for (int rep = 0; rep < repetitions; ++rep)
       for (size_t ai = 0; ai < agents.size(); ++ai) {
+        const uint64_t k = index++;
+        if (k % static_cast<uint64_t>(outputs.shards) != static_cast<uint64_t>(outputs.shard))
+          continue;
+        if (!towns.count(e.town)) towns[e.town] = makeTown(e.town);
+        const TownPtr town = towns[e.town];
         const std::string& spec = agents[ai];
         // Every agent meets the identical episode: same route, same seeds.
         ScenarioSpec ss = suite.scene;
@@ -125,6 +132,8 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
         episode.end();
         const EpisodeResult& r = episode.result();
         EpisodeRecord rec;
+        rec.suite = suite.name;
+        rec.index = k;
         rec.agent = outputs.names.count(spec) ? outputs.names.at(spec) : spec;
         rec.town = e.town;
         rec.weather = e.weather;
@@ -256,7 +265,9 @@ nlohmann::json episodeJson(const EpisodeRecord& e) {
     if (!i.with.empty()) j["with"] = i.with;
     inf.push_back(j);
   }
-  nlohmann::json j = {{"agent", e.agent},
+  nlohmann::json j = {{"suite", e.suite},
+                      {"index", e.index},
+                      {"agent", e.agent},
                       {"town", e.town},
                       {"weather", e.weather},
                       {"repetition", e.repetition},
@@ -273,6 +284,7 @@ nlohmann::json episodeJson(const EpisodeRecord& e) {
                       {"reward", e.reward},
                       {"normalized_reward", e.normalized_reward},
                       {"ticks", e.ticks},
+                      {"wall_s", e.wall_s},
                       {"mean_speed_mps", e.speed.mean_mps},
                       {"max_speed_mps", e.speed.max_mps},
                       {"over_limit_s", e.speed.over_limit_s},
@@ -286,9 +298,87 @@ nlohmann::json episodeJson(const EpisodeRecord& e) {
                          for (double t : e.plan_times) ms.push_back(1000 * t);
                          return ms;
                        }()}};
-  if (e.bev.ticks > 0) j["bev_iou"] = bevIouJson(e.bev);
+  if (e.bev.ticks > 0) {
+    j["bev_iou"] = bevIouJson(e.bev);
+    // The sums behind it, so that merged shards add up as one run does.
+    j["bev_counts"] = {{"inter", e.bev.inter},
+                       {"uni", e.bev.uni},
+                       {"inter_imagined", e.bev.inter_imagined},
+                       {"uni_imagined", e.bev.uni_imagined},
+                       {"ticks", e.bev.ticks},
+                       {"imagined_ticks", e.bev.imagined_ticks}};
+  }
   if (!e.error.empty()) j["error"] = e.error;
   return j;
+}
+
+EpisodeRecord episodeFromJson(const std::string& line, const std::string& where) {
+  EpisodeRecord e;
+  const std::vector<RouteLog> logs = parseRouteLog(line, where);
+  if (logs.size() != 1) throw InputError(where + ": one episode a line");
+  e.log = logs.front();
+  e.score = scoreRoute(e.log);
+  const nlohmann::json j = nlohmann::json::parse(line);
+  try {
+    const auto need = [&](const char* key) -> const nlohmann::json& {
+      if (!j.contains(key))
+        throw InputError(where + ": no '" + key +
+                         "': an episodes.jsonl of an eval older than sharding cannot be merged");
+      return j.at(key);
+    };
+    e.suite = need("suite").get<std::string>();
+    e.index = need("index").get<uint64_t>();
+    e.agent = need("agent").get<std::string>();
+    e.town = need("town").get<std::string>();
+    e.weather = need("weather").get<std::string>();
+    e.repetition = need("repetition").get<int>();
+    e.route_seed = need("route_seed").get<uint64_t>();
+    e.reward = need("reward").get<double>();
+    e.normalized_reward = need("normalized_reward").get<double>();
+    e.ticks = need("ticks").get<uint64_t>();
+    e.wall_s = need("wall_s").get<double>();
+    e.end_reason = need("end_reason").get<std::string>();
+    e.speed.mean_mps = need("mean_speed_mps").get<double>();
+    e.speed.max_mps = need("max_speed_mps").get<double>();
+    e.speed.over_limit_s = need("over_limit_s").get<double>();
+    e.parked = need("parked_cars").get<int>();
+    e.vehicles = need("traffic_vehicles").get<int>();
+    e.walkers = need("walkers").get<int>();
+    e.video = need("video").get<std::string>();
+    for (const auto& ms : need("plan_ms")) e.plan_times.push_back(ms.get<double>() / 1000);
+    if (j.contains("error")) e.error = j["error"].get<std::string>();
+    if (j.contains("bev_counts")) {
+      const auto& b = j["bev_counts"];
+      e.bev.inter = b.at("inter").get<std::vector<double>>();
+      e.bev.uni = b.at("uni").get<std::vector<double>>();
+      e.bev.inter_imagined = b.at("inter_imagined").get<std::vector<double>>();
+      e.bev.uni_imagined = b.at("uni_imagined").get<std::vector<double>>();
+      e.bev.ticks = b.at("ticks").get<uint64_t>();
+      e.bev.imagined_ticks = b.at("imagined_ticks").get<uint64_t>();
+    }
+  } catch (const nlohmann::json::exception& err) {
+    throw InputError(where + ": a field has the wrong type (" + err.what() + ")");
+  }
+  return e;
+}
+
+std::vector<EpisodeRecord> mergeEpisodes(std::vector<EpisodeRecord> eps, int* repetitions) {
+  if (eps.empty()) throw InputError("score: no episodes to merge");
+  std::sort(eps.begin(), eps.end(),
+            [](const EpisodeRecord& a, const EpisodeRecord& b) { return a.index < b.index; });
+  int reps = 0;
+  for (size_t i = 0; i < eps.size(); ++i) {
+    if (eps[i].suite != eps.front().suite)
+      throw InputError("score: the logs mix suites '" + eps.front().suite + "' and '" +
+                       eps[i].suite + "'");
+    if (i > 0 && eps[i].index == eps[i - 1].index)
+      throw InputError("score: episode " + std::to_string(eps[i].index) + " (" + eps[i].agent +
+                       " in " + eps[i].town + " at " + eps[i].weather +
+                       ") is in two logs: give each shard once");
+    reps = std::max(reps, eps[i].repetition + 1);
+  }
+  if (repetitions) *repetitions = reps;
+  return eps;
 }
 
 nlohmann::json summaryJson(const std::string& suite, const std::vector<AgentSummary>& s) {

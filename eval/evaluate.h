@@ -20,7 +20,10 @@
 namespace dt {
 
 struct EpisodeRecord {
-  std::string agent, town, weather;
+  std::string suite, agent, town, weather;
+  // Its place in the unsharded run's order (entry, repetition, agent): what
+  // sharded runs are merged back by.
+  uint64_t index = 0;
   int repetition = 0;
   uint64_t route_seed = 0;
   RouteLog log;
@@ -81,6 +84,8 @@ struct EvalOutputs {
   // Learned agents' decoded BEV against the ground truth, every tick
   // (eval/bev_iou.h); decoding costs them time, so step Hz drops.
   bool bev_iou = false;
+  // This process runs the episodes k (in the unsharded order) with k % shards == shard.
+  int shard = 0, shards = 1;
 };
 std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::string>& agents,
                                     int repetitions, const LearnedAgents& learned = {},
@@ -88,6 +93,13 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
 std::vector<AgentSummary> summariseAgents(const std::vector<EpisodeRecord>& eps, int repetitions);
 
 nlohmann::json episodeJson(const EpisodeRecord& e);
+// The inverse of episodeJson, for merging sharded runs (`score --summary`);
+// throws InputError naming `where` and the field.
+EpisodeRecord episodeFromJson(const std::string& line, const std::string& where);
+// Episodes of one suite from several logs (shards) in the unsharded run's
+// order, and its repetition count; throws InputError on an episode given
+// twice or a mix of suites.
+std::vector<EpisodeRecord> mergeEpisodes(std::vector<EpisodeRecord> eps, int* repetitions);
 nlohmann::json summaryJson(const std::string& suite, const std::vector<AgentSummary>& s);
 std::string summaryMarkdown(const std::string& suite, const std::vector<AgentSummary>& s);
 
