@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <filesystem>
 
+#include "eval/leaderboard_export.h"
 #include "learning/mile_policy.h"
 #include "world/bev.h"
 #include "world/io.h"
@@ -114,6 +115,7 @@ json runEval(const EvalRequest& r, const LearnedAgents& kinds, std::string* mark
     writeFileAtomic((fs::path(r.out) / "summary.json").string(), j.dump(2) + "\n");
     writeFileAtomic((fs::path(r.out) / "summary.md").string(), md);
     writeImaginationPlot(sum, (fs::path(r.out) / "imagination.png").string());
+    writeLeaderboardResults(r.out, eps, sum);
   }
   return j;
 }

@@ -2,6 +2,7 @@
 
 import json
 import random
+from pathlib import Path
 
 from conftest import run_cli
 
@@ -75,3 +76,36 @@ def test_eval_summaries_carry_n_and_ci95(tmp_path):
             "--json", out)
     ds = json.loads(out.read_text())["agents"][0]["driving_score"]
     assert ds["n"] == 4 and ds["ci95"][0] <= ds["mean"] <= ds["ci95"][1]
+
+
+def test_leaderboard_results_and_the_penalty_as_a_factor(tmp_path):
+    suite = tmp_path / "s.yaml"
+    suite.write_text("name: s\ntowns: [Harbor]\nweathers: [ClearNoon]\nroutes_per_pair: 2\n"
+                     "route_length_m: [150, 300]\nseed: 5\nvehicles: 4\nwalkers: 4\n"
+                     "max_seconds: 8\n")
+    out = tmp_path / "ev"
+    agent = Path(__file__).parent / "agents" / "simple_agents.py"
+    run_cli("eval", "--agent", f"expert:rrtconnect,python:{agent}:Constant", "--suite", suite,
+            "--repetitions", "1", "--out", out)
+    summary = json.loads((out / "summary.json").read_text())
+    episodes = [json.loads(l) for l in (out / "episodes.jsonl").read_text().splitlines()]
+    assert all(0 <= e["infraction_penalty"] <= 1 for e in episodes)
+    files = sorted((out / "leaderboard").iterdir())
+    assert files[0].name == "0_expert_rrtconnect.json"
+    assert files[1].name.startswith("1_python_")
+    assert files[1].name.endswith("_agents_simple_agents.py_Constant.json")
+    for f, agent in zip(files, summary["agents"]):
+        lb = json.loads(f.read_text())
+        g = lb["_checkpoint"]["global_record"]
+        assert g["index"] == -1 and lb["entry_status"] == "Finished"
+        assert g["scores"]["score_composed"] == agent["driving_score"]["mean"]
+        assert g["scores"]["score_route"] == agent["route_completion"]["mean"]
+        assert g["scores"]["score_penalty"] == agent["infraction_penalty"]["mean"]
+        assert 0 <= g["scores"]["score_penalty"] <= 1
+        recs = lb["_checkpoint"]["records"]
+        assert len(recs) == agent["episodes"] == 2
+        assert set(recs[0]["infractions"]) == {
+            "collisions_pedestrian", "collisions_vehicle", "collisions_layout", "red_light",
+            "stop_infraction", "outside_route_lanes", "route_dev", "route_timeout",
+            "vehicle_blocked"}
+        assert len(lb["labels"]) == len(lb["values"]) == 12
