@@ -173,6 +173,9 @@ int evalCommand(const EvalArgs& a) {
   r.bev_iou = a.bev_iou;
   r.shard = shard;
   r.shards = shards;
+  r.grid = a.grid;
+  r.traffic = a.traffic;
+  r.parked_per_km = a.parked_per_km;
   std::string md;
   json j;
   try {
@@ -229,7 +232,7 @@ int scoreCommand(const ScoreArgs& a) {
     // Shards back in the unsharded order: eval's own summary, to the byte.
     int repetitions = 1;
     const std::vector<EpisodeRecord> merged = mergeEpisodes(std::move(episodes), &repetitions);
-    writeJson(a.summary, summaryJson(merged.front().suite, summariseAgents(merged, repetitions)));
+    writeJson(a.summary, evalSummary(merged.front().suite, merged, repetitions, nullptr));
   }
   const std::string json_path = a.json;
   const LeaderboardSummary s = summarise(routes);

@@ -32,7 +32,9 @@ struct BenchRenderArgs {
 };
 int benchRender(const BenchRenderArgs& a);
 struct EvalArgs {
-  std::string agents, suite, out, json, shard = "0/1";
+  std::string agents, suite, out, json, shard = "0/1", traffic = "regular";
+  bool grid = false;
+  int parked_per_km = -1;
   int repetitions = 3;
   bool video = false;
   bool bev_iou = false;

@@ -90,7 +90,12 @@ void writeImaginationPlot(const std::vector<AgentSummary>& sum, const std::strin
 
 json runEval(const EvalRequest& r, const LearnedAgents& kinds, std::string* markdown) {
   namespace fs = std::filesystem;
-  const Suite suite = loadSuite(r.suite);
+  Suite suite = loadSuite(r.suite);
+  if (!r.grid && suite.name != "grid" && (r.traffic != "regular" || r.parked_per_km >= 0))
+    throw InputError("--traffic and --parked-per-km go with --grid or --suite grid");
+  if (r.grid && suite.name != "grid") suite = gridSuite(suite, r.traffic, r.parked_per_km);
+  if (suite.name == "grid" && (r.traffic != "regular" || r.parked_per_km >= 0))
+    suite = gridSuite(suite, r.traffic, r.parked_per_km);
   if (r.repetitions < 1) throw InputError("--repetitions must be >= 1");
   if (r.video && r.out.empty())
     throw InputError("--video needs --out DIR (videos go to DIR/videos)");
@@ -104,8 +109,8 @@ json runEval(const EvalRequest& r, const LearnedAgents& kinds, std::string* mark
   outputs.shards = r.shards;
   const auto eps = evaluate(suite, r.agents, r.repetitions, kinds, outputs);
   const auto sum = summariseAgents(eps, r.repetitions);
-  const json j = summaryJson(suite.name, sum);
-  const std::string md = summaryMarkdown(suite.name, sum);
+  std::string md;
+  const json j = evalSummary(suite.name, eps, r.repetitions, &md);
   if (markdown) *markdown = md;
   if (!r.out.empty()) {
     fs::create_directories(r.out);

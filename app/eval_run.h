@@ -37,6 +37,11 @@ struct EvalRequest {
   int repetitions = 3;
   bool video = false, bev_iou = false;
   int shard = 0, shards = 1;  // --shard I/N: the episodes k with k % N == I
+  // --grid: the suite's route settings over the four cells (eval/suites.h),
+  // at --traffic, with --parked-per-km when >= 0.
+  bool grid = false;
+  std::string traffic = "regular";
+  int parked_per_km = -1;
 };
 
 // Runs it and returns the summary JSON (`eval --json`); `markdown` gets the table.

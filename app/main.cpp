@@ -187,6 +187,14 @@ void addEval(CLI::App& app, Commands& cmds) {
       ->capture_default_str()
       ->check(CLI::Range(1, 100));
   ev->add_option("--out", ea->out, "write episodes.jsonl, summary.json and summary.md to DIR");
+  ev->add_flag("--grid", ea->grid,
+               "run the suite's routes over the generalisation grid: training / held-out towns x "
+               "training / test weathers (tt, tn, nt, nn)");
+  ev->add_option("--traffic", ea->traffic, "with --grid or --suite grid: empty, regular or dense")
+      ->capture_default_str();
+  ev->add_option("--parked-per-km", ea->parked_per_km,
+                 "with --grid or --suite grid: parked cars a km of route")
+      ->check(CLI::Range(0, 50));
   ev->add_option("--shard", ea->shard,
                  "I/N: run only the episodes k with k % N == I (merge with score --summary)")
       ->capture_default_str();

@@ -38,8 +38,9 @@ json registryItems(const std::string& what) {
   } else if (what == "suites") {
     for (const auto& su : builtinSuites())
       items.push_back({{"name", su.name},
-                       {"split", su.name == "smoke" ? json(nullptr)
-                                                    : json(su.name.substr(0, su.name.find('-')))},
+                       {"split", su.name == "smoke" || su.name == "grid"
+                                     ? json(nullptr)
+                                     : json(su.name.substr(0, su.name.find('-')))},
                        {"description", su.description}});
   } else if (what == "agents") {
     for (const auto& p : motionPlanners())

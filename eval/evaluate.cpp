@@ -79,6 +79,12 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
         ScenarioSpec ss = suite.scene;
         ss.weather = e.weather;
         ss.route_seed = e.route_seed;
+        // A traffic level scales with the town: so many per km of its roads.
+        const double road_km = town->stats().road_length_m / 1000;
+        if (e.vehicles_per_km >= 0)
+          ss.vehicles = static_cast<int>(std::lround(e.vehicles_per_km * road_km));
+        if (e.walkers_per_km >= 0)
+          ss.walkers = static_cast<int>(std::lround(e.walkers_per_km * road_km));
         ss.repetition = rep;
         Scenario sc(town, ss);
         World& w = sc.world();
@@ -152,7 +158,8 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
         rec.error = agent_error;
         rec.parked = sc.parkedCars();
         rec.vehicles = sc.trafficVehicles();
-        rec.walkers = suite.scene.walkers;
+        rec.walkers = ss.walkers;
+        rec.cell = e.cell;
         if (expert) rec.plan_times = expert->planTimes();
         rec.video = video_path;
         if (bev) rec.bev = bev->result();
@@ -309,6 +316,7 @@ nlohmann::json episodeJson(const EpisodeRecord& e) {
                        {"imagined_ticks", e.bev.imagined_ticks}};
   }
   if (!e.error.empty()) j["error"] = e.error;
+  if (!e.cell.empty()) j["cell"] = e.cell;
   return j;
 }
 
@@ -347,6 +355,7 @@ EpisodeRecord episodeFromJson(const std::string& line, const std::string& where)
     e.video = need("video").get<std::string>();
     for (const auto& ms : need("plan_ms")) e.plan_times.push_back(ms.get<double>() / 1000);
     if (j.contains("error")) e.error = j["error"].get<std::string>();
+    if (j.contains("cell")) e.cell = j["cell"].get<std::string>();
     if (j.contains("bev_counts")) {
       const auto& b = j["bev_counts"];
       e.bev.inter = b.at("inter").get<std::vector<double>>();
@@ -401,6 +410,58 @@ nlohmann::json summaryJson(const std::string& suite, const std::vector<AgentSumm
     if (a.bev.ticks > 0) agents.back()["bev_iou"] = bevIouJson(a.bev);
   }
   return {{"suite", suite}, {"agents", agents}};
+}
+
+nlohmann::json evalSummary(const std::string& suite, const std::vector<EpisodeRecord>& eps,
+                           int repetitions, std::string* markdown) {
+  const std::vector<AgentSummary> all = summariseAgents(eps, repetitions);
+  nlohmann::json j = summaryJson(suite, all);
+  std::string md = summaryMarkdown(suite, all);
+  std::map<std::string, std::vector<AgentSummary>> cells;
+  for (const std::string& cell : gridCells()) {
+    std::vector<EpisodeRecord> in;
+    for (const auto& e : eps)
+      if (e.cell == cell) in.push_back(e);
+    if (!in.empty()) cells[cell] = summariseAgents(in, repetitions);
+  }
+  if (!cells.empty()) {
+    j["cells"] = nlohmann::json::object();
+    for (const auto& [cell, sum] : cells) j["cells"][cell] = summaryJson(suite, sum)["agents"];
+    j["gaps"] = nlohmann::json::object();
+    std::ostringstream o;
+    o << "\nThe grid: driving score [95 % interval] per cell (t: training, n: new; town then "
+         "weather)\n\n| agent | tt | tn | nt | nn |\n|---|---|---|---|---|\n";
+    for (const AgentSummary& a : all) {
+      const auto ds = [&](const std::string& cell) -> const AgentSummary* {
+        if (!cells.count(cell)) return nullptr;
+        for (const AgentSummary& s : cells.at(cell))
+          if (s.agent == a.agent) return &s;
+        return nullptr;
+      };
+      o << "| " << a.agent;
+      char buf[96];
+      for (const std::string& cell : gridCells()) {
+        const AgentSummary* s = ds(cell);
+        if (s)
+          std::snprintf(buf, sizeof buf, " | %.1f [%.1f, %.1f]", s->driving_score.mean,
+                        s->driving_score.ci95.lo, s->driving_score.ci95.hi);
+        else
+          std::snprintf(buf, sizeof buf, " | -");
+        o << buf;
+      }
+      o << " |\n";
+      const AgentSummary* tt = ds("tt");
+      nlohmann::json g = nlohmann::json::object();
+      const std::pair<const char*, const char*> gaps[] = {
+          {"new_weather", "tn"}, {"new_town", "nt"}, {"new_town_and_weather", "nn"}};
+      for (const auto& [name, cell] : gaps)
+        if (tt && ds(cell)) g[name] = tt->driving_score.mean - ds(cell)->driving_score.mean;
+      j["gaps"][a.agent] = g;
+    }
+    md += o.str();
+  }
+  if (markdown) *markdown = md;
+  return j;
 }
 
 std::string summaryMarkdown(const std::string& suite, const std::vector<AgentSummary>& s) {

@@ -21,6 +21,7 @@ namespace dt {
 
 struct EpisodeRecord {
   std::string suite, agent, town, weather;
+  std::string cell;  // the grid's tt, tn, nt or nn; empty outside a grid
   // Its place in the unsharded run's order (entry, repetition, agent): what
   // sharded runs are merged back by.
   uint64_t index = 0;
@@ -101,6 +102,12 @@ EpisodeRecord episodeFromJson(const std::string& line, const std::string& where)
 // twice or a mix of suites.
 std::vector<EpisodeRecord> mergeEpisodes(std::vector<EpisodeRecord> eps, int* repetitions);
 nlohmann::json summaryJson(const std::string& suite, const std::vector<AgentSummary>& s);
+// What `eval --json` writes for these episodes: summaryJson of every agent
+// and, for a grid, `cells` (each cell's agent summaries) and `gaps` (per
+// agent, the driving score of tt minus tn, nt and nn: what a new weather, a
+// new town and both cost). `markdown` (may be null) gets the tables.
+nlohmann::json evalSummary(const std::string& suite, const std::vector<EpisodeRecord>& eps,
+                           int repetitions, std::string* markdown);
 std::string summaryMarkdown(const std::string& suite, const std::vector<AgentSummary>& s);
 
 }  // namespace dt

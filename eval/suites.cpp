@@ -22,7 +22,13 @@ Suite grid(const std::string& name, const std::string& about, const std::vector<
   uint64_t k = seed;
   for (const auto& t : towns)
     for (const auto& w : weathers)
-      for (int r = 0; r < routes; ++r) s.entries.push_back({t, w, k++});
+      for (int r = 0; r < routes; ++r) {
+        SuiteEntry e;
+        e.town = t;
+        e.weather = w;
+        e.route_seed = k++;
+        s.entries.push_back(e);
+      }
   return s;
 }
 
@@ -41,6 +47,53 @@ std::vector<std::string> weathersOf(const std::string& which) {
 }
 
 }  // namespace
+
+const std::vector<TrafficLevel>& trafficLevels() {
+  // Regular is about `test`'s traffic in its towns (40 vehicles and 60
+  // walkers over 2.4-4.0 km of road); dense three times it, as NoCrash's
+  // dense is several times its regular.
+  static const std::vector<TrafficLevel> t{{"empty", 0, 0}, {"regular", 12, 18}, {"dense", 36, 54}};
+  return t;
+}
+
+const std::vector<std::string>& gridCells() {
+  static const std::vector<std::string> c{"tt", "tn", "nt", "nn"};
+  return c;
+}
+
+Suite gridSuite(const Suite& base, const std::string& traffic, int parked_per_km) {
+  const TrafficLevel* level = nullptr;
+  for (const auto& t : trafficLevels())
+    if (t.name == traffic) level = &t;
+  if (!level) throw InputError("--traffic '" + traffic + "': valid: empty, regular, dense");
+  Suite s;
+  s.name = base.name == "grid" ? "grid" : base.name + "-grid";
+  s.description = "training / held-out towns x training / test weathers, " + traffic + " traffic";
+  s.scene = base.scene;
+  s.max_seconds = base.max_seconds;
+  if (parked_per_km >= 0) s.scene.parked_per_km = parked_per_km;
+  uint64_t seed = 500;
+  for (const std::string& cell : gridCells()) {
+    const auto towns = split(cell[0] == 't' ? "train" : "test");
+    const auto weathers = weathersOf(cell[1] == 't' ? "train" : "test");
+    const size_t pairs = towns.size() * weathers.size();
+    const int routes = static_cast<int>((16 + pairs - 1) / pairs);
+    for (const auto& t : towns)
+      for (const auto& w : weathers)
+        for (int r = 0; r < routes; ++r) {
+          SuiteEntry e;
+          e.town = t;
+          e.weather = w;
+          e.route_seed = seed++;
+          e.cell = cell;
+          e.vehicles_per_km = level->vehicles_per_km;
+          e.walkers_per_km = level->walkers_per_km;
+          s.entries.push_back(e);
+        }
+    seed = (seed / 100 + 1) * 100;  // each cell's seeds from a round number
+  }
+  return s;
+}
 
 const std::vector<Suite>& builtinSuites() {
   static const std::vector<Suite> s = [] {
@@ -78,6 +131,17 @@ const std::vector<Suite>& builtinSuites() {
       q.max_seconds = 120;
       v.push_back(q);
     }
+    // The generalisation grid at regular traffic: `test`'s routes (0.5-2 km),
+    // no parked cars; `eval --grid --traffic ... --parked-per-km ...` varies it.
+    Suite base;
+    base.name = "grid";
+    base.scene.min_route_m = 500;
+    base.scene.max_route_m = 2000;
+    Suite g = gridSuite(base, "regular");
+    g.description =
+        "tt / tn / nt / nn: training or held-out towns x training or test weathers, 16 routes "
+        "each, 0.5-2 km, regular traffic (12 vehicles, 18 walkers a km of road), no parked cars";
+    v.push_back(g);
     return v;
   }();
   return s;
@@ -87,8 +151,9 @@ Suite loadSuite(const std::string& spec) {
   for (const auto& s : builtinSuites())
     if (s.name == spec) return s;
   if (!std::filesystem::exists(spec))
-    throw InputError("unknown suite '" + spec +
-                     "'; valid: smoke, train, test, train-short, test-short, or a suite YAML file");
+    throw InputError(
+        "unknown suite '" + spec +
+        "'; valid: smoke, train, test, train-short, test-short, grid, or a suite YAML file");
   try {
     YAML::Node n = YAML::LoadFile(spec);
     auto list = [&](const char* key) {

@@ -14,6 +14,12 @@ namespace dt {
 struct SuiteEntry {
   std::string town, weather;
   uint64_t route_seed = 0;
+  // The generalisation grid's cell: tt, tn, nt or nn (training or new town x
+  // training or new weather); empty outside a grid.
+  std::string cell;
+  // >= 0: this entry's traffic and walkers per km of the town's roads
+  // (the grid's traffic levels), instead of the suite's counts.
+  double vehicles_per_km = -1, walkers_per_km = -1;
 };
 
 struct Suite {
@@ -31,5 +37,22 @@ const std::vector<Suite>& builtinSuites();
 // route_length_m: [min, max], seed, vehicles, walkers, jaywalkers, parked_per_km,
 // max_seconds). Throws InputError naming what is wrong.
 Suite loadSuite(const std::string& name_or_file);
+
+// NoCrash's traffic levels, as densities per km of road (so that towns of
+// every size are as busy): empty, regular, dense.
+struct TrafficLevel {
+  std::string name;
+  double vehicles_per_km, walkers_per_km;
+};
+const std::vector<TrafficLevel>& trafficLevels();
+
+// The generalisation grid on `base`'s route settings (lengths, time cap,
+// jaywalkers, parked cars): the four cells tt, tn, nt, nn (the training or
+// held-out towns x the training or test weathers), each with at least 16
+// routes, at traffic level `traffic`; `parked_per_km` >= 0 overrides the
+// parked cars. Named "<base>-grid" ("grid" for the built-in one). Throws
+// InputError for an unknown traffic level.
+Suite gridSuite(const Suite& base, const std::string& traffic, int parked_per_km = -1);
+const std::vector<std::string>& gridCells();
 
 }  // namespace dt
