@@ -11,6 +11,25 @@ namespace dt {
 
 namespace {
 
+// `routes` entries for each (town, weather) pair, seeds counting up from `seed`.
+void addRoutes(Suite& s, const std::vector<std::string>& towns,
+               const std::vector<std::string>& weathers, int routes, uint64_t& seed,
+               const std::string& cell = "", double vehicles_per_km = -1,
+               double walkers_per_km = -1) {
+  for (const auto& t : towns)
+    for (const auto& w : weathers)
+      for (int r = 0; r < routes; ++r) {
+        SuiteEntry e;
+        e.town = t;
+        e.weather = w;
+        e.route_seed = seed++;
+        e.cell = cell;
+        e.vehicles_per_km = vehicles_per_km;
+        e.walkers_per_km = walkers_per_km;
+        s.entries.push_back(e);
+      }
+}
+
 Suite grid(const std::string& name, const std::string& about, const std::vector<std::string>& towns,
            const std::vector<std::string>& weathers, int routes, uint64_t seed, double lo,
            double hi) {
@@ -19,16 +38,7 @@ Suite grid(const std::string& name, const std::string& about, const std::vector<
   s.description = about;
   s.scene.min_route_m = lo;
   s.scene.max_route_m = hi;
-  uint64_t k = seed;
-  for (const auto& t : towns)
-    for (const auto& w : weathers)
-      for (int r = 0; r < routes; ++r) {
-        SuiteEntry e;
-        e.town = t;
-        e.weather = w;
-        e.route_seed = k++;
-        s.entries.push_back(e);
-      }
+  addRoutes(s, towns, weathers, routes, seed);
   return s;
 }
 
@@ -78,18 +88,8 @@ Suite gridSuite(const Suite& base, const std::string& traffic, int parked_per_km
     const auto weathers = weathersOf(cell[1] == 't' ? "train" : "test");
     const size_t pairs = towns.size() * weathers.size();
     const int routes = static_cast<int>((16 + pairs - 1) / pairs);
-    for (const auto& t : towns)
-      for (const auto& w : weathers)
-        for (int r = 0; r < routes; ++r) {
-          SuiteEntry e;
-          e.town = t;
-          e.weather = w;
-          e.route_seed = seed++;
-          e.cell = cell;
-          e.vehicles_per_km = level->vehicles_per_km;
-          e.walkers_per_km = level->walkers_per_km;
-          s.entries.push_back(e);
-        }
+    addRoutes(s, towns, weathers, routes, seed, cell, level->vehicles_per_km,
+              level->walkers_per_km);
     seed = (seed / 100 + 1) * 100;  // each cell's seeds from a round number
   }
   return s;

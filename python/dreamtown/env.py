@@ -12,6 +12,46 @@ from . import _core
 from .spaces import box, space_of
 
 
+def make_core(town, weather, rig, route_length_m, vehicles, walkers, jaywalkers,
+              parked_per_km, max_seconds, privileged, expert, agents=1):
+    """The C++ half of Env and MultiAgentEnv, from their arguments."""
+    try:
+        lo, hi = (float(x) for x in route_length_m)
+    except (TypeError, ValueError):
+        raise ValueError("route_length_m: give (min, max) metres, "
+                         f"got {route_length_m!r}") from None
+    return _core.EnvCore(
+        town=str(town), weather=str(weather), rig=None if rig is None else str(rig),
+        min_route_m=lo, max_route_m=hi, vehicles=int(vehicles), walkers=int(walkers),
+        jaywalkers=float(jaywalkers), parked_per_km=int(parked_per_km),
+        max_seconds=0.0 if max_seconds is None else float(max_seconds),
+        privileged=bool(privileged), expert="" if expert is None else str(expert),
+        agents=int(agents))
+
+
+class RouteSeeds:
+    """Which route a reset runs: ``seed`` or ``options["route_seed"]``, else
+    the one after the previous episode's (the first is ``first``)."""
+
+    def __init__(self, first):
+        self.next_seed = int(first)
+
+    def episode(self, seed, options):
+        """(route_seed, repetition) of the next episode."""
+        options = dict(options or {})
+        unknown = set(options) - {"route_seed", "repetition"}
+        if unknown:
+            raise ValueError(f"reset options: unknown keys {sorted(unknown)}; "
+                             "valid: route_seed, repetition")
+        if seed is not None:
+            self.next_seed = int(seed)
+        if "route_seed" in options:
+            self.next_seed = int(options["route_seed"])
+        route_seed = self.next_seed
+        self.next_seed += 1
+        return route_seed, int(options.get("repetition", 0))
+
+
 class Env:
     """One car driven from Python. See docs/python.md for every argument.
 
@@ -26,25 +66,15 @@ class Env:
                  route_seed=0, route_length_m=(500, 2000), vehicles=40,
                  walkers=60, jaywalkers=0.1, parked_per_km=0, max_seconds=None,
                  privileged=False, expert=None, render_mode=None):
-        try:
-            lo, hi = (float(x) for x in route_length_m)
-        except (TypeError, ValueError):
-            raise ValueError("route_length_m: give (min, max) metres, "
-                             f"got {route_length_m!r}") from None
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: {render_mode!r}; valid: None, 'rgb_array'")
-        self._core = _core.EnvCore(
-            town=str(town), weather=str(weather),
-            rig=None if rig is None else str(rig), min_route_m=lo, max_route_m=hi,
-            vehicles=int(vehicles), walkers=int(walkers),
-            jaywalkers=float(jaywalkers), parked_per_km=int(parked_per_km),
-            max_seconds=0.0 if max_seconds is None else float(max_seconds),
-            privileged=bool(privileged), expert="" if expert is None else str(expert))
+        self._core = make_core(town, weather, rig, route_length_m, vehicles, walkers,
+                               jaywalkers, parked_per_km, max_seconds, privileged, expert)
         self.town, self.weather, self.rig = town, weather, rig
         self.privileged, self.expert = bool(privileged), expert
         self.render_mode = render_mode
         self.route_seed = int(route_seed)
-        self._next_seed = self.route_seed
+        self._seeds = RouteSeeds(self.route_seed)
         self._closed = False
         self.action_space = box(low=[-1.0, -1.0], high=[1.0, 1.0], shape=(2,),
                                 dtype=np.float32)
@@ -54,19 +84,8 @@ class Env:
     # gymnasium API -----------------------------------------------------
     def reset(self, seed=None, options=None):
         self._check_open()
-        options = dict(options or {})
-        unknown = set(options) - {"route_seed", "repetition"}
-        if unknown:
-            raise ValueError(f"reset options: unknown keys {sorted(unknown)}; "
-                             "valid: route_seed, repetition")
-        if seed is not None:
-            self._next_seed = int(seed)
-        if "route_seed" in options:
-            self._next_seed = int(options["route_seed"])
-        route_seed = self._next_seed
-        self._next_seed += 1
-        obs, _, _, _, info = self._core.reset(
-            route_seed, int(options.get("repetition", 0)))[0]
+        route_seed, repetition = self._seeds.episode(seed, options)
+        obs, _, _, _, info = self._core.reset(route_seed, repetition)[0]
         self.episode_route_seed = route_seed
         if self.observation_space is None:
             self.observation_space = space_of(obs)

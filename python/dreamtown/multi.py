@@ -9,7 +9,7 @@ and walkers; collisions between two of them are infractions of both. It is
 
 import numpy as np
 
-from . import _core
+from .env import RouteSeeds, make_core
 from .spaces import box, space_of
 
 
@@ -26,24 +26,14 @@ class MultiAgentEnv:
                  route_seed=0, route_length_m=(500, 2000), vehicles=40, walkers=60,
                  jaywalkers=0.1, parked_per_km=0, max_seconds=None, privileged=False,
                  expert=None):
-        try:
-            lo, hi = (float(x) for x in route_length_m)
-        except (TypeError, ValueError):
-            raise ValueError("route_length_m: give (min, max) metres, "
-                             f"got {route_length_m!r}") from None
         n = int(agents)
-        self._core = _core.EnvCore(
-            town=str(town), weather=str(weather),
-            rig=None if rig is None else str(rig), min_route_m=lo, max_route_m=hi,
-            vehicles=int(vehicles), walkers=int(walkers), jaywalkers=float(jaywalkers),
-            parked_per_km=int(parked_per_km),
-            max_seconds=0.0 if max_seconds is None else float(max_seconds),
-            privileged=bool(privileged), expert="" if expert is None else str(expert),
-            agents=n)
+        self._core = make_core(town, weather, rig, route_length_m, vehicles, walkers,
+                               jaywalkers, parked_per_km, max_seconds, privileged, expert,
+                               agents=n)
         self.possible_agents = [f"car_{k}" for k in range(n)]
         self.agents = []
         self.route_seed = int(route_seed)
-        self._next_seed = self.route_seed
+        self._seeds = RouteSeeds(self.route_seed)
         self._spaces = None
         self._action_space = box(low=[-1.0, -1.0], high=[1.0, 1.0], shape=(2,),
                                  dtype=np.float32)
@@ -57,18 +47,8 @@ class MultiAgentEnv:
         return self._action_space
 
     def reset(self, seed=None, options=None):
-        options = dict(options or {})
-        unknown = set(options) - {"route_seed", "repetition"}
-        if unknown:
-            raise ValueError(f"reset options: unknown keys {sorted(unknown)}; "
-                             "valid: route_seed, repetition")
-        if seed is not None:
-            self._next_seed = int(seed)
-        if "route_seed" in options:
-            self._next_seed = int(options["route_seed"])
-        route_seed = self._next_seed
-        self._next_seed += 1
-        out = self._core.reset(route_seed, int(options.get("repetition", 0)))
+        route_seed, repetition = self._seeds.episode(seed, options)
+        out = self._core.reset(route_seed, repetition)
         self.agents = list(self.possible_agents)
         self.episode_route_seed = route_seed
         obs = {a: o[0] for a, o in zip(self.possible_agents, out)}
