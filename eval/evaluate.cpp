@@ -65,6 +65,12 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
     throw InputError("--shard " + std::to_string(outputs.shard) + "/" +
                      std::to_string(outputs.shards) + ": give I/N with 0 <= I < N");
   uint64_t index = 0;
+  // Progress: this process's episodes, and an ETA from the mean so far.
+  const uint64_t all = suite.entries.size() * static_cast<uint64_t>(repetitions) * agents.size();
+  const uint64_t mine =
+      (all + static_cast<uint64_t>(outputs.shards) - static_cast<uint64_t>(outputs.shard) - 1) /
+      static_cast<uint64_t>(outputs.shards);
+  const auto started = std::chrono::steady_clock::now();
   for (const SuiteEntry& e : suite.entries) {
     const int route_index = routes_seen[e.town + "_" + e.weather]++;
     for (int rep = 0; rep < repetitions; ++rep)
@@ -163,11 +169,18 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
         if (expert) rec.plan_times = expert->planTimes();
         rec.video = video_path;
         if (bev) rec.bev = bev->result();
+        const double so_far =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+        const size_t done = out.size() + 1;
+        const int eta =
+            static_cast<int>(so_far / static_cast<double>(done) *
+                             static_cast<double>(mine - std::min<uint64_t>(mine, done)));
         spdlog::info(
-            "{} in {} at {} (route {}, repetition {}): driving score {:.1f}, route {:.1f} %, "
-            "{}, {} ticks in {:.1f} s",
-            spec, e.town, e.weather, route_index, rep, rec.score.driving_score,
-            rec.score.route_completion, rec.end_reason, rec.ticks, rec.wall_s);
+            "[{}/{}, ETA {}m{:02d}s] {} in {} at {} (route {}, repetition {}): driving score "
+            "{:.1f}, route {:.1f} %, {}, {} ticks in {:.1f} s",
+            done, mine, eta / 60, eta % 60, spec, e.town, e.weather, route_index, rep,
+            rec.score.driving_score, rec.score.route_completion, rec.end_reason, rec.ticks,
+            rec.wall_s);
         out.push_back(std::move(rec));
       }
   }
