@@ -192,17 +192,25 @@ int evalCommand(const EvalArgs& a) {
   return 0;
 }
 
+namespace {
+
+// A --log file's text; throws InputError naming the command and the file.
+std::string readLog(const std::string& path, const char* command) {
+  std::ifstream in(path);
+  if (!in || std::filesystem::is_directory(path))
+    throw InputError(std::string(command) + ": cannot read --log " + path);
+  std::stringstream buf;
+  buf << in.rdbuf();
+  return buf.str();
+}
+
+}  // namespace
+
 int compareCommand(const CompareArgs& a) {
   if (a.logs.size() != 2) throw InputError("compare: give --log A --log B");
   std::vector<std::vector<EpisodeFigures>> logs;
-  for (const std::string& path : a.logs) {
-    std::ifstream in(path);
-    if (!in || std::filesystem::is_directory(path))
-      throw InputError("compare: cannot read --log " + path);
-    std::stringstream buf;
-    buf << in.rdbuf();
-    logs.push_back(parseEpisodes(buf.str(), path));
-  }
+  for (const std::string& path : a.logs)
+    logs.push_back(parseEpisodes(readLog(path, "compare"), path));
   const Comparison c = compareEpisodes(logs[0], logs[1], a.agent_a, a.agent_b);
   std::cout << comparisonMarkdown(c);
   if (!a.json.empty()) writeJson(a.json, comparisonJson(c));
@@ -214,15 +222,11 @@ int scoreCommand(const ScoreArgs& a) {
   std::vector<RouteLog> routes;
   std::vector<EpisodeRecord> episodes;
   for (const std::string& path : a.logs) {
-    std::ifstream in(path);
-    if (!in || std::filesystem::is_directory(path))
-      throw InputError("score: cannot read --log " + path);
-    std::stringstream buf;
-    buf << in.rdbuf();
-    const std::vector<RouteLog> r = parseRouteLog(buf.str(), path);
+    const std::string text = readLog(path, "score");
+    const std::vector<RouteLog> r = parseRouteLog(text, path);
     routes.insert(routes.end(), r.begin(), r.end());
     if (a.summary.empty()) continue;
-    std::istringstream lines(buf.str());
+    std::istringstream lines(text);
     std::string line;
     for (int n = 1; std::getline(lines, line); ++n)
       if (line.find_first_not_of(" \t\r") != std::string::npos)
@@ -232,7 +236,8 @@ int scoreCommand(const ScoreArgs& a) {
     // Shards back in the unsharded order: eval's own summary, to the byte.
     int repetitions = 1;
     const std::vector<EpisodeRecord> merged = mergeEpisodes(std::move(episodes), &repetitions);
-    writeJson(a.summary, evalSummary(merged.front().suite, merged, repetitions, nullptr));
+    writeJson(a.summary, evalSummary(merged.front().suite, merged,
+                                     summariseAgents(merged, repetitions), repetitions, nullptr));
   }
   const std::string json_path = a.json;
   const LeaderboardSummary s = summarise(routes);

@@ -110,7 +110,7 @@ json runEval(const EvalRequest& r, const LearnedAgents& kinds, std::string* mark
   const auto eps = evaluate(suite, r.agents, r.repetitions, kinds, outputs);
   const auto sum = summariseAgents(eps, r.repetitions);
   std::string md;
-  const json j = evalSummary(suite.name, eps, r.repetitions, &md);
+  const json j = evalSummary(suite.name, eps, sum, r.repetitions, &md);
   if (markdown) *markdown = md;
   if (!r.out.empty()) {
     fs::create_directories(r.out);

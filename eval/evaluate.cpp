@@ -426,8 +426,8 @@ nlohmann::json summaryJson(const std::string& suite, const std::vector<AgentSumm
 }
 
 nlohmann::json evalSummary(const std::string& suite, const std::vector<EpisodeRecord>& eps,
-                           int repetitions, std::string* markdown) {
-  const std::vector<AgentSummary> all = summariseAgents(eps, repetitions);
+                           const std::vector<AgentSummary>& all, int repetitions,
+                           std::string* markdown) {
   nlohmann::json j = summaryJson(suite, all);
   std::string md = summaryMarkdown(suite, all);
   std::map<std::string, std::vector<AgentSummary>> cells;

@@ -106,8 +106,10 @@ nlohmann::json summaryJson(const std::string& suite, const std::vector<AgentSumm
 // and, for a grid, `cells` (each cell's agent summaries) and `gaps` (per
 // agent, the driving score of tt minus tn, nt and nn: what a new weather, a
 // new town and both cost). `markdown` (may be null) gets the tables.
+// `all` is summariseAgents(eps, repetitions).
 nlohmann::json evalSummary(const std::string& suite, const std::vector<EpisodeRecord>& eps,
-                           int repetitions, std::string* markdown);
+                           const std::vector<AgentSummary>& all, int repetitions,
+                           std::string* markdown);
 std::string summaryMarkdown(const std::string& suite, const std::vector<AgentSummary>& s);
 
 }  // namespace dt

@@ -121,10 +121,7 @@ nlohmann::json leaderboardResults(const std::vector<EpisodeRecord>& eps, const A
   nlohmann::json values = nlohmann::json::array({fmt("%.3f", s.driving_score.mean),
                                                  fmt("%.3f", s.route_completion.mean),
                                                  fmt("%.3f", s.infraction_penalty.mean)});
-  for (const char* k :
-       {"collisions_pedestrian", "collisions_vehicle", "collisions_layout", "red_light",
-        "stop_infraction", "outside_route_lanes", "route_dev", "route_timeout", "vehicle_blocked"})
-    values.push_back(fmt("%.3f", per_km[k].get<double>()));
+  for (const std::string& k : recordKeys()) values.push_back(fmt("%.3f", per_km[k].get<double>()));
   return {{"_checkpoint",
            {{"global_record", global},
             {"progress", {records.size(), records.size()}},
