@@ -1,7 +1,6 @@
 #include "agents/collect.h"
 
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -20,6 +19,7 @@
 #include "agents/steer_noise.h"
 #include "world/bev.h"
 #include "world/io.h"
+#include "world/progress.h"
 #include "world/render/gl_context.h"
 #include "world/render/renderer.h"
 #include "world/rig.h"
@@ -91,50 +91,31 @@ std::vector<std::string> resolveWeathers(const std::string& spec) {
 
 namespace {
 
-// A progress bar with frames/s and ETA on a terminal; nothing otherwise (the
-// per-episode log lines are the plain progress).
+// The episodes' progress bar (world/progress.h), fed every tick; the
+// per-episode log lines are the plain progress.
 class Progress : public EpisodeSink {
  public:
   Progress(int episodes, uint64_t max_ticks)
-      : tty_(isatty(fileno(stderr)) != 0), todo_(episodes), max_ticks_(max_ticks) {}
+      : bar_(episodes, "episode", "frames/s"), max_ticks_(max_ticks) {}
   void tick(const World&, int, const VehicleControl&) override {
     ++ticks_;
-    if (!tty_ || since(last_) < 0.25) return;
-    last_ = clk::now();
-    draw();
+    const double per_ep = done_ ? static_cast<double>(done_ticks_) / done_ : double(max_ticks_);
+    bar_.update(done_ + std::min(0.99, static_cast<double>(ticks_) / per_ep),
+                static_cast<double>(done_ticks_ + ticks_));
   }
   void episodeDone(uint64_t ticks) {
     ++done_;
     done_ticks_ += ticks;
     ticks_ = 0;
+    bar_.update(done_, static_cast<double>(done_ticks_));
   }
-  void clear() const {
-    if (tty_) std::fprintf(stderr, "\r\033[K");
-  }
-  ~Progress() override { clear(); }
+  void clear() const { bar_.clear(); }
+  std::string eta() const { return bar_.eta(); }
 
  private:
-  void draw() const {
-    const double wall = since(t0_);
-    const double fps = static_cast<double>(done_ticks_ + ticks_) / std::max(wall, 1e-9);
-    const double per_ep = done_ ? static_cast<double>(done_ticks_) / done_ : double(max_ticks_);
-    const double left =
-        std::max(0.0, per_ep * (todo_ - done_) - static_cast<double>(ticks_)) / std::max(fps, 1e-9);
-    const int width = 24;
-    const double frac = std::min(
-        1.0, (done_ + std::min(1.0, static_cast<double>(ticks_) / per_ep)) / std::max(1, todo_));
-    std::string bar(static_cast<size_t>(width), '.');
-    for (int i = 0; i < static_cast<int>(frac * width); ++i) bar[static_cast<size_t>(i)] = '#';
-    std::fprintf(stderr, "\r\033[K[%s] episode %d/%d, %llu frames, %.1f frames/s, ETA %dm%02ds",
-                 bar.c_str(), std::min(done_ + 1, todo_), todo_,
-                 static_cast<unsigned long long>(done_ticks_ + ticks_), fps,
-                 static_cast<int>(left) / 60, static_cast<int>(left) % 60);
-    std::fflush(stderr);
-  }
-  bool tty_;
-  int todo_, done_ = 0;
+  ProgressBar bar_;
+  int done_ = 0;
   uint64_t max_ticks_, ticks_ = 0, done_ticks_ = 0;
-  clk::time_point t0_ = clk::now(), last_ = clk::now();
 };
 
 }  // namespace
@@ -553,14 +534,15 @@ CollectResult collect(const CollectOptions& o) {
       res.agents_s += r.agents_s;
       ++res.episodes;
       progress.clear();
-      spdlog::info("episode {} ({} / {}): {} frames in {:.1f} s ({:.1f} frames/s), {}; {}{}", k,
-                   ep.town, ep.weather, ego.rec.frames(), wall,
-                   (ego.rec.frames() + fleet.frames()) / std::max(wall, 1e-9), ego.endReason(),
-                   clean.discarded.empty() ? std::to_string(clean.usableFrames()) + " usable"
-                                           : "discarded: " + clean.discarded,
-                   o.all_agents ? fmt::format("; {} traffic recordings, {} frames",
-                                              fleet.closed().size(), fleet.frames())
-                                : std::string());
+      spdlog::info(
+          "[{}/{}, ETA {}] episode {} ({} / {}): {} frames in {:.1f} s ({:.1f} frames/s), {}; {}{}",
+          res.episodes, todo.size(), progress.eta(), k, ep.town, ep.weather, ego.rec.frames(), wall,
+          (ego.rec.frames() + fleet.frames()) / std::max(wall, 1e-9), ego.endReason(),
+          clean.discarded.empty() ? std::to_string(clean.usableFrames()) + " usable"
+                                  : "discarded: " + clean.discarded,
+          o.all_agents ? fmt::format("; {} traffic recordings, {} frames", fleet.closed().size(),
+                                     fleet.frames())
+                       : std::string());
     }
   } catch (...) {
     // The episode in flight is gone with its .partial (~EpisodeWriter); the

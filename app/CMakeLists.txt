@@ -25,5 +25,7 @@ endif()
 target_compile_options(dreamtown PRIVATE ${DT_WARNINGS})
 # `bench python` runs the package with the interpreter it is built for.
 target_compile_definitions(dreamtown PRIVATE DT_PYTHON3="${Python3_EXECUTABLE}")
+# The demo scores the reference model the repository ships (models/).
+target_compile_definitions(dreamtown PRIVATE DT_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 # The binary lives at build/dreamtown, as CLI.md and the README say.
 set_target_properties(dreamtown PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -69,6 +69,7 @@ json townJson(const Town& t) {
           {"style", t.style()},
           {"split", split.empty() ? json(nullptr) : json(split)},
           {"road_length_m", std::round(s.road_length_m * 10) / 10},
+          {"lane_length_m", std::round(s.lane_length_m * 10) / 10},
           {"lanes", s.lanes},
           {"junctions", s.junctions},
           {"signalized_junctions", s.signalized_junctions},
@@ -171,11 +172,33 @@ int evalCommand(const EvalArgs& a) {
   r.out = a.out;
   r.video = a.video;
   r.bev_iou = a.bev_iou;
-  r.shard = shard;
-  r.shards = shards;
   r.grid = a.grid;
   r.traffic = a.traffic;
   r.parked_per_km = a.parked_per_km;
+  // Under mpirun each rank takes its share of this shard (as collect) and
+  // rank 0 merges every rank's episodes into the one run's files.
+  MpiSession mpi;
+  bool gathered = false;  // this rank reached the gather (where a failed rank is told)
+  if (mpi.size() > 1) {
+    shard = shard * mpi.size() + mpi.rank();
+    shards *= mpi.size();
+    spdlog::set_pattern("[%H:%M:%S.%e] [rank " + std::to_string(mpi.rank()) + "] [%^%l%$] %v");
+    r.gather = [&mpi, &gathered](std::vector<EpisodeRecord> eps) {
+      gathered = true;
+      if (mpi.maxOverRanks(0)) throw std::runtime_error("another MPI rank failed (see its log)");
+      std::string lines;
+      for (const auto& e : eps) lines += episodeJson(e).dump() + "\n";
+      std::vector<EpisodeRecord> all;
+      for (const std::string& text : mpi.gather(lines)) {
+        std::istringstream in(text);
+        for (std::string line; std::getline(in, line);)
+          all.push_back(episodeFromJson(line, "an MPI rank's episodes"));
+      }
+      return all.empty() ? all : mergeEpisodes(std::move(all), nullptr);
+    };
+  }
+  r.shard = shard;
+  r.shards = shards;
   std::string md;
   json j;
   try {
@@ -183,10 +206,12 @@ int evalCommand(const EvalArgs& a) {
   } catch (...) {
     kinds = {};
     finishPython();
+    if (mpi.size() > 1 && !gathered) mpi.maxOverRanks(1);  // the others stop too
     throw;
   }
   kinds = {};  // the Python agents' kinds go before their interpreter
   finishPython();
+  if (j.is_null()) return 0;  // an MPI rank other than 0: rank 0 reports
   std::cout << md;
   if (!a.json.empty()) writeJson(a.json, j);
   return 0;

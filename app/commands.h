@@ -56,6 +56,7 @@ int datasetVerify(const std::string& dir, const std::string& json_path);
 int datasetStatsCommand(const std::string& dir, const std::string& json_path,
                         const std::string& plots_dir);
 int trainCommand(const TrainOptions& o);
+int exportModelCommand(const std::string& checkpoint, const std::string& out);
 int benchTrainCommand(const std::string& preset, const std::string& json_path, int threads = 0,
                       const std::string& precision = "");
 int benchInferCommand(const std::string& preset, const std::string& json_path, int threads = 0);
@@ -69,7 +70,10 @@ struct CompareArgs {
   std::string agent_a, agent_b, json;
 };
 int compareCommand(const CompareArgs& a);
-int demo(const std::string& out_dir, double minutes, const std::string& json_path);
+// `reference`: a checkpoint scored beside the fresh run (empty: the shipped
+// models/tiny-park10; "none": left out).
+int demo(const std::string& out_dir, double minutes, const std::string& json_path,
+         std::string reference = "");
 
 // Writes pretty JSON atomically (X.partial, then rename).
 void writeJson(const std::string& path, const nlohmann::json& j);

@@ -38,6 +38,25 @@ LearnedAgents MileAgents::kinds() {
 
 namespace {
 
+// A legend's name for an agent: a checkpoint's run (RUN of
+// mile:RUN/checkpoints/last.pt) rather than its path, members of a pool
+// joined by '|'.
+std::string shortName(const std::string& agent) {
+  namespace fs = std::filesystem;
+  std::string out;
+  for (const std::string& m : poolMembers(agent)) {
+    std::string name = m;
+    if (m.rfind("mile:", 0) == 0) {
+      const MileSpec s = parseMileSpec(m);
+      name = "mile:" + fs::path(s.checkpoint).parent_path().parent_path().filename().string();
+      const size_t q = m.find('?');
+      if (q != std::string::npos) name += m.substr(q);
+    }
+    out += (out.empty() ? "" : "|") + name;
+  }
+  return out;
+}
+
 // Driving score (and, with --bev-iou, the decoded BEV's IoU) against the
 // imagination ratio, one line per checkpoint (and class), when the agents
 // include one checkpoint at several ratios.
@@ -45,7 +64,7 @@ void writeImaginationPlot(const std::vector<AgentSummary>& sum, const std::strin
   namespace fs = std::filesystem;
   std::map<std::string, PlotSeries> score, iou;
   for (const AgentSummary& s : sum) {
-    if (s.agent.rfind("mile:", 0) != 0) continue;
+    if (s.agent.rfind("mile:", 0) != 0 || !s.members.empty()) continue;
     const MileSpec m = parseMileSpec(s.agent);
     if (m.mode != "recurrent") continue;
     // Legends name the run (RUN of RUN/checkpoints/last.pt), not the whole path.
@@ -86,6 +105,77 @@ void writeImaginationPlot(const std::vector<AgentSummary>& sum, const std::strin
   writePlots(path, panels, static_cast<int>(panels.size()));
 }
 
+// scores.png: each agent's driving score and route completion with their
+// ci95 whiskers, per grid cell (or for the suite); infractions.png: each
+// agent's infractions per km by type. From the summary JSON.
+void writeScorePlots(const json& summary, const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> cats;
+  std::vector<const json*> groups;  // per category: its agent summaries
+  if (summary.contains("cells")) {
+    for (const std::string& c : gridCells())
+      if (summary["cells"].contains(c)) {
+        cats.push_back(c);
+        groups.push_back(&summary["cells"][c]);
+      }
+  } else {
+    cats.push_back(summary["suite"].get<std::string>());
+    groups.push_back(&summary["agents"]);
+  }
+  const auto panel = [&](const char* key, const char* title, const char* ylabel) {
+    PlotPanel p{PlotPanel::Kind::Bars,
+                title,
+                summary.contains("cells") ? "grid cell" : "suite",
+                ylabel,
+                {},
+                cats,
+                false};
+    for (const json& a : summary["agents"]) {
+      PlotSeries s;
+      s.name = shortName(a["agent"].get<std::string>());
+      for (const json* g : groups) {
+        const json* mine = nullptr;
+        for (const json& x : *g)
+          if (x["agent"] == a["agent"]) mine = &x;
+        const double nan = std::nan("");
+        s.y.push_back(mine ? (*mine)[key]["mean"].get<double>() : nan);
+        s.lo.push_back(mine ? (*mine)[key]["ci95"][0].get<double>() : nan);
+        s.hi.push_back(mine ? (*mine)[key]["ci95"][1].get<double>() : nan);
+      }
+      p.series.push_back(s);
+    }
+    return p;
+  };
+  writePlots((fs::path(dir) / "scores.png").string(),
+             {panel("driving_score", "driving score, 95 % interval", "driving score (%)"),
+              panel("route_completion", "route completion, 95 % interval", "route completion (%)")},
+             2);
+  PlotPanel inf{
+      PlotPanel::Kind::Bars, "infractions per km driven", "infraction", "per km", {}, {}, false};
+  const char* kinds[] = {"pedestrian", "vehicle", "static", "red_light", "stop_sign"};
+  for (const char* k : kinds) inf.categories.push_back(k);
+  for (const json& a : summary["agents"]) {
+    PlotSeries s;
+    s.name = shortName(a["agent"].get<std::string>());
+    for (const char* k : kinds) s.y.push_back(a["infractions_per_km"][k].get<double>());
+    inf.series.push_back(s);
+  }
+  PlotPanel off{PlotPanel::Kind::Bars,
+                "driving outside the route's lanes",
+                "agent",
+                "m per km driven",
+                {},
+                {},
+                false};
+  PlotSeries o;
+  for (const json& a : summary["agents"]) {
+    off.categories.push_back(shortName(a["agent"].get<std::string>()));
+    o.y.push_back(a["infractions_per_km"]["off_road"].get<double>());
+  }
+  off.series.push_back(o);
+  writePlots((fs::path(dir) / "infractions.png").string(), {inf, off}, 2);
+}
+
 }  // namespace
 
 json runEval(const EvalRequest& r, const LearnedAgents& kinds, std::string* markdown) {
@@ -107,7 +197,11 @@ json runEval(const EvalRequest& r, const LearnedAgents& kinds, std::string* mark
   outputs.names = r.names;
   outputs.shard = r.shard;
   outputs.shards = r.shards;
-  const auto eps = evaluate(suite, r.agents, r.repetitions, kinds, outputs);
+  auto eps = evaluate(suite, r.agents, r.repetitions, kinds, outputs);
+  if (r.gather) {
+    eps = r.gather(std::move(eps));
+    if (eps.empty()) return nullptr;  // another rank writes the results
+  }
   const auto sum = summariseAgents(eps, r.repetitions);
   std::string md;
   const json j = evalSummary(suite.name, eps, sum, r.repetitions, &md);
@@ -120,6 +214,7 @@ json runEval(const EvalRequest& r, const LearnedAgents& kinds, std::string* mark
     writeFileAtomic((fs::path(r.out) / "summary.json").string(), j.dump(2) + "\n");
     writeFileAtomic((fs::path(r.out) / "summary.md").string(), md);
     writeImaginationPlot(sum, (fs::path(r.out) / "imagination.png").string());
+    writeScorePlots(j, r.out);
     writeLeaderboardResults(r.out, eps, sum);
   }
   return j;

@@ -4,6 +4,7 @@
 // summary.md and the imagination plot.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -42,9 +43,13 @@ struct EvalRequest {
   bool grid = false;
   std::string traffic = "regular";
   int parked_per_km = -1;
+  // mpirun: this rank's episodes in, every rank's (merged, in the unsharded
+  // order) out on rank 0, nothing on the others, which then write nothing.
+  std::function<std::vector<EpisodeRecord>(std::vector<EpisodeRecord>)> gather;
 };
 
-// Runs it and returns the summary JSON (`eval --json`); `markdown` gets the table.
+// Runs it and returns the summary JSON (`eval --json`); `markdown` gets the
+// table. Null on an MPI rank other than 0.
 nlohmann::json runEval(const EvalRequest& r, const LearnedAgents& kinds, std::string* markdown);
 
 }  // namespace dt::app

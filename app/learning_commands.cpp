@@ -264,9 +264,24 @@ int trainCommand(const TrainOptions& o) {
   return 0;
 }
 
-int demo(const std::string& out_dir, double minutes, const std::string& json_path) {
+int exportModelCommand(const std::string& checkpoint, const std::string& out) {
+  const ExportResult r = exportModel(checkpoint, out);
+  std::printf("exported the weights of step %lld (%.1f MB) -> %s\n", static_cast<long long>(r.step),
+              static_cast<double>(r.bytes) / 1e6, r.checkpoint.c_str());
+  return 0;
+}
+
+const char* const kReferenceModel = DT_MODELS_DIR "/tiny-park10/checkpoints/last.pt";
+
+int demo(const std::string& out_dir, double minutes, const std::string& json_path,
+         std::string reference) {
   namespace fs = std::filesystem;
   if (!(minutes >= 1 && minutes <= 24 * 60)) throw InputError("--minutes must be in [1, 1440]");
+  if (reference.empty()) reference = kReferenceModel;
+  if (reference != "none" && !fs::is_regular_file(reference))
+    throw InputError("demo --reference " + reference +
+                     ": no such checkpoint (the repository ships models/tiny-park10; "
+                     "--reference none leaves it out)");
   fs::create_directories(out_dir);
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] {
@@ -277,9 +292,10 @@ int demo(const std::string& out_dir, double minutes, const std::string& json_pat
   const uint64_t ticks = minutes >= 10 ? 600 : 150;
   std::printf(
       "dreamtown demo (%.0f min): collect %d expert episodes in the training towns and weathers, "
-      "train MILE tiny, then drive it and the expert in a held-out town (Metro) in a test "
+      "train MILE tiny, then drive it%s and the expert in a held-out town (Metro) in a test "
       "weather (WetSunset)\n\n",
-      minutes, episodes);
+      minutes, episodes,
+      reference == "none" ? "" : ", the reference model trained for 48 minutes (models/)");
   CollectArgs ca;
   ca.episodes = episodes;
   ca.max_ticks = ticks;
@@ -306,7 +322,8 @@ int demo(const std::string& out_dir, double minutes, const std::string& json_pat
                   "vehicles: 15\nwalkers: 20\nmax_seconds: " +
                       std::to_string(max_s) + "\n");
   EvalArgs ea;
-  ea.agents = "mile:" + to.out + "/checkpoints/last.pt,expert:rrtconnect";
+  ea.agents = "mile:" + to.out + "/checkpoints/last.pt," +
+              (reference == "none" ? "" : "mile:" + reference + ",") + "expert:rrtconnect";
   ea.suite = suite_file;
   ea.repetitions = 1;
   ea.out = (fs::path(out_dir) / "eval").string();
@@ -316,8 +333,9 @@ int demo(const std::string& out_dir, double minutes, const std::string& json_pat
   evalCommand(ea);
   std::printf(
       "\n[%.1f min] table: %s/summary.md, episodes: %s/episodes.jsonl, videos: %s/videos/\n"
-      "A few minutes of training on 2 cores teach the road's layout, not yet driving: "
-      "docs/results.md has longer runs.\n",
+      "A few minutes of training on 2 cores teach the road's layout, not yet driving. The "
+      "reference model is the project's recipe trained for 5,000 steps on 32 expert episodes: "
+      "docs/results.md has its scores and the commands that made it.\n",
       elapsed(), ea.out.c_str(), ea.out.c_str(), ea.out.c_str());
   return 0;
 }

@@ -181,7 +181,7 @@ void addEval(CLI::App& app, Commands& cmds) {
   ev->add_option("--agent", ea->agents, "agent spec(s), comma separated (see `list agents`)")
       ->required();
   ev->add_option("--suite", ea->suite,
-                 "smoke, train, test, train-short, test-short or a suite YAML file")
+                 "smoke, train, test, train-short, test-short, mile, grid or a suite YAML file")
       ->required();
   ev->add_option("--repetitions", ea->repetitions, "repetitions per route")
       ->capture_default_str()
@@ -344,6 +344,15 @@ void addTrain(CLI::App& app, Commands& cmds) {
       ->check(CLI::Range(0, 1024));
 
   cmds.add(tr, [ta] { return dt::app::trainCommand(*ta); });
+
+  auto* ex = app.add_subcommand(
+      "export-model",
+      "a run's weights alone (no optimiser state) beside its config.yaml and dataset.json, in "
+      "the layout mile: loads (models/ in the repository)");
+  auto ck = std::make_shared<std::pair<std::string, std::string>>();
+  ex->add_option("--checkpoint", ck->first, "RUN/checkpoints/last.pt")->required();
+  ex->add_option("--out", ck->second, "model directory (e.g. models/NAME)")->required();
+  cmds.add(ex, [ck] { return dt::app::exportModelCommand(ck->first, ck->second); });
 }
 
 void addDataset(CLI::App& app, Commands& cmds) {
@@ -399,7 +408,7 @@ void addDemo(CLI::App& app, Commands& cmds) {
                                   "the main job on embedded defaults: collect, train MILE tiny, "
                                   "evaluate it against the expert");
   struct Args {
-    std::string out = "out/demo", json;
+    std::string out = "out/demo", json, reference;
     double minutes = 20;
   };
   auto a = std::make_shared<Args>();
@@ -408,8 +417,11 @@ void addDemo(CLI::App& app, Commands& cmds) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   demo->add_option("--json", a->json, "write the summary JSON to FILE");
+  demo->add_option("--reference", a->reference,
+                   "a trained checkpoint scored beside the fresh run (default: the shipped "
+                   "models/tiny-park10; none: left out)");
 
-  cmds.add(demo, [a] { return dt::app::demo(a->out, a->minutes, a->json); });
+  cmds.add(demo, [a] { return dt::app::demo(a->out, a->minutes, a->json, a->reference); });
 }
 
 }  // namespace

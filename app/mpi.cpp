@@ -35,4 +35,22 @@ int MpiSession::maxOverRanks(int v) const {
   return out;
 }
 
+std::vector<std::string> MpiSession::gather(const std::string& text) const {
+  if (!active_) return {text};
+  int n = static_cast<int>(text.size());
+  std::vector<int> sizes(static_cast<size_t>(size_)), at(static_cast<size_t>(size_), 0);
+  MPI_Gather(&n, 1, MPI_INT, sizes.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+  std::string all;
+  if (rank_ == 0) {
+    for (int r = 1; r < size_; ++r) at[r] = at[r - 1] + sizes[r - 1];
+    all.resize(static_cast<size_t>(at.back() + sizes.back()));
+  }
+  MPI_Gatherv(text.data(), n, MPI_CHAR, all.data(), sizes.data(), at.data(), MPI_CHAR, 0,
+              MPI_COMM_WORLD);
+  std::vector<std::string> out;
+  if (rank_ == 0)
+    for (int r = 0; r < size_; ++r) out.push_back(all.substr(at[r], sizes[r]));
+  return out;
+}
+
 }  // namespace dt::app

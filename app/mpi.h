@@ -1,8 +1,12 @@
-// MPI for `mpirun -np K dreamtown collect ...`: the ranks split the episode
-// list and rank 0 writes the merged manifest once every rank is done. MPI is
+// MPI for `mpirun -np K dreamtown collect|eval ...`: the ranks split the
+// episode list; rank 0 writes collect's merged manifest, or eval's files and
+// summary from every rank's episodes, once every rank is done. MPI is
 // started only when a launcher set the process up (OpenMPI's or PMI's
 // environment), so a plain run never touches it.
 #pragma once
+
+#include <string>
+#include <vector>
 
 namespace dt::app {
 
@@ -17,6 +21,8 @@ class MpiSession {
   bool active() const { return active_; }
   // The largest of every rank's value (a barrier too); `v` on a single rank.
   int maxOverRanks(int v) const;
+  // Every rank's `text` on rank 0, in rank order; empty on the others.
+  std::vector<std::string> gather(const std::string& text) const;
 
  private:
   bool active_ = false;

@@ -36,12 +36,15 @@ json registryItems(const std::string& what) {
     for (const auto& s : townStyles())
       items.push_back({{"name", s.name}, {"split", nullptr}, {"description", s.description}});
   } else if (what == "suites") {
-    for (const auto& su : builtinSuites())
+    for (const auto& su : builtinSuites()) {
+      // The towns' split: train*, test* and mile (held-out towns); none for smoke or the grid.
+      const json split = su.name.rfind("train", 0) == 0                       ? json("train")
+                         : su.name.rfind("test", 0) == 0 || su.name == "mile" ? json("test")
+                                                                              : json(nullptr);
       items.push_back({{"name", su.name},
-                       {"split", su.name == "smoke" || su.name == "grid"
-                                     ? json(nullptr)
-                                     : json(su.name.substr(0, su.name.find('-')))},
+                       {"split", split},
                        {"description", su.description}});
+    }
   } else if (what == "agents") {
     for (const auto& p : motionPlanners())
       items.push_back({{"name", "expert:" + p},

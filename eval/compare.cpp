@@ -35,7 +35,9 @@ std::vector<EpisodeFigures> parseEpisodes(const std::string& text, const std::st
       return j.at(key);
     };
     try {
-      e.agent = field("agent").get<std::string>();
+      // A pooled agent's episodes are paired by the member that drove them.
+      e.agent = j.contains("member") ? j.at("member").get<std::string>()
+                                     : field("agent").get<std::string>();
       e.town = field("town").get<std::string>();
       e.weather = field("weather").get<std::string>();
       e.route_seed = field("route_seed").get<uint64_t>();
@@ -128,9 +130,9 @@ nlohmann::json comparisonJson(const Comparison& c) {
                {"b", d.mean_b},
                {"difference", d.diff},
                {"ci95", intervalJson(d.ci95)},
-               {"p", d.p}};
+               {"p_value", d.p}};
   }
-  return {{"a", c.agent_a}, {"b", c.agent_b}, {"pairs", c.pairs}, {"figures", figs}};
+  return {{"a", c.agent_a}, {"b", c.agent_b}, {"n_matched", c.pairs}, {"figures", figs}};
 }
 
 std::string comparisonMarkdown(const Comparison& c) {

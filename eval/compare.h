@@ -36,7 +36,9 @@ struct Comparison {
 };
 
 // `agent_a` / `agent_b` pick an agent of a log holding several (empty: the
-// log must hold one). Throws InputError when the logs' episodes do not pair
+// log must hold one); a pooled agent's episodes go by their member (one
+// checkpoint of the pool: `--agent-a mile:A --agent-b mile:B` compares two
+// seeds of one pooled run). Throws InputError when the logs' episodes do not pair
 // one to one, naming an episode that has no partner, or an agent that is not
 // there.
 Comparison compareEpisodes(const std::vector<EpisodeFigures>& a,

@@ -40,6 +40,7 @@ struct EpisodeRecord {
   BevIou bev;                      // --bev-iou, for an agent with a decoded BEV (ticks > 0)
   SpeedStats speed;                // how fast it drove (not scored)
   std::string error;               // the agent's error that ended the episode (AgentError)
+  std::string member;              // which of a pooled agent's specs drove it; empty if not pooled
 };
 
 struct AgentSummary {
@@ -53,7 +54,17 @@ struct AgentSummary {
   double max_speed_mps = 0;   // over all its episodes
   double over_limit_s = 0;    // summed over its episodes
   BevIou bev;                 // summed over the agent's episodes
+  // A pooled agent (poolMembers): each member summarised alone. The pooled
+  // figures' mean and ci95 are over every member's episodes, their std the
+  // spread of the members' means (across training seeds).
+  std::vector<AgentSummary> members;
 };
+
+// The specs one agent spec pools: "mile:runA/checkpoints/last.pt|runB/checkpoints/last.pt"
+// is two checkpoints (training seeds) that each drive every episode and are
+// reported as one agent. A member without a "kind:" prefix takes the first
+// one's. {spec} for a spec without '|'.
+std::vector<std::string> poolMembers(const std::string& spec);
 
 // Agents from outside eval/ (learning/'s MILE holds torch; Python's agents
 // an interpreter): `matches` says whether a spec is of this kind, `check`
@@ -72,8 +83,8 @@ struct LearnedAgents {
   const AgentKind* find(const std::string& spec) const;
 };
 
-// Agent specs: expert:<planner>, or a learned agent's prefix. Throws
-// InputError for unknown specs.
+// Agent specs: expert:<planner>, or a learned agent's prefix; each may pool
+// several (poolMembers). Throws InputError for unknown specs.
 std::vector<std::string> parseAgentSpecs(const std::string& specs,
                                          const LearnedAgents& learned = {});
 struct EvalOutputs {

@@ -137,6 +137,21 @@ const std::vector<Suite>& builtinSuites() {
     base.name = "grid";
     base.scene.min_route_m = 500;
     base.scene.max_route_m = 2000;
+    // MILE's protocol: held-out towns x test weathers, 0.5-2 km, traffic and
+    // walkers at Town05's density a km of lane, no scenarios, no parked cars,
+    // no jaywalkers (CARLA's walkers cross at crossings), 3 repetitions (eval's
+    // default).
+    Suite m = grid("mile",
+                   "MILE's protocol: held-out towns x test weathers, 2 routes each (16), 0.5-2 "
+                   "km; Town05's traffic (6.4 vehicles and 6.4 walkers a km of lane), no parked "
+                   "cars",
+                   split("test"), weathersOf("test"), 2, 600, 500, 2000);
+    m.scene.jaywalkers = 0;
+    for (auto& e : m.entries) {
+      e.vehicles_per_km = e.walkers_per_km = kTown05PerLaneKm;
+      e.per_lane_km = true;
+    }
+    v.push_back(m);
     Suite g = gridSuite(base, "regular");
     g.description =
         "tt / tn / nt / nn: training or held-out towns x training or test weathers, 16 routes "
@@ -153,7 +168,8 @@ Suite loadSuite(const std::string& spec) {
   if (!std::filesystem::exists(spec))
     throw InputError(
         "unknown suite '" + spec +
-        "'; valid: smoke, train, test, train-short, test-short, grid, or a suite YAML file");
+        "'; valid: smoke, train, test, train-short, test-short, mile, grid, or a suite YAML "
+        "file");
   try {
     YAML::Node n = YAML::LoadFile(spec);
     auto list = [&](const char* key) {
@@ -199,6 +215,16 @@ Suite loadSuite(const std::string& spec) {
       s.max_seconds = n["max_seconds"].as<double>();
       if (!(s.max_seconds > 0 && s.max_seconds <= 36000))
         throw InputError("suite file " + spec + ": max_seconds must be in (0, 36000]");
+    }
+    for (const char* key : {"vehicles_per_lane_km", "walkers_per_lane_km"}) {
+      if (!n[key]) continue;
+      const double d = n[key].as<double>();
+      if (!(d >= 0 && d <= 100))
+        throw InputError("suite file " + spec + ": " + key + " must be in [0, 100]");
+      for (auto& e : s.entries) {
+        (key[0] == 'v' ? e.vehicles_per_km : e.walkers_per_km) = d;
+        e.per_lane_km = true;
+      }
     }
     if (n["parked_per_km"]) {
       s.scene.parked_per_km = n["parked_per_km"].as<int>();

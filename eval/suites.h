@@ -18,8 +18,10 @@ struct SuiteEntry {
   // training or new weather); empty outside a grid.
   std::string cell;
   // >= 0: this entry's traffic and walkers per km of the town's roads
-  // (the grid's traffic levels), instead of the suite's counts.
+  // (the grid's traffic levels), instead of the suite's counts; per km of its
+  // driving lanes where per_lane_km (the `mile` suite: Town05's density).
   double vehicles_per_km = -1, walkers_per_km = -1;
+  bool per_lane_km = false;
 };
 
 struct Suite {
@@ -35,7 +37,8 @@ struct Suite {
 const std::vector<Suite>& builtinSuites();
 // A built-in suite by name or a YAML file (towns, weathers, routes_per_pair,
 // route_length_m: [min, max], seed, vehicles, walkers, jaywalkers, parked_per_km,
-// max_seconds). Throws InputError naming what is wrong.
+// max_seconds; vehicles_per_lane_km and walkers_per_lane_km instead of the
+// counts). Throws InputError naming what is wrong.
 Suite loadSuite(const std::string& name_or_file);
 
 // NoCrash's traffic levels, as densities per km of road (so that towns of
@@ -45,6 +48,12 @@ struct TrafficLevel {
   double vehicles_per_km, walkers_per_km;
 };
 const std::vector<TrafficLevel>& trafficLevels();
+
+// Town05, MILE's test town: 120 vehicles and 120 walkers over its 18.65 km
+// of driving lanes outside junctions (3.95 km of road), about 6.4 of each a
+// km of lane (docs/evaluation.md).
+constexpr double kTown05LaneKm = 18.65;
+constexpr double kTown05PerLaneKm = 120 / kTown05LaneKm;
 
 // The generalisation grid on `base`'s route settings (lengths, time cap,
 // jaywalkers, parked cars): the four cells tt, tn, nt, nn (the training or

@@ -227,7 +227,9 @@ void writePictures(MileModel& model, const Batch& batch, const std::string& path
 void writeCurves(const std::string& run) {
   std::ifstream in((fs::path(run) / "metrics.jsonl").string());
   std::map<std::string, PlotSeries> terms;
-  PlotSeries lr{"lr", {}, {}}, total{"loss", {}, {}};
+  PlotSeries lr, total;
+  lr.name = "lr";
+  total.name = "loss";
   std::string line;
   while (std::getline(in, line)) {
     if (line.empty()) continue;

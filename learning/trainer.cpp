@@ -24,6 +24,7 @@
 #include "learning/tensors.h"
 #include "learning/train_pictures.h"
 #include "world/io.h"
+#include "world/progress.h"
 #include "world/town_catalog.h"
 
 namespace dt {
@@ -305,6 +306,7 @@ class TrainingLoop {
   double plan_s_ = 0;
   int64_t plan_step_ = 0, shown_total_ = 0;  // shown_total_: the end the log last showed
   static constexpr int64_t kReplanSteps = 100;
+  ProgressBar bar_{1, "step", "samples/s"};  // this process's steps (rank 0 draws it)
 };
 
 TrainResult TrainingLoop::run() {
@@ -318,6 +320,11 @@ TrainResult TrainingLoop::run() {
         oneCycle(cfg_.optimiser.lr, cfg_.optimiser.pct_start, state_.step, state_.total);
     const StepLosses losses = step(batch, static_cast<int64_t>(sb.B) * world_.size, lr);
     if (fit_to_time_ && replanDue()) replan();
+    if (lead_) {
+      const auto done = static_cast<double>(state_.step - first_step_);
+      bar_.setTotal(static_cast<double>(state_.total - first_step_));
+      bar_.update(done, done * cfg_.batch_size * world_.size);
+    }
     if (state_.step % opt_.log_every == 0 || state_.step == state_.total) logStep(losses, lr);
     if (opt_.picture_every > 0 && state_.step % opt_.picture_every == 0)
       picture(batch, "bev_" + std::to_string(state_.step) + ".png");
@@ -433,8 +440,9 @@ void TrainingLoop::logStep(const StepLosses& losses, double lr) {
         losses.logged[static_cast<int64_t>(losses.terms.size()) + 1].item<double>();
   if (lead_) log_ << line.dump() << "\n";
   log_.flush();
-  spdlog::info("step {}/{}: loss {:.4f} ({}), lr {:.2e}, {:.1f} samples/s", state_.step,
-               state_.total, loss_value_, terms.dump(), lr, sps);
+  bar_.clear();
+  spdlog::info("step {}/{}: loss {:.4f} ({}), lr {:.2e}, {:.1f} samples/s, ETA {}", state_.step,
+               state_.total, loss_value_, terms.dump(), lr, sps, bar_.eta());
   t_log_ = clk::now();
   logged_samples_ = 0;
 }

@@ -18,6 +18,7 @@ add_executable(dreamtown_tests
   test_bev_iou.cpp
   test_vpq.cpp
   test_suites.cpp
+  test_progress.cpp
 )
 target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_planners dreamtown_agents dreamtown_eval dreamtown_collect dreamtown_sequences dreamtown_bench GTest::gtest_main)
 
@@ -42,6 +43,8 @@ set_tests_properties(train mile_eval PROPERTIES LABELS fast TIMEOUT 300 ENVIRONM
 # OpenMPI on localhost: slow-labelled (ctest -L slow), it needs mpirun to work in the sandbox.
 add_test(NAME collect_mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/collect_mpi_test.sh $<TARGET_FILE:dreamtown>)
 set_tests_properties(collect_mpi PROPERTIES LABELS slow TIMEOUT 300)
+add_test(NAME eval_mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/eval_mpi_test.sh $<TARGET_FILE:dreamtown>)
+set_tests_properties(eval_mpi PROPERTIES LABELS slow TIMEOUT 300)
 add_test(NAME demo COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh $<TARGET_FILE:dreamtown>)
 set_tests_properties(demo PROPERTIES LABELS slow TIMEOUT 900)
 add_subdirectory(learning)

@@ -1,8 +1,11 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <set>
 
 #include "eval/suites.h"
+#include "world/town_catalog.h"
 
 using namespace dt;
 
@@ -43,4 +46,47 @@ TEST(SuiteFiles, TestNoParkedIsTestWithoutItsParkedCars) {
     EXPECT_EQ(np.entries[i].weather, test.entries[i].weather) << i;
     EXPECT_EQ(np.entries[i].route_seed, test.entries[i].route_seed) << i;
   }
+}
+
+// `mile` is MILE's protocol: held-out towns x test weathers, 0.5-2 km, no
+// parked cars, traffic at Town05's density a km of lane.
+TEST(BuiltinSuites, MileIsTheThesisProtocol) {
+  const Suite test = loadSuite("test"), mile = loadSuite("mile");
+  EXPECT_EQ(mile.entries.size(), 16u);
+  EXPECT_EQ(mile.scene.parked_per_km, 0);
+  EXPECT_DOUBLE_EQ(mile.scene.jaywalkers, 0);
+  EXPECT_DOUBLE_EQ(mile.scene.min_route_m, 500);
+  EXPECT_DOUBLE_EQ(mile.scene.max_route_m, 2000);
+  std::set<std::string> towns, weathers, test_towns, test_weathers;
+  for (const auto& e : test.entries) {
+    test_towns.insert(e.town);
+    test_weathers.insert(e.weather);
+  }
+  for (const auto& e : mile.entries) {
+    towns.insert(e.town);
+    weathers.insert(e.weather);
+    EXPECT_TRUE(e.per_lane_km);
+    EXPECT_NEAR(e.vehicles_per_km, 120 / 18.65, 1e-9);
+    EXPECT_NEAR(e.walkers_per_km, 120 / 18.65, 1e-9);
+  }
+  EXPECT_EQ(towns, test_towns);
+  EXPECT_EQ(weathers, test_weathers);
+}
+
+TEST(SuiteFiles, DensitiesPerKmOfLaneAreCheckedAndSetOnEveryEntry) {
+  const auto dir = std::filesystem::temp_directory_path() / "dt_suite_density";
+  std::filesystem::create_directories(dir);
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream((dir / name).string()) << text;
+    return (dir / name).string();
+  };
+  const std::string base = "towns: [Harbor, Maple]\nweathers: [ClearNoon]\n";
+  const Suite s = loadSuite(write("ok.yaml", base + "vehicles_per_lane_km: 2.5\n"));
+  ASSERT_EQ(s.entries.size(), 2u);
+  for (const auto& e : s.entries) {
+    EXPECT_TRUE(e.per_lane_km);
+    EXPECT_DOUBLE_EQ(e.vehicles_per_km, 2.5);
+    EXPECT_LT(e.walkers_per_km, 0);  // walkers stay the suite's count
+  }
+  EXPECT_THROW(loadSuite(write("bad.yaml", base + "walkers_per_lane_km: -1\n")), InputError);
 }

@@ -17,6 +17,7 @@ add_library(dreamtown_world
   bev_images.cpp
   episode_file.cpp
   plot.cpp
+  progress.cpp
   rig.cpp
 )
 target_include_directories(dreamtown_world PUBLIC ${PROJECT_SOURCE_DIR})

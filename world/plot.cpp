@@ -129,7 +129,12 @@ cv::Mat barsPanel(const PlotPanel& p) {
       throw std::invalid_argument("plot '" + p.title + "': series '" + s.name + "' has " +
                                   std::to_string(s.y.size()) + " values for " + std::to_string(n) +
                                   " categories");
+    if ((!s.lo.empty() || !s.hi.empty()) && (s.lo.size() != n || s.hi.size() != n))
+      throw std::invalid_argument("plot '" + p.title + "': series '" + s.name +
+                                  "' has whiskers for other categories than its bars");
     for (double v : s.y)
+      if (std::isfinite(v)) yh = std::max(yh, v);
+    for (double v : s.hi)
       if (std::isfinite(v)) yh = std::max(yh, v);
   }
   const Axis ya{0, yh > 0 ? yh * 1.05 : 1};
@@ -152,6 +157,16 @@ cv::Mat barsPanel(const PlotPanel& p) {
       cv::rectangle(img, cv::Point(static_cast<int>(bx), top),
                     cv::Point(static_cast<int>(bx + std::max(w - 1, 1.0)), y1), kPalette[k % 8],
                     cv::FILLED);
+      const PlotSeries& s = p.series[k];
+      if (!s.lo.empty() && std::isfinite(s.lo[i]) && std::isfinite(s.hi[i])) {
+        const int cx = static_cast<int>(std::lround(bx + w / 2));
+        const int a = static_cast<int>(std::lround(ya.at(s.lo[i], y1, kTop)));
+        const int b = static_cast<int>(std::lround(ya.at(s.hi[i], y1, kTop)));
+        const int cap = std::max(2, static_cast<int>(w / 5));
+        cv::line(img, {cx, a}, {cx, b}, {30, 30, 30}, 1, cv::LINE_AA);
+        cv::line(img, {cx - cap, a}, {cx + cap, a}, {30, 30, 30}, 1, cv::LINE_AA);
+        cv::line(img, {cx - cap, b}, {cx + cap, b}, {30, 30, 30}, 1, cv::LINE_AA);
+      }
     }
     if (i % every == 0)
       text(img, p.categories[i], {static_cast<int>(x0 + slot * i), y1 + 15}, 0.33);

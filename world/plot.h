@@ -10,8 +10,9 @@
 namespace dt {
 
 struct PlotSeries {
-  std::string name;          // shown in the legend when a panel has several
-  std::vector<double> x, y;  // Lines: points; Bars: y per category (x unused)
+  std::string name;            // shown in the legend when a panel has several
+  std::vector<double> x, y;    // Lines: points; Bars: y per category (x unused)
+  std::vector<double> lo, hi;  // Bars: an interval's ends per category, drawn as whiskers
 };
 
 struct PlotPanel {

@@ -252,6 +252,8 @@ TownStats Town::stats() const {
   TownStats s;
   for (const auto& r : roads_) s.road_length_m += r.centre.length();
   s.lanes = static_cast<int>(lanes_.size());
+  for (const auto& l : lanes_)
+    if (!l.isConnector()) s.lane_length_m += l.length();
   for (const auto& j : junctions_) {
     if (j.bend) continue;
     if (j.roundabout) continue;

@@ -167,7 +167,8 @@ struct SpawnPoint {
 };
 
 struct TownStats {
-  double road_length_m = 0;
+  double road_length_m = 0;  // road centre lines, outside junctions
+  double lane_length_m = 0;  // driving lanes, outside junctions (both directions)
   int lanes = 0, junctions = 0, signalized_junctions = 0, roundabouts = 0;
   int crosswalks = 0, buildings = 0, spawn_points = 0;
   bool strongly_connected = false;

@@ -33,9 +33,9 @@ def test_a_log_with_itself_is_zero_with_p_one(tmp_path):
     rng = random.Random(1)
     a = write_log(tmp_path / "a.jsonl", "mine", [rng.uniform(0, 100) for _ in range(16)])
     c = compare(tmp_path, a, a)
-    assert c["pairs"] == 16
+    assert c["n_matched"] == 16
     for f in c["figures"].values():
-        assert f["difference"] == 0 and f["ci95"] == [0, 0] and f["p"] == 1
+        assert f["difference"] == 0 and f["ci95"] == [0, 0] and f["p_value"] == 1
 
 
 def test_a_planted_ten_point_difference_over_64_episodes_is_significant(tmp_path):
@@ -45,7 +45,7 @@ def test_a_planted_ten_point_difference_over_64_episodes_is_significant(tmp_path
     b = write_log(tmp_path / "b.jsonl", "new", [x + 10 + rng.gauss(0, 4) for x in base])
     ds = compare(tmp_path, a, b)["figures"]["driving_score"]
     assert 8 < ds["difference"] < 12
-    assert ds["ci95"][0] > 0 and ds["p"] < 0.001
+    assert ds["ci95"][0] > 0 and ds["p_value"] < 0.001
 
 
 def test_logs_that_do_not_pair_exit_2(tmp_path):
@@ -59,7 +59,7 @@ def test_logs_that_do_not_pair_exit_2(tmp_path):
     r = run_cli("compare", "--log", two, "--log", a, check=False)
     assert r.returncode == 2 and "several agents (x, y)" in r.stderr
     c = compare(tmp_path, two, a, "--agent-a", "y")
-    assert c["a"] == "y" and c["pairs"] == 8
+    assert c["a"] == "y" and c["n_matched"] == 8
     bad = tmp_path / "bad.jsonl"
     bad.write_text('{"agent": "x"}\n')
     r = run_cli("compare", "--log", bad, "--log", a, check=False)

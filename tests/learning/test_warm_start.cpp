@@ -111,3 +111,32 @@ TEST(WarmStart, InitGrowsThePolicysInputForANewRead) {
       2);
   EXPECT_NE(slurp(microDir() / "shrunk.log").find("policy.net.0.weight"), std::string::npos);
 }
+
+// `export-model`: the weights alone beside the run's config and dataset
+// description, loading as the same model, smaller than the training
+// checkpoint (no optimiser state); the run itself as --out is refused.
+TEST(ExportModel, WritesTheWeightsAloneInTheLayoutMileLoads) {
+  const std::string ck = microCheckpoint();
+  ASSERT_FALSE(ck.empty()) << "collect or train failed";
+  const fs::path out = microDir() / "shipped";
+  const std::string bin = DT_BINARY;
+  ASSERT_EQ(sh(bin + " export-model --checkpoint " + ck + " --out " + out.string() + " > " +
+               (microDir() / "export.log").string() + " 2>&1"),
+            0)
+      << slurp(microDir() / "export.log");
+  const fs::path exported = out / "checkpoints" / "last.pt";
+  ASSERT_TRUE(fs::is_regular_file(exported));
+  EXPECT_FALSE(fs::exists(exported.string() + ".partial"));
+  const fs::path run = fs::path(ck).parent_path().parent_path();
+  EXPECT_EQ(slurp(out / "config.yaml"), slurp(run / "config.yaml"));
+  EXPECT_EQ(slurp(out / "dataset.json"), slurp(run / "dataset.json"));
+  EXPECT_LT(fs::file_size(exported), fs::file_size(ck) * 2 / 3);
+  const mile::RunModel a = mile::loadRunModel(ck), b = mile::loadRunModel(exported.string());
+  EXPECT_EQ(largestDifference(a.model, b.model), 0.0);
+  EXPECT_EQ(a.rig, b.rig);
+  EXPECT_NE(slurp(microDir() / "export.log").find("step 3"), std::string::npos)
+      << slurp(microDir() / "export.log");
+  EXPECT_EQ(
+      sh(bin + " export-model --checkpoint " + ck + " --out " + run.string() + " > /dev/null 2>&1"),
+      2);
+}
