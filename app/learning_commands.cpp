@@ -10,6 +10,7 @@
 #include "learning/bench_learning.h"
 #include "learning/bev_eval.h"
 #include "learning/mile_policy.h"
+#include "learning/model_export.h"
 #include "learning/trainer.h"
 #include "world/io.h"
 #include "world/town_catalog.h"

@@ -30,6 +30,7 @@ add_library(dreamtown_learning
   losses.cpp
   autocast.cpp
   checkpoint.cpp
+  model_export.cpp
   train_pictures.cpp
   trainer.cpp
   distributed.cpp
