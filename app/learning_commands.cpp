@@ -296,7 +296,9 @@ int demo(const std::string& out_dir, double minutes, const std::string& json_pat
       "train MILE tiny, then drive it%s and the expert in a held-out town (Metro) in a test "
       "weather (WetSunset)\n\n",
       minutes, episodes,
-      reference == "none" ? "" : ", the reference model trained for 48 minutes (models/)");
+      reference == "none"
+          ? ""
+          : ", the reference model (models/tiny-park10, 5,000 steps of the project's recipe)");
   CollectArgs ca;
   ca.episodes = episodes;
   ca.max_ticks = ticks;
