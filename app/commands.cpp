@@ -186,13 +186,10 @@ int evalCommand(const EvalArgs& a) {
     r.gather = [&mpi, &gathered](std::vector<EpisodeRecord> eps) {
       gathered = true;
       if (mpi.maxOverRanks(0)) throw std::runtime_error("another MPI rank failed (see its log)");
-      std::string lines;
-      for (const auto& e : eps) lines += episodeJson(e).dump() + "\n";
       std::vector<EpisodeRecord> all;
-      for (const std::string& text : mpi.gather(lines)) {
-        std::istringstream in(text);
-        for (std::string line; std::getline(in, line);)
-          all.push_back(episodeFromJson(line, "an MPI rank's episodes"));
+      for (const std::string& text : mpi.gather(episodesJsonl(eps))) {
+        std::vector<EpisodeRecord> rank = episodesFromJsonl(text, "an MPI rank's episodes");
+        all.insert(all.end(), rank.begin(), rank.end());
       }
       return all.empty() ? all : mergeEpisodes(std::move(all), nullptr);
     };
@@ -251,11 +248,8 @@ int scoreCommand(const ScoreArgs& a) {
     const std::vector<RouteLog> r = parseRouteLog(text, path);
     routes.insert(routes.end(), r.begin(), r.end());
     if (a.summary.empty()) continue;
-    std::istringstream lines(text);
-    std::string line;
-    for (int n = 1; std::getline(lines, line); ++n)
-      if (line.find_first_not_of(" \t\r") != std::string::npos)
-        episodes.push_back(episodeFromJson(line, path + ":" + std::to_string(n)));
+    const std::vector<EpisodeRecord> e = episodesFromJsonl(text, path);
+    episodes.insert(episodes.end(), e.begin(), e.end());
   }
   if (!a.summary.empty()) {
     // Shards back in the unsharded order: eval's own summary, to the byte.

@@ -38,17 +38,19 @@ LearnedAgents MileAgents::kinds() {
 
 namespace {
 
-// A legend's name for an agent: a checkpoint's run (RUN of
-// mile:RUN/checkpoints/last.pt) rather than its path, members of a pool
-// joined by '|'.
+// Legends name a checkpoint by its run (RUN of RUN/checkpoints/last.pt), not its path.
+std::string runName(const std::string& checkpoint) {
+  return std::filesystem::path(checkpoint).parent_path().parent_path().filename().string();
+}
+
+// A legend's name for an agent: mile:RUN for a checkpoint, members of a
+// pool joined by '|'.
 std::string shortName(const std::string& agent) {
-  namespace fs = std::filesystem;
   std::string out;
   for (const std::string& m : poolMembers(agent)) {
     std::string name = m;
     if (m.rfind("mile:", 0) == 0) {
-      const MileSpec s = parseMileSpec(m);
-      name = "mile:" + fs::path(s.checkpoint).parent_path().parent_path().filename().string();
+      name = "mile:" + runName(parseMileSpec(m).checkpoint);
       const size_t q = m.find('?');
       if (q != std::string::npos) name += m.substr(q);
     }
@@ -61,14 +63,12 @@ std::string shortName(const std::string& agent) {
 // imagination ratio, one line per checkpoint (and class), when the agents
 // include one checkpoint at several ratios.
 void writeImaginationPlot(const std::vector<AgentSummary>& sum, const std::string& path) {
-  namespace fs = std::filesystem;
   std::map<std::string, PlotSeries> score, iou;
   for (const AgentSummary& s : sum) {
     if (s.agent.rfind("mile:", 0) != 0 || !s.members.empty()) continue;
     const MileSpec m = parseMileSpec(s.agent);
     if (m.mode != "recurrent") continue;
-    // Legends name the run (RUN of RUN/checkpoints/last.pt), not the whole path.
-    const std::string run = fs::path(m.checkpoint).parent_path().parent_path().filename().string();
+    const std::string run = runName(m.checkpoint);
     PlotSeries& l = score[m.checkpoint];
     l.name = run;
     l.x.push_back(m.imagine);
@@ -208,9 +208,7 @@ json runEval(const EvalRequest& r, const LearnedAgents& kinds, std::string* mark
   if (markdown) *markdown = md;
   if (!r.out.empty()) {
     fs::create_directories(r.out);
-    std::string lines;
-    for (const auto& e : eps) lines += episodeJson(e).dump() + "\n";
-    writeFileAtomic((fs::path(r.out) / "episodes.jsonl").string(), lines);
+    writeFileAtomic((fs::path(r.out) / "episodes.jsonl").string(), episodesJsonl(eps));
     writeFileAtomic((fs::path(r.out) / "summary.json").string(), j.dump(2) + "\n");
     writeFileAtomic((fs::path(r.out) / "summary.md").string(), md);
     writeImaginationPlot(sum, (fs::path(r.out) / "imagination.png").string());

@@ -491,6 +491,22 @@ EpisodeRecord episodeFromJson(const std::string& line, const std::string& where)
   return e;
 }
 
+std::string episodesJsonl(const std::vector<EpisodeRecord>& eps) {
+  std::string lines;
+  for (const auto& e : eps) lines += episodeJson(e).dump() + "\n";
+  return lines;
+}
+
+std::vector<EpisodeRecord> episodesFromJsonl(const std::string& text, const std::string& where) {
+  std::vector<EpisodeRecord> out;
+  std::istringstream lines(text);
+  std::string line;
+  for (int n = 1; std::getline(lines, line); ++n)
+    if (line.find_first_not_of(" \t\r") != std::string::npos)
+      out.push_back(episodeFromJson(line, where + ":" + std::to_string(n)));
+  return out;
+}
+
 std::vector<EpisodeRecord> mergeEpisodes(std::vector<EpisodeRecord> eps, int* repetitions) {
   if (eps.empty()) throw InputError("score: no episodes to merge");
   std::sort(eps.begin(), eps.end(),

@@ -108,6 +108,10 @@ nlohmann::json episodeJson(const EpisodeRecord& e);
 // The inverse of episodeJson, for merging sharded runs (`score --summary`);
 // throws InputError naming `where` and the field.
 EpisodeRecord episodeFromJson(const std::string& line, const std::string& where);
+// Episodes as episodes.jsonl holds them (one episodeJson a line), and back
+// from such text (blank lines skipped; errors name `where`:line).
+std::string episodesJsonl(const std::vector<EpisodeRecord>& eps);
+std::vector<EpisodeRecord> episodesFromJsonl(const std::string& text, const std::string& where);
 // Episodes of one suite from several logs (shards) in the unsharded run's
 // order, and its repetition count; throws InputError on an episode given
 // twice or a mix of suites.
