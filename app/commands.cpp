@@ -183,6 +183,7 @@ int evalCommand(const EvalArgs& a) {
     shard = shard * mpi.size() + mpi.rank();
     shards *= mpi.size();
     spdlog::set_pattern("[%H:%M:%S.%e] [rank " + std::to_string(mpi.rank()) + "] [%^%l%$] %v");
+    r.journal = "episodes.partial.rank" + std::to_string(mpi.rank()) + ".jsonl";
     r.gather = [&mpi, &gathered](std::vector<EpisodeRecord> eps) {
       gathered = true;
       if (mpi.maxOverRanks(0)) throw std::runtime_error("another MPI rank failed (see its log)");
@@ -218,12 +219,11 @@ namespace {
 
 // A --log file's text; throws InputError naming the command and the file.
 std::string readLog(const std::string& path, const char* command) {
-  std::ifstream in(path);
-  if (!in || std::filesystem::is_directory(path))
-    throw InputError(std::string(command) + ": cannot read --log " + path);
-  std::stringstream buf;
-  buf << in.rdbuf();
-  return buf.str();
+  try {
+    return readFile(path);
+  } catch (const InputError& e) {
+    throw InputError(std::string(command) + ": --log " + e.what());
+  }
 }
 
 }  // namespace

@@ -176,6 +176,42 @@ void writeScorePlots(const json& summary, const std::string& dir) {
   writePlots((fs::path(dir) / "infractions.png").string(), {inf, off}, 2);
 }
 
+// The journals of finished episodes in `dir` (every process's, under mpirun).
+std::vector<std::filesystem::path> journals(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> out;
+  for (const auto& f : fs::directory_iterator(dir)) {
+    const std::string name = f.path().filename().string();
+    if (f.is_regular_file() && name.rfind("episodes.partial", 0) == 0 &&
+        f.path().extension() == ".jsonl")
+      out.push_back(f.path());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// What an earlier run with this --out finished: its episodes.jsonl when it
+// completed, else the journals an interrupted one left (a last line cut off
+// by a kill is dropped).
+std::vector<EpisodeRecord> finishedEpisodes(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::vector<EpisodeRecord> out;
+  std::vector<fs::path> files = journals(dir);
+  if (fs::exists(fs::path(dir) / "episodes.jsonl"))
+    files.push_back(fs::path(dir) / "episodes.jsonl");
+  for (const fs::path& f : files) {
+    std::string text = readFile(f.string());
+    if (!text.empty() && text.back() != '\n') {
+      spdlog::warn(
+          "{}: its last line is incomplete (an interrupted write); that episode is run again",
+          f.string());
+      text.erase(text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1);
+    }
+    for (EpisodeRecord& e : episodesFromJsonl(text, f.string())) out.push_back(std::move(e));
+  }
+  return out;
+}
+
 }  // namespace
 
 json runEval(const EvalRequest& r, const LearnedAgents& kinds, std::string* markdown) {
@@ -189,6 +225,7 @@ json runEval(const EvalRequest& r, const LearnedAgents& kinds, std::string* mark
   if (r.repetitions < 1) throw InputError("--repetitions must be >= 1");
   if (r.video && r.out.empty())
     throw InputError("--video needs --out DIR (videos go to DIR/videos)");
+  if (!r.out.empty()) prepareOutputDir(r.out, "--out");
   spdlog::info("evaluating {} agent(s) on suite {}: {} route(s) x {} repetition(s)",
                r.agents.size(), suite.name, suite.entries.size(), r.repetitions);
   EvalOutputs outputs;
@@ -197,6 +234,13 @@ json runEval(const EvalRequest& r, const LearnedAgents& kinds, std::string* mark
   outputs.names = r.names;
   outputs.shard = r.shard;
   outputs.shards = r.shards;
+  if (!r.out.empty()) {
+    outputs.finished = finishedEpisodes(r.out);
+    const std::string journal = (fs::path(r.out) / r.journal).string();
+    outputs.on_episode = [journal](const EpisodeRecord& e) {
+      appendLine(journal, episodeJson(e).dump());
+    };
+  }
   auto eps = evaluate(suite, r.agents, r.repetitions, kinds, outputs);
   if (r.gather) {
     eps = r.gather(std::move(eps));
@@ -214,6 +258,8 @@ json runEval(const EvalRequest& r, const LearnedAgents& kinds, std::string* mark
     writeImaginationPlot(sum, (fs::path(r.out) / "imagination.png").string());
     writeScorePlots(j, r.out);
     writeLeaderboardResults(r.out, eps, sum);
+    // The run is complete: its journals are in episodes.jsonl now.
+    for (const fs::path& p : journals(r.out)) fs::remove(p);
   }
   return j;
 }

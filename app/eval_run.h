@@ -1,7 +1,8 @@
 // One evaluation run as `dreamtown eval` makes it, shared with Python's
 // dreamtown.evaluate: the agents over a suite through eval/evaluate.h, then
 // the summary JSON and, with an output folder, episodes.jsonl, summary.json,
-// summary.md and the imagination plot.
+// summary.md and the charts. A run into a folder an interrupted run of the
+// same evaluation left resumes it.
 #pragma once
 
 #include <functional>
@@ -37,7 +38,7 @@ struct EvalRequest {
   std::string suite, out;
   int repetitions = 3;
   bool video = false, bev_iou = false;
-  int shard = 0, shards = 1;  // --shard I/N: the episodes k with k % N == I
+  int shard = 0, shards = 1;  // --shard I/N: the episodes of shard I (episodeShard)
   // --grid: the suite's route settings over the four cells (eval/suites.h),
   // at --traffic, with --parked-per-km when >= 0.
   bool grid = false;
@@ -46,6 +47,11 @@ struct EvalRequest {
   // mpirun: this rank's episodes in, every rank's (merged, in the unsharded
   // order) out on rank 0, nothing on the others, which then write nothing.
   std::function<std::vector<EpisodeRecord>(std::vector<EpisodeRecord>)> gather;
+  // Under `out`, each finished episode is appended to this journal as it
+  // ends (one per MPI rank: episodes.partial*.jsonl); a rerun with the same
+  // `out` resumes from the journals, and a complete run replaces them with
+  // episodes.jsonl.
+  std::string journal = "episodes.partial.jsonl";
 };
 
 // Runs it and returns the summary JSON (`eval --json`); `markdown` gets the

@@ -12,6 +12,7 @@
 
 #include "app/commands.h"
 #include "app/python_run.h"
+#include "world/io.h"
 #include "world/town_catalog.h"
 #include "world/town_map.h"
 
@@ -195,8 +196,9 @@ void addEval(CLI::App& app, Commands& cmds) {
   ev->add_option("--parked-per-km", ea->parked_per_km,
                  "with --grid or --suite grid: parked cars a km of route")
       ->check(CLI::Range(0, 50));
-  ev->add_option("--shard", ea->shard,
-                 "I/N: run only the episodes k with k % N == I (merge with score --summary)")
+  ev->add_option(
+        "--shard", ea->shard,
+        "I/N: run only shard I of N, every agent's share of it (merge with score --summary)")
       ->capture_default_str();
   ev->add_option("--json", ea->json, "write the summary JSON to FILE");
   ev->add_flag("--video", ea->video,
@@ -476,6 +478,19 @@ int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::from_str(log_level));
   spdlog::set_pattern("[%H:%M:%S.%e] [%^%l%$] %v");
   try {
+    // Output paths checked before any work: a job must not fail at its end
+    // for want of a place to write its figures.
+    for (CLI::App* sub = &app;;) {
+      const auto given = sub->get_subcommands();
+      if (given.empty()) break;
+      sub = given.front();
+      for (const CLI::Option* o : sub->get_options()) {
+        if (o->count() == 0 || o->results().empty()) continue;
+        const std::string& value = o->results().front();
+        if (o->get_name() == "--json") dt::prepareOutputFile(value, "--json");
+        if (o->get_name() == "--out") dt::prepareOutputDir(value, "--out", false);
+      }
+    }
     return cmds.runGiven();
   } catch (const dt::InputError& e) {
     std::cerr << "dreamtown: " << e.what() << "\n";

@@ -195,6 +195,10 @@ EpisodeRecord driveEpisode(const EpisodeJob& job, const LearnedAgents& learned,
 
 }  // namespace
 
+uint64_t episodeShard(uint64_t k, uint64_t drivers, uint64_t shards) {
+  return (k / drivers + k % drivers) % shards;
+}
+
 std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::string>& agents,
                                     int repetitions, const LearnedAgents& learned,
                                     const EvalOutputs& outputs) {
@@ -210,13 +214,50 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
     const auto members = poolMembers(a);
     for (const std::string& m : members) drivers.push_back({a, m, members.size() > 1 ? m : ""});
   }
-  // Progress: this process's episodes, and an ETA from the mean so far.
   const uint64_t all = suite.entries.size() * static_cast<uint64_t>(repetitions) * drivers.size();
   const auto shards = static_cast<uint64_t>(outputs.shards);
-  const uint64_t mine = (all + shards - static_cast<uint64_t>(outputs.shard) - 1) / shards;
-  ProgressBar bar(static_cast<double>(mine), "episode", "ticks/s");
-  uint64_t ticks_done = 0, index = 0;
+  const auto mine_of = [&](uint64_t k) {
+    return episodeShard(k, drivers.size(), shards) == static_cast<uint64_t>(outputs.shard);
+  };
+  // Every route drawn first: a suite that cannot be routed fails before any
+  // episode is driven, not after hours of them.
   std::map<std::string, TownPtr> towns;
+  for (size_t i = 0; i < suite.entries.size(); ++i) {
+    const SuiteEntry& e = suite.entries[i];
+    if (!towns.count(e.town)) towns[e.town] = makeTown(e.town);
+    const ScenarioSpec ss = entryScene(suite, e, *towns[e.town], 0);
+    const RoutePlanner planner(*towns[e.town]);
+    try {
+      planner.random(ss.min_route_m, ss.max_route_m, ss.route_seed);
+    } catch (const NoRoute&) {
+      const auto [lo, hi] = planner.lengthRange();
+      throw InputError(fmt::format(
+          "suite {}: entry {} ({} at {}, route seed {}) asks for a route of {:.0f}-{:.0f} m, and "
+          "{} has none; routes between its spawn points run {:.0f}-{:.0f} m (route_length_m)",
+          suite.name, i, e.town, e.weather, e.route_seed, ss.min_route_m, ss.max_route_m, e.town,
+          lo, hi));
+    }
+  }
+  // A resumed run: the episodes of this shard already finished, by index.
+  std::map<uint64_t, const EpisodeRecord*> finished;
+  for (const EpisodeRecord& f : outputs.finished) {
+    if (!mine_of(f.index)) continue;
+    if (f.index >= all)
+      throw InputError(
+          fmt::format("episode {} ({} in {}) is not in this evaluation of {} episodes: the results "
+                      "resumed from are of another evaluation",
+                      f.index, f.agent, f.town, all));
+    finished[f.index] = &f;
+  }
+  // Progress: the episodes this process drives, and an ETA from the mean so far.
+  uint64_t mine = 0;
+  for (uint64_t k = 0; k < all; ++k) mine += mine_of(k);
+  mine -= finished.size();
+  if (!finished.empty())
+    spdlog::info("resuming: {} episode(s) of this run already finished, {} to drive",
+                 finished.size(), mine);
+  ProgressBar bar(static_cast<double>(mine), "episode", "ticks/s");
+  uint64_t ticks_done = 0, index = 0, driven = 0;
   std::map<std::string, int> routes_seen;
   std::vector<EpisodeRecord> out;
   for (const SuiteEntry& e : suite.entries) {
@@ -224,9 +265,24 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
     for (int rep = 0; rep < repetitions; ++rep)
       for (size_t ai = 0; ai < drivers.size(); ++ai) {
         const uint64_t k = index++;
-        if (k % shards != static_cast<uint64_t>(outputs.shard)) continue;
-        if (!towns.count(e.town)) towns[e.town] = makeTown(e.town);
+        if (!mine_of(k)) continue;
         const Driver& d = drivers[ai];
+        const std::string name = outputs.names.count(d.agent) ? outputs.names.at(d.agent) : d.agent;
+        if (const auto f = finished.find(k); f != finished.end()) {
+          const EpisodeRecord& r = *f->second;
+          const int walkers = entryScene(suite, e, *towns[e.town], rep).walkers;
+          if (r.suite != suite.name || r.agent != name || r.member != d.member ||
+              r.town != e.town || r.weather != e.weather || r.repetition != rep ||
+              r.route_seed != e.route_seed || r.cell != e.cell || r.walkers != walkers)
+            throw InputError(fmt::format(
+                "episode {} of the results resumed from is {} in {} at {} (repetition {}, route "
+                "seed {}, {} walkers); this run's is {} in {} at {} (repetition {}, route seed "
+                "{}, {} walkers): they are of another evaluation",
+                k, r.agent, r.town, r.weather, r.repetition, r.route_seed, r.walkers, name, e.town,
+                e.weather, rep, e.route_seed, walkers));
+          out.push_back(r);
+          continue;
+        }
         const EpisodeJob job{suite,
                              e,
                              towns[e.town],
@@ -234,7 +290,7 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
                              d.spec,
                              std::to_string(ai) + "_" + e.town + "_" + e.weather + "_r" +
                                  std::to_string(rep) + "_" + std::to_string(route_index) + ".mp4"};
-        const double done = static_cast<double>(out.size());
+        const double done = static_cast<double>(driven);
         EpisodeRecord rec = driveEpisode(job, learned, outputs, [&](uint64_t t, uint64_t limit) {
           bar.update(done + std::min(0.99, static_cast<double>(t) / static_cast<double>(limit)),
                      static_cast<double>(ticks_done + t));
@@ -244,17 +300,19 @@ std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::s
           spdlog::error("{}", rec.error);
         }
         rec.index = k;
-        rec.agent = outputs.names.count(d.agent) ? outputs.names.at(d.agent) : d.agent;
+        rec.agent = name;
         rec.member = d.member;
         ticks_done += rec.ticks;
-        bar.update(static_cast<double>(out.size() + 1), static_cast<double>(ticks_done));
+        ++driven;
+        bar.update(static_cast<double>(driven), static_cast<double>(ticks_done));
         bar.clear();
         spdlog::info(
             "[{}/{}, ETA {}] {} in {} at {} (route {}, repetition {}): driving score "
             "{:.1f}, route {:.1f} %, {}, {} ticks in {:.1f} s",
-            out.size() + 1, mine, bar.eta(), d.spec, e.town, e.weather, route_index, rep,
+            driven, mine, bar.eta(), d.spec, e.town, e.weather, route_index, rep,
             rec.score.driving_score, rec.score.route_completion, rec.end_reason, rec.ticks,
             rec.wall_s);
+        if (outputs.on_episode) outputs.on_episode(rec);
         out.push_back(std::move(rec));
       }
   }

@@ -96,9 +96,28 @@ struct EvalOutputs {
   // Learned agents' decoded BEV against the ground truth, every tick
   // (eval/bev_iou.h); decoding costs them time, so step Hz drops.
   bool bev_iou = false;
-  // This process runs the episodes k (in the unsharded order) with k % shards == shard.
+  // This process runs the episodes k (in the unsharded order) with
+  // episodeShard(k, drivers, shards) == shard.
   int shard = 0, shards = 1;
+  // Episodes an earlier, interrupted run of the same evaluation finished (a
+  // resumed run): each is taken as it stands, not driven again, when its
+  // index, agent, member, town, weather, repetition, route and traffic are
+  // this run's; one that is not throws InputError (they are of another
+  // evaluation). Episodes of other shards are ignored.
+  std::vector<EpisodeRecord> finished;
+  // Called with each episode this process drives, as soon as it ends.
+  std::function<void(const EpisodeRecord&)> on_episode;
 };
+// The shard of episode k (in the unsharded order: entry, repetition, then
+// driver, a pooled agent's members each one) when `drivers` drive every
+// episode: (k / drivers + k % drivers) % shards, so that every shard gets
+// every driver's share (k % shards would give agent A's episodes all to one
+// shard and B's to the other when two agents meet two shards).
+uint64_t episodeShard(uint64_t k, uint64_t drivers, uint64_t shards);
+
+// Every entry's route is drawn before any episode is driven: a suite that
+// cannot be routed throws InputError at once, naming the entry and the route
+// lengths its town offers.
 std::vector<EpisodeRecord> evaluate(const Suite& suite, const std::vector<std::string>& agents,
                                     int repetitions, const LearnedAgents& learned = {},
                                     const EvalOutputs& outputs = {});

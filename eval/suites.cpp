@@ -6,6 +6,7 @@
 
 #include "world/town_catalog.h"
 #include "world/weather.h"
+#include "world/yaml_keys.h"
 
 namespace dt {
 
@@ -170,70 +171,79 @@ Suite loadSuite(const std::string& spec) {
         "unknown suite '" + spec +
         "'; valid: smoke, train, test, train-short, test-short, mile, grid, or a suite YAML "
         "file");
+  if (std::filesystem::is_directory(spec))
+    throw InputError("suite " + spec +
+                     ": is a folder; give a suite YAML file or one of smoke, "
+                     "train, test, train-short, test-short, mile, grid");
+  const std::string where = "suite file " + spec;
   try {
     YAML::Node n = YAML::LoadFile(spec);
+    checkYamlKeys(n,
+                  {"name", "towns", "weathers", "routes_per_pair", "route_length_m", "seed",
+                   "vehicles", "walkers", "jaywalkers", "parked_per_km", "max_seconds",
+                   "vehicles_per_lane_km", "walkers_per_lane_km"},
+                  where);
     auto list = [&](const char* key) {
       if (!n[key] || !n[key].IsSequence() || n[key].size() == 0)
-        throw InputError("suite file " + spec + ": '" + key + "' must be a non-empty list");
-      return n[key].as<std::vector<std::string>>();
+        throw InputError(where + ": '" + key + "' must be a non-empty list");
+      return yamlValue<std::vector<std::string>>(n, key, "a list of names", where);
     };
     const auto towns = list("towns"), weathers = list("weathers");
     for (const auto& t : towns) makeTown(t);  // validates names (InputError lists the valid ones)
     for (const auto& w : weathers) weatherByName(w);
-    const int routes = n["routes_per_pair"] ? n["routes_per_pair"].as<int>() : 1;
+    const int routes =
+        n["routes_per_pair"] ? yamlValue<int>(n, "routes_per_pair", "an integer", where) : 1;
     if (routes < 1 || routes > 1000)
-      throw InputError("suite file " + spec + ": routes_per_pair must be in [1, 1000]");
+      throw InputError(where + ": routes_per_pair must be in [1, 1000]");
     double lo = 500, hi = 2000;
     if (n["route_length_m"]) {
-      const auto r = n["route_length_m"].as<std::vector<double>>();
+      const auto r = yamlValue<std::vector<double>>(n, "route_length_m", "[min, max]", where);
       if (r.size() != 2 || !(r[0] > 0) || !(r[1] > r[0]))
-        throw InputError("suite file " + spec +
-                         ": route_length_m must be [min, max] with 0 < min < max");
+        throw InputError(where + ": route_length_m must be [min, max] with 0 < min < max");
       lo = r[0];
       hi = r[1];
     }
     Suite s =
-        grid(n["name"] ? n["name"].as<std::string>() : std::filesystem::path(spec).stem().string(),
+        grid(n["name"] ? yamlValue<std::string>(n, "name", "a name", where)
+                       : std::filesystem::path(spec).stem().string(),
              "suite from " + spec, towns, weathers, routes,
-             n["seed"] ? n["seed"].as<uint64_t>() : 1, lo, hi);
+             n["seed"] ? yamlValue<uint64_t>(n, "seed", "an integer >= 0", where) : 1, lo, hi);
     auto count = [&](const char* key, int hi) {
       if (!n[key]) return 0;
-      const int v = n[key].as<int>();
+      const int v = yamlValue<int>(n, key, "an integer", where);
       if (v < 0 || v > hi)
-        throw InputError("suite file " + spec + ": " + key + " must be in [0, " +
-                         std::to_string(hi) + "]");
+        throw InputError(where + ": " + key + " must be in [0, " + std::to_string(hi) + "]");
       return v;
     };
     s.scene.vehicles = count("vehicles", 300);
     s.scene.walkers = count("walkers", 500);
     if (n["jaywalkers"]) {
-      s.scene.jaywalkers = n["jaywalkers"].as<double>();
+      s.scene.jaywalkers = yamlValue<double>(n, "jaywalkers", "a fraction in [0, 1]", where);
       if (!(s.scene.jaywalkers >= 0 && s.scene.jaywalkers <= 1))
-        throw InputError("suite file " + spec + ": jaywalkers must be a fraction in [0, 1]");
+        throw InputError(where + ": jaywalkers must be a fraction in [0, 1]");
     }
     if (n["max_seconds"]) {
-      s.max_seconds = n["max_seconds"].as<double>();
+      s.max_seconds = yamlValue<double>(n, "max_seconds", "a number of seconds", where);
       if (!(s.max_seconds > 0 && s.max_seconds <= 36000))
-        throw InputError("suite file " + spec + ": max_seconds must be in (0, 36000]");
+        throw InputError(where + ": max_seconds must be in (0, 36000]");
     }
     for (const char* key : {"vehicles_per_lane_km", "walkers_per_lane_km"}) {
       if (!n[key]) continue;
-      const double d = n[key].as<double>();
-      if (!(d >= 0 && d <= 100))
-        throw InputError("suite file " + spec + ": " + key + " must be in [0, 100]");
+      const double d = yamlValue<double>(n, key, "a number", where);
+      if (!(d >= 0 && d <= 100)) throw InputError(where + ": " + key + " must be in [0, 100]");
       for (auto& e : s.entries) {
         (key[0] == 'v' ? e.vehicles_per_km : e.walkers_per_km) = d;
         e.per_lane_km = true;
       }
     }
     if (n["parked_per_km"]) {
-      s.scene.parked_per_km = n["parked_per_km"].as<int>();
+      s.scene.parked_per_km = yamlValue<int>(n, "parked_per_km", "an integer", where);
       if (s.scene.parked_per_km < 0 || s.scene.parked_per_km > 50)
-        throw InputError("suite file " + spec + ": parked_per_km must be in [0, 50]");
+        throw InputError(where + ": parked_per_km must be in [0, 50]");
     }
     return s;
   } catch (const YAML::Exception& e) {
-    throw InputError("suite file " + spec + ": " + e.what());
+    throw InputError(where + ": " + e.what());
   }
 }
 

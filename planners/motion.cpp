@@ -128,9 +128,12 @@ ob::PlannerTerminationCondition budgetOf(const MotionRequest& req, const Checks&
 ob::StateValidityCheckerFn validityOf(const MotionRequest& req, const ob::SpaceInformationPtr& si,
                                       Checks& checks) {
   auto valid = req.valid;
-  return [valid, si, &checks](const ob::State* s) {
+  // The checker is stored in `si`: holding `si` itself would be a cycle of
+  // shared pointers that never frees the planner's space (LeakSanitizer).
+  const ob::SpaceInformation* space = si.get();
+  return [valid, space, &checks](const ob::State* s) {
     ++checks;
-    if (!si->satisfiesBounds(s)) return false;
+    if (!space->satisfiesBounds(s)) return false;
     const auto* se = s->as<ob::SE2StateSpace::StateType>();
     return valid(Pose2{Vec2(se->getX(), se->getY()), se->getYaw()});
   };
@@ -145,6 +148,29 @@ void takePath(og::PathGeometric& p, MotionPlan& plan) {
   }
   plan.length = p.length();
 }
+
+// OMPL 1.5's SST deletes its witnesses without freeing their state and
+// control (Motion has no destructor), 32 bytes a witness for every plan;
+// this frees them first.
+struct SstFreeingWitnesses : oc::SST {
+  using oc::SST::SST;
+  ~SstFreeingWitnesses() override { freeWitnesses(); }
+  void clear() override {
+    freeWitnesses();
+    oc::SST::clear();
+  }
+  void freeWitnesses() {
+    if (!witnesses_) return;
+    std::vector<Motion*> ws;
+    witnesses_->list(ws);
+    for (Motion* w : ws) {
+      if (w->state_) si_->freeState(w->state_);
+      if (w->control_) siC_->freeControl(w->control_);
+      w->state_ = nullptr;
+      w->control_ = nullptr;
+    }
+  }
+};
 
 // SST in control space: a kinematic bicycle (wheelbase from the turning
 // radius at full lock) driven forwards at 1-5 m/s with steering within its
@@ -191,7 +217,7 @@ MotionPlan planSst(const MotionRequest& req) {
   // through SE(2)'s distance, which weighs yaw like metres).
   ss.setStartAndGoalStates(start, goal, std::max(req.goal_tolerance, 1.5));
   const auto seed = static_cast<std::uint_fast32_t>(req.seed);
-  auto sst = seededPlanner<oc::SST>(si, seed + 2);
+  auto sst = seededPlanner<SstFreeingWitnesses>(si, seed + 2);
   ss.setPlanner(sst);
   // Seeded state and control sampling: the same request plans the same path.
   space->setStateSamplerAllocator(

@@ -153,6 +153,26 @@ Route RoutePlanner::randomFrom(LaneId lane, double s, double min_length, double 
                 town_.name());
 }
 
+std::pair<double, double> RoutePlanner::lengthRange(int pairs, uint64_t seed) const {
+  std::mt19937_64 rng(seed);
+  const auto& spawns = town_.vehicleSpawns();
+  if (spawns.empty()) return {0, 0};
+  double lo = std::numeric_limits<double>::infinity(), hi = 0;
+  for (int k = 0; k < pairs; ++k) {
+    const size_t i = rng() % spawns.size(), j = rng() % spawns.size();
+    if (i == j) continue;
+    const SpawnPoint& a = spawns[i];
+    const SpawnPoint& b = spawns[j];
+    try {
+      const double len = plan(a.lane, a.s, b.lane, b.s).length;
+      lo = std::min(lo, len);
+      hi = std::max(hi, len);
+    } catch (const NoRoute&) {
+    }
+  }
+  return hi > 0 ? std::make_pair(lo, hi) : std::make_pair(0.0, 0.0);
+}
+
 Pose2 Route::start(const Town& town) const {
   const RouteStep& s0 = steps.front();
   return town.lane(s0.lane).centre.poseAt(s0.s_begin);

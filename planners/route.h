@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "world/command.h"
@@ -53,6 +54,10 @@ class RoutePlanner {
   // The same from a given start (traffic that drives on when its route ends).
   Route randomFrom(LaneId lane, double s, double min_length, double max_length,
                    uint64_t seed) const;
+  // The shortest and longest of the routes between `pairs` seeded random
+  // pairs of spawn points (those that connect): what lengths random() can
+  // offer, for messages when it cannot. {0, 0} for a town without spawns.
+  std::pair<double, double> lengthRange(int pairs = 400, uint64_t seed = 1) const;
 
  private:
   const Town& town_;

@@ -6,6 +6,7 @@
 
 #include "eval/suites.h"
 #include "world/town_catalog.h"
+#include "world/yaml_keys.h"
 
 using namespace dt;
 
@@ -89,4 +90,49 @@ TEST(SuiteFiles, DensitiesPerKmOfLaneAreCheckedAndSetOnEveryEntry) {
     EXPECT_LT(e.walkers_per_km, 0);  // walkers stay the suite's count
   }
   EXPECT_THROW(loadSuite(write("bad.yaml", base + "walkers_per_lane_km: -1\n")), InputError);
+}
+
+namespace {
+std::string writeSuite(const std::string& name, const std::string& text) {
+  const auto p = std::filesystem::temp_directory_path() / name;
+  std::ofstream(p) << text;
+  return p.string();
+}
+std::string loadError(const std::string& spec) {
+  try {
+    loadSuite(spec);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+// A typo is never silently ignored: `vejicles: 10` would have run with no
+// traffic. The error names the key, its line, the likely key and the valid ones.
+TEST(SuiteFiles, UnknownKeysAreRefusedByName) {
+  const std::string base = "towns: [Harbor]\nweathers: [ClearNoon]\n";
+  const std::string typo = loadError(writeSuite("dt_typo.yaml", base + "vejicles: 10\n"));
+  EXPECT_NE(typo.find("line 3: unknown key 'vejicles' (did you mean 'vehicles'?)"),
+            std::string::npos)
+      << typo;
+  EXPECT_NE(typo.find("valid: name, towns"), std::string::npos) << typo;
+  const std::string far = loadError(writeSuite("dt_far.yaml", base + "x_seconds: 2\n"));
+  EXPECT_NE(far.find("unknown key 'x_seconds'"), std::string::npos) << far;
+  EXPECT_NE(far.find("max_seconds"), std::string::npos) << far;  // in the valid list
+  const std::string type = loadError(writeSuite("dt_type.yaml", base + "vehicles: many\n"));
+  EXPECT_NE(type.find("vehicles must be an integer (line 3)"), std::string::npos) << type;
+  const std::string list = loadError(writeSuite("dt_list.yaml", "- a\n- b\n"));
+  EXPECT_NE(list.find("not a mapping"), std::string::npos) << list;
+  const std::string dir = loadError(std::filesystem::temp_directory_path().string());
+  EXPECT_NE(dir.find("is a folder"), std::string::npos) << dir;
+  // Every key the shipped files use is known.
+  EXPECT_EQ(loadError(writeSuite("dt_ok.yaml", base + "vehicles: 3\nmax_seconds: 5\n")), "");
+}
+
+TEST(SuiteFiles, ClosestKeySuggestsOnlyNearNames) {
+  const std::vector<std::string> keys{"vehicles", "walkers", "max_seconds"};
+  EXPECT_EQ(closestKey("vejicles", keys), "vehicles");
+  EXPECT_EQ(closestKey("walker", keys), "walkers");
+  EXPECT_EQ(closestKey("colour", keys), "");
 }

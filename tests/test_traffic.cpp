@@ -222,6 +222,33 @@ TEST(Scenario, TheSameSpecIsTheSameEpisode) {
   EXPECT_EQ(hash[0], hash[1]);
 }
 
+// An entry's repetitions keep the route but meet other traffic and weather
+// jitter (docs/evaluation.md: what the std over repetitions measures).
+TEST(Scenario, RepetitionsKeepTheRouteAndVaryTheWorld) {
+  ScenarioSpec spec;
+  spec.route_seed = 9;
+  spec.vehicles = 10;
+  spec.walkers = 10;
+  uint64_t hash[2];
+  double route_m[2], sun[2];
+  for (int rep = 0; rep < 2; ++rep) {
+    spec.repetition = rep;
+    Scenario sc(harbor(), spec);
+    World& w = sc.world();
+    for (int t = 0; t < 100; ++t) {
+      for (WorldController* c : sc.controllers()) c->control(w);
+      for (const Driver& d : sc.others()) w.applyControl(d.vehicle, d.agent->act(w, d.vehicle));
+      w.tick();
+    }
+    hash[rep] = w.stateHash();
+    route_m[rep] = sc.route().length;
+    sun[rep] = w.config().weather.sun_azimuth_deg;
+  }
+  EXPECT_DOUBLE_EQ(route_m[0], route_m[1]);
+  EXPECT_NE(hash[0], hash[1]);
+  EXPECT_NE(sun[0], sun[1]);
+}
+
 TEST(Scenario, ParkedEveryPlacesCarsAlongTheWholeRoute) {
   ScenarioSpec spec;
   spec.route_seed = 9;

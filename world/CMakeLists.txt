@@ -19,6 +19,7 @@ add_library(dreamtown_world
   plot.cpp
   progress.cpp
   rig.cpp
+  yaml_keys.cpp
 )
 target_include_directories(dreamtown_world PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dreamtown_world

@@ -1,9 +1,16 @@
 #include "world/io.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <stdexcept>
+#include <system_error>
+
+#include "world/town_catalog.h"
 
 namespace dt {
 
@@ -23,6 +30,68 @@ void writeFileAtomic(const std::string& path, std::string_view bytes) {
     std::remove(tmp.c_str());
     throw std::runtime_error("cannot rename " + tmp + " to " + path + ": " + std::strerror(err));
   }
+}
+
+std::string readFile(const std::string& path) {
+  if (std::filesystem::is_directory(path)) throw InputError(path + ": is a folder, not a file");
+  FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw InputError("cannot read " + path + ": " + std::strerror(errno));
+  std::string text;
+  char buf[65536];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) text.append(buf, n);
+  const bool bad = std::ferror(f);
+  std::fclose(f);
+  if (bad) throw InputError("cannot read " + path + ": read error");
+  return text;
+}
+
+void appendLine(const std::string& path, std::string_view line) {
+  std::string bytes(line);
+  bytes += '\n';
+  const int fd = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error("cannot append to " + path + ": " + std::strerror(errno));
+  const ssize_t n = ::write(fd, bytes.data(), bytes.size());
+  const int err = errno;
+  ::close(fd);
+  if (n != static_cast<ssize_t>(bytes.size()))
+    throw std::runtime_error("append failed for " + path + ": " +
+                             (n < 0 ? std::strerror(err) : "short write"));
+}
+
+namespace {
+
+// What stops `dir` being a folder: the first of it and its parents that is
+// something else, or the error that creating it gives.
+void makeDir(const std::filesystem::path& dir, const std::string& flag, const std::string& given,
+             bool create = true) {
+  namespace fs = std::filesystem;
+  if (dir.empty()) return;
+  for (fs::path p = dir; !p.empty() && p != p.root_path(); p = p.parent_path()) {
+    std::error_code ec;
+    const fs::file_status st = fs::status(p, ec);
+    if (fs::exists(st) && !fs::is_directory(st))
+      throw InputError(flag + " " + given + ": " + p.string() +
+                       " is a file, not a folder; give a path in a folder");
+  }
+  if (!create) return;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec)
+    throw InputError(flag + " " + given + ": cannot create " + dir.string() + ": " + ec.message());
+}
+
+}  // namespace
+
+void prepareOutputDir(const std::string& dir, const std::string& flag, bool create) {
+  makeDir(std::filesystem::path(dir), flag, dir, create);
+}
+
+void prepareOutputFile(const std::string& path, const std::string& flag) {
+  namespace fs = std::filesystem;
+  if (fs::is_directory(path))
+    throw InputError(flag + " " + path + ": is a folder; give a file name");
+  makeDir(fs::path(path).parent_path(), flag, path);
 }
 
 }  // namespace dt

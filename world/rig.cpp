@@ -8,6 +8,7 @@
 
 #include "world/geometry.h"
 #include "world/town_catalog.h"
+#include "world/yaml_keys.h"
 
 namespace dt {
 
@@ -98,9 +99,12 @@ Rig loadRig(const std::string& spec) {
     if (r.name == spec) return r;
   if (!std::filesystem::exists(spec))
     throw InputError("unknown rig '" + spec + "'; valid: " + validRigNames());
+  if (std::filesystem::is_directory(spec))
+    throw InputError("rig " + spec + ": is a folder; valid: " + validRigNames());
   Rig rig;
   try {
     YAML::Node root = YAML::LoadFile(spec);
+    checkYamlKeys(root, {"name", "description", "cameras"}, "rig file " + spec);
     rig.name =
         root["name"] ? root["name"].as<std::string>() : std::filesystem::path(spec).stem().string();
     rig.description =
@@ -108,6 +112,8 @@ Rig loadRig(const std::string& spec) {
     if (!root["cameras"] || !root["cameras"].IsSequence() || root["cameras"].size() == 0)
       throw InputError("rig file " + spec + ": needs a non-empty 'cameras' list");
     for (const auto& n : root["cameras"]) {
+      checkYamlKeys(n, {"name", "position", "yaw", "pitch", "fov", "width", "height", "outputs"},
+                    "rig file " + spec + ": a camera");
       auto need = [&](const char* key) {
         if (!n[key]) throw InputError("rig file " + spec + ": a camera lacks '" + key + "'");
         return n[key];

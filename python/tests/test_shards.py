@@ -22,6 +22,11 @@ def test_shards_merge_into_the_unsharded_summary(tmp_path):
     counts = [len((tmp_path / f"s{i}" / "episodes.jsonl").read_text().splitlines())
               for i in range(3)]
     assert counts == [3, 3, 2]
+    # Every shard drives both agents (not one agent's episodes all in one shard).
+    for i in range(3):
+        agents = {json.loads(line)["agent"]
+                  for line in (tmp_path / f"s{i}" / "episodes.jsonl").read_text().splitlines()}
+        assert agents == set(AGENTS.split(",")), (i, agents)
     # The unsharded run's own log gives back its summary to the byte.
     run_cli("score", "--log", tmp_path / "full" / "episodes.jsonl",
             "--summary", tmp_path / "again.json")
