@@ -362,12 +362,55 @@ class FleetRecorder : public EpisodeSink {
 
 }  // namespace
 
+namespace {
+
+// The lock that claims an episode while it is recorded.
+std::string claimPath(const CollectOptions& o, const std::string& file) {
+  return (fs::path(o.out) / ("." + fs::path(file).stem().string() + ".lock")).string();
+}
+
+// An episode file already there that `dataset verify` would find bad (a
+// damaged file, or one whose manifest hash was taken of damage) is moved
+// aside as FILE.bad, its manifest entry dropped, and collected again: true.
+// A file the manifest does not list yet is taken as whole.
+bool repairIfBad(const CollectOptions& o, const std::string& file) {
+  const fs::path manifest = fs::path(o.out) / "manifest.json";
+  if (!fs::exists(manifest)) return false;
+  const auto guard = FileLock::lock((fs::path(o.out) / ".manifest.lock").string());
+  Manifest m;
+  try {
+    m = readManifest(o.out);
+  } catch (const InputError&) {
+    return false;  // an unreadable manifest is rewritten from the files at the end
+  }
+  for (const ManifestEpisode& e : m.episodes) {
+    if (e.file != file) continue;
+    const std::string why = checkEpisode((fs::path(o.out) / file).string(), e);
+    if (why.empty()) return false;
+    spdlog::warn("{}: {}; moved aside as {}.bad and collected again", file, why, file);
+    fs::rename(fs::path(o.out) / file, fs::path(o.out) / (file + ".bad"));
+    json j;
+    std::ifstream(manifest) >> j;
+    json kept = json::array();
+    for (const json& x : j.value("episodes", json::array()))
+      if (x.value("file", "") != file) kept.push_back(x);
+    j["episodes"] = kept;
+    writeFileAtomic(manifest.string(), j.dump(2) + "\n");
+    return true;
+  }
+  return false;
+}
+
+}  // namespace
+
 void writeCollectManifest(const CollectOptions& o) {
   // The manifest lists every whole episode of the list on disk, so shards
   // written into one directory add up to the unsharded dataset. An entry
   // already listed is kept as it was (its hash stays the one taken when the
   // file was new, so later damage shows in `dataset verify`).
   const std::string manifest_path = (fs::path(o.out) / "manifest.json").string();
+  // Processes sharing the directory write it one at a time.
+  const auto guard = FileLock::lock((fs::path(o.out) / ".manifest.lock").string());
   std::map<std::string, json> old;
   if (fs::exists(manifest_path)) {
     json j;
@@ -464,7 +507,7 @@ CollectResult collect(const CollectOptions& o) {
   std::vector<EpisodePlan> todo;
   for (int k = o.shard; k < o.episodes; k += o.shards) {
     EpisodePlan ep = planEpisode(o, k);
-    if (fs::exists(fs::path(o.out) / ep.file))
+    if (fs::exists(fs::path(o.out) / ep.file) && !repairIfBad(o, ep.file))
       ++res.skipped;  // whole (files get their name only when complete)
     else
       todo.push_back(std::move(ep));
@@ -478,6 +521,17 @@ CollectResult collect(const CollectOptions& o) {
     for (const EpisodePlan& ep : todo) {
       const int k = ep.index;
       const std::string path = (fs::path(o.out) / ep.file).string();
+      // The episode is claimed before its .partial is touched: processes on
+      // one directory divide the episodes and never write one another's.
+      auto claim = FileLock::tryLock(claimPath(o, ep.file));
+      if (!claim || fs::exists(path)) {
+        if (claim) claim->releaseAndRemove();
+        ++res.skipped;
+        progress.episodeDone(0);
+        spdlog::info("episode {} ({}): {}", k, ep.file,
+                     claim ? "finished by another process" : "another process is collecting it");
+        continue;
+      }
       if (!towns.count(ep.town)) {
         towns[ep.town] = makeTown(ep.town);
         renderers[ep.town] = std::make_unique<Renderer>(ctx, towns[ep.town]);
@@ -512,6 +566,7 @@ CollectResult collect(const CollectOptions& o) {
       const EpisodeResult r = runEpisode(sc.world(), {sc.ego(), &driver}, sc.others(), sinks,
                                          o.max_ticks, sc.controllers());
       const Cleaning clean = ego.close();
+      claim->releaseAndRemove();  // after the files have their names
       const double wall = since(t0);
       progress.episodeDone(ego.rec.frames());
       auto add = [&](const Recording& rc, const Cleaning& c) {

@@ -278,6 +278,8 @@ std::string readAllFrames(const EpisodeReader& r, const std::string& name) {
 }
 
 // Every problem of one episode file against its manifest entry, "" when none.
+}  // namespace
+
 std::string checkEpisode(const std::string& path, const ManifestEpisode& m) {
   std::vector<std::string> why;
   if (!fs::exists(path)) return "missing";
@@ -360,8 +362,6 @@ std::string checkEpisode(const std::string& path, const ManifestEpisode& m) {
   for (const std::string& w : why) out += (out.empty() ? "" : "; ") + w;
   return out;
 }
-
-}  // namespace
 
 VerifyResult verifyDataset(const std::string& dir) {
   const Manifest m = readManifest(dir);

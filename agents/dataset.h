@@ -76,6 +76,11 @@ std::vector<std::string> datasetDirs(const std::string& dirs);
 // The manifest entry of one whole episode file, read back from the file.
 nlohmann::json manifestEntry(const std::string& dir, const std::string& file, int episode);
 
+// What `verify` finds wrong with one episode file against its manifest
+// entry (its hash, schema, shapes, every chunk's checksum, NaNs); empty when
+// it is whole.
+std::string checkEpisode(const std::string& path, const ManifestEpisode& m);
+
 struct VerifyResult {
   int episodes = 0;
   uint64_t frames = 0;

@@ -222,7 +222,10 @@ std::string readLog(const std::string& path, const char* command) {
   try {
     return readFile(path);
   } catch (const InputError& e) {
-    throw InputError(std::string(command) + ": --log " + e.what());
+    const std::string why = e.what();  // "cannot read PATH: reason" or "PATH: is a folder..."
+    const size_t at = why.find(path);
+    throw InputError(std::string(command) + ": cannot read --log " + path +
+                     (at == std::string::npos ? ": " + why : why.substr(at + path.size())));
   }
 }
 

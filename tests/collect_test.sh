@@ -27,6 +27,20 @@ same=1
 for f in "$tmp/a"/*.h5; do cmp -s "$f" "$tmp/c/$(basename "$f")" || same=0; done
 [ $same -eq 1 ] && cmp -s "$tmp/a/manifest.json" "$tmp/c/manifest.json" && ok "shards = unsharded" || bad "shards = unsharded"
 
+# Two processes started together on one directory divide the episodes
+# (each claims one before touching its .partial): the union is the
+# one-process dataset, byte for byte, manifest included.
+"$bin" collect --towns Maple,Harbor --weathers ClearNoon,WetSunset --episodes 3 --max-ticks 25 --min-usable-s 1 --out "$tmp/two" >"$tmp/log1" 2>&1 &
+p1=$!
+"$bin" collect --towns Maple,Harbor --weathers ClearNoon,WetSunset --episodes 3 --max-ticks 25 --min-usable-s 1 --out "$tmp/two" >"$tmp/log2" 2>&1
+rc2=$?
+wait $p1
+rc1=$?
+same=1
+for f in "$tmp/a"/*.h5; do cmp -s "$f" "$tmp/two/$(basename "$f")" || same=0; done
+[ $rc1 -eq 0 ] && [ $rc2 -eq 0 ] && [ $same -eq 1 ] && cmp -s "$tmp/a/manifest.json" "$tmp/two/manifest.json" &&
+  ! ls "$tmp/two"/*.partial "$tmp/two"/.ep*.lock >/dev/null 2>&1 && ok "two processes, one directory = one process" || { bad "two processes, one directory (rc $rc1 $rc2, same $same)"; cat "$tmp/log1" "$tmp/log2"; }
+
 # A kill mid-episode leaves a .partial and no whole file: the rerun redoes it.
 victim=$(ls "$tmp/b"/*.h5 | head -1)
 mv "$victim" "$victim.partial"
@@ -34,6 +48,27 @@ truncate -s 1000 "$victim.partial"
 run --out "$tmp/b"
 grep -q "1 episode(s) (2 already there)" "$tmp/log" && ok "rerun redoes only the lost episode" || { bad "rerun redoes only the lost episode"; cat "$tmp/log"; }
 cmp -s "$victim" "$tmp/a/$(basename "$victim")" && ok "redone episode identical" || bad "redone episode identical"
+
+# An episode whose damage the manifest's hash was taken of (the old
+# concurrent-writers failure) is found by its checksums, moved aside and
+# collected again by a rerun.
+cp -r "$tmp/a" "$tmp/r"
+victim=$(ls "$tmp/r"/*.h5 | head -1)
+printf 'garbage!' | dd of="$victim" bs=1 seek=300000 conv=notrunc 2>/dev/null
+/usr/bin/python3 - "$tmp/r" "$victim" <<'PY'
+import hashlib, json, os, sys
+d, path = sys.argv[1], sys.argv[2]
+m = json.load(open(os.path.join(d, "manifest.json")))
+for e in m["episodes"]:
+    if e["file"] == os.path.basename(path):
+        e["sha256"] = hashlib.sha256(open(path, "rb").read()).hexdigest()
+json.dump(m, open(os.path.join(d, "manifest.json"), "w"))
+PY
+"$bin" dataset verify "$tmp/r" >"$tmp/out" 2>&1 && bad "checksums find damage the hash was taken of" || ok "checksums find damage the hash was taken of"
+run --out "$tmp/r"
+grep -q "1 episode(s) (2 already there)" "$tmp/log" && grep -q "collected again" "$tmp/log" && [ -f "$victim.bad" ] &&
+  cmp -s "$victim" "$tmp/a/$(basename "$victim")" && cmp -s "$tmp/r/manifest.json" "$tmp/a/manifest.json" &&
+  ok "rerun repairs a bad episode" || { bad "rerun repairs a bad episode"; cat "$tmp/log"; }
 
 # Manifest hashes match the files.
 /usr/bin/python3 - "$tmp/a" <<'PY' && ok "manifest sha256" || bad "manifest sha256"

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <thread>
 
 #include "world/episode_file.h"
 
@@ -20,9 +21,9 @@ std::string bytesOf(const std::string& path) {
   return std::string(std::istreambuf_iterator<char>(f), {});
 }
 
-void writeSample(const std::string& path, bool finish = true) {
+void writeSample(const std::string& path, bool finish = true, int deflate = 1) {
   fs::remove(path);
-  EpisodeWriter w(path);
+  EpisodeWriter w(path, deflate);
   w.attribute("town", std::string("Harbor"));
   w.attribute("hz", 10.0);
   w.attribute("schema_version", int64_t{kEpisodeSchemaVersion});
@@ -96,6 +97,65 @@ TEST(EpisodeFile, AnUnfinishedWriterLeavesNothingAndDamageIsNamed) {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
   }
   EXPECT_THROW(EpisodeWriter("/nonexistent-dir/x.h5"), std::runtime_error);
+}
+
+// Every dataset carries a Fletcher-32 checksum per chunk: one flipped byte in
+// the stored images or in the camera intrinsics (a constant) fails its read,
+// naming the file and the dataset, with compression off as well.
+TEST(EpisodeFile, AFlippedByteIsFoundByItsChecksum) {
+  const std::string path = (fs::temp_directory_path() / "dt_episode_sum.h5").string();
+  writeSample(path, true, 0);
+  const std::string whole = bytesOf(path);
+  const auto flipAt = [&](const std::string& needle, const std::string& dataset) {
+    const size_t at = whole.find(needle);
+    ASSERT_NE(at, std::string::npos) << "the stored bytes of " << dataset;
+    std::string bad = whole;
+    bad[at + 1] = static_cast<char>(bad[at + 1] ^ 0x10);
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << bad;
+    EpisodeReader r(path);
+    try {
+      r.read(dataset);
+      FAIL() << "a flipped byte in " << dataset << " read without error";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(dataset), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    }
+  };
+  // Frame 0's first pixels: bytes 0, 7, 14, 21, ... (i * 7 + t).
+  std::string rgb;
+  for (int i = 0; i < 8; ++i) rgb += static_cast<char>(i * 7);
+  flipAt(rgb, "/cameras/front/rgb");
+  // The intrinsics as stored: byte-shuffled (HDF5's shuffle filter), byte
+  // b of every float, then byte b + 1.
+  const float K[9] = {500, 0, 416, 0, 500, 160, 0, 0, 1};
+  std::string shuffled;
+  for (int b = 0; b < 4; ++b)
+    for (const float& v : K) shuffled += reinterpret_cast<const char*>(&v)[b];
+  flipAt(shuffled, "/cameras/front/intrinsics");
+}
+
+// Debian's HDF5 is thread-safe, where its error printing is set per thread:
+// a damaged file read on another thread (the training loader's) must not
+// print HDF5-DIAG stacks, only our one error.
+TEST(EpisodeFile, DamageReadOnAnotherThreadPrintsNoLibraryStack) {
+  const std::string path = (fs::temp_directory_path() / "dt_episode_thread.h5").string();
+  writeSample(path);
+  const std::string whole = bytesOf(path);
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << whole.substr(0, whole.size() / 2);
+  testing::internal::CaptureStderr();
+  std::string error;
+  std::thread t([&] {
+    try {
+      EpisodeReader r(path);
+      r.read("/cameras/front/rgb");
+    } catch (const std::runtime_error& e) {
+      error = e.what();
+    }
+  });
+  t.join();
+  const std::string printed = testing::internal::GetCapturedStderr();
+  EXPECT_NE(error.find(path), std::string::npos) << error;
+  EXPECT_EQ(printed.find("HDF5-DIAG"), std::string::npos) << printed;
 }
 
 TEST(EpisodeFile, PythonH5pyReadsIt) {

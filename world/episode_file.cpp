@@ -33,14 +33,20 @@ hid_t nativeType(Dtype t) {
 // Errors come back as return codes; HDF5's own printing to stderr is off.
 // HDF5's exit handler is off too: after a write error (disk full) a file that
 // failed to close stays in HDF5's tables, and closing it again at exit
-// crashes. Every file we open is closed explicitly.
+// crashes. Every file we open is closed explicitly. Debian's HDF5 is built
+// thread-safe, where the printing is set per thread: the loader's threads
+// (learning/sequences) would print HDF5-DIAG stacks otherwise.
 void quiet() {
   static const bool once = [] {
     H5dont_atexit();
+    return true;
+  }();
+  thread_local const bool here = [] {
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
     return true;
   }();
   (void)once;
+  (void)here;
 }
 
 void check(herr_t r, const std::string& what) {
@@ -120,6 +126,9 @@ struct EpisodeWriter::Impl {
       H5Pset_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data());
       if (dtypeSize(type) > 1) H5Pset_shuffle(dcpl);
       if (deflate > 0) H5Pset_deflate(dcpl, static_cast<unsigned>(deflate));
+      // A checksum of every chunk as stored, checked on every read: a
+      // flipped byte is found even when the manifest's hash was taken after.
+      H5Pset_fletcher32(dcpl);
     }
     hid_t d =
         H5Dcreate2(parent, leaf.c_str(), nativeType(type), space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
@@ -237,7 +246,9 @@ void EpisodeWriter::append(const std::string& name, Dtype type, const std::vecto
 void EpisodeWriter::constant(const std::string& name, Dtype type, const std::vector<size_t>& dims,
                              const void* data) {
   std::vector<hsize_t> d(dims.begin(), dims.end());
-  hid_t id = impl_->create(name, type, d, d, {});
+  // One chunk of the whole array, so that it carries a checksum too.
+  const bool whole = !d.empty() && std::all_of(d.begin(), d.end(), [](hsize_t n) { return n > 0; });
+  hid_t id = impl_->create(name, type, d, d, whole ? d : std::vector<hsize_t>{});
   const herr_t r = H5Dwrite(id, nativeType(type), H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
   H5Dclose(id);
   check(r, impl_->partial + ": cannot write " + name);

@@ -1,6 +1,7 @@
 #include "world/io.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -57,6 +58,56 @@ void appendLine(const std::string& path, std::string_view line) {
   if (n != static_cast<ssize_t>(bytes.size()))
     throw std::runtime_error("append failed for " + path + ": " +
                              (n < 0 ? std::strerror(err) : "short write"));
+}
+
+namespace {
+
+int openLockFile(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error("cannot open lock " + path + ": " + std::strerror(errno));
+  return fd;
+}
+
+// The holder's pid in the file, for a person looking (best effort).
+void writePid(int fd) {
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd, 0) != 0) return;
+  if (::pwrite(fd, pid.data(), pid.size(), 0) < 0) return;
+}
+
+}  // namespace
+
+std::unique_ptr<FileLock> FileLock::tryLock(const std::string& path) {
+  const int fd = openLockFile(path);
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    ::close(fd);
+    return nullptr;
+  }
+  writePid(fd);
+  return std::unique_ptr<FileLock>(new FileLock(fd, path));
+}
+
+std::unique_ptr<FileLock> FileLock::lock(const std::string& path) {
+  const int fd = openLockFile(path);
+  while (::flock(fd, LOCK_EX) != 0)
+    if (errno != EINTR) {
+      const int err = errno;
+      ::close(fd);
+      throw std::runtime_error("cannot lock " + path + ": " + std::strerror(err));
+    }
+  writePid(fd);
+  return std::unique_ptr<FileLock>(new FileLock(fd, path));
+}
+
+void FileLock::releaseAndRemove() {
+  if (fd_ < 0) return;
+  ::unlink(path_.c_str());
+  ::close(fd_);
+  fd_ = -1;
+}
+
+FileLock::~FileLock() {
+  if (fd_ >= 0) ::close(fd_);
 }
 
 namespace {
