@@ -36,12 +36,17 @@ namespace {
 
 double since(clk::time_point t0) { return std::chrono::duration<double>(clk::now() - t0).count(); }
 
-std::vector<std::string> splitList(const std::string& s) {
+// "a,b,c"; an empty name ("test,,", ",a") is a typo, refused naming `flag`.
+std::vector<std::string> splitList(const std::string& s, const char* flag) {
   std::vector<std::string> out;
   std::stringstream ss(s);
   std::string item;
-  while (std::getline(ss, item, ','))
-    if (!item.empty()) out.push_back(item);
+  while (std::getline(ss, item, ',')) {
+    if (item.empty()) break;
+    out.push_back(item);
+  }
+  if (!s.empty() && (out.size() != static_cast<size_t>(std::count(s.begin(), s.end(), ',')) + 1))
+    throw InputError(std::string(flag) + " '" + s + "': an empty name between commas");
   return out;
 }
 
@@ -56,7 +61,7 @@ uint64_t mix64(uint64_t x) {
 
 std::vector<std::string> resolveTowns(const std::string& spec) {
   std::vector<std::string> out;
-  for (const std::string& name : splitList(spec)) {
+  for (const std::string& name : splitList(spec, "--towns")) {
     if (name == "train" || name == "test") {
       for (const auto& t : namedTowns())
         if (t.split == name) out.push_back(t.name);
@@ -73,7 +78,7 @@ std::vector<std::string> resolveTowns(const std::string& spec) {
 
 std::vector<std::string> resolveWeathers(const std::string& spec) {
   std::vector<std::string> out;
-  for (const std::string& name : splitList(spec)) {
+  for (const std::string& name : splitList(spec, "--weathers")) {
     if (name == "train" || name == "test") {
       for (const auto& w : weatherPresets())
         if (w.split == name) out.push_back(w.name);

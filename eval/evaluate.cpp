@@ -511,25 +511,33 @@ EpisodeRecord episodeFromJson(const std::string& line, const std::string& where)
                          "': an episodes.jsonl of an eval older than sharding cannot be merged");
       return j.at(key);
     };
-    e.suite = need("suite").get<std::string>();
-    e.index = need("index").get<uint64_t>();
-    e.agent = need("agent").get<std::string>();
-    e.town = need("town").get<std::string>();
-    e.weather = need("weather").get<std::string>();
-    e.repetition = need("repetition").get<int>();
-    e.route_seed = need("route_seed").get<uint64_t>();
-    e.reward = need("reward").get<double>();
-    e.normalized_reward = need("normalized_reward").get<double>();
-    e.ticks = need("ticks").get<uint64_t>();
-    e.wall_s = need("wall_s").get<double>();
-    e.end_reason = need("end_reason").get<std::string>();
-    e.speed.mean_mps = need("mean_speed_mps").get<double>();
-    e.speed.max_mps = need("max_speed_mps").get<double>();
-    e.speed.over_limit_s = need("over_limit_s").get<double>();
-    e.parked = need("parked_cars").get<int>();
-    e.vehicles = need("traffic_vehicles").get<int>();
-    e.walkers = need("walkers").get<int>();
-    e.video = need("video").get<std::string>();
+    // A field's value, or an error naming the field.
+    const auto get = [&](const char* key, auto& out) {
+      try {
+        out = need(key).get<std::decay_t<decltype(out)>>();
+      } catch (const nlohmann::json::exception& err) {
+        throw InputError(where + ": '" + key + "' has the wrong type (" + err.what() + ")");
+      }
+    };
+    get("suite", e.suite);
+    get("index", e.index);
+    get("agent", e.agent);
+    get("town", e.town);
+    get("weather", e.weather);
+    get("repetition", e.repetition);
+    get("route_seed", e.route_seed);
+    get("reward", e.reward);
+    get("normalized_reward", e.normalized_reward);
+    get("ticks", e.ticks);
+    get("wall_s", e.wall_s);
+    get("end_reason", e.end_reason);
+    get("mean_speed_mps", e.speed.mean_mps);
+    get("max_speed_mps", e.speed.max_mps);
+    get("over_limit_s", e.speed.over_limit_s);
+    get("parked_cars", e.parked);
+    get("traffic_vehicles", e.vehicles);
+    get("walkers", e.walkers);
+    get("video", e.video);
     for (const auto& ms : need("plan_ms")) e.plan_times.push_back(ms.get<double>() / 1000);
     if (j.contains("error")) e.error = j["error"].get<std::string>();
     if (j.contains("cell")) e.cell = j["cell"].get<std::string>();

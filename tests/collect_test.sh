@@ -97,6 +97,8 @@ expect2 "unknown weather" "valid: ClearNoon" --weathers Foggy --episodes 1 --out
 expect2 "unknown rig" "valid: front, surround6" --rig fisheye --episodes 1 --out "$tmp/x"
 expect2 "unknown planner" "valid: rrtconnect" --planner astar --episodes 1 --out "$tmp/x"
 expect2 "bad shard" "give I/N" --shard 3/2 --episodes 1 --out "$tmp/x"
+expect2 "empty town name" "an empty name between commas" --towns test,, --episodes 1 --out "$tmp/x"
+expect2 "empty weather name" "an empty name between commas" --weathers ,ClearNoon --episodes 1 --out "$tmp/x"
 
 expect2 "steering noise out of range" "steer-noise" --steer-noise 2 --episodes 1 --out "$tmp/x"
 expect2 "steering noise is a setting" "other settings" --towns Maple,Harbor --weathers ClearNoon,WetSunset --episodes 3 --max-ticks 25 --min-usable-s 1 --out "$tmp/a" --steer-noise 0.3
