@@ -17,6 +17,7 @@
 #include "app/python_run.h"
 #include "app/registry.h"
 #include "bench/sim_bench.h"
+#include "bench/soak.h"
 #include "eval/compare.h"
 #include "eval/evaluate.h"
 #include "eval/leaderboard.h"
@@ -132,6 +133,28 @@ int townCommand(const std::string& name, const std::string& seed, const std::str
     spdlog::info("map written to {}", map_path);
   }
   if (!json_path.empty()) writeJson(json_path, j);
+  return 0;
+}
+
+int benchSoak(const BenchSoakArgs& a) {
+  SoakOptions o;
+  o.episodes = a.episodes;
+  o.suite = a.suite;
+  o.agent = a.agent;
+  const SoakResult r = runSoak(o);
+  const json j = r.json();
+  std::printf("soak: %zu episodes of %s by %s in %.0f s\n", r.rss_mb.size(), a.suite.c_str(),
+              a.agent.c_str(), r.wall_s);
+  std::printf("  resident memory  %8.1f MB after the first, %.1f MB after the last\n",
+              j["rss_first_mb"].get<double>(), j["rss_last_mb"].get<double>());
+  std::printf("  growth           %8.2f MB (%.1f kB an episode)\n", r.growthMb(),
+              j["rss_growth_per_episode_kb"].get<double>());
+  std::printf("  step rate        %8.1f ticks/s in the first tenth, %.1f in the last\n",
+              j["steps_per_s_first"].get<double>(), j["steps_per_s_last"].get<double>());
+  std::printf("  non-finite       %8llu of %llu ticks, %d episodes' figures\n",
+              static_cast<unsigned long long>(r.nan_ticks),
+              static_cast<unsigned long long>(r.ticks), r.nan_episodes);
+  if (!a.json.empty()) writeJson(a.json, j);
   return 0;
 }
 

@@ -21,6 +21,11 @@ struct BenchSimArgs {
   std::string json;
 };
 int benchSim(const BenchSimArgs& a);
+struct BenchSoakArgs {
+  int episodes = 20;
+  std::string suite = "test", agent = "expert:rrtconnect", json;
+};
+int benchSoak(const BenchSoakArgs& a);
 struct RenderArgs {
   std::string town = "Harbor", weather = "ClearNoon", rig = "front", seed = "1", out;
   int ticks = 20, vehicles = 30, walkers = 30;

@@ -94,6 +94,21 @@ void addBenchSim(CLI::App& bench, Commands& cmds) {
   cmds.add(bsim, [bs] { return dt::app::benchSim(*bs); });
 }
 
+void addBenchSoak(CLI::App& bench, Commands& cmds) {
+  auto* soak = bench.add_subcommand(
+      "soak", "episodes back to back in one process: resident memory and step rate over time");
+  auto a = std::make_shared<dt::app::BenchSoakArgs>();
+  soak->add_option("--episodes", a->episodes,
+                   "at least this many (whole suite entries, repetition after repetition)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
+  soak->add_option("--suite", a->suite, "the suite whose entries are driven in turn")
+      ->capture_default_str();
+  soak->add_option("--agent", a->agent, "the agent (as eval's --agent)")->capture_default_str();
+  soak->add_option("--json", a->json, "write the figures to FILE");
+  cmds.add(soak, [a] { return dt::app::benchSoak(*a); });
+}
+
 void addBenchRender(CLI::App& bench, Commands& cmds) {
   auto* brender =
       bench.add_subcommand("render", "rig frames/s against a bare draw of the same triangles");
@@ -450,6 +465,7 @@ int main(int argc, char** argv) {
   auto* bench = app.add_subcommand("bench", "benchmarks with a baseline measured in the same run");
   bench->require_subcommand(1);
   addBenchSim(*bench, cmds);
+  addBenchSoak(*bench, cmds);
   addRender(app, cmds);
   addBenchRender(*bench, cmds);
   addBenchLearning(*bench, cmds);

@@ -1,7 +1,7 @@
 # bench/: the measured workloads behind `dreamtown bench ...`, and Google
 # Benchmark binaries over the same code.
-add_library(dreamtown_bench sim_bench.cpp)
-target_link_libraries(dreamtown_bench PUBLIC dreamtown_agents)
+add_library(dreamtown_bench sim_bench.cpp soak.cpp)
+target_link_libraries(dreamtown_bench PUBLIC dreamtown_agents dreamtown_eval)
 target_compile_options(dreamtown_bench PRIVATE ${DT_WARNINGS})
 
 add_executable(bench_world bench_world.cpp)

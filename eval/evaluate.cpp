@@ -154,6 +154,7 @@ EpisodeRecord driveEpisode(const EpisodeJob& job, const LearnedAgents& learned,
     sinks.push_back(bev.get());
   }
   if (EpisodeSink* o = agent->observer()) sinks.push_back(o);
+  sinks.insert(sinks.end(), outputs.sinks.begin(), outputs.sinks.end());
   const auto t0 = std::chrono::steady_clock::now();
   Episode episode(w, {sc.ego(), agent.get()}, sc.others(), sinks, max_ticks, sc.controllers());
   EpisodeRecord rec;

@@ -107,6 +107,8 @@ struct EvalOutputs {
   std::vector<EpisodeRecord> finished;
   // Called with each episode this process drives, as soon as it ends.
   std::function<void(const EpisodeRecord&)> on_episode;
+  // Sinks every episode also gets (a soak's checks), after the monitors.
+  std::vector<EpisodeSink*> sinks;
 };
 // The shard of episode k (in the unsharded order: entry, repetition, then
 // driver, a pooled agent's members each one) when `drivers` drive every
