@@ -11,6 +11,11 @@ args=(eval --agent expert:rrtconnect,expert:bitstar --suite "$tmp/tiny.yaml" --r
 mpirun --allow-run-as-root --oversubscribe -np 2 "$bin" "${args[@]}" --out "$tmp/mpi" --json "$tmp/mpi.json" >"$tmp/log" 2>&1 || { echo "FAIL mpirun"; cat "$tmp/log"; exit 1; }
 "$bin" "${args[@]}" --out "$tmp/one" --json "$tmp/one.json" >/dev/null 2>&1 || { echo "FAIL single run"; exit 1; }
 grep -q "rank 1" "$tmp/log" || { echo "FAIL: no second rank in the log"; cat "$tmp/log"; exit 1; }
+# Each rank journalled its episodes; the complete run left none of them.
+ls "$tmp/mpi"/episodes.partial*.jsonl >/dev/null 2>&1 && { echo "FAIL: a rank's journal is left"; ls "$tmp/mpi"; exit 1; }
+# A rerun of the finished run resumes every rank from episodes.jsonl: nothing driven.
+mpirun --allow-run-as-root --oversubscribe -np 2 "$bin" "${args[@]}" --out "$tmp/mpi" --json "$tmp/again.json" >"$tmp/log2" 2>&1 || { echo "FAIL mpirun rerun"; cat "$tmp/log2"; exit 1; }
+[ "$(grep -c "0 to drive" "$tmp/log2")" -eq 2 ] && cmp -s "$tmp/mpi.json" "$tmp/again.json" || { echo "FAIL: the rerun drove episodes or changed the summary"; cat "$tmp/log2"; exit 1; }
 python3 - "$tmp" <<'PY' || exit 1
 import json, sys
 t = sys.argv[1]
