@@ -354,6 +354,7 @@ struct SequenceLoader::Job {
   SequenceBatch batch;
   bool done = false;
   std::string error;
+  bool bad_input = false;  // the error is a damaged or malformed file (InputError)
 };
 
 SequenceLoader::SequenceLoader(const std::string& dir, const SequenceSpec& spec, int batch_size,
@@ -456,6 +457,7 @@ void SequenceLoader::work() {
       o.windows.assign(B, {});
     }
     std::string error;
+    bool bad_input = false;
     try {
       for (size_t b = 0; b < B; ++b) {
         const Window w = job->windows[b];
@@ -463,12 +465,16 @@ void SequenceLoader::work() {
                    static_cast<int>(b));
         o.windows[b] = w;
       }
+    } catch (const InputError& e) {
+      error = e.what();
+      bad_input = true;
     } catch (const std::exception& e) {
       error = e.what();
     }
     {
       std::lock_guard<std::mutex> lock(mu_);
       job->error = error;
+      job->bad_input = bad_input;
       job->done = true;
     }
     cv_.notify_all();
@@ -486,6 +492,7 @@ SequenceBatch SequenceLoader::next() {
   }
   returned_state_ = states_[returned_];
   ++returned_;
+  if (job->bad_input) throw InputError("loading a training batch: " + job->error);
   if (!job->error.empty()) throw std::runtime_error("loading a training batch: " + job->error);
   return std::move(job->batch);
 }

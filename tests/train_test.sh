@@ -63,6 +63,13 @@ PY
 [ $? -eq 2 ] && grep -q "tiny" "$tmp/out" && ok "unknown preset names the valid ones" || { bad "unknown preset"; cat "$tmp/out"; }
 "$bin" train --data "$tmp/nothing" --out "$tmp/three" >"$tmp/out" 2>&1
 [ $? -eq 2 ] && grep -q "no manifest" "$tmp/out" && ok "not a dataset" || { bad "not a dataset"; cat "$tmp/out"; }
+# A truncated episode file is bad input: exit 2 naming it, no library stack.
+cp -r "$tmp/data" "$tmp/cut"
+victim=$(ls "$tmp/cut"/*.h5 | tail -1)
+truncate -s 100000 "$victim"
+"$bin" train --data "$tmp/cut" --out "$tmp/four" --steps 2 "${micro[@]}" >"$tmp/out" 2>&1
+[ $? -eq 2 ] && grep -q "$(basename "$victim").*truncated" "$tmp/out" && ! grep -q "HDF5-DIAG" "$tmp/out" &&
+  ok "truncated episode file: exit 2 naming it" || { bad "truncated episode file"; cat "$tmp/out"; }
 # bench train | infer: figures with their baselines, finite and positive.
 OMP_WAIT_POLICY=PASSIVE "$bin" bench infer --json "$tmp/bi.json" >"$tmp/out" 2>&1 &&
   OMP_WAIT_POLICY=PASSIVE "$bin" bench train --json "$tmp/bt.json" >>"$tmp/out" 2>&1 &&

@@ -8,6 +8,8 @@
 #include <numeric>
 #include <stdexcept>
 
+#include "world/town_catalog.h"
+
 namespace dt {
 
 namespace {
@@ -51,6 +53,10 @@ void quiet() {
 
 void check(herr_t r, const std::string& what) {
   if (r < 0) throw std::runtime_error(what);
+}
+// A file that cannot be read is bad input (exit 2), unlike a failed write.
+void checkRead(herr_t r, const std::string& what) {
+  if (r < 0) throw InputError(what);
 }
 hid_t checkId(hid_t id, const std::string& what) {
   if (id < 0) throw std::runtime_error(what);
@@ -287,7 +293,7 @@ EpisodeReader::EpisodeReader(const std::string& path) : impl_(new Impl) {
   impl_->file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (impl_->file < 0) {
     delete impl_;
-    throw std::runtime_error(path + ": not a readable HDF5 file (truncated or corrupted?)");
+    throw InputError(path + ": not a readable HDF5 file (truncated or corrupted?)");
   }
 }
 
@@ -340,7 +346,7 @@ std::vector<uint8_t> EpisodeReader::read(const std::string& name) const {
   hid_t d = impl_->open(name);
   const herr_t r = H5Dread(d, nativeType(t), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data());
   H5Dclose(d);
-  check(r, impl_->path + ": cannot read " + name + " (corrupted?)");
+  checkRead(r, impl_->path + ": cannot read " + name + " (corrupted?)");
   return out;
 }
 
@@ -367,8 +373,8 @@ std::vector<uint8_t> EpisodeReader::frames(const std::string& name, size_t first
   H5Sclose(mem);
   H5Sclose(space);
   H5Dclose(d);
-  check(r, impl_->path + ": cannot read " + name + " frames " + std::to_string(first) + ".." +
-               std::to_string(first + count - 1) + " (corrupted?)");
+  checkRead(r, impl_->path + ": cannot read " + name + " frames " + std::to_string(first) + ".." +
+                   std::to_string(first + count - 1) + " (corrupted?)");
   return out;
 }
 
