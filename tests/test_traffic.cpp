@@ -202,6 +202,16 @@ TEST(Traffic, RoamsTheTownAndYieldsAtJunctionsWithoutPileUps) {
   EXPECT_LE(crashes.size(), 2u) << "vehicle pairs that collided in 2 minutes of traffic";
 }
 
+// The scene's traffic and walkers for `ticks` ticks (the ego stands).
+void driveScene(Scenario& sc, int ticks) {
+  World& w = sc.world();
+  for (int t = 0; t < ticks; ++t) {
+    for (WorldController* c : sc.controllers()) c->control(w);
+    for (const Driver& d : sc.others()) w.applyControl(d.vehicle, d.agent->act(w, d.vehicle));
+    w.tick();
+  }
+}
+
 TEST(Scenario, TheSameSpecIsTheSameEpisode) {
   ScenarioSpec spec;
   spec.route_seed = 9;
@@ -212,11 +222,7 @@ TEST(Scenario, TheSameSpecIsTheSameEpisode) {
   for (int k = 0; k < 2; ++k) {
     Scenario sc(harbor(), spec);
     World& w = sc.world();
-    for (int t = 0; t < 150; ++t) {
-      for (WorldController* c : sc.controllers()) c->control(w);
-      for (const Driver& d : sc.others()) w.applyControl(d.vehicle, d.agent->act(w, d.vehicle));
-      w.tick();
-    }
+    driveScene(sc, 150);
     hash[k] = w.stateHash();
   }
   EXPECT_EQ(hash[0], hash[1]);
@@ -235,11 +241,7 @@ TEST(Scenario, RepetitionsKeepTheRouteAndVaryTheWorld) {
     spec.repetition = rep;
     Scenario sc(harbor(), spec);
     World& w = sc.world();
-    for (int t = 0; t < 100; ++t) {
-      for (WorldController* c : sc.controllers()) c->control(w);
-      for (const Driver& d : sc.others()) w.applyControl(d.vehicle, d.agent->act(w, d.vehicle));
-      w.tick();
-    }
+    driveScene(sc, 100);
     hash[rep] = w.stateHash();
     route_m[rep] = sc.route().length;
     sun[rep] = w.config().weather.sun_azimuth_deg;
