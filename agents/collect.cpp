@@ -41,11 +41,13 @@ std::vector<std::string> splitList(const std::string& s, const char* flag) {
   std::vector<std::string> out;
   std::stringstream ss(s);
   std::string item;
+  bool gap = false;
   while (std::getline(ss, item, ',')) {
-    if (item.empty()) break;
+    gap = gap || item.empty();
     out.push_back(item);
   }
-  if (!s.empty() && (out.size() != static_cast<size_t>(std::count(s.begin(), s.end(), ',')) + 1))
+  // getline yields no item after a trailing comma.
+  if (gap || (!s.empty() && s.back() == ','))
     throw InputError(std::string(flag) + " '" + s + "': an empty name between commas");
   return out;
 }
@@ -378,32 +380,38 @@ std::string claimPath(const CollectOptions& o, const std::string& file) {
 // damaged file, or one whose manifest hash was taken of damage) is moved
 // aside as FILE.bad, its manifest entry dropped, and collected again: true.
 // A file the manifest does not list yet is taken as whole.
-bool repairIfBad(const CollectOptions& o, const std::string& file) {
+// `listed`: the manifest's entries by file, read once for the scan (it is
+// replaced atomically, so a read needs no lock).
+bool repairIfBad(const CollectOptions& o, const std::string& file,
+                 const std::map<std::string, ManifestEpisode>& listed) {
+  const auto it = listed.find(file);
+  if (it == listed.end()) return false;
+  const std::string why = checkEpisode((fs::path(o.out) / file).string(), it->second);
+  if (why.empty()) return false;
+  spdlog::warn("{}: {}; moved aside as {}.bad and collected again", file, why, file);
   const fs::path manifest = fs::path(o.out) / "manifest.json";
-  if (!fs::exists(manifest)) return false;
   const auto guard = FileLock::lock((fs::path(o.out) / ".manifest.lock").string());
-  Manifest m;
+  fs::rename(fs::path(o.out) / file, fs::path(o.out) / (file + ".bad"));
+  json j;
+  std::ifstream(manifest) >> j;
+  json kept = json::array();
+  for (const json& x : j.value("episodes", json::array()))
+    if (x.value("file", "") != file) kept.push_back(x);
+  j["episodes"] = kept;
+  writeFileAtomic(manifest.string(), j.dump(2) + "\n");
+  return true;
+}
+
+// The manifest's entries by file; none when there is no readable manifest
+// (it is rewritten from the files at the end).
+std::map<std::string, ManifestEpisode> listedEpisodes(const CollectOptions& o) {
+  std::map<std::string, ManifestEpisode> out;
+  if (!fs::exists(fs::path(o.out) / "manifest.json")) return out;
   try {
-    m = readManifest(o.out);
+    for (ManifestEpisode& e : readManifest(o.out).episodes) out[e.file] = std::move(e);
   } catch (const InputError&) {
-    return false;  // an unreadable manifest is rewritten from the files at the end
   }
-  for (const ManifestEpisode& e : m.episodes) {
-    if (e.file != file) continue;
-    const std::string why = checkEpisode((fs::path(o.out) / file).string(), e);
-    if (why.empty()) return false;
-    spdlog::warn("{}: {}; moved aside as {}.bad and collected again", file, why, file);
-    fs::rename(fs::path(o.out) / file, fs::path(o.out) / (file + ".bad"));
-    json j;
-    std::ifstream(manifest) >> j;
-    json kept = json::array();
-    for (const json& x : j.value("episodes", json::array()))
-      if (x.value("file", "") != file) kept.push_back(x);
-    j["episodes"] = kept;
-    writeFileAtomic(manifest.string(), j.dump(2) + "\n");
-    return true;
-  }
-  return false;
+  return out;
 }
 
 }  // namespace
@@ -510,9 +518,10 @@ CollectResult collect(const CollectOptions& o) {
   CollectResult res;
   const auto t_all = clk::now();
   std::vector<EpisodePlan> todo;
+  const std::map<std::string, ManifestEpisode> listed = listedEpisodes(o);
   for (int k = o.shard; k < o.episodes; k += o.shards) {
     EpisodePlan ep = planEpisode(o, k);
-    if (fs::exists(fs::path(o.out) / ep.file) && !repairIfBad(o, ep.file))
+    if (fs::exists(fs::path(o.out) / ep.file) && !repairIfBad(o, ep.file, listed))
       ++res.skipped;  // whole (files get their name only when complete)
     else
       todo.push_back(std::move(ep));

@@ -250,8 +250,7 @@ json runEval(const EvalRequest& r, const LearnedAgents& kinds, std::string* mark
   std::string md;
   const json j = evalSummary(suite.name, eps, sum, r.repetitions, &md);
   if (markdown) *markdown = md;
-  if (!r.out.empty()) {
-    fs::create_directories(r.out);
+  if (!r.out.empty()) {  // made before any work (prepareOutputDir)
     writeFileAtomic((fs::path(r.out) / "episodes.jsonl").string(), episodesJsonl(eps));
     writeFileAtomic((fs::path(r.out) / "summary.json").string(), j.dump(2) + "\n");
     writeFileAtomic((fs::path(r.out) / "summary.md").string(), md);
