@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "world/episode_file.h"
+#include "world/town_catalog.h"
 
 namespace dt {
 namespace {
@@ -156,6 +157,42 @@ TEST(EpisodeFile, DamageReadOnAnotherThreadPrintsNoLibraryStack) {
   const std::string printed = testing::internal::GetCapturedStderr();
   EXPECT_NE(error.find(path), std::string::npos) << error;
   EXPECT_EQ(printed.find("HDF5-DIAG"), std::string::npos) << printed;
+}
+
+// A file HDF5 opens may still hold what our writer never writes: attributes
+// of many values or of variable-length strings, 64-bit integers. Each is bad
+// input, named; none may be read into a buffer sized for one value (the old
+// reader wrote ten doubles into one).
+TEST(EpisodeFile, ForeignAttributesAndTypesAreBadInputNotOverruns) {
+  ASSERT_EQ(std::system("/usr/bin/python3 -c 'import h5py' 2>/dev/null"), 0)
+      << "python3-h5py is missing: run scripts/setup.sh";
+  const std::string path = (fs::temp_directory_path() / "dt_episode_foreign.h5").string();
+  writeSample(path);
+  const std::string cmd = "/usr/bin/python3 -c \"import h5py, numpy as np; f = h5py.File('" + path +
+                          "', 'r+'); f.attrs['hz'] = np.arange(10.0); "
+                          "f.attrs.create('town', np.array([b'Harbor'] * 100, dtype='S8')); "
+                          "f.attrs['rig'] = h5py.Empty('f8'); "
+                          "f.attrs.create('planner', 'rrtconnect', dtype=h5py.string_dtype()); "
+                          "f['wide'] = np.arange(6, dtype=np.int64); f.close()\"";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  EpisodeReader r(path);
+  auto expectBad = [](auto&& read, const std::string& what) {
+    try {
+      read();
+      ADD_FAILURE() << what << " was read";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  expectBad([&] { return r.numberAttribute("hz"); }, "attribute hz: not a number");
+  expectBad([&] { return r.stringAttribute("town"); }, "attribute town: not a string");
+  expectBad([&] { return r.stringAttribute("rig"); }, "attribute rig: not a string");
+  expectBad([&] { return r.stringAttribute("planner"); }, "attribute planner: not a string");
+  expectBad([&] { return r.read("/wide"); }, "dataset /wide: element type is not one of");
+  expectBad([&] { return r.shape("/nope"); }, "no dataset /nope");
+  // What the writer wrote still reads.
+  EXPECT_EQ(r.shape("/cameras/front/rgb"), (std::vector<size_t>{3, 4, 6, 3}));
+  EXPECT_EQ(r.numberAttribute("schema_version"), kEpisodeSchemaVersion);
 }
 
 TEST(EpisodeFile, PythonH5pyReadsIt) {

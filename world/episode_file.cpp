@@ -279,11 +279,102 @@ void EpisodeWriter::finish() {
   I.finished = true;
 }
 
+// The reader treats every failure as bad input (InputError, exit 2): a file
+// that HDF5 opens may still be damaged or foreign anywhere inside.
+namespace {
+
+// An HDF5 id closed when it goes out of scope, whichever way that is.
+struct Handle {
+  hid_t id;
+  herr_t (*close)(hid_t);
+  Handle(hid_t i, herr_t (*c)(hid_t)) : id(i), close(c) {}
+  ~Handle() {
+    if (id >= 0) close(id);
+  }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+};
+
+hid_t readId(hid_t id, const std::string& what) {
+  if (id < 0) throw InputError(what);
+  return id;
+}
+
+// More than any episode holds (a front-camera episode of 10,000 ticks is
+// about 8 GB raw): dimensions beyond it are damage, not data.
+constexpr uint64_t kMaxDatasetBytes = uint64_t{1} << 36;
+
+}  // namespace
+
 struct EpisodeReader::Impl {
   std::string path;
   hid_t file = -1;
   hid_t open(const std::string& name) const {
-    return checkId(H5Dopen2(file, name.c_str(), H5P_DEFAULT), path + ": no dataset " + name);
+    return readId(H5Dopen2(file, name.c_str(), H5P_DEFAULT), path + ": no dataset " + name);
+  }
+  // Dimensions, element type and, checked against what the file stores, the
+  // size in bytes of dataset `name`.
+  struct Info {
+    std::vector<size_t> dims;
+    Dtype type = Dtype::U8;
+    uint64_t bytes = 0;
+  };
+  Info info(const std::string& name, hid_t d) const {
+    Info out;
+    const std::string where = path + ": dataset " + name;
+    Handle space(readId(H5Dget_space(d), where + ": no dataspace"), H5Sclose);
+    const int n = H5Sget_simple_extent_ndims(space.id);
+    if (n < 0 || n > 8) throw InputError(where + ": bad dataspace (corrupted?)");
+    std::vector<hsize_t> dims(static_cast<size_t>(n));
+    if (n > 0 && H5Sget_simple_extent_dims(space.id, dims.data(), nullptr) < 0)
+      throw InputError(where + ": bad dataspace (corrupted?)");
+    Handle t(readId(H5Dget_type(d), where + ": no element type"), H5Tclose);
+    const H5T_class_t c = H5Tget_class(t.id);
+    const size_t size = H5Tget_size(t.id);
+    if (c == H5T_FLOAT && (size == 4 || size == 8)) {
+      out.type = size == 4 ? Dtype::F32 : Dtype::F64;
+    } else if (c == H5T_INTEGER && (size == 1 || size == 2 || size == 4)) {
+      const H5T_sign_t sign = H5Tget_sign(t.id);
+      if (sign == H5T_SGN_2 && size == 4)
+        out.type = Dtype::I32;
+      else if (sign == H5T_SGN_NONE)
+        out.type = size == 1 ? Dtype::U8 : size == 2 ? Dtype::U16 : Dtype::U32;
+      else
+        throw InputError(where + ": element type is not one of u8, u16, u32, i32, f32, f64");
+    } else {
+      throw InputError(where + ": element type is not one of u8, u16, u32, i32, f32, f64");
+    }
+    // Deflate expands at most about 1032 times, and the writer stores every
+    // chunk: a dataset that claims far more than its storage is damaged.
+    uint64_t bytes = dtypeSize(out.type);
+    for (hsize_t k : dims) {
+      if (k != 0 && bytes > kMaxDatasetBytes / k)
+        throw InputError(where + ": claims more than 64 GiB (corrupted?)");
+      bytes *= k;
+    }
+    const uint64_t stored = H5Dget_storage_size(d);
+    if (bytes > 2048 * stored + (uint64_t{1} << 20))
+      throw InputError(where + ": claims " + std::to_string(bytes) + " bytes but stores " +
+                       std::to_string(stored) + " (corrupted?)");
+    out.dims.assign(dims.begin(), dims.end());
+    out.bytes = bytes;
+    return out;
+  }
+  // A root attribute holding one value; its type class must be `want`.
+  hid_t attribute(const std::string& name, H5T_class_t want, const char* what) const {
+    const std::string where = path + ": attribute " + name;
+    hid_t a = readId(H5Aopen(file, name.c_str(), H5P_DEFAULT), path + ": no attribute " + name);
+    Handle space(H5Aget_space(a), H5Sclose);
+    Handle t(H5Aget_type(a), H5Tclose);
+    const bool one = space.id >= 0 && H5Sget_simple_extent_npoints(space.id) == 1;
+    const H5T_class_t c = t.id >= 0 ? H5Tget_class(t.id) : H5T_NO_CLASS;
+    const bool ok = one && (c == want || (want == H5T_FLOAT && c == H5T_INTEGER)) &&
+                    (c != H5T_STRING || H5Tis_variable_str(t.id) == 0);
+    if (!ok) {
+      H5Aclose(a);
+      throw InputError(where + ": not " + what + " (corrupted?)");
+    }
+    return a;
   }
 };
 
@@ -309,44 +400,28 @@ std::vector<std::string> EpisodeReader::datasets() const {
       static_cast<std::vector<std::string>*>(op)->push_back(std::string("/") + name);
     return 0;
   };
-  check(H5Ovisit(impl_->file, H5_INDEX_NAME, H5_ITER_INC, visit, &out),
-        impl_->path + ": cannot list datasets");
+  checkRead(H5Ovisit(impl_->file, H5_INDEX_NAME, H5_ITER_INC, visit, &out),
+            impl_->path + ": cannot list datasets (corrupted?)");
   std::sort(out.begin(), out.end());
   return out;
 }
 
 std::vector<size_t> EpisodeReader::shape(const std::string& name) const {
-  hid_t d = impl_->open(name);
-  hid_t space = H5Dget_space(d);
-  const int n = H5Sget_simple_extent_ndims(space);
-  std::vector<hsize_t> dims(static_cast<size_t>(std::max(n, 0)));
-  H5Sget_simple_extent_dims(space, dims.data(), nullptr);
-  H5Sclose(space);
-  H5Dclose(d);
-  return std::vector<size_t>(dims.begin(), dims.end());
+  Handle d(impl_->open(name), H5Dclose);
+  return impl_->info(name, d.id).dims;
 }
 
 Dtype EpisodeReader::dtype(const std::string& name) const {
-  hid_t d = impl_->open(name);
-  hid_t t = H5Dget_type(d);
-  const H5T_class_t c = H5Tget_class(t);
-  const size_t size = H5Tget_size(t);
-  const H5T_sign_t sign = c == H5T_INTEGER ? H5Tget_sign(t) : H5T_SGN_NONE;
-  H5Tclose(t);
-  H5Dclose(d);
-  if (c == H5T_FLOAT) return size == 4 ? Dtype::F32 : Dtype::F64;
-  if (sign == H5T_SGN_2) return Dtype::I32;
-  return size == 1 ? Dtype::U8 : size == 2 ? Dtype::U16 : Dtype::U32;
+  Handle d(impl_->open(name), H5Dclose);
+  return impl_->info(name, d.id).type;
 }
 
 std::vector<uint8_t> EpisodeReader::read(const std::string& name) const {
-  const auto dims = shape(name);
-  const Dtype t = dtype(name);
-  std::vector<uint8_t> out(product(dims) * dtypeSize(t));
-  hid_t d = impl_->open(name);
-  const herr_t r = H5Dread(d, nativeType(t), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data());
-  H5Dclose(d);
-  checkRead(r, impl_->path + ": cannot read " + name + " (corrupted?)");
+  Handle d(impl_->open(name), H5Dclose);
+  const Impl::Info in = impl_->info(name, d.id);
+  std::vector<uint8_t> out(in.bytes);
+  checkRead(H5Dread(d.id, nativeType(in.type), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()),
+            impl_->path + ": cannot read " + name + " (corrupted?)");
   return out;
 }
 
@@ -356,49 +431,42 @@ std::vector<uint8_t> EpisodeReader::frame(const std::string& name, size_t index)
 
 std::vector<uint8_t> EpisodeReader::frames(const std::string& name, size_t first,
                                            size_t count) const {
-  const auto dims = shape(name);
-  if (dims.empty() || count == 0 || first + count > dims[0])
+  Handle d(impl_->open(name), H5Dclose);
+  const Impl::Info in = impl_->info(name, d.id);
+  const auto& dims = in.dims;
+  if (dims.empty() || count == 0 || first >= dims[0] || count > dims[0] - first)
     throw std::out_of_range(impl_->path + ": " + name + " has no frames " + std::to_string(first) +
                             ".." + std::to_string(first + count - 1));
-  const Dtype t = dtype(name);
   std::vector<hsize_t> start(dims.size(), 0), n(dims.begin(), dims.end());
   start[0] = first;
   n[0] = count;
-  std::vector<uint8_t> out(product(dims) / dims[0] * count * dtypeSize(t));
-  hid_t d = impl_->open(name);
-  hid_t space = H5Dget_space(d);
-  H5Sselect_hyperslab(space, H5S_SELECT_SET, start.data(), nullptr, n.data(), nullptr);
-  hid_t mem = H5Screate_simple(static_cast<int>(n.size()), n.data(), nullptr);
-  const herr_t r = H5Dread(d, nativeType(t), mem, space, H5P_DEFAULT, out.data());
-  H5Sclose(mem);
-  H5Sclose(space);
-  H5Dclose(d);
-  checkRead(r, impl_->path + ": cannot read " + name + " frames " + std::to_string(first) + ".." +
-                   std::to_string(first + count - 1) + " (corrupted?)");
+  std::vector<uint8_t> out(in.bytes / dims[0] * count);
+  Handle space(readId(H5Dget_space(d.id), impl_->path + ": " + name + ": no dataspace"), H5Sclose);
+  H5Sselect_hyperslab(space.id, H5S_SELECT_SET, start.data(), nullptr, n.data(), nullptr);
+  Handle mem(H5Screate_simple(static_cast<int>(n.size()), n.data(), nullptr), H5Sclose);
+  checkRead(H5Dread(d.id, nativeType(in.type), mem.id, space.id, H5P_DEFAULT, out.data()),
+            impl_->path + ": cannot read " + name + " frames " + std::to_string(first) + ".." +
+                std::to_string(first + count - 1) + " (corrupted?)");
   return out;
 }
 
 std::string EpisodeReader::stringAttribute(const std::string& name) const {
-  hid_t a = checkId(H5Aopen(impl_->file, name.c_str(), H5P_DEFAULT),
-                    impl_->path + ": no attribute " + name);
-  hid_t t = H5Aget_type(a);
-  std::string s(H5Tget_size(t), '\0');
-  const herr_t r = H5Aread(a, t, s.data());
-  H5Tclose(t);
-  H5Aclose(a);
-  check(r, impl_->path + ": cannot read attribute " + name);
+  Handle a(impl_->attribute(name, H5T_STRING, "a string"), H5Aclose);
+  Handle t(H5Aget_type(a.id), H5Tclose);
+  const size_t size = H5Tget_size(t.id);
+  if (size == 0 || size > (1u << 20))
+    throw InputError(impl_->path + ": attribute " + name + ": not a string (corrupted?)");
+  std::string s(size, '\0');
+  checkRead(H5Aread(a.id, t.id, s.data()), impl_->path + ": cannot read attribute " + name);
   while (!s.empty() && s.back() == '\0') s.pop_back();
   if (s == " ") s.clear();  // how the writer stores an empty string
   return s;
 }
 
 double EpisodeReader::numberAttribute(const std::string& name) const {
-  hid_t a = checkId(H5Aopen(impl_->file, name.c_str(), H5P_DEFAULT),
-                    impl_->path + ": no attribute " + name);
+  Handle a(impl_->attribute(name, H5T_FLOAT, "a number"), H5Aclose);
   double v = 0;
-  const herr_t r = H5Aread(a, H5T_NATIVE_DOUBLE, &v);
-  H5Aclose(a);
-  check(r, impl_->path + ": cannot read attribute " + name);
+  checkRead(H5Aread(a.id, H5T_NATIVE_DOUBLE, &v), impl_->path + ": cannot read attribute " + name);
   return v;
 }
 
