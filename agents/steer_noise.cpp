@@ -27,8 +27,10 @@ VehicleControl SteerNoise::act(const World& world, int vehicle) {
       const double len_s = opt_.min_s + (opt_.max_s - opt_.min_s) * u(rng_);
       length_ = std::max(2, static_cast<int>(std::lround(len_s / tick_s_)));
       at_ = 0;
-      peak_ = (opt_.min_peak + (opt_.max_peak - opt_.min_peak) * u(rng_)) *
-              (u(rng_) < 0.5 ? -1.0 : 1.0);
+      // Separate statements: the operands of * are unsequenced (GCC and
+      // clang differ). The magnitude first, as GCC drew it.
+      const double magnitude = opt_.min_peak + (opt_.max_peak - opt_.min_peak) * u(rng_);
+      peak_ = magnitude * (u(rng_) < 0.5 ? -1.0 : 1.0);
     }
   }
   offset_ = 0;

@@ -38,21 +38,26 @@ class SeededSE2Sampler : public ob::StateSampler {
   }
   void sampleUniform(ob::State* s) override {
     auto* se = s->as<ob::SE2StateSpace::StateType>();
-    se->setXY(rng_.uniformReal(b_.low[0], b_.high[0]), rng_.uniformReal(b_.low[1], b_.high[1]));
+    // Draws in separate statements: the order of a call's arguments is
+    // unspecified (GCC and clang differ). y first, as GCC always drew it.
+    const double y = rng_.uniformReal(b_.low[1], b_.high[1]);
+    const double x = rng_.uniformReal(b_.low[0], b_.high[0]);
+    se->setXY(x, y);
     se->setYaw(rng_.uniformReal(-kPi, kPi));
   }
   void sampleUniformNear(ob::State* s, const ob::State* near, double d) override {
     auto* se = s->as<ob::SE2StateSpace::StateType>();
     const auto* n = near->as<ob::SE2StateSpace::StateType>();
-    se->setXY(std::clamp(n->getX() + rng_.uniformReal(-d, d), b_.low[0], b_.high[0]),
-              std::clamp(n->getY() + rng_.uniformReal(-d, d), b_.low[1], b_.high[1]));
+    const double dy = rng_.uniformReal(-d, d), dx = rng_.uniformReal(-d, d);  // y first
+    se->setXY(std::clamp(n->getX() + dx, b_.low[0], b_.high[0]),
+              std::clamp(n->getY() + dy, b_.low[1], b_.high[1]));
     se->setYaw(wrapAngle(n->getYaw() + rng_.uniformReal(-d, d)));
   }
   void sampleGaussian(ob::State* s, const ob::State* mean, double sd) override {
     auto* se = s->as<ob::SE2StateSpace::StateType>();
     const auto* m = mean->as<ob::SE2StateSpace::StateType>();
-    se->setXY(std::clamp(rng_.gaussian(m->getX(), sd), b_.low[0], b_.high[0]),
-              std::clamp(rng_.gaussian(m->getY(), sd), b_.low[1], b_.high[1]));
+    const double y = rng_.gaussian(m->getY(), sd), x = rng_.gaussian(m->getX(), sd);  // y first
+    se->setXY(std::clamp(x, b_.low[0], b_.high[0]), std::clamp(y, b_.low[1], b_.high[1]));
     se->setYaw(wrapAngle(rng_.gaussian(m->getYaw(), sd)));
   }
 

@@ -1,5 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <map>
 #include <set>
 
 #include "world/town_catalog.h"
@@ -114,6 +118,41 @@ TEST_P(EachTown, PropsAndCornerPavementsStayOffTheRoad) {
 INSTANTIATE_TEST_SUITE_P(All, EachTown,
                          ::testing::Values("Harbor", "Maple", "Bayview", "Ringwood", "Metro",
                                            "Orbit"));
+
+// Every named town, pinned: a fingerprint of its lanes, buildings and props as
+// GCC's builds have always generated them. A clang build once drew the two
+// coordinates of a lattice node in the other order (a call's arguments are
+// unsequenced) and built other towns from the same seeds; the sanitizer
+// build (clang) runs this test too.
+TEST(Town, NamedTownsAreTheSameWhicheverCompilerBuiltThem) {
+  const std::map<std::string, std::array<double, 3>> pinned = {
+      // town: {lane points, building centres and sizes, prop positions and heights}
+      {"Harbor", {10898935.723716, 139468.782111, 453439.173813}},
+      {"Maple", {3181181.836938, 34421.454578, 163866.852515}},
+      {"Bayview", {6708461.403408, 76144.025757, 289514.269459}},
+      {"Ringwood", {4020551.788952, 61887.733168, 199765.307847}},
+      {"Metro", {12995454.859322, 71298.117108, 272545.291829}},
+      {"Orbit", {155.775774, 12058.296638, 1971.809066}},
+  };
+  for (const auto& n : namedTowns()) {
+    const Town& t = named(n.name);
+    std::array<double, 3> f{0, 0, 0};
+    for (const auto& l : t.lanes())
+      for (const auto& p : l.centre.points()) f[0] += p.x() + 2 * p.y();
+    for (const auto& b : t.buildings())
+      f[1] += b.centre.x() + 2 * b.centre.y() + b.yaw + b.length + b.width + b.height;
+    for (const auto& q : t.props()) f[2] += q.p.x() + 2 * q.p.y() + q.yaw + q.height;
+    std::printf("[ town ] %s {%.6f, %.6f, %.6f}\n", n.name.c_str(), f[0], f[1], f[2]);
+    const auto it = pinned.find(n.name);
+    if (it == pinned.end()) {
+      ADD_FAILURE() << n.name << " has no pinned fingerprint";
+      continue;
+    }
+    for (size_t k = 0; k < 3; ++k)
+      EXPECT_NEAR(f[k], it->second[k], 1e-6 * std::max(1.0, std::abs(it->second[k])))
+          << n.name << " differs from the pinned town (part " << k << ")";
+  }
+}
 
 TEST(Town, LaneFrameQueries) {
   const Town& t = named("Harbor");

@@ -170,7 +170,9 @@ void TownBuilder::placeProps() {
   for (const auto& [c, R] : island_centres_) addProp(PropKind::Tree, c, 0, 9, 0.4);
   int placed = 0;
   for (int tries = 0; tries < p_.park_trees * 30 && placed < p_.park_trees; ++tries) {
-    const Vec2 q(uni(lo_.x() + 5, hi_.x() - 5), uni(lo_.y() + 5, hi_.y() - 5));
+    // Separate statements (a call's arguments are unsequenced): y first, as GCC drew it.
+    const double qy = uni(lo_.y() + 5, hi_.y() - 5), qx = uni(lo_.x() + 5, hi_.x() - 5);
+    const Vec2 q(qx, qy);
     Polygon box = orientedRect(q, 0, 4.0, 4.0);
     if (!isFree(box)) continue;
     reserve(box);

@@ -27,7 +27,10 @@ Lattice addLattice(RoadGraph& g, const std::vector<double>& xs, const std::vecto
   for (int j = 0; j < L.ny; ++j)
     for (int i = 0; i < L.nx; ++i) {
       RoadGraph::Node n;
-      n.p = Vec2(xs[i] + uni(rng, -jitter, jitter), ys[j] + uni(rng, -jitter, jitter));
+      // Separate statements: a call's arguments are evaluated in an
+      // unspecified order (GCC and clang differ). y first, as GCC drew it.
+      const double dy = uni(rng, -jitter, jitter), dx = uni(rng, -jitter, jitter);
+      n.p = Vec2(xs[i] + dx, ys[j] + dy);
       L.id.push_back(static_cast<int>(g.nodes.size()));
       g.nodes.push_back(n);
     }
@@ -119,7 +122,9 @@ void latticeEdges(RoadGraph& g, const Lattice& L,
 void styleGrid(uint64_t seed, RoadGraph& g, StyleParams& p) {
   Rng rng(seed);
   const int nx = 5 + static_cast<int>(rng() % 2), ny = 4 + static_cast<int>(rng() % 2);
-  auto L = addLattice(g, spacedAxis(nx, 75, 105, rng), spacedAxis(ny, 70, 100, rng), 0, rng);
+  const auto ys = spacedAxis(ny, 70, 100, rng),
+             xs = spacedAxis(nx, 75, 105, rng);  // y first (see addLattice)
+  auto L = addLattice(g, xs, ys, 0, rng);
   latticeEdges(g, L, [&](int i, int j, bool h) {
     return edge(L.at(i, j), h ? L.at(i + 1, j) : L.at(i, j + 1), 1, 3.5, 13.9);
   });
@@ -133,7 +138,9 @@ void styleGrid(uint64_t seed, RoadGraph& g, StyleParams& p) {
 void styleVillage(uint64_t seed, RoadGraph& g, StyleParams& p) {
   Rng rng(seed);
   const int nx = 4 + static_cast<int>(rng() % 2), ny = 4;
-  auto L = addLattice(g, spacedAxis(nx, 62, 85, rng), spacedAxis(ny, 60, 80, rng), 8, rng);
+  const auto ys = spacedAxis(ny, 60, 80, rng),
+             xs = spacedAxis(nx, 62, 85, rng);  // y first (see addLattice)
+  auto L = addLattice(g, xs, ys, 8, rng);
   latticeEdges(g, L, [&](int i, int j, bool h) {
     auto e = edge(L.at(i, j), h ? L.at(i + 1, j) : L.at(i, j + 1), 1, 3.0, 8.3);
     e.sidewalk_width = 2.2;
@@ -222,7 +229,9 @@ void styleRoundabout(uint64_t seed, RoadGraph& g, StyleParams& p) {
 void styleAvenues(uint64_t seed, RoadGraph& g, StyleParams& p) {
   Rng rng(seed);
   const int nx = 5, ny = 4 + static_cast<int>(rng() % 2);
-  auto L = addLattice(g, spacedAxis(nx, 95, 120, rng), spacedAxis(ny, 85, 110, rng), 0, rng);
+  const auto ys = spacedAxis(ny, 85, 110, rng),
+             xs = spacedAxis(nx, 95, 120, rng);  // y first (see addLattice)
+  auto L = addLattice(g, xs, ys, 0, rng);
   latticeEdges(g, L, [&](int i, int j, bool h) {
     const int a = L.at(i, j), b = h ? L.at(i + 1, j) : L.at(i, j + 1);
     int lanes = 2;
