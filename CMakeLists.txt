@@ -41,6 +41,20 @@ find_package(pybind11 CONFIG REQUIRED)
 
 add_compile_definitions(DT_VERSION="${PROJECT_VERSION}")
 
+# `make sanitize`: the torch-free libraries and their tests built with
+# AddressSanitizer, UndefinedBehaviorSanitizer and LeakSanitizer, plus the
+# libFuzzer targets of tests/fuzz/ (clang only). No app, no Python, no libtorch.
+option(DT_SANITIZE "ASan + UBSan + LSan build of the torch-free tests and the fuzzers (clang)" OFF)
+if(DT_SANITIZE)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DT_SANITIZE needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  # fuzzer-no-link: coverage for libFuzzer in every library, its main only in the fuzzers.
+  add_compile_options(-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined
+                      -fno-sanitize-recover=all -fsanitize=fuzzer-no-link)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 enable_testing()
 
 # Layers, dependencies pointing down only (docs/architecture.md):
@@ -51,6 +65,8 @@ add_subdirectory(agents)
 add_subdirectory(learning)
 add_subdirectory(eval)
 add_subdirectory(bench)
-add_subdirectory(app)
-add_subdirectory(python)
+if(NOT DT_SANITIZE)
+  add_subdirectory(app)
+  add_subdirectory(python)
+endif()
 add_subdirectory(tests)

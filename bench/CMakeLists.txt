@@ -4,6 +4,10 @@ add_library(dreamtown_bench sim_bench.cpp soak.cpp)
 target_link_libraries(dreamtown_bench PUBLIC dreamtown_agents dreamtown_eval)
 target_compile_options(dreamtown_bench PRIVATE ${DT_WARNINGS})
 
+if(DT_SANITIZE)
+  return()
+endif()
+
 add_executable(bench_world bench_world.cpp)
 target_link_libraries(bench_world PRIVATE dreamtown_bench benchmark::benchmark)
 target_compile_options(bench_world PRIVATE ${DT_WARNINGS})

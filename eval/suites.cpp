@@ -189,7 +189,9 @@ Suite loadSuite(const std::string& spec) {
       return yamlValue<std::vector<std::string>>(n, key, "a list of names", where);
     };
     const auto towns = list("towns"), weathers = list("weathers");
-    for (const auto& t : towns) makeTown(t);  // validates names (InputError lists the valid ones)
+    for (const auto& t : towns)  // the names checked, no town built
+      if (!findTownSpec(t, where + ": town"))
+        throw InputError(where + ": unknown town '" + t + "'; valid: " + validTownNames());
     for (const auto& w : weathers) weatherByName(w);
     const int routes =
         n["routes_per_pair"] ? yamlValue<int>(n, "routes_per_pair", "an integer", where) : 1;

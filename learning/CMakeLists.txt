@@ -6,8 +6,6 @@
 # for learning/ and its tests only. Torch is linked PRIVATE, so targets that link
 # dreamtown_learning get torch's libraries but not its include paths: a TU
 # outside learning/ cannot include torch by accident.
-find_package(Torch REQUIRED)
-
 # configs/mile.yaml compiled in, so the presets need no source tree.
 set(DT_MILE_YAML_FILE ${PROJECT_SOURCE_DIR}/configs/mile.yaml)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${DT_MILE_YAML_FILE})
@@ -17,9 +15,28 @@ if(DT_MILE_YAML MATCHES "\\)dt_mile_yaml\"")
 endif()
 configure_file(mile_config_yaml.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/mile_config_yaml.cpp @ONLY)
 
+# MILE's settings (torch-free): the trainer's, the CLI's and the config fuzzer's.
+add_library(dreamtown_mile_config mile_config.cpp ${CMAKE_CURRENT_BINARY_DIR}/mile_config_yaml.cpp)
+target_include_directories(dreamtown_mile_config PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(dreamtown_mile_config PRIVATE yaml-cpp)
+target_compile_options(dreamtown_mile_config PRIVATE ${DT_WARNINGS})
+
+# Torch-free parts: training sequences from a dataset (the trainer wraps the arrays
+# as tensors) and the VPQ metric of future instances.
+add_library(dreamtown_sequences sequences.cpp vpq.cpp)
+target_link_libraries(dreamtown_sequences PUBLIC dreamtown_dataset PRIVATE ${OpenCV_LIBS} Threads::Threads)
+target_include_directories(dreamtown_sequences SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_options(dreamtown_sequences PRIVATE ${DT_WARNINGS})
+
+# The sanitizer build (DT_SANITIZE, `make sanitize`) stops here: it tests the
+# torch-free code, and libtorch is neither instrumented nor quick to compile.
+if(DT_SANITIZE)
+  return()
+endif()
+
+find_package(Torch REQUIRED)
+
 add_library(dreamtown_learning
-  mile_config.cpp
-  ${CMAKE_CURRENT_BINARY_DIR}/mile_config_yaml.cpp
   backbone.cpp
   lift_splat.cpp
   encoder.cpp
@@ -40,7 +57,7 @@ add_library(dreamtown_learning
   perfect_lift.cpp
   bench_learning.cpp
 )
-target_link_libraries(dreamtown_learning PUBLIC dreamtown_sequences dreamtown_world
+target_link_libraries(dreamtown_learning PUBLIC dreamtown_mile_config dreamtown_sequences dreamtown_world
   PRIVATE yaml-cpp ${TORCH_LIBRARIES} ${OpenCV_LIBS} spdlog::spdlog)
 target_include_directories(dreamtown_learning SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 target_compile_options(dreamtown_learning PRIVATE ${DT_WARNINGS})
@@ -52,8 +69,6 @@ target_link_libraries(dreamtown_torch_pch PRIVATE ${TORCH_LIBRARIES})
 target_compile_options(dreamtown_torch_pch PRIVATE ${DT_WARNINGS})
 target_precompile_headers(dreamtown_torch_pch PRIVATE <torch/torch.h>)
 target_precompile_headers(dreamtown_learning REUSE_FROM dreamtown_torch_pch)
-set_source_files_properties(mile_config.cpp ${CMAKE_CURRENT_BINARY_DIR}/mile_config_yaml.cpp
-  PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
 # The closed-loop driver: a trained run as an Agent with its cameras. The only
 # part of learning/ that needs the agents, the planners' routes and the renderer.
@@ -63,10 +78,3 @@ target_link_libraries(dreamtown_policy PUBLIC dreamtown_learning dreamtown_agent
 target_include_directories(dreamtown_policy SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_compile_options(dreamtown_policy PRIVATE ${DT_WARNINGS})
 target_precompile_headers(dreamtown_policy REUSE_FROM dreamtown_torch_pch)
-
-# Torch-free parts: training sequences from a dataset (the trainer wraps the arrays
-# as tensors) and the VPQ metric of future instances.
-add_library(dreamtown_sequences sequences.cpp vpq.cpp)
-target_link_libraries(dreamtown_sequences PUBLIC dreamtown_dataset PRIVATE ${OpenCV_LIBS} Threads::Threads)
-target_include_directories(dreamtown_sequences SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_compile_options(dreamtown_sequences PRIVATE ${DT_WARNINGS})

@@ -56,7 +56,9 @@ Route RoutePlanner::plan(LaneId start_lane, double start_s, LaneId goal_lane, do
   double best = std::numeric_limits<double>::infinity();
   long best_state = -1;
   while (!open.empty()) {
-    const auto [f, st] = open.top();
+    // Plain variables, not a structured binding: the lambda below captures st.
+    const double f = open.top().first;
+    const size_t st = open.top().second;
     open.pop();
     if (closed[st]) continue;
     if (f >= best) break;

@@ -58,7 +58,8 @@ double dijkstra(const Town& t, LaneId a, double sa, LaneId b, double sb, double 
   q.push({0, 2 * static_cast<size_t>(a) + 1});
   double best = std::numeric_limits<double>::infinity();
   while (!q.empty()) {
-    auto [g, st] = q.top();
+    const double g = q.top().first;  // not a structured binding: `go` captures g
+    const size_t st = q.top().second;
     q.pop();
     if (g > d[st]) continue;
     const Lane& l = t.lane(static_cast<LaneId>(st / 2));
