@@ -256,11 +256,17 @@ void setKey(MileConfig& c, const std::string& key, const YAML::Node& value,
 
 // Dotted keys of every leaf; nested maps and dotted names mix freely.
 void flatten(const YAML::Node& n, const std::string& prefix,
-             std::vector<std::pair<std::string, YAML::Node>>& out) {
+             std::vector<std::pair<std::string, YAML::Node>>& out, const std::string& source) {
   for (const auto& kv : n) {
-    const std::string key = (prefix.empty() ? "" : prefix + ".") + kv.first.as<std::string>();
+    // A key that is a list or a mapping (`{widths: 16, [32, 64]: ...}`) names nothing.
+    if (!kv.first.IsScalar())
+      throw std::invalid_argument("MILE config: " + source + ", line " +
+                                  std::to_string(kv.first.Mark().line + 1) + ": a key under '" +
+                                  (prefix.empty() ? std::string("the top level") : prefix) +
+                                  "' is not a name");
+    const std::string key = (prefix.empty() ? "" : prefix + ".") + kv.first.Scalar();
     if (kv.second.IsMap())
-      flatten(kv.second, key, out);
+      flatten(kv.second, key, out, source);
     else
       out.emplace_back(key, kv.second);
   }
@@ -271,7 +277,7 @@ void apply(MileConfig& c, const YAML::Node& n, const std::string& source) {
   if (!n.IsMap())
     throw std::invalid_argument("MILE config: " + source + " is not a mapping of keys to values");
   std::vector<std::pair<std::string, YAML::Node>> leaves;
-  flatten(n, "", leaves);
+  flatten(n, "", leaves, source);
   for (const auto& [key, value] : leaves) setKey(c, key, value, source);
 }
 
@@ -364,7 +370,7 @@ MileConfig loadMileConfig(const std::string& spec, const std::vector<std::string
   MileConfig c;
   {
     std::vector<std::pair<std::string, YAML::Node>> leaves;
-    flatten(root()["defaults"], "", leaves);
+    flatten(root()["defaults"], "", leaves, "defaults");
     apply(c, root()["defaults"], "defaults");
     for (const auto& f : fields()) {
       bool found = false;

@@ -147,6 +147,16 @@ TEST(MileConfig, FileWithNestedAndDottedKeys) {
   std::filesystem::remove(f);
 }
 
+// Found by fuzz_mile_config: a key that is a list escaped as yaml-cpp's
+// bad-conversion error (exit 1) instead of naming the file and line.
+TEST(MileConfig, AKeyThatIsNotANameIsNamedWithItsLine) {
+  const std::string f =
+      tempFile("listkey.yaml", "embedding: 64\ncompress: {widths: 16, [32, 64]: 1}\n");
+  const std::string e = errorOf("tiny," + f);
+  EXPECT_TRUE(contains(e, f + ", line 2") && contains(e, "under 'compress' is not a name")) << e;
+  std::filesystem::remove(f);
+}
+
 TEST(MileConfig, ResolvedYamlReadsBackTheSame) {
   const MileConfig c = loadMileConfig("tiny,no_kl", {"optimiser.lr=0.000123", "depth.min=0.5"});
   const std::string yaml = mileConfigYaml(c);
