@@ -6,6 +6,19 @@ endif()
 math(EXPR DT_UNIT_TIMEOUT "120 * ${DT_TIMEOUT_SCALE}")
 math(EXPR DT_RENDER_TIMEOUT "300 * ${DT_TIMEOUT_SCALE}")
 
+set(DT_EGL_TEST_ENV "")
+if(DT_SANITIZE)
+  # Both binaries render (the unit tests through collect). Mesa's driver,
+  # loaded by EGL and unloaded by eglTerminate, leaves two 56-byte blocks that
+  # only its own globals pointed to: once it is unloaded LSan reports them from
+  # an unknown module, which no suppression can name. Preloaded, it stays
+  # resident (as in any process that renders), and LSan still sees every leak
+  # of ours.
+  find_file(DT_SWRAST_DRI swrast_dri.so PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/dri
+            NO_DEFAULT_PATH REQUIRED)
+  set(DT_EGL_TEST_ENV ENVIRONMENT LD_PRELOAD=${DT_SWRAST_DRI})
+endif()
+
 add_executable(dreamtown_tests
   test_geometry.cpp
   test_town.cpp
@@ -34,23 +47,12 @@ target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_planners
 add_executable(dreamtown_render_tests test_render.cpp test_render_looks.cpp)
 target_link_libraries(dreamtown_render_tests PRIVATE dreamtown_render dreamtown_bench GTest::gtest_main)
 target_compile_options(dreamtown_render_tests PRIVATE ${DT_WARNINGS})
-set(DT_RENDER_TEST_ENV "")
-if(DT_SANITIZE)
-  # Mesa's driver, loaded by EGL and unloaded by eglTerminate, leaves two
-  # 56-byte blocks that only its own globals pointed to: once it is unloaded
-  # LSan reports them from an unknown module, which no suppression can name.
-  # Preloaded, it stays resident (as in any process that renders), and LSan
-  # still sees every leak of ours.
-  find_file(DT_SWRAST_DRI swrast_dri.so PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/dri
-            NO_DEFAULT_PATH REQUIRED)
-  set(DT_RENDER_TEST_ENV ENVIRONMENT LD_PRELOAD=${DT_SWRAST_DRI})
-endif()
-gtest_discover_tests(dreamtown_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fast TIMEOUT ${DT_RENDER_TIMEOUT} ${DT_RENDER_TEST_ENV})
+gtest_discover_tests(dreamtown_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fast TIMEOUT ${DT_RENDER_TIMEOUT} ${DT_EGL_TEST_ENV})
 target_compile_options(dreamtown_tests PRIVATE ${DT_WARNINGS})
 # The suite files under configs/suites are read from the source tree.
 target_compile_definitions(dreamtown_tests PRIVATE DT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(GoogleTest)
-gtest_discover_tests(dreamtown_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fast TIMEOUT ${DT_UNIT_TIMEOUT})
+gtest_discover_tests(dreamtown_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fast TIMEOUT ${DT_UNIT_TIMEOUT} ${DT_EGL_TEST_ENV})
 
 # The sanitizer build: the two test binaries above and the fuzzers, nothing
 # that needs the dreamtown binary or libtorch.

@@ -3,11 +3,11 @@
 # seeded run as a ctest test (label fuzz): a fresh work corpus in the build
 # folder, so every run is the same run and the source tree is never written.
 # Findings (crashing inputs) go to ${CMAKE_BINARY_DIR}/fuzz-findings/.
-set(DT_FUZZ_RUNS_suite 20000 CACHE STRING "executions of the suite fuzzer's short run")
-set(DT_FUZZ_RUNS_mile_config 6000 CACHE STRING "executions of the MILE config fuzzer's short run")
-set(DT_FUZZ_RUNS_episode_file 600 CACHE STRING "executions of the episode file fuzzer's short run")
-set(DT_FUZZ_RUNS_manifest 20000 CACHE STRING "executions of the manifest fuzzer's short run")
-set(DT_FUZZ_RUNS_score_log 20000 CACHE STRING "executions of the score log fuzzer's short run")
+set(DT_FUZZ_RUNS_suite 50000 CACHE STRING "executions of the suite fuzzer's short run")
+set(DT_FUZZ_RUNS_mile_config 15000 CACHE STRING "executions of the MILE config fuzzer's short run")
+set(DT_FUZZ_RUNS_episode_file 1500 CACHE STRING "executions of the episode file fuzzer's short run")
+set(DT_FUZZ_RUNS_manifest 50000 CACHE STRING "executions of the manifest fuzzer's short run")
+set(DT_FUZZ_RUNS_score_log 50000 CACHE STRING "executions of the score log fuzzer's short run")
 
 function(dt_fuzzer name)
   add_executable(fuzz_${name} fuzz_${name}.cpp)
