@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 
 #include "world/town_catalog.h"
@@ -300,6 +301,21 @@ hid_t readId(hid_t id, const std::string& what) {
   return id;
 }
 
+// The Dtype of an HDF5 element type, if it is one our writer writes.
+std::optional<Dtype> elementType(hid_t t) {
+  const H5T_class_t c = H5Tget_class(t);
+  const size_t size = H5Tget_size(t);
+  if (c == H5T_FLOAT && (size == 4 || size == 8)) return size == 4 ? Dtype::F32 : Dtype::F64;
+  if (c != H5T_INTEGER) return std::nullopt;
+  const H5T_sign_t sign = H5Tget_sign(t);
+  if (sign == H5T_SGN_2 && size == 4) return Dtype::I32;
+  if (sign != H5T_SGN_NONE) return std::nullopt;
+  if (size == 1) return Dtype::U8;
+  if (size == 2) return Dtype::U16;
+  if (size == 4) return Dtype::U32;
+  return std::nullopt;
+}
+
 // More than any episode holds (a front-camera episode of 10,000 ticks is
 // about 8 GB raw): dimensions beyond it are damage, not data.
 constexpr uint64_t kMaxDatasetBytes = uint64_t{1} << 36;
@@ -329,21 +345,9 @@ struct EpisodeReader::Impl {
     if (n > 0 && H5Sget_simple_extent_dims(space.id, dims.data(), nullptr) < 0)
       throw InputError(where + ": bad dataspace (corrupted?)");
     Handle t(readId(H5Dget_type(d), where + ": no element type"), H5Tclose);
-    const H5T_class_t c = H5Tget_class(t.id);
-    const size_t size = H5Tget_size(t.id);
-    if (c == H5T_FLOAT && (size == 4 || size == 8)) {
-      out.type = size == 4 ? Dtype::F32 : Dtype::F64;
-    } else if (c == H5T_INTEGER && (size == 1 || size == 2 || size == 4)) {
-      const H5T_sign_t sign = H5Tget_sign(t.id);
-      if (sign == H5T_SGN_2 && size == 4)
-        out.type = Dtype::I32;
-      else if (sign == H5T_SGN_NONE)
-        out.type = size == 1 ? Dtype::U8 : size == 2 ? Dtype::U16 : Dtype::U32;
-      else
-        throw InputError(where + ": element type is not one of u8, u16, u32, i32, f32, f64");
-    } else {
-      throw InputError(where + ": element type is not one of u8, u16, u32, i32, f32, f64");
-    }
+    const std::optional<Dtype> type = elementType(t.id);
+    if (!type) throw InputError(where + ": element type is not one of u8, u16, u32, i32, f32, f64");
+    out.type = *type;
     // Deflate expands at most about 1032 times, and the writer stores every
     // chunk: a dataset that claims far more than its storage is damaged.
     uint64_t bytes = dtypeSize(out.type);
