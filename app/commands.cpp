@@ -141,6 +141,7 @@ int benchSoak(const BenchSoakArgs& a) {
   o.episodes = a.episodes;
   o.suite = a.suite;
   o.agent = a.agent;
+  o.max_seconds = a.max_seconds;
   const SoakResult r = runSoak(o);
   const json j = r.json();
   std::printf("soak: %zu episodes of %s by %s in %.0f s\n", r.rss_mb.size(), a.suite.c_str(),
@@ -149,6 +150,9 @@ int benchSoak(const BenchSoakArgs& a) {
               j["rss_first_mb"].get<double>(), j["rss_last_mb"].get<double>());
   std::printf("  growth           %8.2f MB (%.1f kB an episode)\n", r.growthMb(),
               j["rss_growth_per_episode_kb"].get<double>());
+  std::printf("  heap in use      %8.1f MB after the first, %.1f MB after the last (%+.2f MB)\n",
+              r.heap_mb.empty() ? 0 : r.heap_mb.front(), r.heap_mb.empty() ? 0 : r.heap_mb.back(),
+              r.heapGrowthMb());
   std::printf("  step rate        %8.1f ticks/s in the first tenth, %.1f in the last\n",
               j["steps_per_s_first"].get<double>(), j["steps_per_s_last"].get<double>());
   std::printf("  non-finite       %8llu of %llu ticks, %d episodes' figures\n",

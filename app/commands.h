@@ -24,6 +24,7 @@ int benchSim(const BenchSimArgs& a);
 struct BenchSoakArgs {
   int episodes = 20;
   std::string suite = "test", agent = "expert:rrtconnect", json;
+  double max_seconds = 0;
 };
 int benchSoak(const BenchSoakArgs& a);
 struct RenderArgs {

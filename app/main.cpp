@@ -105,6 +105,9 @@ void addBenchSoak(CLI::App& bench, Commands& cmds) {
   soak->add_option("--suite", a->suite, "the suite whose entries are driven in turn")
       ->capture_default_str();
   soak->add_option("--agent", a->agent, "the agent (as eval's --agent)")->capture_default_str();
+  soak->add_option("--max-seconds", a->max_seconds,
+                   "end every episode after this many simulated seconds (default: the suite's)")
+      ->check(CLI::PositiveNumber);
   soak->add_option("--json", a->json, "write the figures to FILE");
   cmds.add(soak, [a] { return dt::app::benchSoak(*a); });
 }

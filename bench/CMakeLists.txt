@@ -1,7 +1,7 @@
 # bench/: the measured workloads behind `dreamtown bench ...`, and Google
 # Benchmark binaries over the same code.
 add_library(dreamtown_bench sim_bench.cpp soak.cpp)
-target_link_libraries(dreamtown_bench PUBLIC dreamtown_agents dreamtown_eval)
+target_link_libraries(dreamtown_bench PUBLIC dreamtown_agents dreamtown_eval PRIVATE spdlog::spdlog)
 target_compile_options(dreamtown_bench PRIVATE ${DT_WARNINGS})
 
 if(DT_SANITIZE)

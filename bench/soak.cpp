@@ -1,5 +1,7 @@
 #include "bench/soak.h"
 
+#include <malloc.h>
+#include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -21,8 +23,17 @@ double residentMb() {
   return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / 1e6;
 }
 
+double heapInUseMb() {
+  const struct mallinfo2 m = mallinfo2();
+  return static_cast<double>(m.uordblks + m.hblkhd) / 1e6;
+}
+
 double SoakResult::growthMb() const {
   return rss_mb.size() < 2 ? 0 : rss_mb.back() - rss_mb.front();
+}
+
+double SoakResult::heapGrowthMb() const {
+  return heap_mb.size() < 2 ? 0 : heap_mb.back() - heap_mb.front();
 }
 
 nlohmann::json SoakResult::json() const {
@@ -39,6 +50,8 @@ nlohmann::json SoakResult::json() const {
           {"rss_growth_mb", growthMb()},
           {"rss_growth_per_episode_kb",
            rss_mb.size() < 2 ? 0 : 1000 * growthMb() / static_cast<double>(rss_mb.size() - 1)},
+          {"heap_mb", heap_mb},
+          {"heap_growth_mb", heapGrowthMb()},
           {"steps_per_s", steps_per_s},
           {"steps_per_s_first", tenth(steps_per_s, false)},
           {"steps_per_s_last", tenth(steps_per_s, true)},
@@ -84,13 +97,19 @@ SoakResult runSoak(const SoakOptions& o) {
   const int reps = (o.episodes + n - 1) / n;
   const int whole = o.episodes / reps + (o.episodes % reps ? 1 : 0);
   suite.entries.resize(static_cast<size_t>(std::min(n, whole)));
+  if (o.max_seconds < 0) throw InputError("--max-seconds must be > 0");
+  if (o.max_seconds > 0) suite.max_seconds = o.max_seconds;
   SoakResult r;
   FiniteCheck finite(r);
   EvalOutputs out;
   out.sinks.push_back(&finite);
   out.on_episode = [&](const EpisodeRecord& e) {
     r.rss_mb.push_back(residentMb());
+    r.heap_mb.push_back(heapInUseMb());
     r.steps_per_s.push_back(e.wall_s > 0 ? static_cast<double>(e.ticks) / e.wall_s : 0);
+    // One line an episode, so a soak stopped early still shows its memory.
+    spdlog::info("soak: {} episode(s) driven, resident memory {:.1f} MB, heap in use {:.1f} MB",
+                 r.rss_mb.size(), r.rss_mb.back(), r.heap_mb.back());
     const double figures[] = {e.score.driving_score,      e.score.route_completion,
                               e.score.infraction_penalty, e.reward,
                               e.normalized_reward,        e.log.distance_completed_m,
