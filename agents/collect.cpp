@@ -22,6 +22,7 @@
 #include "world/progress.h"
 #include "world/render/gl_context.h"
 #include "world/render/renderer.h"
+#include "world/render/version.h"
 #include "world/rig.h"
 #include "world/town_catalog.h"
 #include "world/weather.h"
@@ -147,7 +148,8 @@ json settingsOf(const CollectOptions& o) {
             {"seed", o.seed},
             {"max_ticks", o.max_ticks},
             {"min_usable_s", o.min_usable_s},
-            {"all_agents", o.all_agents}};
+            {"all_agents", o.all_agents},
+            {"renderer_version", kRendererVersion}};
   // Only when on, so that datasets made before the setting existed still extend.
   if (o.steer_noise > 0) s["steer_noise"] = o.steer_noise;
   if (!o.learner.empty()) {
@@ -248,6 +250,7 @@ struct Recording : EpisodeSink {
     out.attribute("hz", cx.hz);
     out.attribute("dreamtown_version", std::string(DT_VERSION));
     out.attribute("schema_version", static_cast<int64_t>(kEpisodeSchemaVersion));
+    out.attribute("renderer_version", static_cast<int64_t>(kRendererVersion));
     out.attribute("traffic_vehicles", static_cast<int64_t>(cx.sc.trafficVehicles()));
     out.attribute("walkers", static_cast<int64_t>(cx.ep.spec.walkers));
     out.attribute("parked_cars", static_cast<int64_t>(cx.sc.parkedCars()));

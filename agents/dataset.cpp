@@ -1,6 +1,7 @@
 #include "agents/dataset.h"
 
 #include <openssl/evp.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cmath>
@@ -208,7 +209,26 @@ Manifest readManifests(const std::string& dirs) {
     all.frames += m.frames;
     all.settings.push_back(m.settings);
   }
+  const std::vector<int> looks = rendererVersions(all);
+  if (looks.size() > 1)
+    spdlog::warn(
+        "{}: the datasets' images come from {} renderer versions ({} and {}): two looks "
+        "are mixed",
+        dirs, looks.size(), looks.front(), looks.back());
   return all;
+}
+
+std::vector<int> rendererVersions(const Manifest& m) {
+  std::vector<int> out;
+  const auto add = [&](const json& s) {
+    const int v = s.is_object() ? s.value("renderer_version", 1) : 1;
+    if (std::find(out.begin(), out.end(), v) == out.end()) out.push_back(v);
+  };
+  if (m.settings.is_array())
+    for (const json& s : m.settings) add(s);
+  else
+    add(m.settings);
+  return out;
 }
 
 // ---------------------------------------------------------------------------

@@ -70,6 +70,9 @@ Manifest readManifest(const std::string& dir);
 // concatenated in that order with each file as the absolute DIR/file, the
 // frames summed and the settings a list.
 Manifest readManifests(const std::string& dirs);
+// The renderer versions (world/render/version.h) of a manifest's images, each
+// once, in order; a dataset collected before they were recorded counts as 1.
+std::vector<int> rendererVersions(const Manifest& m);
 // The directories of such a spec, in order (a directory whose own name holds
 // a comma is one directory).
 std::vector<std::string> datasetDirs(const std::string& dirs);

@@ -1,5 +1,8 @@
 #include "learning/mile_policy.h"
 
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
 #include <cmath>
 #include <deque>
 #include <filesystem>
@@ -12,6 +15,7 @@
 #include "learning/sequences.h"
 #include "world/bev.h"
 #include "world/render/renderer.h"
+#include "world/render/version.h"
 #include "world/rig.h"
 #include "world/town_catalog.h"
 
@@ -237,6 +241,13 @@ MileDriver::MileDriver(const MileSpec& spec) : impl_(std::make_unique<Impl>()) {
   d.model = run.model;
   d.rig = loadRig(run.rig);
   d.model_hz = d.cfg.sequence.frequency_hz;
+  if (std::find(run.renderer_versions.begin(), run.renderer_versions.end(), kRendererVersion) ==
+      run.renderer_versions.end())
+    spdlog::warn(
+        "{}: learnt from images of renderer version {}, and this build renders version {} "
+        "(world/render/version.h): its scores here are not those of its own look",
+        spec.checkpoint, run.renderer_versions.empty() ? 0 : run.renderer_versions.front(),
+        kRendererVersion);
   std::vector<Tensor> K, E;
   for (const CameraSpec& cam : d.rig.cameras) {
     const Eigen::Matrix3d k = cam.intrinsics();

@@ -23,6 +23,8 @@ RunModel loadRunModel(const std::string& checkpoint) {
     const nlohmann::json ds = nlohmann::json::parse(f);
     r.rig = ds.at("rig").get<std::string>();
     r.data_hz = ds.at("hz").get<double>();
+    // Runs trained before datasets recorded their look learnt renderer 1's images.
+    r.renderer_versions = ds.value("renderer_versions", std::vector<int>{1});
   } catch (const std::exception& e) {
     throw InputError((run / "dataset.json").string() + ": " + e.what());
   }

@@ -14,6 +14,7 @@ struct RunModel {
   MileModel model{nullptr};
   std::string rig;
   double data_hz = 10;
+  std::vector<int> renderer_versions;  // the looks its training images had (version.h)
 };
 
 // Throws InputError naming the file that is missing or does not fit.

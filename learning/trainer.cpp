@@ -212,7 +212,8 @@ void writeDatasetJson(const TrainOptions& opt, const Manifest& m) {
            {"hz", hz},
            {"towns", towns},
            {"weathers", weathers},
-           {"frames", m.frames}}
+           {"frames", m.frames},
+           {"renderer_versions", rendererVersions(m)}}
           .dump(2));
 }
 

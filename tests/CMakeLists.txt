@@ -44,7 +44,7 @@ add_executable(dreamtown_tests
 target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_planners dreamtown_agents dreamtown_eval dreamtown_collect dreamtown_sequences dreamtown_bench GTest::gtest_main)
 
 # Rendering needs an EGL device (Mesa's llvmpipe on CPU): its own binary.
-add_executable(dreamtown_render_tests test_render.cpp test_render_looks.cpp)
+add_executable(dreamtown_render_tests test_render.cpp test_render_looks.cpp test_shadows.cpp)
 target_link_libraries(dreamtown_render_tests PRIVATE dreamtown_render dreamtown_bench GTest::gtest_main)
 target_compile_options(dreamtown_render_tests PRIVATE ${DT_WARNINGS})
 gtest_discover_tests(dreamtown_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fast TIMEOUT ${DT_RENDER_TIMEOUT} ${DT_EGL_TEST_ENV})

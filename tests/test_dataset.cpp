@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "agents/dataset.h"
+#include "world/render/version.h"
 
 namespace dt {
 namespace {
@@ -81,6 +82,17 @@ TEST(Cleaning, OutsideLanesAndTimeoutFollowTheirOwnRules) {
   const Cleaning t = cleanEpisode(600, 10.0, {{"timeout", 60.0}}, "timeout");
   ASSERT_EQ(t.dropped.size(), 1u);
   EXPECT_EQ(t.dropped[0].from, 360u);
+}
+
+TEST(Manifest, RendererVersionsOfOneOrSeveralDatasets) {
+  Manifest one;
+  one.settings = {{"rig", "front"}};  // collected before the look was recorded
+  EXPECT_EQ(rendererVersions(one), std::vector<int>{1});
+  one.settings["renderer_version"] = kRendererVersion;
+  EXPECT_EQ(rendererVersions(one), std::vector<int>{kRendererVersion});
+  Manifest several;
+  several.settings = nlohmann::json::array({one.settings, {{"rig", "front"}}, one.settings});
+  EXPECT_EQ(rendererVersions(several), (std::vector<int>{kRendererVersion, 1}));
 }
 
 }  // namespace

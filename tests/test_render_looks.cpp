@@ -426,10 +426,9 @@ TEST(Render, EveryActorIsDrawnInAHandfulOfDrawCalls) {
   EXPECT_LT(full.draw_calls, 20) << "a front-rig frame with 61 actors took " << full.draw_calls
                                  << " draw calls: actors should be instanced";
   // Extra actors add at most one call per new mesh kind (blueprints, walker) and
-  // pass (the sun's shadow, then each camera), however many of them there are.
+  // camera, however many of them there are (their shadows join the decals' draws).
   const int mesh_kinds = static_cast<int>(vehicleBlueprints().size()) + 1;
-  EXPECT_LE(full.draw_calls - lone.draw_calls,
-            mesh_kinds * (1 + static_cast<int>(front.cameras.size())))
+  EXPECT_LE(full.draw_calls - lone.draw_calls, mesh_kinds * static_cast<int>(front.cameras.size()))
       << full.draw_calls << " draw calls with 61 actors, " << lone.draw_calls << " with the ego";
   // Actors are not culled: each camera draws every actor's triangles.
   size_t actor_tris = 0;
@@ -460,7 +459,10 @@ TEST(Render, EveryActorIsDrawnInAHandfulOfDrawCalls) {
   }
   const Rig s6 = loadRig("surround6");
   const auto images = R.render(busy, viewer, s6, clear, 0);
-  EXPECT_LT(R.stats().draw_calls, 10 * static_cast<int>(s6.cameras.size()) + 10)
+  // Per camera: the actor meshes and lamps, the town's solids, its two flat
+  // classes, their two shadow planes and the sky.
+  const int per_camera = mesh_kinds + 1 + 1 + 2 + 2 + 1;
+  EXPECT_LE(R.stats().draw_calls, per_camera * static_cast<int>(s6.cameras.size()))
       << "surround6: " << R.stats().draw_calls << " draw calls";
   std::map<uint32_t, ActorKind> kinds;
   for (const ActorState& a : busy.snapshot().actors)

@@ -42,6 +42,12 @@ if steps[-1] >= 20:  # reached the re-plans, and ended on the last or on the clo
 else:  # a machine so loaded that the clock ran out before step 20
     assert len(plans) == 1 and float(done.group(3)) >= 29, (steps[-1], plans, done.group(0))
 PY
+# The run records the look of its images: its dataset's renderer version.
+/usr/bin/python3 - "$tmp/data/manifest.json" "$tmp/one/dataset.json" <<'PY' && ok "run records its data's renderer version" || bad "run records its data's renderer version"
+import json, sys
+m, d = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+assert d["renderer_versions"] == [m["settings"]["renderer_version"]], (d, m["settings"])
+PY
 # Stopped after 4 steps (as if killed after the checkpoint at 4), then resumed to 6: same numbers.
 "$bin" train --data "$tmp/data" --out "$tmp/two" --steps 6 "${micro[@]}" --minutes 1000 >/dev/null 2>&1
 rc=$?

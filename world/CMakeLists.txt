@@ -35,6 +35,7 @@ pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 add_library(dreamtown_render
   render/gl_context.cpp
   render/scene.cpp
+  render/shadows.cpp
   render/renderer.cpp
   render/gl_resources.cpp
   render/camera_math.cpp

@@ -39,11 +39,13 @@ GLuint program(const char* vs, const char* fs) {
   return p;
 }
 
-Instance makeInstance(const Eigen::Matrix4f& m, const Eigen::Vector4f& tint, uint32_t id) {
+Instance makeInstance(const Eigen::Matrix4f& m, const Eigen::Vector4f& tint, uint32_t id,
+                      float sun) {
   Instance in;
   std::copy(m.data(), m.data() + 16, in.m);  // column-major, as GL wants
   for (int i = 0; i < 4; ++i) in.tint[i] = tint[i];
   in.id = id;
+  in.sun = sun;
   return in;
 }
 
@@ -75,6 +77,7 @@ void GpuMesh::upload(const Mesh& m) {
     attr(5 + c, 4, GL_FLOAT, GL_FALSE, offsetof(Instance, m) + 16 * c, 1, false);
   attr(9, 4, GL_FLOAT, GL_FALSE, offsetof(Instance, tint), 1, false);
   attr(10, 1, GL_UNSIGNED_INT, GL_FALSE, offsetof(Instance, id), 1, true);
+  attr(11, 1, GL_FLOAT, GL_FALSE, offsetof(Instance, sun), 1, false);
 }
 
 void GpuMesh::setInstances(const std::vector<Instance>& inst) {
@@ -101,10 +104,11 @@ void Targets::create(int width, int height) {
   colour = tex(GL_RGBA8);
   ids = tex(GL_R32UI);
   glCreateRenderbuffers(1, &zbuf);
-  glNamedRenderbufferStorage(zbuf, GL_DEPTH_COMPONENT32F, w, h);
+  // Float depth (read back as metres) and a stencil: which shadow plane a pixel shows.
+  glNamedRenderbufferStorage(zbuf, GL_DEPTH32F_STENCIL8, w, h);
   glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT0, colour, 0);
   glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT1, ids, 0);
-  glNamedFramebufferRenderbuffer(fbo, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, zbuf);
+  glNamedFramebufferRenderbuffer(fbo, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, zbuf);
   const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
   glNamedFramebufferDrawBuffers(fbo, 2, bufs);
   if (glCheckNamedFramebufferStatus(fbo, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)

@@ -20,8 +20,10 @@ struct Instance {
   float m[16];
   float tint[4];
   uint32_t id;
+  float sun;  // the share of the sun's light it gets (0 in a shadow)
 };
-Instance makeInstance(const Eigen::Matrix4f& m, const Eigen::Vector4f& tint, uint32_t id);
+Instance makeInstance(const Eigen::Matrix4f& m, const Eigen::Vector4f& tint, uint32_t id,
+                      float sun = 1.0f);
 
 // One uploaded triangle mesh with its VAO; instance attributes come from `ibo`.
 struct GpuMesh {
@@ -33,8 +35,8 @@ struct GpuMesh {
 };
 
 // Two colour targets (RGB; semantic class << 24 | instance id) and a float
-// depth buffer that readback turns into metres: fewer targets to clear,
-// write and read than one per output.
+// depth buffer that readback turns into metres, with a stencil (the shadow
+// decals'): fewer targets to clear, write and read than one per output.
 struct Targets {
   GLuint fbo = 0, colour = 0, ids = 0, zbuf = 0;
   int w = 0, h = 0;

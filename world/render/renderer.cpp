@@ -13,6 +13,7 @@
 #include "world/render/look.h"
 #include "world/render/scene.h"
 #include "world/render/shaders.h"
+#include "world/render/shadows.h"
 
 namespace dt {
 
@@ -21,17 +22,58 @@ using namespace gl;
 namespace {
 
 using Mat4f = Eigen::Matrix4f;
-// Sun shadow map: 1024^2 over 120 m around the ego, about 12 cm a texel.
-constexpr int kShadowSize = 1024;
 // Tiles farther than this are not drawn (fog has mostly hidden them): llvmpipe
 // runs vertex work on one thread, and distant tiles are all vertices.
 constexpr float kDrawDistance = 220.0f;
 constexpr float kDetailDistance = 90.0f;  // poles, lamp posts, signs: a few pixels beyond this
 
 constexpr unsigned kindBit(TileKind k) { return 1u << static_cast<unsigned>(k); }
-// Tiles that cast the sun's shadow (and are drawn with the solid shader), and the rest.
+// Tiles that cast the sun's shadow (and are drawn with the solid shader), and
+// the flat ones that receive it: at road level, and the sidewalks' tops.
 constexpr unsigned kCasters = kindBit(TileKind::Solid) | kindBit(TileKind::Detail);
-constexpr unsigned kFlats = kindBit(TileKind::Flat) | kindBit(TileKind::Ground);
+constexpr unsigned kRoadLevel = kindBit(TileKind::Flat) | kindBit(TileKind::Ground);
+constexpr unsigned kSidewalks = kindBit(TileKind::Sidewalk);
+constexpr unsigned kFlats = kRoadLevel | kSidewalks;
+// Stencil values of the pixels whose visible surface receives shadows on the
+// plane of ShadowPlane p: p + 1 (0: anything else). A decal darkens a pixel of
+// its plane once and zeroes it, so overlapping shadows do not darken twice.
+constexpr GLint stencilOf(ShadowPlane p) { return static_cast<GLint>(p) + 1; }
+
+// The shadow decals' positions, one buffer so that each plane's are one
+// multi-draw: the static scene's (set when the sun moves) followed by the
+// actors' (set every frame) in room kept after them.
+struct ShadowBuffer {
+  GLuint vao = 0, vbo = 0;
+  size_t statics = 0, room = 0;  // vertices
+  void create() {
+    glCreateVertexArrays(1, &vao);
+    glCreateBuffers(1, &vbo);
+    glVertexArrayVertexBuffer(vao, 0, vbo, 0, sizeof(Eigen::Vector3f));
+    glEnableVertexArrayAttrib(vao, 0);
+    glVertexArrayAttribFormat(vao, 0, 3, GL_FLOAT, GL_FALSE, 0);
+    glVertexArrayAttribBinding(vao, 0, 0);
+  }
+  void allocate(const std::vector<Eigen::Vector3f>& fixed, size_t actor_room) {
+    statics = fixed.size();
+    room = actor_room;
+    glNamedBufferData(vbo, static_cast<GLsizeiptr>((statics + room) * sizeof(Eigen::Vector3f)),
+                      nullptr, GL_DYNAMIC_DRAW);
+    if (statics > 0)
+      glNamedBufferSubData(vbo, 0, static_cast<GLsizeiptr>(statics * sizeof(Eigen::Vector3f)),
+                           fixed.data());
+  }
+  // The actors' vertices after the static ones (growing the room if needed).
+  void setActors(const std::vector<Eigen::Vector3f>& fixed, const std::vector<Eigen::Vector3f>& v) {
+    if (v.size() > room) allocate(fixed, 2 * v.size());
+    if (!v.empty())
+      glNamedBufferSubData(vbo, static_cast<GLintptr>(statics * sizeof(Eigen::Vector3f)),
+                           static_cast<GLsizeiptr>(v.size() * sizeof(Eigen::Vector3f)), v.data());
+  }
+  void release() {
+    glDeleteVertexArrays(1, &vao);
+    glDeleteBuffers(1, &vbo);
+  }
+};
 
 Eigen::Vector4f paint(int id) {
   static const float colours[][3] = {
@@ -64,11 +106,18 @@ struct Renderer::Impl {
   std::vector<LampPlacement> lamps;
   // Scene programs: solids (and actors), flat surfaces dry, flat surfaces wet.
   GLuint solid_prog = 0, flat_dry_prog = 0, flat_wet_prog = 0, sky_prog = 0, rain_prog = 0,
-         depth_prog = 0, bare_prog = 0;
+         bare_prog = 0, decal_prog = 0;
   GLuint empty_vao = 0;
-  GLuint shadow_fbo = 0, shadow_tex = 0;
   std::map<std::pair<int, int>, Targets> targets;
-  Mat4f light_viewproj = Mat4f::Identity();
+  // Shadows: the static scene's for the sun they were built for, the actors'
+  // each frame (both planes; actor_first / actor_count per plane).
+  std::vector<std::vector<CasterBox>> vehicle_casters;
+  std::vector<CasterBox> walker_casters;
+  ShadowMesh static_shadows;
+  Eigen::Vector3f static_sun{0, 0, 0};
+  ShadowBuffer shadow_gpu;
+  GLint actor_first[2] = {0, 0};
+  GLsizei actor_count[2] = {0, 0};
 
   Targets& targetFor(int w, int h) {
     auto it = targets.find({w, h});
@@ -80,10 +129,12 @@ struct Renderer::Impl {
     return it->second;
   }
 
-  // Actor instances from the World's state; lamp instances from its lights.
-  void updateInstances(const World& world) {
+  // Actor instances from the World's state; lamp instances from its lights;
+  // the actors' shadows for a sun in direction *sun (none without one).
+  void updateInstances(const World& world, const Eigen::Vector3f* sun) {
     std::vector<std::vector<Instance>> per_bp(vehicle_gpu.size());
     std::vector<Instance> walkers;
+    std::vector<Eigen::Vector3f> shadow[2], corners;
     for (const ActorState& a : world.snapshot().actors) {
       Eigen::Affine3f m = Eigen::Affine3f::Identity();
       m.translate(Eigen::Vector3f(static_cast<float>(a.position[0]),
@@ -93,11 +144,24 @@ struct Renderer::Impl {
       m.rotate(Eigen::AngleAxisf(static_cast<float>(a.pitch), Eigen::Vector3f::UnitY()));
       m.rotate(Eigen::AngleAxisf(static_cast<float>(a.roll), Eigen::Vector3f::UnitX()));
       const uint32_t id = static_cast<uint32_t>(a.id + 1);
+      // One polygon per actor and plane: the hull of all its boxes' shadows.
+      if (sun) {
+        corners.clear();
+        for (const CasterBox& b : a.kind == ActorKind::Vehicle
+                                      ? vehicle_casters[static_cast<size_t>(a.blueprint)]
+                                      : walker_casters) {
+          const auto c = boxCorners(b, m.matrix());
+          corners.insert(corners.end(), c.begin(), c.end());
+        }
+        for (ShadowPlane p : {ShadowPlane::Road, ShadowPlane::Sidewalk})
+          appendHullShadow(corners, *sun, shadowPlaneZ(p), shadow[static_cast<int>(p)]);
+      }
+      const float lit = sun ? sunShare(a) : 1.0f;
       if (a.kind == ActorKind::Vehicle)
         per_bp[static_cast<size_t>(a.blueprint)].push_back(
-            makeInstance(m.matrix(), paint(a.id), id));
+            makeInstance(m.matrix(), paint(a.id), id, lit));
       else
-        walkers.push_back(makeInstance(m.matrix(), paint(a.id + 3) * 0.9f, id));
+        walkers.push_back(makeInstance(m.matrix(), paint(a.id + 3) * 0.9f, id, lit));
     }
     for (size_t b = 0; b < vehicle_gpu.size(); ++b) vehicle_gpu[b].setInstances(per_bp[b]);
     walker_gpu.setInstances(walkers);
@@ -123,6 +187,72 @@ struct Renderer::Impl {
     }
     lamp_gpu.setInstances(li);
     lamp_count = static_cast<GLsizei>(li.size());
+    if (!sun) return;
+    actor_count[0] = static_cast<GLsizei>(shadow[0].size());
+    actor_count[1] = static_cast<GLsizei>(shadow[1].size());
+    actor_first[0] = static_cast<GLint>(static_shadows.vertices.size());
+    actor_first[1] = actor_first[0] + actor_count[0];
+    shadow[0].insert(shadow[0].end(), shadow[1].begin(), shadow[1].end());
+    shadow_gpu.setActors(static_shadows.vertices, shadow[0]);
+  }
+
+  // The static scene's shadows, rebuilt when the sun moves (a new weather).
+  void prepareStaticShadows(const Eigen::Vector3f& sun) {
+    if (sun == static_sun) return;
+    static_shadows = buildStaticShadows(town_mesh.casters, sun);
+    shadow_gpu.allocate(static_shadows.vertices, std::max<size_t>(shadow_gpu.room, 4096));
+    shadow_index = ShadowIndex(static_shadows);
+    static_sun = sun;
+  }
+  ShadowIndex shadow_index;
+
+  // An actor's share of the sun: the fraction of five ground points (its
+  // footprint's centre and corners) outside the static scene's shadow.
+  float sunShare(const ActorState& a) const {
+    const ShadowPlane plane =
+        a.position[2] - a.extent[2] > 0.5 * kKerbHeight ? ShadowPlane::Sidewalk : ShadowPlane::Road;
+    const double c = std::cos(a.yaw), s = std::sin(a.yaw);
+    int lit = 0;
+    for (const auto& [u, v] : {std::pair{0, 0}, {1, 1}, {1, -1}, {-1, 1}, {-1, -1}}) {
+      const double x = u * a.extent[0], y = v * a.extent[1];
+      lit += !shadow_index.shaded(plane, static_cast<float>(a.position[0] + c * x - s * y),
+                                  static_cast<float>(a.position[1] + s * x + c * y));
+    }
+    return static_cast<float>(lit) / 5.0f;
+  }
+
+  // Darkens the flat surfaces in the sun's shadow: each plane's decals (the
+  // static ones culled by tile) where the stencil holds that plane.
+  void drawShadowDecals(const Mat4f& viewproj, const Eigen::Vector3f& eye, int& calls) {
+    const auto planes = frustumPlanes(viewproj);
+    for (ShadowPlane p : {ShadowPlane::Road, ShadowPlane::Sidewalk}) {
+      glStencilFunc(GL_EQUAL, stencilOf(p), 0xff);
+      const TileKind kind = p == ShadowPlane::Road ? TileKind::Flat : TileKind::Sidewalk;
+      std::vector<GLint> first;
+      std::vector<GLsizei> count;
+      for (const Tile& t : static_shadows.tiles) {
+        if (t.kind != kind || !boxVisible(planes, t.lo, t.hi)) continue;
+        float d = 0;
+        for (int a = 0; a < 2; ++a) {
+          const float c = std::clamp(eye[a], t.lo[a], t.hi[a]) - eye[a];
+          d += c * c;
+        }
+        if (d > kDrawDistance * kDrawDistance) continue;
+        first.push_back(static_cast<GLint>(t.first));
+        count.push_back(static_cast<GLsizei>(t.count));
+      }
+      const int i = static_cast<int>(p);
+      if (actor_count[i] > 0) {
+        first.push_back(actor_first[i]);
+        count.push_back(actor_count[i]);
+      }
+      if (!first.empty()) {
+        glBindVertexArray(shadow_gpu.vao);
+        glMultiDrawArrays(GL_TRIANGLES, first.data(), count.data(),
+                          static_cast<GLsizei>(first.size()));
+        ++calls;
+      }
+    }
   }
   GLsizei walker_count = 0, lamp_count = 0;
   std::vector<GLsizei> vehicle_counts;
@@ -135,6 +265,7 @@ struct Renderer::Impl {
     glVertexAttrib4f(8, 0, 0, 0, 1);
     glVertexAttrib4f(9, 1, 1, 1, 0);
     glVertexAttribI1ui(10, 0);
+    glVertexAttrib1f(11, 1);
   }
 
   // Draws the visible town tiles in one multi-draw, nearest tiles first so the
@@ -144,7 +275,7 @@ struct Renderer::Impl {
                   int& calls) {
     size_t tris = 0;
     glBindVertexArray(town_gpu.vao);
-    for (GLuint a = 5; a <= 10; ++a) glDisableVertexArrayAttrib(town_gpu.vao, a);
+    for (GLuint a = 5; a <= 11; ++a) glDisableVertexArrayAttrib(town_gpu.vao, a);
     setStaticInstance();
     const auto planes = frustumPlanes(viewproj);
     std::vector<std::pair<float, const Tile*>> visible;
@@ -199,52 +330,6 @@ struct Renderer::Impl {
     const size_t a = drawActors(calls);
     return a + drawTown(viewproj, eye, cull, kinds, calls);
   }
-
-  void shadowPass(const Eigen::Vector3f& ego, const Eigen::Vector3f& sun_dir, int& calls) {
-    const float snap = 20.0f;
-    const Eigen::Vector3f centre(std::round(ego.x() / snap) * snap,
-                                 std::round(ego.y() / snap) * snap, 0.0f);
-    const bool fresh = !(centre == cache_centre && sun_dir == cache_sun);
-    if (fresh) {
-      const float half = 60.0f + snap;
-      const Eigen::Vector3f eye = centre + sun_dir * 300.0f;
-      const Eigen::Vector3f f = -sun_dir.normalized();
-      const Eigen::Vector3f up =
-          std::abs(f.z()) > 0.99f ? Eigen::Vector3f::UnitY() : Eigen::Vector3f::UnitZ();
-      const Eigen::Vector3f s = f.cross(up).normalized(), u = s.cross(f);
-      Mat4f view = Mat4f::Identity();
-      view.block<1, 3>(0, 0) = s.transpose();
-      view.block<1, 3>(1, 0) = u.transpose();
-      view.block<1, 3>(2, 0) = -f.transpose();
-      view(0, 3) = -s.dot(eye);
-      view(1, 3) = -u.dot(eye);
-      view(2, 3) = f.dot(eye);
-      Mat4f ortho = Mat4f::Identity();
-      const float n = 1.0f, fa = 700.0f;
-      ortho(0, 0) = 1.0f / half;
-      ortho(1, 1) = 1.0f / half;
-      ortho(2, 2) = -2.0f / (fa - n);
-      ortho(2, 3) = -(fa + n) / (fa - n);
-      light_viewproj = ortho * view;
-      cache_centre = centre;
-      cache_sun = sun_dir;
-    }
-    glUseProgram(depth_prog);
-    glUniformMatrix4fv(glGetUniformLocation(depth_prog, "u_viewproj"), 1, GL_FALSE,
-                       light_viewproj.data());
-    glViewport(0, 0, kShadowSize, kShadowSize);
-    if (fresh) {
-      glBindFramebuffer(GL_FRAMEBUFFER, static_fbo);
-      glClear(GL_DEPTH_BUFFER_BIT);
-      drawTown(light_viewproj, centre, true, kCasters, calls);
-    }
-    glCopyImageSubData(static_tex, GL_TEXTURE_2D, 0, 0, 0, 0, shadow_tex, GL_TEXTURE_2D, 0, 0, 0, 0,
-                       kShadowSize, kShadowSize, 1);
-    glBindFramebuffer(GL_FRAMEBUFFER, shadow_fbo);
-    drawActors(calls);
-  }
-  Eigen::Vector3f cache_centre{1e30f, 1e30f, 0}, cache_sun{0, 0, 0};
-  GLuint static_fbo = 0, static_tex = 0;
 };
 
 Renderer::Renderer(GlContext& ctx, TownPtr town) : impl_(std::make_unique<Impl>()) {
@@ -259,7 +344,11 @@ Renderer::Renderer(GlContext& ctx, TownPtr town) : impl_(std::make_unique<Impl>(
     g.upload(buildVehicleMesh(static_cast<int>(b)));
     I.vehicle_gpu.push_back(g);
   }
-  I.walker_gpu.upload(buildWalkerMesh());
+  for (size_t b = 0; b < vehicleBlueprints().size(); ++b)
+    I.vehicle_casters.push_back(buildVehicleMesh(static_cast<int>(b)).casters);
+  const Mesh walker = buildWalkerMesh();
+  I.walker_gpu.upload(walker);
+  I.walker_casters = walker.casters;
   I.lamp_gpu.upload(buildLampMesh());
   I.lamps = lampPlacements(*I.town);
   auto scene_fs = [](bool flat, bool wet) {
@@ -271,28 +360,10 @@ Renderer::Renderer(GlContext& ctx, TownPtr town) : impl_(std::make_unique<Impl>(
   I.flat_wet_prog = program(shaders::kSceneVS, scene_fs(true, true).c_str());
   I.sky_prog = program(shaders::kSkyVS, shaders::kSkyFS);
   I.rain_prog = program(shaders::kRainVS, shaders::kRainFS);
-  I.depth_prog = program(shaders::kDepthVS, shaders::kDepthFS);
-  I.bare_prog = program(shaders::kDepthVS, shaders::kBareFS);
+  I.bare_prog = program(shaders::kBareVS, shaders::kBareFS);
+  I.decal_prog = program(shaders::kDecalVS, shaders::kDecalFS);
   glCreateVertexArrays(1, &I.empty_vao);
-  glCreateTextures(GL_TEXTURE_2D, 1, &I.shadow_tex);
-  glTextureStorage2D(I.shadow_tex, 1, GL_DEPTH_COMPONENT24, kShadowSize, kShadowSize);
-  glTextureParameteri(I.shadow_tex, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-  glTextureParameteri(I.shadow_tex, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-  glTextureParameteri(I.shadow_tex, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
-  glTextureParameteri(I.shadow_tex, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
-  // Outside the map the border depth 1 compares as lit.
-  glTextureParameteri(I.shadow_tex, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_BORDER);
-  glTextureParameteri(I.shadow_tex, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_BORDER);
-  const float border[4] = {1, 1, 1, 1};
-  glTextureParameterfv(I.shadow_tex, GL_TEXTURE_BORDER_COLOR, border);
-  glCreateFramebuffers(1, &I.shadow_fbo);
-  glNamedFramebufferTexture(I.shadow_fbo, GL_DEPTH_ATTACHMENT, I.shadow_tex, 0);
-  glNamedFramebufferDrawBuffer(I.shadow_fbo, GL_NONE);
-  glCreateTextures(GL_TEXTURE_2D, 1, &I.static_tex);
-  glTextureStorage2D(I.static_tex, 1, GL_DEPTH_COMPONENT24, kShadowSize, kShadowSize);
-  glCreateFramebuffers(1, &I.static_fbo);
-  glNamedFramebufferTexture(I.static_fbo, GL_DEPTH_ATTACHMENT, I.static_tex, 0);
-  glNamedFramebufferDrawBuffer(I.static_fbo, GL_NONE);
+  I.shadow_gpu.create();
   stats_.town_triangles = I.town_mesh.triangles();
 }
 
@@ -304,13 +375,10 @@ Renderer::~Renderer() {
   I.walker_gpu.release();
   for (auto& g : I.vehicle_gpu) g.release();
   for (GLuint p : {I.solid_prog, I.flat_dry_prog, I.flat_wet_prog, I.sky_prog, I.rain_prog,
-                   I.depth_prog, I.bare_prog})
+                   I.bare_prog, I.decal_prog})
     glDeleteProgram(p);
   glDeleteVertexArrays(1, &I.empty_vao);
-  glDeleteFramebuffers(1, &I.shadow_fbo);
-  glDeleteTextures(1, &I.shadow_tex);
-  glDeleteFramebuffers(1, &I.static_fbo);
-  glDeleteTextures(1, &I.static_tex);
+  I.shadow_gpu.release();
   for (auto& [k, t] : I.targets) {
     glDeleteFramebuffers(1, &t.fbo);
     GLuint tex[2] = {t.colour, t.ids};
@@ -332,21 +400,20 @@ void drawCamera(Renderer::Impl& I, const CameraSpec& cam, const Eigen::Matrix4d&
   const GLuint zero_u[1] = {0};
   glClearBufferfv(GL_COLOR, 0, zero);
   glClearBufferuiv(GL_COLOR, 1, zero_u);
-  glClear(GL_DEPTH_BUFFER_BIT);
+  glStencilMask(0xff);
+  glClear(GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
   const Mat4f view = viewOf(cam_to_world), proj = projection(cam), vp = proj * view;
   const Eigen::Vector3f cam_pos = cam_to_world.block<3, 1>(0, 3).cast<float>();
   auto u3 = [&](GLuint prog, const char* n, const Eigen::Vector3f& v) {
     glUniform3fv(glGetUniformLocation(prog, n), 1, v.data());
   };
-  glBindTextureUnit(0, I.shadow_tex);
   // Solids and actors first (near, and they hide the flat surfaces behind them), then the flat
-  // surfaces and the ground, each with its own shader variant.
+  // surfaces and the ground, each with its own shader variant; the flat ones mark their
+  // shadow plane in the stencil.
   const GLuint flat = L.wet > 0.001f || L.puddles > 0.05f ? I.flat_wet_prog : I.flat_dry_prog;
   for (const GLuint p : {I.solid_prog, flat}) {
     glUseProgram(p);
     glUniformMatrix4fv(glGetUniformLocation(p, "u_viewproj"), 1, GL_FALSE, vp.data());
-    glUniformMatrix4fv(glGetUniformLocation(p, "u_light_viewproj"), 1, GL_FALSE,
-                       I.light_viewproj.data());
     u3(p, "u_cam_pos", cam_pos);
     u3(p, "u_sun_dir", L.sun_dir);
     u3(p, "u_sun_colour", L.sun_colour);
@@ -357,12 +424,43 @@ void drawCamera(Renderer::Impl& I, const CameraSpec& cam, const Eigen::Matrix4d&
     glUniform1f(glGetUniformLocation(p, "u_fog_density"), L.fog_density);  // per vertex
     glUniform1f(glGetUniformLocation(p, "u_wet"), L.wet);
     glUniform1f(glGetUniformLocation(p, "u_puddles"), L.puddles);
-    glUniform1i(glGetUniformLocation(p, "u_shadow"), 0);
-    if (p == I.solid_prog)
+    if (p == I.solid_prog) {
       st.drawn_triangles += I.drawScene(vp, cam_pos, true, kCasters, st.draw_calls);
-    else
-      st.drawn_triangles += I.drawTown(vp, cam_pos, true, kFlats, st.draw_calls);
+      continue;
+    }
+    glEnable(GL_STENCIL_TEST);
+    glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
+    glStencilFunc(GL_ALWAYS, stencilOf(ShadowPlane::Sidewalk), 0xff);
+    st.drawn_triangles += I.drawTown(vp, cam_pos, true, kSidewalks, st.draw_calls);
+    glStencilFunc(GL_ALWAYS, stencilOf(ShadowPlane::Road), 0xff);
+    st.drawn_triangles += I.drawTown(vp, cam_pos, true, kRoadLevel, st.draw_calls);
   }
+  // Shadows: where a flat surface is the visible one, its plane's shadow polygons
+  // scale the colour to what the ambient light alone gives it (flat surfaces all
+  // face up, so the ratio is one colour), keeping the fog's share: lit colour C
+  // with fog f becomes k C + (1 - k) f F, k = ambient / (ambient + sun).
+  if (L.sun_dir.z() > kMinShadowSunZ) {
+    const Eigen::Vector3f sun = L.sun_colour * L.sun_dir.z();
+    const Eigen::Vector3f k = L.ambient.cwiseQuotient((L.ambient + sun).cwiseMax(1e-6f));
+    const GLenum only_colour[2] = {GL_COLOR_ATTACHMENT0, GL_NONE};
+    glNamedFramebufferDrawBuffers(T.fbo, 2, only_colour);
+    glDisable(GL_DEPTH_TEST);
+    glStencilOp(GL_KEEP, GL_KEEP, GL_ZERO);
+    glEnablei(GL_BLEND, 0);
+    glBlendFunci(0, GL_ONE, GL_CONSTANT_COLOR);
+    glBlendColor(k.x(), k.y(), k.z(), 1.0f);
+    glUseProgram(I.decal_prog);
+    glUniformMatrix4fv(glGetUniformLocation(I.decal_prog, "u_viewproj"), 1, GL_FALSE, vp.data());
+    u3(I.decal_prog, "u_cam_pos", cam_pos);
+    u3(I.decal_prog, "u_fog_colour", L.fog_colour.cwiseProduct(Eigen::Vector3f::Ones() - k));
+    glUniform1f(glGetUniformLocation(I.decal_prog, "u_fog_density"), L.fog_density);
+    I.drawShadowDecals(vp, cam_pos, st.draw_calls);
+    glDisablei(GL_BLEND, 0);
+    glEnable(GL_DEPTH_TEST);
+    const GLenum all[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+    glNamedFramebufferDrawBuffers(T.fbo, 2, all);
+  }
+  glDisable(GL_STENCIL_TEST);
   // Sky behind everything (depth test LEQUAL at the far plane).
   glUseProgram(I.sky_prog);
   const Mat4f inv = vp.inverse();
@@ -442,7 +540,9 @@ CameraImage readBack(Renderer::Impl& I, const CameraSpec& cam) {
   return img;
 }
 
-void beginFrame(Renderer::Impl& I, const World& world, RenderStats& st) {
+// A frame's start: the actors' instances from the World and, given a look,
+// their shadows and the static shadows for its sun.
+void beginFrame(Renderer::Impl& I, const World& world, const Look* L, RenderStats& st) {
   if (world.townPtr().get() != I.town.get())
     throw std::invalid_argument("renderer: the World runs in another Town");
   I.ctx->makeCurrent();
@@ -450,19 +550,8 @@ void beginFrame(Renderer::Impl& I, const World& world, RenderStats& st) {
   glDisable(GL_CULL_FACE);  // some props are single-sided plates
   st.drawn_triangles = 0;
   st.draw_calls = 0;
-  I.updateInstances(world);
-}
-
-// A rig frame's start: the frame begun, the look of the weather and the sun's
-// shadow map round the ego.
-Look beginRigFrame(Renderer::Impl& I, const World& world, const ActorState& ego,
-                   const Weather& weather, RenderStats& st) {
-  beginFrame(I, world, st);
-  const Look L = lookOf(weather);
-  I.shadowPass(
-      Eigen::Vector3f(static_cast<float>(ego.position[0]), static_cast<float>(ego.position[1]), 0),
-      L.sun_dir, st.draw_calls);
-  return L;
+  if (L) I.prepareStaticShadows(L->sun_dir);
+  I.updateInstances(world, L ? &L->sun_dir : nullptr);
 }
 
 }  // namespace
@@ -471,7 +560,8 @@ std::vector<CameraImage> Renderer::render(const World& world, int ego, const Rig
                                           const Weather& weather, uint64_t frame) {
   Impl& I = *impl_;
   const ActorState e = world.actor(ego);
-  const Look L = beginRigFrame(I, world, e, weather, stats_);
+  const Look L = lookOf(weather);
+  beginFrame(I, world, &L, stats_);
   std::vector<CameraImage> out;
   for (const auto& cam : rig.cameras) {
     drawCamera(I, cam, cameraToWorld(e, cam), L, frame, stats_);
@@ -484,7 +574,8 @@ void Renderer::renderNoReadback(const World& world, int ego, const Rig& rig, con
                                 uint64_t frame) {
   Impl& I = *impl_;
   const ActorState e = world.actor(ego);
-  const Look L = beginRigFrame(I, world, e, weather, stats_);
+  const Look L = lookOf(weather);
+  beginFrame(I, world, &L, stats_);
   for (const auto& cam : rig.cameras) drawCamera(I, cam, cameraToWorld(e, cam), L, frame, stats_);
   glFinish();
 }
@@ -493,9 +584,8 @@ CameraImage Renderer::renderView(const World& world, const CameraSpec& cam,
                                  const Eigen::Matrix4d& cam_to_world, const Weather& weather,
                                  uint64_t frame) {
   Impl& I = *impl_;
-  beginFrame(I, world, stats_);
   const Look L = lookOf(weather);
-  I.shadowPass(cam_to_world.block<3, 1>(0, 3).cast<float>(), L.sun_dir, stats_.draw_calls);
+  beginFrame(I, world, &L, stats_);
   drawCamera(I, cam, cam_to_world, L, frame, stats_);
   return readBack(I, cam);
 }
@@ -503,7 +593,7 @@ CameraImage Renderer::renderView(const World& world, const CameraSpec& cam,
 void Renderer::renderBare(const World& world, const CameraSpec& cam,
                           const Eigen::Matrix4d& cam_to_world) {
   Impl& I = *impl_;
-  beginFrame(I, world, stats_);
+  beginFrame(I, world, nullptr, stats_);
   Targets& T = I.targetFor(cam.width, cam.height);
   glBindFramebuffer(GL_FRAMEBUFFER, T.fbo);
   glViewport(0, 0, T.w, T.h);

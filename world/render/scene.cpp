@@ -133,6 +133,7 @@ void Mesh::tri(const V3& a, const V3& b, const V3& c, const RGB& rgb, SemanticCl
 
 void Mesh::box(const V3& c, const V3& h, float yaw, const RGB& rgb, SemanticClass cls, Material mat,
                bool bottom, bool top_face) {
+  if (mat != Material::Glass && mat != Material::Lamp) casters.push_back({c, h, yaw});
   const float cs = std::cos(yaw), sn = std::sin(yaw);
   auto P = [&](float x, float y, float z) -> V3 {
     return {c[0] + cs * x * h[0] - sn * y * h[1], c[1] + sn * x * h[0] + cs * y * h[1],
@@ -290,6 +291,7 @@ void addProp(Mesh& m, const Prop& p) {
       const Vec2 c = p.p + unitFromHeading(p.yaw) * 0.06;
       const Vec2 side = leftNormal(p.yaw);
       const double zc = 2.0;
+      m.casters.push_back({v3(c, zc), {0.01f, 0.38f, 0.38f}, yaw});  // the plate's shadow
       for (int i = 0; i < 8; ++i) {
         const double a0 = kPi / 8 + i * kPi / 4, a1 = a0 + kPi / 4;
         auto pt = [&](double a) {
@@ -310,8 +312,8 @@ void tile(Mesh& m, size_t ground_tris, float tile_size) {
     if (t < ground_tris) return TileKind::Ground;  // the ground grid comes first
     const auto c = static_cast<SemanticClass>(v.semantic);
     if (c == SemanticClass::Pole || c == SemanticClass::TrafficSign) return TileKind::Detail;
-    return (c == SemanticClass::Road || c == SemanticClass::RoadLine ||
-            c == SemanticClass::Sidewalk || c == SemanticClass::Terrain)
+    if (c == SemanticClass::Sidewalk) return TileKind::Sidewalk;
+    return (c == SemanticClass::Road || c == SemanticClass::RoadLine || c == SemanticClass::Terrain)
                ? TileKind::Flat
                : TileKind::Solid;
   };

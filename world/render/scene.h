@@ -32,11 +32,19 @@ struct Vertex {
   uint8_t pad[2];
 };
 
-// What a tile holds decides its passes: flat surfaces (roads, markings,
-// sidewalks) only receive the sun's shadow, solids also cast it; the ground
-// plane is drawn last so everything in front of it rejects its pixels early.
-// Detail: small solids (poles, lamps, signs) drawn only near the camera.
-enum class TileKind : uint8_t { Flat = 0, Solid = 1, Ground = 2, Detail = 3 };
+// What a tile holds decides its passes: flat surfaces only receive the sun's
+// shadow (road level: lanes, junctions, markings; Sidewalk: the raised
+// pavements and their kerbs), solids also cast it; the ground plane is drawn
+// last so everything in front of it rejects its pixels early. Detail: small
+// solids (poles, lamps, signs) drawn only near the camera.
+enum class TileKind : uint8_t { Flat = 0, Solid = 1, Ground = 2, Detail = 3, Sidewalk = 4 };
+
+// A box that casts the sun's shadow, in the mesh's frame: centre, half sizes,
+// yaw about z (as Mesh::box takes them).
+struct CasterBox {
+  std::array<float, 3> centre{}, half{};
+  float yaw = 0;
+};
 
 struct Tile {
   uint32_t first = 0, count = 0;  // vertex range (triangles)
@@ -45,14 +53,16 @@ struct Tile {
 };
 
 struct Mesh {
-  std::vector<Vertex> vertices;  // triangle list
-  std::vector<Tile> tiles;       // empty for actor meshes
+  std::vector<Vertex> vertices;    // triangle list
+  std::vector<Tile> tiles;         // empty for actor meshes
+  std::vector<CasterBox> casters;  // every box but glass and lamps (see shadows.h)
   size_t triangles() const { return vertices.size() / 3; }
 
   void tri(const std::array<float, 3>& a, const std::array<float, 3>& b,
            const std::array<float, 3>& c, const std::array<uint8_t, 3>& rgb, SemanticClass cls,
            Material m = Material::Plain, const std::array<float, 6>& uv = {0, 0, 0, 0, 0, 0});
-  // Axis-aligned in a local frame: centre, half sizes, yaw about z.
+  // Axis-aligned in a local frame: centre, half sizes, yaw about z. Boxes of
+  // every material but glass and lamps (small, inside a larger box) cast shadows.
   void box(const std::array<float, 3>& centre, const std::array<float, 3>& half, float yaw,
            const std::array<uint8_t, 3>& rgb, SemanticClass cls, Material m = Material::Plain,
            bool bottom = false, bool top = true);

@@ -4,10 +4,11 @@
 namespace dt::shaders {
 
 // Attributes: 0 pos, 1 normal, 2 uv, 3 rgba, 4 (semantic, material); per
-// instance 5-8 model matrix columns, 9 tint (rgb) + emissive (a), 10 instance id.
+// instance 5-8 model matrix columns, 9 tint (rgb) + emissive (a), 10 instance
+// id, 11 the share of the sun's light (0 in the static scene's shadow).
 // Everything that is constant over a face (faces are flat, the sun is a
-// directional light, its shadow map orthographic) is computed per vertex; the
-// fragment shader only looks up the shadow and shades what is shiny.
+// directional light) is computed per vertex; the fragment shader only shades
+// what is shiny. Shadows are drawn afterwards as decals (kDecalVS).
 constexpr const char* kSceneVS = R"(#version 450 core
 layout(location = 0) in vec3 a_pos;
 layout(location = 1) in vec3 a_normal;
@@ -20,8 +21,8 @@ layout(location = 7) in vec4 i_m2;
 layout(location = 8) in vec4 i_m3;
 layout(location = 9) in vec4 i_tint;
 layout(location = 10) in uint i_instance;
+layout(location = 11) in float i_sun;
 uniform mat4 u_viewproj;
-uniform mat4 u_light_viewproj;
 uniform vec3 u_cam_pos;
 uniform vec3 u_sun_dir;
 uniform vec3 u_sun_colour;
@@ -31,9 +32,7 @@ out vec3 v_world;
 out vec3 v_normal;
 out vec2 v_uv;
 out vec3 v_albedo;
-out vec3 v_ambient;
-out vec3 v_sun;
-out vec3 v_light;
+out vec3 v_light;  // ambient + sun
 out float v_fog;
 flat out float v_emissive;
 flat out uint v_sem;
@@ -52,10 +51,7 @@ void main() {
   v_sem = a_class.x;
   v_mat = a_class.y;
   v_inst = i_instance;
-  v_ambient = u_ambient * (0.65 + 0.35 * n.z);
-  v_sun = u_sun_colour * max(dot(n, u_sun_dir), 0.0);
-  vec4 lp = u_light_viewproj * w;
-  v_light = lp.xyz * 0.5 + 0.5;  // orthographic: w = 1
+  v_light = u_ambient * (0.65 + 0.35 * n.z) + u_sun_colour * (max(dot(n, u_sun_dir), 0.0) * i_sun);
   v_fog = 1.0 - exp(-u_fog_density * length(u_cam_pos - w.xyz));
   gl_Position = u_viewproj * w;
 }
@@ -70,8 +66,6 @@ in vec3 v_world;
 in vec3 v_normal;
 in vec2 v_uv;
 in vec3 v_albedo;
-in vec3 v_ambient;
-in vec3 v_sun;
 in vec3 v_light;
 in float v_fog;
 flat in float v_emissive;
@@ -87,7 +81,6 @@ uniform vec3 u_sky_zenith;
 uniform vec3 u_sky_horizon;
 uniform vec3 u_fog_colour;
 uniform float u_wet;
-uniform sampler2DShadow u_shadow;
 uniform float u_puddles;
 const uint ROAD = 1u, FACADE = 2u, MARKING = 3u, FOLIAGE = 4u, LAMP = 5u, GLASS = 6u;
 float cellHash(vec2 p) {
@@ -123,9 +116,7 @@ void main() {
   float spec = 0.5 * glass;
   float shin = mix(16.0, 80.0, glass);
 #endif
-  // The shadow map is clamped to a border of "lit", so no bounds test is needed.
-  float lit = v_sun.r + v_sun.g > 0.0 ? texture(u_shadow, vec3(v_light.xy, v_light.z - 0.0015)) : 1.0;
-  vec3 col = albedo * (v_ambient + v_sun * lit);
+  vec3 col = albedo * v_light;
 #if !FLAT || WET
   vec3 n = normalize(v_normal);
   vec3 v = normalize(u_cam_pos - v_world);
@@ -133,7 +124,7 @@ void main() {
   // x^shin without pow: (1 - shin (1 - x) / 4)^4 falls off alike near the peak.
   float x = max(1.0 - shin * (1.0 - max(dot(n, h), 0.0)) * 0.25, 0.0);
   x *= x;
-  col += spec * u_sun_colour * (x * x) * lit;
+  col += spec * u_sun_colour * (x * x);
   vec3 r = reflect(-v, n);
   float cf = 1.0 - max(dot(n, v), 0.0);
   float fres = 0.04 + 0.96 * cf * cf * cf * cf * cf;
@@ -257,8 +248,8 @@ void main() {
 }
 )";
 
-// Shadow pass and the bare baseline: positions only.
-constexpr const char* kDepthVS = R"(#version 450 core
+// The bare baseline: positions only.
+constexpr const char* kBareVS = R"(#version 450 core
 layout(location = 0) in vec3 a_pos;
 layout(location = 5) in vec4 i_m0;
 layout(location = 6) in vec4 i_m1;
@@ -267,13 +258,30 @@ layout(location = 8) in vec4 i_m3;
 uniform mat4 u_viewproj;
 void main() { gl_Position = u_viewproj * (mat4(i_m0, i_m1, i_m2, i_m3) * vec4(a_pos, 1.0)); }
 )";
-constexpr const char* kDepthFS = R"(#version 450 core
-void main() {}
-)";
 constexpr const char* kBareFS = R"(#version 450 core
 layout(location = 0) out vec4 o_colour;
 layout(location = 1) out uint o_id;  // semantic class << 24 | instance id
 void main() { o_colour = vec4(0.5); o_id = 7u << 24; }
+)";
+
+// Shadow decals (shadows.h), blended as dst * k + src with k the blend
+// colour: src is the fog's share (1 - k) f F, with u_fog_colour = (1 - k) F.
+constexpr const char* kDecalVS = R"(#version 450 core
+layout(location = 0) in vec3 a_pos;
+uniform mat4 u_viewproj;
+uniform vec3 u_cam_pos;
+uniform float u_fog_density;
+out float v_fog;
+void main() {
+  v_fog = 1.0 - exp(-u_fog_density * length(u_cam_pos - a_pos));
+  gl_Position = u_viewproj * vec4(a_pos, 1.0);
+}
+)";
+constexpr const char* kDecalFS = R"(#version 450 core
+in float v_fog;
+layout(location = 0) out vec4 o_colour;
+uniform vec3 u_fog_colour;
+void main() { o_colour = vec4(u_fog_colour * v_fog, 0.0); }
 )";
 
 }  // namespace dt::shaders
