@@ -105,7 +105,7 @@ void Targets::create(int width, int height) {
   ids = tex(GL_R32UI);
   glCreateRenderbuffers(1, &zbuf);
   // Float depth (read back as metres) and a stencil: which shadow plane a pixel shows.
-  glNamedRenderbufferStorage(zbuf, GL_DEPTH32F_STENCIL8, w, h);
+  glNamedRenderbufferStorage(zbuf, GL_DEPTH24_STENCIL8, w, h);
   glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT0, colour, 0);
   glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT1, ids, 0);
   glNamedFramebufferRenderbuffer(fbo, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, zbuf);

@@ -212,8 +212,9 @@ struct Renderer::Impl {
     const ShadowPlane plane =
         a.position[2] - a.extent[2] > 0.5 * kKerbHeight ? ShadowPlane::Sidewalk : ShadowPlane::Road;
     const double c = std::cos(a.yaw), s = std::sin(a.yaw);
+    static constexpr int kFootprint[5][2] = {{0, 0}, {1, 1}, {1, -1}, {-1, 1}, {-1, -1}};
     int lit = 0;
-    for (const auto& [u, v] : {std::pair{0, 0}, {1, 1}, {1, -1}, {-1, 1}, {-1, -1}}) {
+    for (const auto& [u, v] : kFootprint) {
       const double x = u * a.extent[0], y = v * a.extent[1];
       lit += !shadow_index.shaded(plane, static_cast<float>(a.position[0] + c * x - s * y),
                                   static_cast<float>(a.position[1] + s * x + c * y));
@@ -597,7 +598,8 @@ void Renderer::renderBare(const World& world, const CameraSpec& cam,
   Targets& T = I.targetFor(cam.width, cam.height);
   glBindFramebuffer(GL_FRAMEBUFFER, T.fbo);
   glViewport(0, 0, T.w, T.h);
-  glClear(GL_DEPTH_BUFFER_BIT | GL_COLOR_BUFFER_BIT);
+  glStencilMask(0xff);
+  glClear(GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT | GL_COLOR_BUFFER_BIT);
   const Mat4f vp = projection(cam) * viewOf(cam_to_world);
   glUseProgram(I.bare_prog);
   glUniformMatrix4fv(glGetUniformLocation(I.bare_prog, "u_viewproj"), 1, GL_FALSE, vp.data());
