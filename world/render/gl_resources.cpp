@@ -113,6 +113,16 @@ void Targets::create(int width, int height) {
   glNamedFramebufferDrawBuffers(fbo, 2, bufs);
   if (glCheckNamedFramebufferStatus(fbo, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
     throw std::runtime_error("incomplete render framebuffer");
+  const auto pbo = [&](size_t bytes_per_pixel) {
+    GLuint b;
+    glCreateBuffers(1, &b);
+    glNamedBufferStorage(b, static_cast<GLsizeiptr>(bytes_per_pixel) * w * h, nullptr,
+                         GL_MAP_READ_BIT);
+    return b;
+  };
+  pbo_rgb = pbo(4);
+  pbo_depth = pbo(4);
+  pbo_ids = pbo(4);
 }
 
 }  // namespace dt::gl

@@ -39,6 +39,7 @@ struct GpuMesh {
 // decals'): fewer targets to clear, write and read than one per output.
 struct Targets {
   GLuint fbo = 0, colour = 0, ids = 0, zbuf = 0;
+  GLuint pbo_rgb = 0, pbo_depth = 0, pbo_ids = 0;  // readback: RGB8, float depth, ids
   int w = 0, h = 0;
   void create(int width, int height);
 };

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <map>
 #include <stdexcept>
+#include <tuple>
 
 #include "world/render/camera_math.h"
 #include "world/render/gl_resources.h"
@@ -108,7 +109,7 @@ struct Renderer::Impl {
   GLuint solid_prog = 0, flat_dry_prog = 0, flat_wet_prog = 0, sky_prog = 0, rain_prog = 0,
          bare_prog = 0, decal_prog = 0;
   GLuint empty_vao = 0;
-  std::map<std::pair<int, int>, Targets> targets;
+  std::map<std::tuple<int, int, int>, Targets> targets;  // (width, height, slot)
   // Shadows: the static scene's for the sun they were built for, the actors'
   // each frame (both planes; actor_first / actor_count per plane).
   std::vector<std::vector<CasterBox>> vehicle_casters;
@@ -119,12 +120,14 @@ struct Renderer::Impl {
   GLint actor_first[2] = {0, 0};
   GLsizei actor_count[2] = {0, 0};
 
-  Targets& targetFor(int w, int h) {
-    auto it = targets.find({w, h});
+  // Camera k of a rig frame draws into targets of its own, so that its
+  // readback can run while the next camera is drawn.
+  Targets& targetFor(int w, int h, int slot) {
+    auto it = targets.find({w, h, slot});
     if (it == targets.end()) {
       Targets t;
       t.create(w, h);
-      it = targets.emplace(std::make_pair(w, h), t).first;
+      it = targets.emplace(std::make_tuple(w, h, slot), t).first;
     }
     return it->second;
   }
@@ -385,6 +388,8 @@ Renderer::~Renderer() {
     GLuint tex[2] = {t.colour, t.ids};
     glDeleteTextures(2, tex);
     glDeleteRenderbuffers(1, &t.zbuf);
+    GLuint pbo[3] = {t.pbo_rgb, t.pbo_depth, t.pbo_ids};
+    glDeleteBuffers(3, pbo);
   }
 }
 
@@ -392,9 +397,10 @@ const std::string& Renderer::glRenderer() const { return impl_->ctx->renderer();
 
 namespace {
 
-void drawCamera(Renderer::Impl& I, const CameraSpec& cam, const Eigen::Matrix4d& cam_to_world,
-                const Look& L, uint64_t frame, RenderStats& st) {
-  Targets& T = I.targetFor(cam.width, cam.height);
+void drawCamera(Renderer::Impl& I, const CameraSpec& cam, int slot,
+                const Eigen::Matrix4d& cam_to_world, const Look& L, uint64_t frame,
+                RenderStats& st) {
+  Targets& T = I.targetFor(cam.width, cam.height, slot);
   glBindFramebuffer(GL_FRAMEBUFFER, T.fbo);
   glViewport(0, 0, T.w, T.h);
   const float zero[4] = {0, 0, 0, 0};
@@ -503,32 +509,59 @@ void drawCamera(Renderer::Impl& I, const CameraSpec& cam, const Eigen::Matrix4d&
   }
 }
 
-CameraImage readBack(Renderer::Impl& I, const CameraSpec& cam) {
-  Targets& T = I.targetFor(cam.width, cam.height);
+// Readback in two halves: startReadBack queues the copies of a camera's
+// targets into its pixel-pack buffers and returns; finishReadBack maps them
+// (waiting for the copies) and converts. Between the two the next camera draws.
+void startReadBack(Renderer::Impl& I, const CameraSpec& cam, int slot) {
+  Targets& T = I.targetFor(cam.width, cam.height, slot);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, T.fbo);
+  const auto read = [&](GLuint pbo, GLenum format, GLenum type) {
+    glBindBuffer(GL_PIXEL_PACK_BUFFER, pbo);
+    glReadPixels(0, 0, T.w, T.h, format, type, nullptr);
+  };
+  if (cam.wants("rgb")) {
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    read(T.pbo_rgb, GL_RGBA, GL_UNSIGNED_BYTE);
+  }
+  if (cam.wants("depth")) read(T.pbo_depth, GL_DEPTH_STENCIL, GL_UNSIGNED_INT_24_8);
+  if (cam.wants("semantic") || cam.wants("instance")) {
+    glReadBuffer(GL_COLOR_ATTACHMENT1);
+    read(T.pbo_ids, GL_RED_INTEGER, GL_UNSIGNED_INT);
+  }
+  glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
+}
+
+CameraImage finishReadBack(Renderer::Impl& I, const CameraSpec& cam, int slot) {
+  Targets& T = I.targetFor(cam.width, cam.height, slot);
   CameraImage img;
   img.camera = cam.name;
   img.width = T.w;
   img.height = T.h;
   const size_t n = static_cast<size_t>(T.w) * T.h;
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, T.fbo);
+  const auto mapped = [&](GLuint pbo, size_t bytes) {
+    return glMapNamedBufferRange(pbo, 0, static_cast<GLsizeiptr>(bytes), GL_MAP_READ_BIT);
+  };
   if (cam.wants("rgb")) {
+    const auto* p = static_cast<const uint8_t*>(mapped(T.pbo_rgb, n * 4));
     img.rgb.resize(n * 3);
-    glReadBuffer(GL_COLOR_ATTACHMENT0);
-    glReadPixels(0, 0, T.w, T.h, GL_RGB, GL_UNSIGNED_BYTE, img.rgb.data());
+    for (size_t i = 0; i < n; ++i) std::copy(p + 4 * i, p + 4 * i + 3, img.rgb.begin() + 3 * i);
+    glUnmapNamedBuffer(T.pbo_rgb);
   }
   if (cam.wants("depth")) {
     // Window depth in [0, 1] back to metres along the optical axis, with the
     // near and far planes of projection(); the sky (far plane) reads 1000 m.
+    const auto* p = static_cast<const uint32_t*>(mapped(T.pbo_depth, n * sizeof(uint32_t)));
     img.depth.resize(n);
-    glReadPixels(0, 0, T.w, T.h, GL_DEPTH_COMPONENT, GL_FLOAT, img.depth.data());
-    const float nr = kNear, fr = kFar;
-    for (float& d : img.depth) d = 2 * fr * nr / ((fr + nr) - (2 * d - 1) * (fr - nr));
+    const float nr = kNear, fr = kFar, unit = 1.0f / 16777215.0f;
+    for (size_t i = 0; i < n; ++i) {
+      const float d = static_cast<float>(p[i] >> 8) * unit;  // 24-bit depth above 8-bit stencil
+      img.depth[i] = 2 * fr * nr / ((fr + nr) - (2 * d - 1) * (fr - nr));
+    }
+    glUnmapNamedBuffer(T.pbo_depth);
   }
   if (cam.wants("semantic") || cam.wants("instance")) {
-    std::vector<uint32_t> ids(n);
-    glReadBuffer(GL_COLOR_ATTACHMENT1);
-    glReadPixels(0, 0, T.w, T.h, GL_RED_INTEGER, GL_UNSIGNED_INT, ids.data());
+    const auto* ids = static_cast<const uint32_t*>(mapped(T.pbo_ids, n * sizeof(uint32_t)));
     if (cam.wants("semantic")) {
       img.semantic.resize(n);
       for (size_t i = 0; i < n; ++i) img.semantic[i] = static_cast<uint8_t>(ids[i] >> 24);
@@ -537,6 +570,7 @@ CameraImage readBack(Renderer::Impl& I, const CameraSpec& cam) {
       img.instance.resize(n);
       for (size_t i = 0; i < n; ++i) img.instance[i] = ids[i] & 0xffffffu;
     }
+    glUnmapNamedBuffer(T.pbo_ids);
   }
   return img;
 }
@@ -563,11 +597,17 @@ std::vector<CameraImage> Renderer::render(const World& world, int ego, const Rig
   const ActorState e = world.actor(ego);
   const Look L = lookOf(weather);
   beginFrame(I, world, &L, stats_);
-  std::vector<CameraImage> out;
-  for (const auto& cam : rig.cameras) {
-    drawCamera(I, cam, cameraToWorld(e, cam), L, frame, stats_);
-    out.push_back(readBack(I, cam));
+  const int n = static_cast<int>(rig.cameras.size());
+  // Every camera drawn before any is read: llvmpipe rasterises one camera's
+  // targets on its threads while this one sets up the next camera's draws.
+  for (int k = 0; k < n; ++k) {
+    const CameraSpec& cam = rig.cameras[static_cast<size_t>(k)];
+    drawCamera(I, cam, k, cameraToWorld(e, cam), L, frame, stats_);
   }
+  for (int k = 0; k < n; ++k) startReadBack(I, rig.cameras[static_cast<size_t>(k)], k);
+  std::vector<CameraImage> out;
+  for (int k = 0; k < n; ++k)
+    out.push_back(finishReadBack(I, rig.cameras[static_cast<size_t>(k)], k));
   return out;
 }
 
@@ -577,7 +617,9 @@ void Renderer::renderNoReadback(const World& world, int ego, const Rig& rig, con
   const ActorState e = world.actor(ego);
   const Look L = lookOf(weather);
   beginFrame(I, world, &L, stats_);
-  for (const auto& cam : rig.cameras) drawCamera(I, cam, cameraToWorld(e, cam), L, frame, stats_);
+  for (size_t k = 0; k < rig.cameras.size(); ++k)
+    drawCamera(I, rig.cameras[k], static_cast<int>(k), cameraToWorld(e, rig.cameras[k]), L, frame,
+               stats_);
   glFinish();
 }
 
@@ -587,15 +629,16 @@ CameraImage Renderer::renderView(const World& world, const CameraSpec& cam,
   Impl& I = *impl_;
   const Look L = lookOf(weather);
   beginFrame(I, world, &L, stats_);
-  drawCamera(I, cam, cam_to_world, L, frame, stats_);
-  return readBack(I, cam);
+  drawCamera(I, cam, 0, cam_to_world, L, frame, stats_);
+  startReadBack(I, cam, 0);
+  return finishReadBack(I, cam, 0);
 }
 
 void Renderer::renderBare(const World& world, const CameraSpec& cam,
                           const Eigen::Matrix4d& cam_to_world) {
   Impl& I = *impl_;
   beginFrame(I, world, nullptr, stats_);
-  Targets& T = I.targetFor(cam.width, cam.height);
+  Targets& T = I.targetFor(cam.width, cam.height, 0);
   glBindFramebuffer(GL_FRAMEBUFFER, T.fbo);
   glViewport(0, 0, T.w, T.h);
   glStencilMask(0xff);
