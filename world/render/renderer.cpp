@@ -40,6 +40,23 @@ constexpr unsigned kFlats = kRoadLevel | kSidewalks;
 // its plane once and zeroes it, so overlapping shadows do not darken twice.
 constexpr GLint stencilOf(ShadowPlane p) { return static_cast<GLint>(p) + 1; }
 
+// Squared distance in the ground plane from the eye to a tile's box (0 inside).
+float groundDistance2(const Eigen::Vector3f& eye, const Tile& t) {
+  float d = 0;
+  for (int a = 0; a < 2; ++a) {
+    const float c = std::clamp(eye[a], t.lo[a], t.hi[a]) - eye[a];
+    d += c * c;
+  }
+  return d;
+}
+
+// Draws to the colour target only (the id target kept), or to both again.
+void drawToColourOnly(GLuint fbo, bool only) {
+  const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0,
+                          only ? GLenum{GL_NONE} : GLenum{GL_COLOR_ATTACHMENT1}};
+  glNamedFramebufferDrawBuffers(fbo, 2, bufs);
+}
+
 // The shadow decals' positions, one buffer so that each plane's are one
 // multi-draw: the static scene's (set when the sun moves) followed by the
 // actors' (set every frame) in room kept after them.
@@ -235,13 +252,9 @@ struct Renderer::Impl {
       std::vector<GLint> first;
       std::vector<GLsizei> count;
       for (const Tile& t : static_shadows.tiles) {
-        if (t.kind != kind || !boxVisible(planes, t.lo, t.hi)) continue;
-        float d = 0;
-        for (int a = 0; a < 2; ++a) {
-          const float c = std::clamp(eye[a], t.lo[a], t.hi[a]) - eye[a];
-          d += c * c;
-        }
-        if (d > kDrawDistance * kDrawDistance) continue;
+        if (t.kind != kind || !boxVisible(planes, t.lo, t.hi) ||
+            groundDistance2(eye, t) > kDrawDistance * kDrawDistance)
+          continue;
         first.push_back(static_cast<GLint>(t.first));
         count.push_back(static_cast<GLsizei>(t.count));
       }
@@ -286,11 +299,7 @@ struct Renderer::Impl {
     for (const Tile& t : town_mesh.tiles) {
       if (!(kinds & kindBit(t.kind))) continue;
       if (cull && !boxVisible(planes, t.lo, t.hi)) continue;
-      float d = 0;
-      for (int a = 0; a < 2; ++a) {
-        const float c = std::clamp(eye[a], t.lo[a], t.hi[a]) - eye[a];
-        d += c * c;
-      }
+      const float d = groundDistance2(eye, t);
       const float reach = t.kind == TileKind::Detail ? kDetailDistance : kDrawDistance;
       if (cull && d > reach * reach) continue;
       visible.push_back({t.kind == TileKind::Ground ? 1e30f : d, &t});
@@ -344,12 +353,12 @@ Renderer::Renderer(GlContext& ctx, TownPtr town) : impl_(std::make_unique<Impl>(
   I.town_mesh = buildTownMesh(*I.town);
   I.town_gpu.upload(I.town_mesh);
   for (size_t b = 0; b < vehicleBlueprints().size(); ++b) {
+    const Mesh vehicle = buildVehicleMesh(static_cast<int>(b));
     GpuMesh g;
-    g.upload(buildVehicleMesh(static_cast<int>(b)));
+    g.upload(vehicle);
     I.vehicle_gpu.push_back(g);
+    I.vehicle_casters.push_back(vehicle.casters);
   }
-  for (size_t b = 0; b < vehicleBlueprints().size(); ++b)
-    I.vehicle_casters.push_back(buildVehicleMesh(static_cast<int>(b)).casters);
   const Mesh walker = buildWalkerMesh();
   I.walker_gpu.upload(walker);
   I.walker_casters = walker.casters;
@@ -449,8 +458,7 @@ void drawCamera(Renderer::Impl& I, const CameraSpec& cam, int slot,
   if (L.sun_dir.z() > kMinShadowSunZ) {
     const Eigen::Vector3f sun = L.sun_colour * L.sun_dir.z();
     const Eigen::Vector3f k = L.ambient.cwiseQuotient((L.ambient + sun).cwiseMax(1e-6f));
-    const GLenum only_colour[2] = {GL_COLOR_ATTACHMENT0, GL_NONE};
-    glNamedFramebufferDrawBuffers(T.fbo, 2, only_colour);
+    drawToColourOnly(T.fbo, true);
     glDisable(GL_DEPTH_TEST);
     glStencilOp(GL_KEEP, GL_KEEP, GL_ZERO);
     glEnablei(GL_BLEND, 0);
@@ -464,8 +472,7 @@ void drawCamera(Renderer::Impl& I, const CameraSpec& cam, int slot,
     I.drawShadowDecals(vp, cam_pos, st.draw_calls);
     glDisablei(GL_BLEND, 0);
     glEnable(GL_DEPTH_TEST);
-    const GLenum all[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
-    glNamedFramebufferDrawBuffers(T.fbo, 2, all);
+    drawToColourOnly(T.fbo, false);
   }
   glDisable(GL_STENCIL_TEST);
   // Sky behind everything (depth test LEQUAL at the far plane).
@@ -487,8 +494,7 @@ void drawCamera(Renderer::Impl& I, const CameraSpec& cam, int slot,
   ++st.draw_calls;
   if (L.rain > 0.01f) {
     // Streaks and droplets on the colour target only.
-    const GLenum only_colour[2] = {GL_COLOR_ATTACHMENT0, GL_NONE};
-    glNamedFramebufferDrawBuffers(T.fbo, 2, only_colour);
+    drawToColourOnly(T.fbo, true);
     glDisable(GL_DEPTH_TEST);
     glEnablei(GL_BLEND, 0);
     glBlendFunci(0, GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
@@ -504,8 +510,7 @@ void drawCamera(Renderer::Impl& I, const CameraSpec& cam, int slot,
     ++st.draw_calls;
     glDisablei(GL_BLEND, 0);
     glEnable(GL_DEPTH_TEST);
-    const GLenum all[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
-    glNamedFramebufferDrawBuffers(T.fbo, 2, all);
+    drawToColourOnly(T.fbo, false);
   }
 }
 
@@ -589,21 +594,26 @@ void beginFrame(Renderer::Impl& I, const World& world, const Look* L, RenderStat
   I.updateInstances(world, L ? &L->sun_dir : nullptr);
 }
 
+// Every camera of a rig frame drawn into its slot's targets, none read back.
+void drawRig(Renderer::Impl& I, const World& world, int ego, const Rig& rig, const Weather& weather,
+             uint64_t frame, RenderStats& st) {
+  const ActorState e = world.actor(ego);
+  const Look L = lookOf(weather);
+  beginFrame(I, world, &L, st);
+  // Every camera drawn before any is read: llvmpipe rasterises one camera's
+  // targets on its threads while this one sets up the next camera's draws.
+  for (size_t k = 0; k < rig.cameras.size(); ++k)
+    drawCamera(I, rig.cameras[k], static_cast<int>(k), cameraToWorld(e, rig.cameras[k]), L, frame,
+               st);
+}
+
 }  // namespace
 
 std::vector<CameraImage> Renderer::render(const World& world, int ego, const Rig& rig,
                                           const Weather& weather, uint64_t frame) {
   Impl& I = *impl_;
-  const ActorState e = world.actor(ego);
-  const Look L = lookOf(weather);
-  beginFrame(I, world, &L, stats_);
+  drawRig(I, world, ego, rig, weather, frame, stats_);
   const int n = static_cast<int>(rig.cameras.size());
-  // Every camera drawn before any is read: llvmpipe rasterises one camera's
-  // targets on its threads while this one sets up the next camera's draws.
-  for (int k = 0; k < n; ++k) {
-    const CameraSpec& cam = rig.cameras[static_cast<size_t>(k)];
-    drawCamera(I, cam, k, cameraToWorld(e, cam), L, frame, stats_);
-  }
   for (int k = 0; k < n; ++k) startReadBack(I, rig.cameras[static_cast<size_t>(k)], k);
   std::vector<CameraImage> out;
   for (int k = 0; k < n; ++k)
@@ -613,13 +623,7 @@ std::vector<CameraImage> Renderer::render(const World& world, int ego, const Rig
 
 void Renderer::renderNoReadback(const World& world, int ego, const Rig& rig, const Weather& weather,
                                 uint64_t frame) {
-  Impl& I = *impl_;
-  const ActorState e = world.actor(ego);
-  const Look L = lookOf(weather);
-  beginFrame(I, world, &L, stats_);
-  for (size_t k = 0; k < rig.cameras.size(); ++k)
-    drawCamera(I, rig.cameras[k], static_cast<int>(k), cameraToWorld(e, rig.cameras[k]), L, frame,
-               stats_);
+  drawRig(*impl_, world, ego, rig, weather, frame, stats_);
   glFinish();
 }
 
