@@ -26,6 +26,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(spdlog REQUIRED)
+find_package(pugixml REQUIRED)  # OpenDRIVE maps
 find_package(CLI11 CONFIG QUIET)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)

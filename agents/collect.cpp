@@ -132,6 +132,7 @@ ScenarioSpec collectionScene() {
   ScenarioSpec s;
   s.min_route_m = 300;
   s.max_route_m = 1500;
+  s.shrink_route = true;
   s.vehicles = s.walkers = s.parked_per_km = -1;
   return s;
 }

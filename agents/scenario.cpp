@@ -1,5 +1,6 @@
 #include "agents/scenario.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -8,8 +9,24 @@
 
 namespace dt {
 
+namespace {
+
+Route drawRoute(const Town& town, const ScenarioSpec& spec, uint64_t seed) {
+  const RoutePlanner planner(town);
+  try {
+    return planner.random(spec.min_route_m, spec.max_route_m, seed);
+  } catch (const NoRoute&) {
+    if (!spec.shrink_route) throw;
+    const auto [lo, hi] = planner.lengthRange();
+    if (hi <= 0) throw;
+    return planner.random(std::max(lo, 0.5 * hi), hi, seed);
+  }
+}
+
+}  // namespace
+
 Scenario::Scenario(TownPtr town, const ScenarioSpec& spec)
-    : route_(RoutePlanner(*town).random(spec.min_route_m, spec.max_route_m, spec.route_seed)) {
+    : route_(drawRoute(*town, spec, spec.route_seed)) {
   const uint64_t rep = static_cast<uint64_t>(spec.repetition);
   WorldConfig cfg;
   cfg.substeps = spec.substeps;
@@ -28,7 +45,7 @@ Scenario::Scenario(TownPtr town, const ScenarioSpec& spec)
     for (uint64_t attempt = 0; attempt < 200 && !placed; ++attempt) {
       const uint64_t seed =
           spec.route_seed * 1000003ull + static_cast<uint64_t>(k) * 7919ull + attempt * 104729ull;
-      Route r = RoutePlanner(*town).random(spec.min_route_m, spec.max_route_m, seed);
+      Route r = drawRoute(*town, spec, seed);
       const Pose2 p = r.start(*town);
       bool clear = true;
       for (const Vec2& q : starts) clear = clear && (p.p - q).norm() >= 20.0;

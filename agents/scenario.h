@@ -18,6 +18,9 @@ struct ScenarioSpec {
   uint64_t route_seed = 0;
   int repetition = 0;
   double min_route_m = 500, max_route_m = 2000;
+  // When the town has no route of min-max m (a small imported map), take the
+  // longer half of the routes it has instead of failing (render, collect).
+  bool shrink_route = false;
   int vehicles = 0, walkers = 0;
   double jaywalkers = 0.1;
   int parked_per_km = 0;

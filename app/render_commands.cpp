@@ -32,6 +32,7 @@ ScenarioSpec sceneSpec(const std::string& weather, uint64_t seed, int vehicles, 
   s.route_seed = seed;
   s.vehicles = vehicles;
   s.walkers = walkers;
+  s.shrink_route = true;
   return s;
 }
 

@@ -188,10 +188,16 @@ Suite loadSuite(const std::string& spec) {
         throw InputError(where + ": '" + key + "' must be a non-empty list");
       return yamlValue<std::vector<std::string>>(n, key, "a list of names", where);
     };
-    const auto towns = list("towns"), weathers = list("weathers");
-    for (const auto& t : towns)  // the names checked, no town built
+    auto towns = list("towns");
+    const auto weathers = list("weathers");
+    for (auto& t : towns) {  // the names checked, no town built
       if (!findTownSpec(t, where + ": town"))
         throw InputError(where + ": unknown town '" + t + "'; valid: " + validTownNames());
+      // An OpenDRIVE file named relative to the suite file's folder.
+      const std::filesystem::path p(t);
+      if (isOpenDrivePath(t) && p.is_relative())
+        t = (std::filesystem::path(spec).parent_path() / p).lexically_normal().string();
+    }
     for (const auto& w : weathers) weatherByName(w);
     const int routes =
         n["routes_per_pair"] ? yamlValue<int>(n, "routes_per_pair", "an integer", where) : 1;

@@ -127,8 +127,11 @@ Route RoutePlanner::random(double min_length, double max_length, uint64_t seed) 
     const SpawnPoint& b = spawns[rng() % spawns.size()];
     const double crow = (a.pose.p - b.pose.p).norm();
     if (crow < 0.5 * min_length || crow > max_length) continue;
-    Route r = plan(a.lane, a.s, b.lane, b.s);
-    if (r.length >= min_length && r.length <= max_length) return r;
+    try {  // an imported map need not be strongly connected
+      Route r = plan(a.lane, a.s, b.lane, b.s);
+      if (r.length >= min_length && r.length <= max_length) return r;
+    } catch (const NoRoute&) {
+    }
   }
   throw NoRoute("route: no route of " + std::to_string(min_length) + "-" +
                 std::to_string(max_length) + " m found in town " + town_.name());

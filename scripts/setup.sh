@@ -18,6 +18,8 @@ PACKAGES=(
   libhdf5-dev python3-h5py libssl-dev
   # configs, JSON, CLI, logging
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev
+  # OpenDRIVE maps (XML)
+  libpugixml-dev
   # tests and benchmarks; clang for `make sanitize` (ASan, UBSan, LSan, libFuzzer)
   libgtest-dev libgmock-dev libbenchmark-dev clang-14 libclang-rt-14-dev
   # the Python package (pybind11 extension), its tests and the PyTorch examples

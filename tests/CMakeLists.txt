@@ -22,6 +22,7 @@ endif()
 add_executable(dreamtown_tests
   test_geometry.cpp
   test_town.cpp
+  test_opendrive.cpp
   test_world.cpp
   test_bev.cpp
   test_route.cpp

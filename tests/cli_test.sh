@@ -32,6 +32,16 @@ check unknown-rig 2 "valid: front, surround6" "$bin" render --town Harbor --rig 
 check render-bad-weather 2 "unknown weather 'Dusk'" "$bin" render --town Harbor --weather Dusk --out "$tmp/r"
 check render 0 "wrote" "$bin" render --town Maple --weather WetSunset --rig front --ticks 5 --vehicles 5 --walkers 5 --out "$tmp/r"
 check list-rigs 0 "surround6" "$bin" list rigs
+odr="$(dirname "$0")/data/opendrive"
+check odr-town 0 '"style": "opendrive"' "$bin" town --town "$odr/junction4.xodr" --map "$tmp/j4.png"
+check odr-missing 2 "nowhere.xodr: cannot open the OpenDRIVE file" "$bin" town --town "$tmp/nowhere.xodr"
+sed 's|<line/>|<clothoid/>|' "$odr/straight.xodr" >"$tmp/bad.xodr"
+check odr-bad-geometry 2 "bad.xodr:7: <clothoid>: unknown geometry 'clothoid'; valid: line, arc" "$bin" town --town "$tmp/bad.xodr"
+cp "$odr/junction4.xodr" "$tmp/"
+printf 'name: odr\ntowns: [junction4.xodr]\nweathers: [ClearNoon]\n' >"$tmp/odr_suite.yaml"
+check odr-suite 2 "asks for a route of 500-2000 m" "$bin" eval --agent expert:rrtconnect --suite "$tmp/odr_suite.yaml" --out "$tmp/odr_ev"
+printf 'route_length_m: [50, 250]\nvehicles: 2\nwalkers: 2\n' >>"$tmp/odr_suite.yaml"
+check odr-eval 0 "expert:rrtconnect \\| 3 \\| [0-9.]+ \\[" "$bin" eval --agent expert:rrtconnect --suite "$tmp/odr_suite.yaml" --out "$tmp/odr_ev"
 check list-planners 0 "sst" "$bin" list planners
 printf '%s\n' '{"route_length_m": 1000, "distance_completed_m": 1000, "outside_lanes_m": 0, "status": "completed", "infractions": [{"type": "collision_vehicle", "t": 12.5}]}' \
   '{"route_length_m": 800, "distance_completed_m": 200, "outside_lanes_m": 20, "status": "failed", "infractions": [{"type": "route_deviation", "t": 40}]}' >"$tmp/log.jsonl"

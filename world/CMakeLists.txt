@@ -3,6 +3,8 @@
 add_library(dreamtown_world
   command.cpp
   geometry.cpp
+  opendrive.cpp
+  opendrive_import.cpp
   io.cpp
   town.cpp
   town_builder.cpp
@@ -24,7 +26,7 @@ add_library(dreamtown_world
 target_include_directories(dreamtown_world PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dreamtown_world
   PUBLIC Eigen3::Eigen PkgConfig::BULLET nlohmann_json::nlohmann_json
-  PRIVATE ${OpenCV_LIBS} spdlog::spdlog yaml-cpp)
+  PRIVATE ${OpenCV_LIBS} spdlog::spdlog yaml-cpp pugixml::pugixml)
 target_include_directories(dreamtown_world SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(dreamtown_world PRIVATE PkgConfig::HDF5)
 target_compile_options(dreamtown_world PRIVATE ${DT_WARNINGS})

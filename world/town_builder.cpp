@@ -143,7 +143,8 @@ void TownBuilder::computeTrims() {
         const double sn = std::abs(std::sin(wrapAngle(b.heading - a.heading)));
         if (sn > 0.25) t = std::max(t, b.half / sn);
       }
-      (a.starts ? trim_[a.edge].first : trim_[a.edge].second) = t + margin;
+      const double fixed = a.starts ? g_.edges[a.edge].trim_a : g_.edges[a.edge].trim_b;
+      (a.starts ? trim_[a.edge].first : trim_[a.edge].second) = fixed >= 0 ? fixed : t + margin;
     }
   }
 }
@@ -153,7 +154,7 @@ void TownBuilder::makeRoads() {
     const auto& ed = g_.edges[e];
     const double L = ed.geom.length();
     const double s0 = trim_[e].first, s1 = L - trim_[e].second;
-    if (s1 - s0 < 8.0)
+    if (s1 - s0 < p_.min_road_length)
       throw std::runtime_error("town generator: road " + std::to_string(e) +
                                " is too short after junction trimming");
     Road r;
@@ -218,6 +219,11 @@ void TownBuilder::link(LaneId from, LaneId to, JunctionId j, Turn turn) {
   t_.lanes_.push_back(std::move(c));
 }
 
+bool TownBuilder::allowed(size_t n, const Arm& in, const Arm& out) const {
+  const auto& m = g_.nodes[n].movements;
+  return m.empty() || std::find(m.begin(), m.end(), std::make_pair(in.edge, out.edge)) != m.end();
+}
+
 void TownBuilder::makeJunctions() {
   auto inc = incidence();
   arms_.assign(g_.nodes.size(), {});
@@ -260,7 +266,7 @@ void TownBuilder::makeJunctions() {
       if (ai.in.empty()) continue;
       const double h_in = wrapAngle(ai.heading + kPi);
       for (const Arm& ao : arms_[n]) {
-        if (&ao == &ai || ao.out.empty()) continue;
+        if (&ao == &ai || ao.out.empty() || !allowed(n, ai, ao)) continue;
         const Turn turn = classify(wrapAngle(ao.heading - h_in));
         const int ni = static_cast<int>(ai.in.size()), no = static_cast<int>(ao.out.size());
         if (turn == Turn::Straight) {
@@ -279,7 +285,7 @@ void TownBuilder::makeJunctions() {
       const Arm* rightmost = nullptr;
       double lo = 1e9, hi = -1e9;
       for (const Arm& ao : arms_[n]) {
-        if (&ao == &ai || ao.out.empty()) continue;
+        if (&ao == &ai || ao.out.empty() || !allowed(n, ai, ao)) continue;
         const double th = wrapAngle(ao.heading - h_in);
         if (th > hi) hi = th, leftmost = &ao;
         if (th < lo) lo = th, rightmost = &ao;
@@ -329,7 +335,10 @@ void TownBuilder::makeControl(size_t n) {
   Junction& j = t_.junctions_[n];
   auto& arms = arms_[n];
   if (j.bend || j.roundabout || arms.size() < 3) return;
-  const bool signal = uni(0, 1) < g_.nodes[n].signal_probability;
+  using Control = RoadGraph::Node::Control;
+  const Control control = g_.nodes[n].control;
+  const bool signal = control == Control::Signals ||
+                      (control == Control::Generated && uni(0, 1) < g_.nodes[n].signal_probability);
   // Stop lines and crosswalks on every incoming arm.
   auto stopLine = [&](const Arm& a, Vec2& p0, Vec2& p1, Vec2& pole, double& yaw) {
     const Lane& inner = t_.lanes_[a.in.front()];
@@ -340,6 +349,17 @@ void TownBuilder::makeControl(size_t n) {
     p1 = outer.centre.pointAt(s_out) - leftNormal(h) * (outer.width / 2);
     pole = p1 - leftNormal(h) * 0.8;
     yaw = wrapAngle(h + kPi);
+  };
+  auto addStopSign = [&](const Arm& a) {
+    StopSign s;
+    s.junction = j.id;
+    s.road = a.road;
+    stopLine(a, s.stop_line_a, s.stop_line_b, s.p, s.yaw);
+    t_.stop_signs_.push_back(s);
+    for (LaneId l : a.in) {
+      t_.lanes_[l].ends_at = j.id;
+      t_.lanes_[l].stop_sign = true;
+    }
   };
   for (const Arm& a : arms) {
     const Road& r = t_.roads_[a.road];
@@ -389,6 +409,15 @@ void TownBuilder::makeControl(size_t n) {
     }
     return;
   }
+  if (control == Control::None) return;
+  if (control == Control::Stops) {
+    for (const Arm& a : arms) {
+      const auto& ed = g_.edges[a.edge];
+      if (a.in.empty() || !(a.starts ? ed.stop_a : ed.stop_b)) continue;
+      addStopSign(a);
+    }
+    return;
+  }
   // Unsignalised: all-way stop, or two-way stop when one road clearly dominates.
   size_t max_lanes = 0, min_lanes = 99;
   for (const Arm& a : arms) {
@@ -398,15 +427,7 @@ void TownBuilder::makeControl(size_t n) {
   for (const Arm& a : arms) {
     if (a.in.empty()) continue;
     if (max_lanes > min_lanes && a.in.size() + a.out.size() == max_lanes) continue;  // major road
-    StopSign s;
-    s.junction = j.id;
-    s.road = a.road;
-    stopLine(a, s.stop_line_a, s.stop_line_b, s.p, s.yaw);
-    t_.stop_signs_.push_back(s);
-    for (LaneId l : a.in) {
-      t_.lanes_[l].ends_at = j.id;
-      t_.lanes_[l].stop_sign = true;
-    }
+    addStopSign(a);
   }
 }
 

@@ -57,6 +57,8 @@ class TownBuilder {
   static Turn classify(double theta);
 
   void link(LaneId from, LaneId to, JunctionId j, Turn turn);
+  // Whether node n's movement list allows driving from arm `in` into arm `out`.
+  bool allowed(size_t n, const Arm& in, const Arm& out) const;
 
   void makeJunctions();
 

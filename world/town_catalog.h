@@ -32,7 +32,8 @@ std::string validTownNames();  // for error messages
 Town generateTown(const std::string& style, uint64_t seed, const std::string& name = "");
 
 // A user's town spec read without generating the town: a named town
-// ("Harbor"), a style ("grid") or "style:seed".
+// ("Harbor"), a style ("grid"), "style:seed" or an OpenDRIVE file ("a/b.xodr",
+// style "opendrive"; the file is read when the town is made).
 struct TownSpec {
   const NamedTown* named = nullptr;  // set for a named town
   std::string style;
@@ -41,6 +42,9 @@ struct TownSpec {
 // nullopt when the name is neither a named town nor a style; throws InputError
 // (naming `what` and the spec) when the seed after the colon is malformed.
 std::optional<TownSpec> findTownSpec(const std::string& spec, const std::string& what = "--town");
+
+// Whether a town spec names an OpenDRIVE file (ends in .xodr).
+bool isOpenDrivePath(const std::string& spec);
 
 // Resolves a user's town spec (see TownSpec). `seed` overrides the seed of
 // either. Throws InputError.

@@ -6,6 +6,7 @@
 
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "world/town.h"
@@ -18,6 +19,14 @@ struct RoadGraph {
     bool roundabout = false;  // expanded into a one-way ring by the builder
     double ring_radius = 22;
     double signal_probability = 0;  // for crossings of three or more arms
+    // Junction control. Generated: signals with signal_probability, else stop
+    // signs by the builder's rule. Signals / None: as named (None leaves right
+    // of way to the arbiter). Stops: stop signs on the arms whose edge sets
+    // stop_a / stop_b at this node.
+    enum class Control { Generated, Signals, Stops, None } control = Control::Generated;
+    // Allowed movements as (incoming edge, outgoing edge); empty allows every
+    // movement but U-turns.
+    std::vector<std::pair<int, int>> movements;
   };
   struct Edge {
     int a = 0, b = 0;
@@ -27,6 +36,10 @@ struct RoadGraph {
     double speed_limit = 13.9;
     double sidewalk_width = 3.0;
     bool sidewalk_left = true, sidewalk_right = true;
+    // How far the road is cut back from node a / node b; negative: computed
+    // from the crossing roads' widths (the geometry then runs node to node).
+    double trim_a = -1, trim_b = -1;
+    bool stop_a = false, stop_b = false;  // stop signs with Control::Stops
   };
   std::vector<Node> nodes;
   std::vector<Edge> edges;
@@ -40,6 +53,7 @@ struct StyleParams {
   double tree_spacing = 14;                // along sidewalks, metres (0 = none)
   int park_trees = 40;
   double street_light_spacing = 30;
+  double min_road_length = 8;  // shortest road left between two junctions (m)
 };
 
 // Builds the Town (throws std::runtime_error if the graph cannot be realised).

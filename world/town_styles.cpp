@@ -5,6 +5,7 @@
 #include <numeric>
 #include <random>
 
+#include "world/opendrive.h"
 #include "world/town_catalog.h"
 #include "world/town_generator.h"
 
@@ -359,7 +360,7 @@ std::string validTownNames() {
   s += "; or a style [";
   std::string st;
   for (const auto& x : townStyles()) st += (st.empty() ? "" : ", ") + x.name;
-  return s + st + "] optionally with a seed as STYLE:SEED";
+  return s + st + "] optionally with a seed as STYLE:SEED; or an OpenDRIVE file PATH.xodr";
 }
 
 std::string townSplit(const std::string& name) {
@@ -397,6 +398,7 @@ Town generateTown(const std::string& style, uint64_t seed, const std::string& na
 }
 
 std::optional<TownSpec> findTownSpec(const std::string& spec, const std::string& what) {
+  if (isOpenDrivePath(spec)) return TownSpec{nullptr, "opendrive", std::nullopt};
   for (const auto& t : namedTowns())
     if (t.name == spec) return TownSpec{&t, t.style, std::nullopt};
   TownSpec out;
@@ -407,7 +409,12 @@ std::optional<TownSpec> findTownSpec(const std::string& spec, const std::string&
   return out;
 }
 
+bool isOpenDrivePath(const std::string& spec) {
+  return spec.size() > 5 && spec.compare(spec.size() - 5, 5, ".xodr") == 0;
+}
+
 TownPtr makeTown(const std::string& spec, std::optional<uint64_t> seed) {
+  if (isOpenDrivePath(spec)) return std::make_shared<const Town>(odr::importOpenDrive(spec));
   const std::optional<TownSpec> t = findTownSpec(spec);
   if (!t) throw InputError("unknown town '" + spec + "'; valid: " + validTownNames());
   if (t->named) {

@@ -1,0 +1,294 @@
+// OpenDRIVE import: the reference-line maths against closed forms, the
+// parser's errors, and the towns built from the small files in
+// tests/data/opendrive (written by generate.py there).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "planners/route.h"
+#include "world/opendrive.h"
+#include "world/town_catalog.h"
+
+namespace dt {
+namespace {
+
+using odr::buildTown;
+using odr::Cubic;
+using odr::evalCubics;
+using odr::Geometry;
+using odr::importOpenDrive;
+using odr::Map;
+using odr::parseOpenDrive;
+using odr::RefPoint;
+using odr::sampleGeometry;
+
+std::string dataPath(const std::string& name) {
+  return std::string(DT_SOURCE_DIR) + "/tests/data/opendrive/" + name;
+}
+
+std::string readText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// A copy of a test file with one substitution, in a temporary folder.
+std::string edited(const std::string& name, const std::string& from, const std::string& to) {
+  std::string text = readText(dataPath(name));
+  const size_t at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  text.replace(at, from.size(), to);
+  const auto dir = std::filesystem::temp_directory_path() / "dt_odr_test";
+  std::filesystem::create_directories(dir);
+  const std::string out = (dir / ("edited_" + name)).string();
+  std::ofstream(out) << text;
+  return out;
+}
+
+// Normalised Fresnel integrals C(z) = int_0^z cos(pi t^2 / 2) dt and S(z), by
+// their power series (converging for the |z| < 3 used here).
+void fresnel(double z, double& C, double& S) {
+  C = S = 0;
+  const double a = kPi / 2;
+  double fact = 1;  // n!
+  for (int n = 0; n < 60; ++n) {
+    if (n > 0) fact *= n;
+    const double term = std::pow(a, n) * std::pow(z, 2 * n + 1) / (fact * (2 * n + 1));
+    const int k = n / 2;
+    const double sign = (k % 2 == 0) ? 1.0 : -1.0;
+    (n % 2 == 0 ? C : S) += sign * term;
+  }
+}
+
+Geometry make(Geometry::Kind k, double length) {
+  Geometry g;
+  g.kind = k;
+  g.length = length;
+  g.x = 10;
+  g.y = -5;
+  g.hdg = 0.4;
+  return g;
+}
+
+TEST(OpenDrive, LineAndArcEndWhereTheClosedFormsSay) {
+  Geometry line = make(Geometry::Kind::Line, 50);
+  auto pts = sampleGeometry(line, 1.0);
+  EXPECT_NEAR(pts.back().p.x(), 10 + 50 * std::cos(0.4), 1e-9);
+  EXPECT_NEAR(pts.back().p.y(), -5 + 50 * std::sin(0.4), 1e-9);
+  EXPECT_NEAR(pts.back().s, 50, 1e-12);
+
+  Geometry arc = make(Geometry::Kind::Arc, 100);
+  arc.curvature = -0.02;  // a right-hand quarter... of radius 50 m
+  pts = sampleGeometry(arc, 1.0);
+  const Vec2 centre = Vec2{10, -5} + leftNormal(0.4) * (1 / arc.curvature);
+  for (const RefPoint& q : pts) EXPECT_NEAR((q.p - centre).norm(), 50, 1e-9);
+  EXPECT_NEAR(pts.back().hdg, wrapAngle(0.4 - 2.0), 1e-12);
+}
+
+TEST(OpenDrive, ClothoidEndPoseMatchesTheFresnelIntegrals) {
+  // Curvature 0 -> k1 over L: heading c t^2 / 2 with c = k1 / L, and the end
+  // (x, y) = sqrt(pi / c) (C(z), S(z)) with z = L sqrt(c / pi), in the
+  // geometry's own frame.
+  for (double k1 : {0.01, 0.05, -0.08}) {
+    Geometry sp = make(Geometry::Kind::Spiral, 60);
+    sp.curv_start = 0;
+    sp.curv_end = k1;
+    const auto pts = sampleGeometry(sp, 2.0);
+    const double c = std::abs(k1) / 60, z = 60 * std::sqrt(c / kPi);
+    double C, S;
+    fresnel(z, C, S);
+    const double u = std::sqrt(kPi / c) * C, v = std::sqrt(kPi / c) * S * (k1 > 0 ? 1 : -1);
+    const Vec2 want = Vec2{10, -5} + unitFromHeading(0.4) * u + leftNormal(0.4) * v;
+    EXPECT_NEAR(pts.back().p.x(), want.x(), 1e-6) << k1;
+    EXPECT_NEAR(pts.back().p.y(), want.y(), 1e-6) << k1;
+    EXPECT_NEAR(pts.back().hdg, wrapAngle(0.4 + k1 * 60 / 2), 1e-12);
+    EXPECT_NEAR(Polyline([&] {
+                  std::vector<Vec2> v;
+                  for (const auto& q : pts) v.push_back(q.p);
+                  return v;
+                }())
+                    .length(),
+                60, 0.01);
+  }
+}
+
+TEST(OpenDrive, PolynomialsEndOnTheirCurveAtTheirLength) {
+  // paramPoly3 (normalised): the end is (u(1), v(1)) in the local frame, the
+  // end heading the derivative's direction.
+  Geometry pp = make(Geometry::Kind::ParamPoly3, 0);
+  pp.bu = 120;
+  pp.cv = 90;
+  pp.dv = -60;
+  double L = 0;
+  for (int i = 0; i < 100000; ++i) {
+    const double p = (i + 0.5) / 100000;
+    L += std::hypot(120, 180 * p - 180 * p * p) / 100000;
+  }
+  pp.length = L;
+  auto pts = sampleGeometry(pp, 1.0);
+  const Vec2 end = Vec2{10, -5} + unitFromHeading(0.4) * 120 + leftNormal(0.4) * 30;
+  EXPECT_NEAR((pts.back().p - end).norm(), 0, 1e-6);
+  EXPECT_NEAR(pts.back().hdg, 0.4, 1e-9);  // v'(1) = 0
+  // Half way along the arc length is the S-bend's centre, by symmetry.
+  pts = sampleGeometry(pp, L / 100 * (1 + 1e-9));
+  ASSERT_EQ(pts.size(), 101u);
+  const RefPoint mid = pts[50];
+  EXPECT_NEAR(mid.s, L / 2, 1e-9);
+  EXPECT_NEAR((mid.p - (Vec2{10, -5} + unitFromHeading(0.4) * 60 + leftNormal(0.4) * 15)).norm(), 0,
+              0.01);
+
+  // poly3 v = 0.002 u^2: every sample lies on the parabola and the samples
+  // are evenly spaced along the curve.
+  Geometry p3 = make(Geometry::Kind::Poly3, 0);
+  p3.hdg = 0;
+  p3.x = p3.y = 0;
+  p3.c = 0.002;
+  double Lp = 0;
+  for (int i = 0; i < 100000; ++i) Lp += std::hypot(1, 0.004 * (i + 0.5) * 1e-3) * 1e-3;
+  p3.length = Lp;
+  pts = sampleGeometry(p3, 1.0);
+  for (const RefPoint& q : pts) EXPECT_NEAR(q.p.y(), 0.002 * q.p.x() * q.p.x(), 1e-9);
+  EXPECT_NEAR(pts.back().p.x(), 100, 1e-4);
+  EXPECT_NEAR(pts.back().hdg, std::atan(0.4), 1e-6);
+}
+
+TEST(OpenDrive, CubicRecordsApplyFromTheirStart) {
+  const std::vector<Cubic> w = {{0, 3.0, 0.1, 0, 0}, {10, 4.0, 0, 0.01, 0}};
+  EXPECT_DOUBLE_EQ(evalCubics(w, 5), 3.5);
+  EXPECT_DOUBLE_EQ(evalCubics(w, 10), 4.0);
+  EXPECT_DOUBLE_EQ(evalCubics(w, 20), 5.0);
+  EXPECT_DOUBLE_EQ(evalCubics({}, 3), 0.0);
+}
+
+TEST(OpenDrive, SingleRoadsBuildTheirLanes) {
+  for (const char* name : {"straight", "arc", "spiral", "parampoly3", "poly3"}) {
+    const Map m = parseOpenDrive(dataPath(std::string(name) + ".xodr"));
+    ASSERT_EQ(m.roads.size(), 1u) << name;
+    const Town t = buildTown(m);
+    const TownStats st = t.stats();
+    EXPECT_EQ(st.lanes, 2) << name;
+    EXPECT_NEAR(st.road_length_m, m.roads[0].length, 0.005 * m.roads[0].length) << name;
+    EXPECT_NEAR(st.lane_length_m, 2 * m.roads[0].length, 0.02 * m.roads[0].length) << name;
+    EXPECT_EQ(t.sidewalks().size(), 2u) << name;
+    EXPECT_GT(st.buildings, 0) << name;
+    EXPECT_EQ(t.name(), name);
+    EXPECT_EQ(t.style(), "opendrive");
+    // 50 km/h from the road's <type>.
+    EXPECT_NEAR(t.lane(0).speed_limit, 50 / 3.6, 1e-9);
+  }
+}
+
+TEST(OpenDrive, LaneWidthPolynomialAndOffsetPlaceTheLanes) {
+  const Town t = buildTown(parseOpenDrive(dataPath("lane_width.xodr")));
+  ASSERT_EQ(t.roads().size(), 1u);
+  const Road& r = t.roads()[0];
+  EXPECT_EQ(r.forward.size(), 2u);
+  EXPECT_EQ(r.backward.size(), 2u);
+  // Widths 3.4 + 0.002 s over 100 m: the mean is 3.5.
+  EXPECT_NEAR(r.lane_width, 3.5, 1e-6);
+  // The centre line is the reference line moved 0.5 m to its left.
+  for (const Vec2& p : r.centre.points()) EXPECT_NEAR(p.y(), 0.5, 1e-9);
+  // The outer forward lane's centre 1.5 lane widths right of the centre line.
+  EXPECT_NEAR(t.lane(r.forward[1]).centre.pointAt(50).y(), 0.5 - 1.5 * 3.5, 1e-6);
+}
+
+TEST(OpenDrive, SignalisedFourWayJunctionFollowsItsConnections) {
+  const Town t = buildTown(parseOpenDrive(dataPath("junction4.xodr")));
+  const TownStats st = t.stats();
+  EXPECT_EQ(st.signalized_junctions, 1);
+  EXPECT_EQ(t.lights().size(), 4u);
+  EXPECT_TRUE(t.stopSigns().empty());
+  int connectors = 0, left = 0, right = 0, straight = 0;
+  for (const Lane& l : t.lanes()) {
+    if (!l.isConnector()) continue;
+    ++connectors;
+    left += l.turn == Turn::Left;
+    right += l.turn == Turn::Right;
+    straight += l.turn == Turn::Straight;
+  }
+  EXPECT_EQ(connectors, 12);
+  EXPECT_EQ(left, 4);
+  EXPECT_EQ(right, 4);
+  EXPECT_EQ(straight, 4);
+  EXPECT_EQ(t.crosswalks().size(), 4u);
+  // The file's roads start 12 m from the junction's centre: not trimmed.
+  for (const Road& r : t.roads()) EXPECT_NEAR(r.centre.length(), 100, 1e-6);
+
+  // Without the connection 1 -> 3 (road 1's straight on), that movement is gone.
+  std::string straight_on;
+  for (const auto& r : parseOpenDrive(dataPath("junction4.xodr")).roads)
+    if (r.inJunction() && r.predecessor->id == "1" && r.successor->id == "3") straight_on = r.id;
+  ASSERT_FALSE(straight_on.empty());
+  const std::string conn =
+      "<connection id=\"" + straight_on + "\" incomingRoad=\"1\" connectingRoad=\"" + straight_on +
+      "\" contactPoint=\"start\"><laneLink from=\"1\" to=\"-1\"/></connection>";
+  const Town fewer = buildTown(parseOpenDrive(edited("junction4.xodr", conn, "")));
+  int c2 = 0;
+  for (const Lane& l : fewer.lanes()) c2 += l.isConnector();
+  EXPECT_EQ(c2, 11);
+}
+
+TEST(OpenDrive, TJunctionStopSignOnItsStem) {
+  const Town t = buildTown(parseOpenDrive(dataPath("tjunction.xodr")));
+  EXPECT_EQ(t.stats().signalized_junctions, 0);
+  ASSERT_EQ(t.stopSigns().size(), 1u);
+  EXPECT_EQ(t.stopSigns()[0].road, 1);  // the file's road 2, the second road read
+  int connectors = 0;
+  for (const Lane& l : t.lanes()) connectors += l.isConnector();
+  EXPECT_EQ(connectors, 6);
+  // Routes cross the junction although the arms end in dead ends.
+  const RoutePlanner planner(t);
+  const Route r = planner.random(50, 250, 3);
+  EXPECT_GT(r.length, 50);
+}
+
+TEST(OpenDrive, ImportIsDeterministic) {
+  const Town a = importOpenDrive(dataPath("junction4.xodr"));
+  const Town b = importOpenDrive(dataPath("junction4.xodr"));
+  ASSERT_EQ(a.buildings().size(), b.buildings().size());
+  for (size_t i = 0; i < a.buildings().size(); ++i)
+    EXPECT_EQ(a.buildings()[i].centre, b.buildings()[i].centre);
+  EXPECT_EQ(a.props().size(), b.props().size());
+}
+
+void expectError(const std::string& path, const std::string& pattern) {
+  try {
+    buildTown(parseOpenDrive(path));
+    ADD_FAILURE() << "no error for " << path;
+  } catch (const InputError& e) {
+    EXPECT_TRUE(std::regex_search(std::string(e.what()), std::regex(pattern)))
+        << e.what() << "\n  wanted: " << pattern;
+  }
+}
+
+TEST(OpenDrive, BadFilesNameTheElementAndLine) {
+  // straight.xodr's geometry is on line 7.
+  expectError(edited("straight.xodr", " length=\"200.000000\">", ">"),
+              R"(:7: <geometry>: missing attribute 'length')");
+  expectError(edited("straight.xodr", "<line/>", "<clothoid/>"),
+              R"(:7: <clothoid>: unknown geometry 'clothoid'; valid: line, arc, spiral, poly3, )"
+              R"(paramPoly3)");
+  expectError(edited("straight.xodr", "hdg=\"0.000000000\"", "hdg=\"north\""),
+              R"(:7: <geometry>: attribute 'hdg' is not a finite number: 'north')");
+  expectError(edited("junction4.xodr", "<predecessor elementType=\"junction\" elementId=\"100\"/>",
+                     "<predecessor elementType=\"junction\" elementId=\"999\"/>"),
+              R"(:4: <road>: road 1's predecessor names junction '999', which the file does not )"
+              R"(have)");
+  expectError(edited("straight.xodr", "</planView>", "</planVieww>"), R"(:8: not well-formed XML)");
+  expectError(edited("straight.xodr", "length=\"200.000000\" id", "length=\"300\" id"),
+              R"(road 1 is 300.000000 m long but its geometry adds up to 200)");
+  expectError(edited("straight.xodr", "<OpenDRIVE>", "<OpenSCENARIO>"),
+              R"(not well-formed|no <OpenDRIVE> root)");
+  expectError(dataPath("missing.xodr"), R"(missing.xodr: cannot open)");
+  // The CLI's path: makeTown reads a .xodr spec.
+  EXPECT_THROW(makeTown(dataPath("missing.xodr")), InputError);
+  EXPECT_TRUE(findTownSpec("a/b/c.xodr").has_value());
+}
+
+}  // namespace
+}  // namespace dt

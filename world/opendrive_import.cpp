@@ -1,0 +1,421 @@
+// OpenDRIVE map -> RoadGraph -> Town. The file's roads outside junctions
+// become the graph's edges (their lane-0 border as the centre line, their
+// driving lanes, widths, sidewalks and speed), its junctions, road-to-road
+// links and dead ends the nodes; the junctions' connections say which
+// movements exist and the signals which control applies. The builder then
+// makes the connector lanes, stop lines, crosswalks and scenery as for our
+// own styles.
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "world/opendrive.h"
+#include "world/town_catalog.h"
+#include "world/town_generator.h"
+
+namespace dt::odr {
+
+namespace {
+
+constexpr double kDefaultSpeed = 13.9;  // m/s, when the file gives none
+constexpr double kLinkGap = 1.5;        // m cut back at road-to-road links (room for a connector)
+
+struct SideLanes {
+  int driving = 0;
+  const Lane* sidewalk = nullptr;
+  std::vector<std::string> dropped;  // lane types not modelled
+};
+
+// One run of lane sections with the same driving lane counts: one edge.
+struct Piece {
+  const Road* road = nullptr;
+  double s0 = 0, s1 = 0;
+  int forward = 0, backward = 0;
+  std::vector<const LaneSection*> sections;
+  int edge = 0;
+};
+
+class Importer {
+ public:
+  Importer(const Map& m, std::vector<std::string>* warnings) : m_(m), warnings_(warnings) {}
+
+  Town build() {
+    for (const Road& r : m_.roads) {
+      if (roads_.count(r.id)) throw InputError(at(r.line, "road") + "duplicate road id " + r.id);
+      roads_[r.id] = &r;
+    }
+    for (const Junction& j : m_.junctions) junctions_[j.id] = &j;
+    for (const Road& r : m_.roads) checkLinks(r);
+    for (const Road& r : m_.roads)
+      if (!r.inJunction()) makePieces(r);
+    if (pieces_.empty())
+      throw InputError(m_.path + ": every road lies inside a junction; there is no road to drive");
+    makeEdges();
+    makeMovements();
+    makeControl();
+    if (!elevated_.empty())
+      warn(std::to_string(elevated_.size()) + " road(s) have elevation or superelevation (" +
+           list(elevated_) + "); the world is planar, so they are flattened");
+    for (const auto& [type, n] : dropped_)
+      warn(std::to_string(n) + " lane(s) of type '" + type +
+           "' are not modelled (the sidewalk, if any, moves in to the driving lanes)");
+    if (yields_ > 0)
+      warn(std::to_string(yields_) + " yield sign(s): read as right of way (no stop)");
+    StyleParams p;
+    p.min_road_length = 0.5;
+    try {
+      return dt::buildTown(std::move(g_), p, m_.name, "opendrive", 0);
+    } catch (const InputError&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw InputError(m_.path + ": cannot build a town from this network: " + e.what());
+    }
+  }
+
+ private:
+  const Map& m_;
+  std::vector<std::string>* warnings_;
+  std::map<std::string, const Road*> roads_;
+  std::map<std::string, const Junction*> junctions_;
+  std::vector<Piece> pieces_;
+  std::map<std::string, std::vector<size_t>> pieces_of_;  // road id -> its pieces, in order
+  RoadGraph g_;
+  std::map<std::string, int> node_of_;  // node key -> node
+  std::vector<Vec2> node_sum_;
+  std::vector<int> node_count_;
+  std::vector<std::string> elevated_;
+  std::map<std::string, int> dropped_;
+  int yields_ = 0;
+
+  std::string at(int line, const char* element) const {
+    return m_.path + ":" + std::to_string(line) + ": <" + element + ">: ";
+  }
+  void warn(const std::string& w) {
+    if (warnings_) warnings_->push_back(w);
+  }
+  static std::string list(const std::vector<std::string>& v) {
+    std::string s;
+    for (size_t i = 0; i < v.size() && i < 8; ++i) s += (i ? ", " : "") + v[i];
+    if (v.size() > 8) s += ", ...";
+    return s;
+  }
+
+  void checkLinks(const Road& r) {
+    for (const auto* l : {&r.predecessor, &r.successor}) {
+      if (!*l) continue;
+      const bool ok =
+          (*l)->type == "road" ? roads_.count((*l)->id) > 0 : junctions_.count((*l)->id) > 0;
+      if (!ok)
+        throw InputError(at(r.line, "road") + "road " + r.id + "'s " +
+                         (l == &r.predecessor ? "predecessor" : "successor") + " names " +
+                         (*l)->type + " '" + (*l)->id + "', which the file does not have");
+    }
+    if (r.inJunction() && !junctions_.count(r.junction))
+      throw InputError(at(r.line, "road") + "road " + r.id + " lies in junction '" + r.junction +
+                       "', which the file does not have");
+  }
+
+  SideLanes side(const std::vector<Lane>& lanes, const Road& r) {
+    SideLanes out;
+    bool beyond = false;  // past the first lane that is not a driving lane
+    for (const Lane& l : lanes) {
+      if (l.type == "driving") {
+        if (beyond)
+          throw InputError(at(l.line, "lane") + "road " + r.id + ": driving lane " +
+                           std::to_string(l.id) +
+                           " lies beyond a lane that is not a driving lane; dreamtown roads "
+                           "carry their driving lanes next to the centre line");
+        ++out.driving;
+        continue;
+      }
+      beyond = true;
+      if (l.type == "sidewalk" && !out.sidewalk)
+        out.sidewalk = &l;
+      else if (l.type != "none")
+        out.dropped.push_back(l.type);
+    }
+    return out;
+  }
+
+  void makePieces(const Road& r) {
+    if (r.elevated) elevated_.push_back(r.id);
+    for (size_t i = 0; i < r.sections.size(); ++i) {
+      const LaneSection& sec = r.sections[i];
+      const double end = i + 1 < r.sections.size() ? r.sections[i + 1].s : r.length;
+      const SideLanes left = side(sec.left, r), right = side(sec.right, r);
+      for (const auto& t : left.dropped) ++dropped_[t];
+      for (const auto& t : right.dropped) ++dropped_[t];
+      if (left.driving + right.driving == 0)
+        throw InputError(at(sec.line, "laneSection") + "road " + r.id +
+                         " has no driving lane at s = " + std::to_string(sec.s));
+      auto& mine = pieces_of_[r.id];
+      if (!mine.empty() && pieces_[mine.back()].forward == right.driving &&
+          pieces_[mine.back()].backward == left.driving) {
+        pieces_[mine.back()].s1 = end;
+        pieces_[mine.back()].sections.push_back(&sec);
+        continue;
+      }
+      Piece p;
+      p.road = &r;
+      p.s0 = sec.s;
+      p.s1 = end;
+      p.forward = right.driving;
+      p.backward = left.driving;
+      p.sections.push_back(&sec);
+      mine.push_back(pieces_.size());
+      pieces_.push_back(p);
+    }
+  }
+
+  // Node for one end of a road (the piece's end at s = 0 or s = length).
+  int nodeFor(const Road& r, bool start, const Vec2& p) {
+    const auto& link = start ? r.predecessor : r.successor;
+    std::string key = "R:" + r.id + (start ? ":start" : ":end");
+    if (link && link->type == "junction") {
+      key = "J:" + link->id;
+    } else if (link && link->type == "road") {
+      const Road& t = *roads_.at(link->id);
+      if (t.inJunction())
+        key = "J:" + t.junction;
+      else
+        key = std::min(key, "R:" + t.id + ":" + link->contact);
+    }
+    return node(key, p);
+  }
+  int node(const std::string& key, const Vec2& p) {
+    auto it = node_of_.find(key);
+    int n;
+    if (it == node_of_.end()) {
+      n = static_cast<int>(g_.nodes.size());
+      node_of_[key] = n;
+      g_.nodes.emplace_back();
+      g_.nodes.back().control = RoadGraph::Node::Control::None;
+      node_sum_.push_back({0, 0});
+      node_count_.push_back(0);
+    } else {
+      n = it->second;
+    }
+    node_sum_[n] += p;
+    ++node_count_[n];
+    return n;
+  }
+
+  static RefPoint interpolate(const std::vector<RefPoint>& ref, double s) {
+    if (s <= ref.front().s) return ref.front();
+    if (s >= ref.back().s) return ref.back();
+    auto it = std::lower_bound(ref.begin(), ref.end(), s,
+                               [](const RefPoint& a, double x) { return a.s < x; });
+    const RefPoint& b = *it;
+    const RefPoint& a = *(it - 1);
+    const double f = b.s > a.s ? (s - a.s) / (b.s - a.s) : 0.0;
+    return {s, a.p + (b.p - a.p) * f, wrapAngle(a.hdg + wrapAngle(b.hdg - a.hdg) * f)};
+  }
+
+  // Mean width of the driving lanes over the piece; throws when they differ
+  // more than a road of one lane width can stand for.
+  double laneWidth(const Piece& pc) {
+    double lo = 1e9, hi = 0, sum = 0;
+    int n = 0;
+    for (const LaneSection* sec : pc.sections) {
+      const size_t i = static_cast<size_t>(sec - pc.road->sections.data());
+      const double end =
+          i + 1 < pc.road->sections.size() ? pc.road->sections[i + 1].s : pc.road->length;
+      for (const auto* lanes : {&sec->left, &sec->right})
+        for (const Lane& l : *lanes) {
+          if (l.type != "driving") continue;
+          for (int k = 0; k <= 8; ++k) {
+            const double w = l.widthAt((end - sec->s) * k / 8);
+            lo = std::min(lo, w), hi = std::max(hi, w), sum += w, ++n;
+          }
+        }
+    }
+    const double mean = sum / std::max(1, n);
+    if (hi - lo > std::max(0.25, 0.08 * mean))
+      throw InputError(at(pc.sections.front()->line, "laneSection") + "road " + pc.road->id +
+                       ": driving lane widths run from " + std::to_string(lo) + " to " +
+                       std::to_string(hi) +
+                       " m; dreamtown roads carry one lane width (within 8 %), so this road "
+                       "is not supported");
+    if (mean < 1.5)
+      throw InputError(at(pc.sections.front()->line, "laneSection") + "road " + pc.road->id +
+                       ": driving lanes " + std::to_string(mean) + " m wide are too narrow");
+    return mean;
+  }
+
+  void makeEdges() {
+    for (const Road& r : m_.roads) {
+      if (r.inJunction()) continue;
+      const std::vector<RefPoint> ref = sampleReference(r, 1.0);
+      // The plan view must be continuous and as long as the road says.
+      double plan_length = 0;
+      for (size_t i = 0; i < r.plan.size(); ++i) {
+        plan_length += r.plan[i].length;
+        if (i == 0) continue;
+        const auto prev = sampleGeometry(r.plan[i - 1], 10.0);
+        const double gap = (prev.back().p - Vec2{r.plan[i].x, r.plan[i].y}).norm();
+        if (gap > 0.5)
+          throw InputError(m_.path + ":" + std::to_string(r.plan[i].line) + ": <geometry>: road " +
+                           r.id + ": starts " + std::to_string(gap) +
+                           " m from where the geometry before it ends");
+      }
+      if (std::abs(plan_length - r.length) > 0.01 * r.length + 0.1)
+        throw InputError(at(r.line, "road") + "road " + r.id + " is " + std::to_string(r.length) +
+                         " m long but its geometry adds up to " + std::to_string(plan_length) +
+                         " m");
+      const auto& mine = pieces_of_.at(r.id);
+      int prev_node = -1;
+      for (size_t k = 0; k < mine.size(); ++k) {
+        Piece& pc = pieces_[mine[k]];
+        std::vector<Vec2> pts;
+        auto centreAt = [&](const RefPoint& q) -> Vec2 {
+          return q.p + leftNormal(q.hdg) * evalCubics(r.lane_offset, q.s);
+        };
+        pts.push_back(centreAt(interpolate(ref, pc.s0)));
+        for (const RefPoint& q : ref)
+          if (q.s > pc.s0 + 1e-6 && q.s < pc.s1 - 1e-6) pts.push_back(centreAt(q));
+        pts.push_back(centreAt(interpolate(ref, pc.s1)));
+        RoadGraph::Edge e;
+        e.geom = Polyline(pts);
+        const double len = e.geom.length();
+        e.forward = pc.forward;
+        e.backward = pc.backward;
+        e.lane_width = laneWidth(pc);
+        e.speed_limit = r.speed_limit > 0 ? r.speed_limit : kDefaultSpeed;
+        const LaneSection& first = *pc.sections.front();
+        const Lane* sw_left = side(first.left, r).sidewalk;
+        const Lane* sw_right = side(first.right, r).sidewalk;
+        e.sidewalk_left = sw_left != nullptr;
+        e.sidewalk_right = sw_right != nullptr;
+        double sw = 0;
+        int nsw = 0;
+        for (const Lane* l : {sw_left, sw_right})
+          if (l) sw += l->widthAt(0), ++nsw;
+        if (nsw) e.sidewalk_width = std::max(1.0, sw / nsw);
+        const double gap = std::min(kLinkGap, len / 4);
+        // Start: the road's start or the split from the piece before.
+        if (k == 0) {
+          e.a = nodeFor(r, true, pts.front());
+          const auto& l = r.predecessor;
+          const bool at_junction = l && (l->type == "junction" || roads_.at(l->id)->inJunction());
+          e.trim_a = l && !at_junction ? gap : 0.0;
+        } else {
+          e.a = prev_node;
+          node_sum_[prev_node] += pts.front();
+          ++node_count_[prev_node];
+          e.trim_a = gap;
+        }
+        if (k + 1 == mine.size()) {
+          e.b = nodeFor(r, false, pts.back());
+          const auto& l = r.successor;
+          const bool at_junction = l && (l->type == "junction" || roads_.at(l->id)->inJunction());
+          e.trim_b = l && !at_junction ? gap : 0.0;
+        } else {
+          e.b = node("S:" + r.id + ":" + std::to_string(k), pts.back());
+          prev_node = e.b;
+          e.trim_b = gap;
+        }
+        pc.edge = static_cast<int>(g_.edges.size());
+        g_.edges.push_back(std::move(e));
+      }
+    }
+    for (size_t n = 0; n < g_.nodes.size(); ++n)
+      g_.nodes[n].p = node_sum_[n] / std::max(1, node_count_[n]);
+  }
+
+  // The edge at the end of road `id` that touches junction `j`, and which end.
+  std::optional<std::pair<int, bool>> armOf(const std::string& id, const std::string& j) const {
+    const Road& r = *roads_.at(id);
+    if (r.inJunction()) return std::nullopt;
+    auto touches = [&](const std::optional<Link>& l) {
+      if (!l) return false;
+      if (l->type == "junction") return l->id == j;
+      const Road& t = *roads_.at(l->id);
+      return t.inJunction() && t.junction == j;
+    };
+    const auto& mine = pieces_of_.at(id);
+    if (touches(r.successor)) return std::make_pair(pieces_[mine.back()].edge, false);
+    if (touches(r.predecessor)) return std::make_pair(pieces_[mine.front()].edge, true);
+    return std::nullopt;
+  }
+
+  void makeMovements() {
+    for (const Junction& j : m_.junctions) {
+      auto it = node_of_.find("J:" + j.id);
+      if (it == node_of_.end()) continue;
+      auto& moves = g_.nodes[it->second].movements;
+      for (const Connection& c : j.connections) {
+        if (!roads_.count(c.incoming))
+          throw InputError(at(c.line, "connection") + "incomingRoad '" + c.incoming +
+                           "' is not a road of the file");
+        if (!roads_.count(c.connecting))
+          throw InputError(at(c.line, "connection") + "connectingRoad '" + c.connecting +
+                           "' is not a road of the file");
+        const Road& cr = *roads_.at(c.connecting);
+        const auto& out_link = c.contact == "start" ? cr.successor : cr.predecessor;
+        if (!out_link || out_link->type != "road") continue;
+        const auto in = armOf(c.incoming, j.id), out = armOf(out_link->id, j.id);
+        if (!in || !out) continue;
+        const auto mv = std::make_pair(in->first, out->first);
+        if (std::find(moves.begin(), moves.end(), mv) == moves.end()) moves.push_back(mv);
+      }
+    }
+  }
+
+  void makeControl() {
+    std::set<std::string> controlled;  // junctions with a controller
+    for (const Junction& j : m_.junctions)
+      if (!j.controllers.empty()) controlled.insert(j.id);
+    for (const Junction& j : m_.junctions) {
+      auto it = node_of_.find("J:" + j.id);
+      if (it == node_of_.end()) continue;
+      RoadGraph::Node& node = g_.nodes[it->second];
+      bool lights = controlled.count(j.id) > 0, stops = false;
+      for (const Road& r : m_.roads) {
+        const auto arm = armOf(r.id, j.id);
+        if (!arm) continue;
+        for (const Signal& s : r.signals) {
+          // "+" applies to traffic along the reference line (it ends at the
+          // road's end), "-" to traffic against it (it ends at the start).
+          const bool to_end = s.orientation != "-", to_start = s.orientation != "+";
+          const bool here = arm->second ? to_start : to_end;
+          if (!here) continue;
+          if (s.isTrafficLight())
+            lights = true;
+          else if (s.isStop()) {
+            stops = true;
+            (arm->second ? g_.edges[arm->first].stop_a : g_.edges[arm->first].stop_b) = true;
+          } else if (s.isYield()) {
+            ++yields_;
+          }
+        }
+      }
+      using C = RoadGraph::Node::Control;
+      node.control = lights ? C::Signals : stops ? C::Stops : C::None;
+    }
+  }
+};
+
+}  // namespace
+
+Town buildTown(const Map& m, std::vector<std::string>* warnings) {
+  return Importer(m, warnings).build();
+}
+
+Town importOpenDrive(const std::string& path) {
+  const Map m = parseOpenDrive(path);
+  std::vector<std::string> warnings;
+  Town t = buildTown(m, &warnings);
+  for (const auto& w : warnings) spdlog::warn("{}: {}", path, w);
+  if (!t.stronglyConnected())
+    spdlog::warn(
+        "{}: the driving network is not strongly connected: some lanes cannot be reached "
+        "from others (dead ends or one-way pieces); routes are drawn between lanes that "
+        "connect",
+        path);
+  return t;
+}
+
+}  // namespace dt::odr
