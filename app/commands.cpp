@@ -29,6 +29,7 @@
 #include "planners/motion.h"
 #include "world/bev.h"
 #include "world/io.h"
+#include "world/opendrive.h"
 #include "world/plot.h"
 #include "world/rig.h"
 #include "world/town_catalog.h"
@@ -118,8 +119,9 @@ int listItems(const std::string& what, const std::string& json_path) {
 }
 
 int townCommand(const std::string& name, const std::string& seed, const std::string& map_path,
-                const std::string& json_path, const MapOptions& map) {
+                const std::string& json_path, const MapOptions& map, const std::string& xodr_path) {
   std::optional<uint64_t> s;
+  if (!xodr_path.empty()) prepareOutputFile(xodr_path, "--xodr");
   if (!seed.empty()) s = parseSeed(seed);
   auto t0 = std::chrono::steady_clock::now();
   TownPtr town = makeTown(name, s);
@@ -131,6 +133,10 @@ int townCommand(const std::string& name, const std::string& seed, const std::str
   if (!map_path.empty()) {
     writeTownMap(*town, map_path, map);
     spdlog::info("map written to {}", map_path);
+  }
+  if (!xodr_path.empty()) {
+    odr::exportOpenDrive(*town, xodr_path);
+    spdlog::info("OpenDRIVE written to {}", xodr_path);
   }
   if (!json_path.empty()) writeJson(json_path, j);
   return 0;

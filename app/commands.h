@@ -13,7 +13,8 @@ namespace dt::app {
 
 int listItems(const std::string& what, const std::string& json_path);
 int townCommand(const std::string& town, const std::string& seed, const std::string& map_path,
-                const std::string& json_path, const MapOptions& map);
+                const std::string& json_path, const MapOptions& map,
+                const std::string& xodr_path = "");
 struct BenchSimArgs {
   std::string town = "Harbor";
   std::string weather = "ClearNoon";

@@ -51,23 +51,26 @@ void addTown(CLI::App& app, Commands& cmds) {
   auto* town =
       app.add_subcommand("town", "generate a town: its figures as JSON and a top-down map PNG");
   struct Args {
-    std::string name, seed, map, json;
+    std::string name, seed, map, json, xodr;
     dt::MapOptions map_opt;
   };
   auto a = std::make_shared<Args>();
-  town->add_option("--town", a->name, "named town (see `list towns`), a style, or STYLE:SEED")
+  town->add_option("--town", a->name,
+                   "named town (see `list towns`), a style, STYLE:SEED, or an OpenDRIVE PATH.xodr")
       ->required();
   town->add_option("--seed", a->seed, "generation seed (overrides the named town's own)");
   town->add_option("--map", a->map, "write the map to FILE.png");
   town->add_option("--json", a->json, "write the town's figures to FILE");
+  town->add_option("--xodr", a->xodr, "write the town as OpenDRIVE 1.6 to FILE.xodr");
   town->add_option("--map-scale", a->map_opt.pixels_per_metre, "map pixels per metre")
       ->capture_default_str()
       ->check(CLI::Range(0.2, 20.0));
   town->add_option("--map-region", a->map_opt.region, "map window in metres: XMIN YMIN XMAX YMAX")
       ->expected(4);
 
-  cmds.add(town,
-           [a] { return dt::app::townCommand(a->name, a->seed, a->map, a->json, a->map_opt); });
+  cmds.add(town, [a] {
+    return dt::app::townCommand(a->name, a->seed, a->map, a->json, a->map_opt, a->xodr);
+  });
 }
 
 void addBenchSim(CLI::App& bench, Commands& cmds) {

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <sstream>
 
@@ -289,6 +290,60 @@ TEST(OpenDrive, BadFilesNameTheElementAndLine) {
   EXPECT_THROW(makeTown(dataPath("missing.xodr")), InputError);
   EXPECT_TRUE(findTownSpec("a/b/c.xodr").has_value());
 }
+
+// Every named town written as OpenDRIVE and read back: the same roads and
+// lanes (lengths within 1 %), the same connectors between the same lanes, the
+// same control.
+class RoundTrip : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(RoundTrip, ImportOfTheExportGivesTheSameLaneGraph) {
+  const TownPtr orig = makeTown(GetParam());
+  const auto dir = std::filesystem::temp_directory_path() / "dt_odr_test";
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / (GetParam() + ".xodr")).string();
+  odr::exportOpenDrive(*orig, path);
+  const Town back = importOpenDrive(path);
+  ASSERT_EQ(back.roads().size(), orig->roads().size());
+  for (size_t i = 0; i < orig->roads().size(); ++i) {
+    const Road &a = orig->roads()[i], &b = back.roads()[i];
+    ASSERT_EQ(a.forward, b.forward) << i;  // the same lane ids: roads' lanes come first
+    ASSERT_EQ(a.backward, b.backward) << i;
+    EXPECT_NEAR(a.lane_width, b.lane_width, 1e-9);
+    EXPECT_NEAR(a.speed_limit, b.speed_limit, 1e-9);
+  }
+  std::map<std::pair<LaneId, LaneId>, double> ca, cb;
+  for (const Lane& l : orig->lanes())
+    if (l.isConnector()) ca[{l.predecessors.at(0), l.successors.at(0)}] = l.length();
+  for (const Lane& l : back.lanes())
+    if (l.isConnector()) cb[{l.predecessors.at(0), l.successors.at(0)}] = l.length();
+  ASSERT_EQ(ca.size(), cb.size());
+  for (const auto& [k, len] : ca) {
+    ASSERT_TRUE(cb.count(k)) << k.first << " -> " << k.second;
+    EXPECT_NEAR(cb.at(k), len, 0.01 * len);
+  }
+  for (const Lane& l : orig->lanes()) {
+    if (l.isConnector()) continue;
+    const Lane& m = back.lane(l.id);
+    EXPECT_NEAR(m.length(), l.length(), 0.01 * l.length());
+    EXPECT_EQ(m.left, l.left);
+    EXPECT_EQ(m.right, l.right);
+  }
+  const TownStats sa = orig->stats(), sb = back.stats();
+  EXPECT_EQ(sa.lanes, sb.lanes);
+  EXPECT_EQ(sa.junctions, sb.junctions);
+  EXPECT_EQ(sa.signalized_junctions, sb.signalized_junctions);
+  EXPECT_EQ(sa.roundabouts, sb.roundabouts);
+  EXPECT_EQ(sa.crosswalks, sb.crosswalks);
+  EXPECT_TRUE(sb.strongly_connected);
+  EXPECT_NEAR(sb.lane_length_m, sa.lane_length_m, 0.01 * sa.lane_length_m);
+  EXPECT_EQ(back.lights().size(), orig->lights().size());
+  EXPECT_EQ(back.stopSigns().size(), orig->stopSigns().size());
+  EXPECT_EQ(back.sidewalks().size(), orig->sidewalks().size());
+}
+
+INSTANTIATE_TEST_SUITE_P(NamedTowns, RoundTrip,
+                         ::testing::Values("Harbor", "Maple", "Bayview", "Ringwood", "Metro",
+                                           "Orbit"));
 
 }  // namespace
 }  // namespace dt

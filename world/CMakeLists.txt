@@ -5,6 +5,7 @@ add_library(dreamtown_world
   geometry.cpp
   opendrive.cpp
   opendrive_import.cpp
+  opendrive_export.cpp
   io.cpp
   town.cpp
   town_builder.cpp

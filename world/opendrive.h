@@ -133,4 +133,8 @@ Town buildTown(const Map& m, std::vector<std::string>* warnings = nullptr);
 // parseOpenDrive + buildTown, logging the warnings.
 Town importOpenDrive(const std::string& path);
 
+// Writes a town as OpenDRIVE 1.6 (as PATH.partial, renamed when complete).
+// Import of the export gives the same lane graph.
+void exportOpenDrive(const Town& town, const std::string& path);
+
 }  // namespace dt::odr

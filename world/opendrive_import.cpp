@@ -56,6 +56,7 @@ class Importer {
     makeEdges();
     makeMovements();
     makeControl();
+    markRings();
     if (!elevated_.empty())
       warn(std::to_string(elevated_.size()) + " road(s) have elevation or superelevation (" +
            list(elevated_) + "); the world is planar, so they are flattened");
@@ -362,6 +363,25 @@ class Importer {
         if (std::find(moves.begin(), moves.end(), mv) == moves.end()) moves.push_back(mv);
       }
     }
+  }
+
+  // Junctions our export marks as parts of a roundabout; the rings counted
+  // as the groups of such nodes joined by roads.
+  void markRings() {
+    for (const Junction& j : m_.junctions) {
+      auto it = node_of_.find("J:" + j.id);
+      if (it != node_of_.end() && j.roundabout) g_.nodes[it->second].ring = true;
+    }
+    std::vector<int> parent(g_.nodes.size());
+    for (size_t n = 0; n < parent.size(); ++n) parent[n] = static_cast<int>(n);
+    auto find = [&](int x) {
+      while (parent[x] != x) x = parent[x] = parent[parent[x]];
+      return x;
+    };
+    for (const auto& e : g_.edges)
+      if (g_.nodes[e.a].ring && g_.nodes[e.b].ring) parent[find(e.a)] = find(e.b);
+    for (size_t n = 0; n < g_.nodes.size(); ++n)
+      if (g_.nodes[n].ring && find(static_cast<int>(n)) == static_cast<int>(n)) ++g_.rings;
   }
 
   void makeControl() {

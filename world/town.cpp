@@ -257,6 +257,7 @@ TownStats Town::stats() const {
   for (const auto& j : junctions_) {
     if (j.bend) continue;
     if (j.roundabout) continue;
+    if (j.roads.size() < 2) continue;  // a dead end (imported maps)
     ++s.junctions;
     if (j.signalized()) ++s.signalized_junctions;
   }

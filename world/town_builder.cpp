@@ -43,6 +43,8 @@ Town TownBuilder::build(const std::string& name, const std::string& style, uint6
 
 void TownBuilder::expandRoundabouts() {
   ring_node_.assign(g_.nodes.size(), 0);
+  for (size_t n = 0; n < g_.nodes.size(); ++n) ring_node_[n] = g_.nodes[n].ring;
+  t_.roundabouts_ += g_.rings;
   const size_t n_nodes = g_.nodes.size();
   for (size_t n = 0; n < n_nodes; ++n) {
     if (!g_.nodes[n].roundabout) continue;

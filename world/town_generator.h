@@ -27,6 +27,7 @@ struct RoadGraph {
     // Allowed movements as (incoming edge, outgoing edge); empty allows every
     // movement but U-turns.
     std::vector<std::pair<int, int>> movements;
+    bool ring = false;  // already a node of a roundabout ring (an imported map)
   };
   struct Edge {
     int a = 0, b = 0;
@@ -43,6 +44,7 @@ struct RoadGraph {
   };
   std::vector<Node> nodes;
   std::vector<Edge> edges;
+  int rings = 0;  // roundabouts among the `ring` nodes
 };
 
 struct StyleParams {

@@ -1,0 +1,287 @@
+// Town -> OpenDRIVE 1.6. Each road's centre line is written as the line
+// records between its samples (the file reproduces the polyline exactly),
+// its lanes as driving lanes of one width with sidewalk lanes beside them;
+// each connector lane as a connecting road inside its junction, with the
+// connection and lane links; traffic lights as dynamic signals with one
+// controller per signal group, stop signs as signals of type 206.
+#include <cmath>
+#include <map>
+#include <pugixml.hpp>
+#include <sstream>
+
+#include "world/io.h"
+#include "world/opendrive.h"
+
+namespace dt::odr {
+
+namespace {
+
+std::string id(int k) { return std::to_string(k + 1); }
+
+void planView(pugi::xml_node road, const Polyline& centre) {
+  pugi::xml_node pv = road.append_child("planView");
+  const auto& pts = centre.points();
+  for (size_t i = 0; i + 1 < pts.size(); ++i) {
+    const Vec2 d = pts[i + 1] - pts[i];
+    const double len = d.norm();
+    if (len < 1e-9) continue;
+    pugi::xml_node g = pv.append_child("geometry");
+    g.append_attribute("s") = centre.sAt(i);
+    g.append_attribute("x") = pts[i].x();
+    g.append_attribute("y") = pts[i].y();
+    g.append_attribute("hdg") = std::atan2(d.y(), d.x());
+    g.append_attribute("length") = len;
+    g.append_child("line");
+  }
+}
+
+void width(pugi::xml_node lane, double w) {
+  pugi::xml_node n = lane.append_child("width");
+  n.append_attribute("sOffset") = 0.0;
+  n.append_attribute("a") = w;
+  n.append_attribute("b") = 0.0;
+  n.append_attribute("c") = 0.0;
+  n.append_attribute("d") = 0.0;
+}
+
+const char* markType(Marking m) {
+  switch (m) {
+    case Marking::Solid:
+      return "solid";
+    case Marking::Dashed:
+      return "broken";
+    case Marking::DoubleSolid:
+      return "solid solid";
+    case Marking::None:
+      return "none";
+  }
+  return "none";
+}
+
+pugi::xml_node lane(pugi::xml_node side, int lane_id, const char* type, double w) {
+  pugi::xml_node l = side.append_child("lane");
+  l.append_attribute("id") = lane_id;
+  l.append_attribute("type") = type;
+  l.append_attribute("level") = "false";
+  width(l, w);
+  return l;
+}
+
+void roadMark(pugi::xml_node lane, Marking m, bool change) {
+  pugi::xml_node rm = lane.append_child("roadMark");
+  rm.append_attribute("sOffset") = 0.0;
+  rm.append_attribute("type") = markType(m);
+  rm.append_attribute("color") = m == Marking::DoubleSolid ? "yellow" : "white";
+  rm.append_attribute("laneChange") = change ? "both" : "none";
+}
+
+void link(pugi::xml_node parent, const char* tag, const char* type, const std::string& eid,
+          const char* contact = nullptr) {
+  pugi::xml_node l = parent.append_child(tag);
+  l.append_attribute("elementType") = type;
+  l.append_attribute("elementId") = eid.c_str();
+  if (contact) l.append_attribute("contactPoint") = contact;
+}
+
+void speed(pugi::xml_node road, double v) {
+  pugi::xml_node t = road.append_child("type");
+  t.append_attribute("s") = 0.0;
+  t.append_attribute("type") = "town";
+  pugi::xml_node sp = t.append_child("speed");
+  sp.append_attribute("max") = v;
+  sp.append_attribute("unit") = "m/s";
+}
+
+// The road's OpenDRIVE lane id of one of its lanes: forward lanes are the
+// right lanes -1, -2, ..., backward lanes the left lanes 1, 2, ...
+int odrLaneId(const dt::Road& r, LaneId l) {
+  for (size_t i = 0; i < r.forward.size(); ++i)
+    if (r.forward[i] == l) return -static_cast<int>(i) - 1;
+  for (size_t i = 0; i < r.backward.size(); ++i)
+    if (r.backward[i] == l) return static_cast<int>(i) + 1;
+  return 0;
+}
+
+}  // namespace
+
+void exportOpenDrive(const Town& town, const std::string& path) {
+  pugi::xml_document doc;
+  pugi::xml_node decl = doc.append_child(pugi::node_declaration);
+  decl.append_attribute("version") = "1.0";
+  decl.append_attribute("encoding") = "UTF-8";
+  pugi::xml_node root = doc.append_child("OpenDRIVE");
+  pugi::xml_node header = root.append_child("header");
+  header.append_attribute("revMajor") = 1;
+  header.append_attribute("revMinor") = 6;
+  header.append_attribute("name") = town.name().c_str();
+  header.append_attribute("version") = "1";
+  header.append_attribute("vendor") = "dreamtown";
+  header.append_attribute("north") = town.maxCorner().y();
+  header.append_attribute("south") = town.minCorner().y();
+  header.append_attribute("east") = town.maxCorner().x();
+  header.append_attribute("west") = town.minCorner().x();
+
+  const int n_roads = static_cast<int>(town.roads().size());
+  std::map<LaneId, int> connector_road;  // connector lane -> its road's index
+  for (const dt::Junction& j : town.junctions())
+    for (LaneId c : j.connectors) {
+      const int k = n_roads + static_cast<int>(connector_road.size());
+      connector_road[c] = k;
+    }
+
+  for (const dt::Road& r : town.roads()) {
+    pugi::xml_node road = root.append_child("road");
+    road.append_attribute("name") = ("road " + id(r.id)).c_str();
+    road.append_attribute("length") = r.centre.length();
+    road.append_attribute("id") = id(r.id).c_str();
+    road.append_attribute("junction") = "-1";
+    pugi::xml_node lk = road.append_child("link");
+    link(lk, "predecessor", "junction", id(r.from));
+    link(lk, "successor", "junction", id(r.to));
+    speed(road, r.speed_limit);
+    planView(road, r.centre);
+    pugi::xml_node lanes = road.append_child("lanes");
+    pugi::xml_node sec = lanes.append_child("laneSection");
+    sec.append_attribute("s") = 0.0;
+    bool sidewalk_left = false, sidewalk_right = false;
+    for (const Sidewalk& s : town.sidewalks())
+      if (s.road == r.id) (s.side > 0 ? sidewalk_left : sidewalk_right) = true;
+    auto side = [&](const char* tag, const std::vector<LaneId>& ids, int sign, bool sidewalk) {
+      if (ids.empty()) return;
+      pugi::xml_node sd = sec.append_child(tag);
+      for (size_t i = 0; i < ids.size(); ++i) {
+        const dt::Lane& l = town.lane(ids[i]);
+        pugi::xml_node ln = lane(sd, sign * static_cast<int>(i + 1), "driving", l.width);
+        // A lane's roadMark is its outer border's.
+        roadMark(ln, l.right_marking, i + 1 < ids.size());
+      }
+      if (sidewalk) lane(sd, sign * static_cast<int>(ids.size() + 1), "sidewalk", r.sidewalk_width);
+    };
+    side("left", r.backward, 1, sidewalk_left);
+    pugi::xml_node centre = sec.append_child("center").append_child("lane");
+    centre.append_attribute("id") = 0;
+    centre.append_attribute("type") = "none";
+    centre.append_attribute("level") = "false";
+    roadMark(centre,
+             r.forward.empty() || r.backward.empty() ? Marking::Solid : Marking::DoubleSolid,
+             false);
+    side("right", r.forward, -1, sidewalk_right);
+    // Lights and stop signs at the stop lines of this road's incoming lanes.
+    pugi::xml_node signals;
+    auto signal = [&](const std::string& sid, const Vec2& line_a, const Vec2& line_b,
+                      const Vec2& pole, JunctionId j, bool light) {
+      if (!signals) signals = road.append_child("signals");
+      const auto pr = r.centre.project((line_a + line_b) * 0.5);
+      const auto pp = r.centre.project(pole);
+      const double lateral =
+          cross2(unitFromHeading(r.centre.headingAt(pp.s)), pole - r.centre.pointAt(pp.s));
+      pugi::xml_node s = signals.append_child("signal");
+      s.append_attribute("s") = pr.s;
+      s.append_attribute("t") = lateral;
+      s.append_attribute("id") = sid.c_str();
+      s.append_attribute("name") = light ? "traffic light" : "stop";
+      s.append_attribute("dynamic") = light ? "yes" : "no";
+      s.append_attribute("orientation") = r.to == j ? "+" : "-";
+      s.append_attribute("zOffset") = light ? 2.0 : 1.5;
+      s.append_attribute("country") = "OpenDRIVE";
+      s.append_attribute("type") = light ? "1000001" : "206";
+      s.append_attribute("subtype") = "-1";
+    };
+    for (size_t h = 0; h < town.lights().size(); ++h) {
+      const TrafficLightHead& head = town.lights()[h];
+      if (head.road == r.id)
+        signal("light" + std::to_string(h), head.stop_line_a, head.stop_line_b, head.p,
+               head.junction, true);
+    }
+    for (size_t k = 0; k < town.stopSigns().size(); ++k) {
+      const StopSign& st = town.stopSigns()[k];
+      if (st.road == r.id)
+        signal("stop" + std::to_string(k), st.stop_line_a, st.stop_line_b, st.p, st.junction,
+               false);
+    }
+  }
+
+  // Connecting roads: one a connector lane, its reference line the lane's
+  // centre (lane -1 with a lane offset of half its width).
+  for (const auto& [c, k] : connector_road) {
+    const dt::Lane& l = town.lane(c);
+    const dt::Lane& from = town.lane(l.predecessors.at(0));
+    const dt::Lane& to = town.lane(l.successors.at(0));
+    const dt::Road& rin = town.road(from.road);
+    const dt::Road& rout = town.road(to.road);
+    pugi::xml_node road = root.append_child("road");
+    road.append_attribute("name") = ("connector " + id(c)).c_str();
+    road.append_attribute("length") = l.centre.length();
+    road.append_attribute("id") = id(k).c_str();
+    road.append_attribute("junction") = id(l.junction).c_str();
+    pugi::xml_node lk = road.append_child("link");
+    const bool in_fwd = odrLaneId(rin, from.id) < 0, out_fwd = odrLaneId(rout, to.id) < 0;
+    link(lk, "predecessor", "road", id(rin.id), in_fwd ? "end" : "start");
+    link(lk, "successor", "road", id(rout.id), out_fwd ? "start" : "end");
+    speed(road, l.speed_limit);
+    planView(road, l.centre);
+    pugi::xml_node lanes = road.append_child("lanes");
+    pugi::xml_node off = lanes.append_child("laneOffset");
+    off.append_attribute("s") = 0.0;
+    off.append_attribute("a") = l.width / 2;
+    off.append_attribute("b") = 0.0;
+    off.append_attribute("c") = 0.0;
+    off.append_attribute("d") = 0.0;
+    pugi::xml_node sec = lanes.append_child("laneSection");
+    sec.append_attribute("s") = 0.0;
+    pugi::xml_node centre = sec.append_child("center").append_child("lane");
+    centre.append_attribute("id") = 0;
+    centre.append_attribute("type") = "none";
+    centre.append_attribute("level") = "false";
+    pugi::xml_node ln = lane(sec.append_child("right"), -1, "driving", l.width);
+    pugi::xml_node ll = ln.insert_child_before("link", ln.first_child());
+    ll.append_child("predecessor").append_attribute("id") = odrLaneId(rin, from.id);
+    ll.append_child("successor").append_attribute("id") = odrLaneId(rout, to.id);
+  }
+
+  for (const dt::Junction& j : town.junctions()) {
+    for (size_t g = 0; g < j.signal_groups.size(); ++g) {
+      pugi::xml_node ctl = root.append_child("controller");
+      ctl.append_attribute("id") = (id(j.id) + "_" + std::to_string(g)).c_str();
+      ctl.append_attribute("name") =
+          ("junction " + id(j.id) + " group " + std::to_string(g)).c_str();
+      for (int h : j.signal_groups[g].heads) {
+        pugi::xml_node c = ctl.append_child("control");
+        c.append_attribute("signalId") = ("light" + std::to_string(h)).c_str();
+        c.append_attribute("type") = "0";
+      }
+    }
+    pugi::xml_node jn = root.append_child("junction");
+    jn.append_attribute("id") = id(j.id).c_str();
+    jn.append_attribute("name") = ("junction " + id(j.id)).c_str();
+    for (LaneId c : j.connectors) {
+      const dt::Lane& l = town.lane(c);
+      const dt::Lane& from = town.lane(l.predecessors.at(0));
+      pugi::xml_node cn = jn.append_child("connection");
+      cn.append_attribute("id") = id(c).c_str();
+      cn.append_attribute("incomingRoad") = id(from.road).c_str();
+      cn.append_attribute("connectingRoad") = id(connector_road.at(c)).c_str();
+      cn.append_attribute("contactPoint") = "start";
+      pugi::xml_node ll = cn.append_child("laneLink");
+      ll.append_attribute("from") = odrLaneId(town.road(from.road), from.id);
+      ll.append_attribute("to") = -1;
+    }
+    for (size_t g = 0; g < j.signal_groups.size(); ++g) {
+      pugi::xml_node c = jn.append_child("controller");
+      c.append_attribute("id") = (id(j.id) + "_" + std::to_string(g)).c_str();
+      c.append_attribute("type") = "0";
+      c.append_attribute("sequence") = static_cast<int>(g);
+    }
+    if (j.roundabout) {
+      pugi::xml_node u = jn.append_child("userData");
+      u.append_attribute("code") = "dreamtown";
+      u.append_attribute("value") = "roundabout";
+    }
+  }
+
+  std::ostringstream out;
+  doc.save(out, "  ");
+  writeFileAtomic(path, out.str());
+}
+
+}  // namespace dt::odr
