@@ -78,9 +78,9 @@ Route RoutePlanner::plan(LaneId start_lane, double start_s, LaneId goal_lane, do
     for (LaneId m : l.successors)
       relax(2 * static_cast<size_t>(m), l.length() - entry, laneCommand(town_.lane(m)));
     // A lane change keeps the entry point: the neighbour is driven from there.
-    if (l.left != kNone)
+    if (l.left != kNone && l.may_change_left)
       relax(2 * static_cast<size_t>(l.left) + st % 2, lane_change_cost_, Command::ChangeLaneLeft);
-    if (l.right != kNone)
+    if (l.right != kNone && l.may_change_right)
       relax(2 * static_cast<size_t>(l.right) + st % 2, lane_change_cost_, Command::ChangeLaneRight);
   }
   if (best_state < 0)

@@ -3,6 +3,7 @@
 // tests/data/opendrive (written by generate.py there).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -291,6 +292,101 @@ TEST(OpenDrive, BadFilesNameTheElementAndLine) {
   EXPECT_TRUE(findTownSpec("a/b/c.xodr").has_value());
 }
 
+TEST(OpenDrive, LaneSectionsWithNewLanesSplitTheRoad) {
+  const Town t = buildTown(parseOpenDrive(dataPath("lane_sections.xodr")));
+  ASSERT_EQ(t.roads().size(), 2u);
+  EXPECT_EQ(t.roads()[0].forward.size(), 1u);
+  EXPECT_EQ(t.roads()[1].forward.size(), 2u);
+  EXPECT_EQ(t.roads()[0].backward.size(), 1u);
+  // Each piece cut back 1.5 m at the split for the connectors joining them.
+  EXPECT_NEAR(t.roads()[0].centre.length(), 98.5, 1e-6);
+  EXPECT_NEAR(t.roads()[1].centre.length(), 98.5, 1e-6);
+  int connectors = 0;
+  for (const Lane& l : t.lanes()) connectors += l.isConnector();
+  EXPECT_EQ(connectors, 3);  // the one lane into both new ones, and one back
+  const LaneId one = t.roads()[0].forward[0];
+  ASSERT_EQ(t.lane(one).successors.size(), 2u);
+}
+
+TEST(OpenDrive, RoadsLinkedWithoutAJunctionMeetAtABend) {
+  const Town t = buildTown(parseOpenDrive(dataPath("two_roads.xodr")));
+  ASSERT_EQ(t.roads().size(), 2u);
+  int bends = 0;
+  for (const dt::Junction& j : t.junctions()) bends += j.bend;
+  EXPECT_EQ(bends, 1);
+  EXPECT_EQ(t.stats().junctions, 0);
+  const Route r = RoutePlanner(t).random(100, 220, 1);
+  EXPECT_GT(r.length, 100);
+}
+
+TEST(OpenDrive, RoundaboutRingIsDrivable) {
+  const Town t = buildTown(parseOpenDrive(dataPath("roundabout.xodr")));
+  EXPECT_EQ(t.stats().junctions, 4);
+  EXPECT_EQ(t.stats().signalized_junctions, 0);
+  EXPECT_TRUE(t.stopSigns().empty());  // no signs in the file: right of way
+  int one_way = 0;
+  for (const Road& r : t.roads()) one_way += r.one_way();
+  EXPECT_EQ(one_way, 4);
+  const std::vector<char> part = largestStronglyConnected(t.lanes());
+  EXPECT_EQ(std::count(part.begin(), part.end(), 1), 8);  // the ring and its connectors
+  // From a spoke into the ring and out at another spoke.
+  const Route r = RoutePlanner(t).random(120, 260, 5);
+  EXPECT_GT(r.steps.size(), 3u);
+}
+
+TEST(OpenDrive, RoadMarksSayWhereLanesMayBeChanged) {
+  const Town t = buildTown(parseOpenDrive(dataPath("lane_change.xodr")));
+  const Road& r = t.roads().at(0);
+  ASSERT_EQ(r.forward.size(), 3u);
+  ASSERT_EQ(r.backward.size(), 2u);
+  EXPECT_TRUE(t.lane(r.forward[0]).may_change_right);  // -1 / -2: both ways
+  EXPECT_TRUE(t.lane(r.forward[1]).may_change_left);
+  EXPECT_FALSE(t.lane(r.forward[1]).may_change_right);  // -2 / -3: solid
+  EXPECT_FALSE(t.lane(r.forward[2]).may_change_left);
+  EXPECT_EQ(t.lane(r.forward[1]).right_marking, Marking::Solid);
+  EXPECT_FALSE(t.lane(r.backward[0]).may_change_right);  // 1 / 2: towards the centre only
+  EXPECT_TRUE(t.lane(r.backward[1]).may_change_left);
+  // The route planner keeps to them: from the outer lane it cannot reach the
+  // others, and the inner two lanes reach each other.
+  const RoutePlanner planner(t);
+  EXPECT_THROW(planner.plan(r.forward[2], 10, r.forward[0], 120), NoRoute);
+  EXPECT_NO_THROW(planner.plan(r.forward[1], 10, r.forward[0], 120));
+  EXPECT_NO_THROW(planner.plan(r.forward[0], 10, r.forward[1], 120));
+  EXPECT_NO_THROW(planner.plan(r.backward[1], 10, r.backward[0], 120));
+  EXPECT_THROW(planner.plan(r.backward[0], 10, r.backward[1], 120), NoRoute);
+}
+
+TEST(OpenDrive, StrayPiecesAreLeftOutOfRoutesWithAWarning) {
+  // Harbor's export and one road on its own, far away.
+  const TownPtr harbor = makeTown("Harbor");
+  const auto dir = std::filesystem::temp_directory_path() / "dt_odr_test";
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / "stray.xodr").string();
+  odr::exportOpenDrive(*harbor, path);
+  std::string text = readText(path);
+  const std::string stray = readText(dataPath("straight.xodr"));
+  const size_t a = stray.find("  <road "), b = stray.find("</OpenDRIVE>");
+  std::string road = stray.substr(a, b - a);
+  auto swap = [](std::string& in, const std::string& from, const std::string& to) {
+    in.replace(in.find(from), from.size(), to);
+  };
+  swap(road, "id=\"1\"", "id=\"9999\"");
+  swap(road, "x=\"0.000000\" y=\"0.000000\"", "x=\"-900\" y=\"-900\"");
+  swap(text, "</OpenDRIVE>", road + "</OpenDRIVE>");
+  std::ofstream(path) << text;
+  std::vector<std::string> warnings;
+  const Town t = buildTown(parseOpenDrive(path), &warnings);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("2 of " + std::to_string(t.lanes().size()) +
+                             " lanes (on roads 9999) lie outside"),
+            std::string::npos)
+      << warnings[0];
+  const Road& last = t.roads().back();
+  for (const SpawnPoint& sp : t.vehicleSpawns())
+    EXPECT_TRUE(sp.lane != last.forward[0] && sp.lane != last.backward[0]);
+  EXPECT_EQ(t.vehicleSpawns().size(), harbor->vehicleSpawns().size());
+}
+
 // Every named town written as OpenDRIVE and read back: the same roads and
 // lanes (lengths within 1 %), the same connectors between the same lanes, the
 // same control.
@@ -327,6 +423,10 @@ TEST_P(RoundTrip, ImportOfTheExportGivesTheSameLaneGraph) {
     EXPECT_NEAR(m.length(), l.length(), 0.01 * l.length());
     EXPECT_EQ(m.left, l.left);
     EXPECT_EQ(m.right, l.right);
+    EXPECT_EQ(m.may_change_left, l.may_change_left);
+    EXPECT_EQ(m.may_change_right, l.may_change_right);
+    EXPECT_EQ(m.left_marking, l.left_marking);
+    EXPECT_EQ(m.right_marking, l.right_marking);
   }
   const TownStats sa = orig->stats(), sb = back.stats();
   EXPECT_EQ(sa.lanes, sb.lanes);

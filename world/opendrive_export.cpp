@@ -67,12 +67,21 @@ pugi::xml_node lane(pugi::xml_node side, int lane_id, const char* type, double w
   return l;
 }
 
-void roadMark(pugi::xml_node lane, Marking m, bool change) {
+void roadMark(pugi::xml_node lane, Marking m, const char* change) {
   pugi::xml_node rm = lane.append_child("roadMark");
   rm.append_attribute("sOffset") = 0.0;
   rm.append_attribute("type") = markType(m);
   rm.append_attribute("color") = m == Marking::DoubleSolid ? "yellow" : "white";
-  rm.append_attribute("laneChange") = change ? "both" : "none";
+  rm.append_attribute("laneChange") = change;
+}
+
+// The laneChange of the border outside lane `inner` towards `outer` (see the
+// import: "increase" is a move left for right lanes, right for left lanes).
+const char* laneChange(const dt::Lane& inner, const dt::Lane& outer, bool right_side) {
+  const bool left = outer.may_change_left, right = inner.may_change_right;
+  if (left && right) return "both";
+  if (!left && !right) return "none";
+  return (left == right_side) ? "increase" : "decrease";
 }
 
 void link(pugi::xml_node parent, const char* tag, const char* type, const std::string& eid,
@@ -153,7 +162,8 @@ void exportOpenDrive(const Town& town, const std::string& path) {
         const dt::Lane& l = town.lane(ids[i]);
         pugi::xml_node ln = lane(sd, sign * static_cast<int>(i + 1), "driving", l.width);
         // A lane's roadMark is its outer border's.
-        roadMark(ln, l.right_marking, i + 1 < ids.size());
+        roadMark(ln, l.right_marking,
+                 i + 1 < ids.size() ? laneChange(l, town.lane(ids[i + 1]), sign < 0) : "none");
       }
       if (sidewalk) lane(sd, sign * static_cast<int>(ids.size() + 1), "sidewalk", r.sidewalk_width);
     };
@@ -164,7 +174,7 @@ void exportOpenDrive(const Town& town, const std::string& path) {
     centre.append_attribute("level") = "false";
     roadMark(centre,
              r.forward.empty() || r.backward.empty() ? Marking::Solid : Marking::DoubleSolid,
-             false);
+             "none");
     side("right", r.forward, -1, sidewalk_right);
     // Lights and stop signs at the stop lines of this road's incoming lanes.
     pugi::xml_node signals;

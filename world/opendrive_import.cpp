@@ -67,13 +67,17 @@ class Importer {
       warn(std::to_string(yields_) + " yield sign(s): read as right of way (no stop)");
     StyleParams p;
     p.min_road_length = 0.5;
+    p.spawns_in_largest_part = true;
+    Town town;
     try {
-      return dt::buildTown(std::move(g_), p, m_.name, "opendrive", 0);
+      town = dt::buildTown(std::move(g_), p, m_.name, "opendrive", 0);
     } catch (const InputError&) {
       throw;
     } catch (const std::exception& e) {
       throw InputError(m_.path + ": cannot build a town from this network: " + e.what());
     }
+    connectivity(town);
+    return town;
   }
 
  private:
@@ -246,6 +250,30 @@ class Importer {
     return mean;
   }
 
+  // Lane changes across each border between driving lanes, from the inner
+  // lane's roadMark (a lane's mark is its outer border's). Right lanes travel
+  // with the reference line, so "increase" (-2 -> -1) is a move left for them
+  // and a move right for left lanes (1 -> 2).
+  static std::vector<unsigned char> changes(const std::vector<Lane>& lanes, int driving,
+                                            bool right_side) {
+    std::vector<unsigned char> out;
+    for (int i = 0; i + 1 < driving; ++i) {
+      const Lane& l = lanes[static_cast<size_t>(i)];
+      const std::string& c = l.lane_change;
+      unsigned char bits = 3;
+      if (c == "none")
+        bits = 0;
+      else if (c == "increase")
+        bits = right_side ? 1 : 2;
+      else if (c == "decrease")
+        bits = right_side ? 2 : 1;
+      else if (c.empty() && (l.mark_type == "solid" || l.mark_type == "solid solid"))
+        bits = 0;
+      out.push_back(bits);
+    }
+    return out;
+  }
+
   void makeEdges() {
     for (const Road& r : m_.roads) {
       if (r.inJunction()) continue;
@@ -286,6 +314,8 @@ class Importer {
         e.lane_width = laneWidth(pc);
         e.speed_limit = r.speed_limit > 0 ? r.speed_limit : kDefaultSpeed;
         const LaneSection& first = *pc.sections.front();
+        e.change_forward = changes(first.right, pc.forward, true);
+        e.change_backward = changes(first.left, pc.backward, false);
         const Lane* sw_left = side(first.left, r).sidewalk;
         const Lane* sw_right = side(first.right, r).sidewalk;
         e.sidewalk_left = sw_left != nullptr;
@@ -365,6 +395,34 @@ class Importer {
     }
   }
 
+  // What the largest strongly connected part leaves out, by the file's road ids.
+  void connectivity(const Town& town) {
+    const std::vector<char> part = largestStronglyConnected(town.lanes());
+    const size_t n = part.size(), in = static_cast<size_t>(std::count(part.begin(), part.end(), 1));
+    if (in == n) return;
+    std::vector<std::string> roads;
+    for (const Piece& pc : pieces_) {
+      const dt::Road& r = town.road(pc.edge);
+      bool out = false;
+      for (const auto* ids : {&r.forward, &r.backward})
+        for (LaneId l : *ids) out = out || !part[static_cast<size_t>(l)];
+      if (out && (roads.empty() || roads.back() != pc.road->id)) roads.push_back(pc.road->id);
+    }
+    if (2 * in >= n)
+      warn("the driving network is not strongly connected: " + std::to_string(n - in) + " of " +
+           std::to_string(n) + " lanes (on roads " + list(roads) +
+           ") lie outside its largest strongly connected part; no route or traffic car starts "
+           "or ends on them");
+    else
+      warn(
+          "the driving network is not strongly connected (dead ends?): its largest strongly "
+          "connected part holds " +
+          std::to_string(in) + " of " + std::to_string(n) +
+          " lanes, so all are kept; routes are drawn between spawn points that connect, and "
+          "traffic stands where its lane ends (roads " +
+          list(roads) + ")");
+  }
+
   // Junctions our export marks as parts of a roundabout; the rings counted
   // as the groups of such nodes joined by roads.
   void markRings() {
@@ -429,12 +487,6 @@ Town importOpenDrive(const std::string& path) {
   std::vector<std::string> warnings;
   Town t = buildTown(m, &warnings);
   for (const auto& w : warnings) spdlog::warn("{}: {}", path, w);
-  if (!t.stronglyConnected())
-    spdlog::warn(
-        "{}: the driving network is not strongly connected: some lanes cannot be reached "
-        "from others (dead ends or one-way pieces); routes are drawn between lanes that "
-        "connect",
-        path);
   return t;
 }
 

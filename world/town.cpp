@@ -221,6 +221,75 @@ bool Town::insideBuilding(const Vec2& q) const {
   return false;
 }
 
+namespace {
+
+// The lanes one step from lane i: successors and the lane changes allowed
+// (reverse: predecessors and the lanes allowed to change into i).
+std::vector<LaneId> laneNeighbours(const std::vector<Lane>& lanes, size_t i, bool reverse) {
+  const Lane& l = lanes[i];
+  std::vector<LaneId> out = reverse ? l.predecessors : l.successors;
+  if (l.left != kNone &&
+      (reverse ? lanes[static_cast<size_t>(l.left)].may_change_right : l.may_change_left))
+    out.push_back(l.left);
+  if (l.right != kNone &&
+      (reverse ? lanes[static_cast<size_t>(l.right)].may_change_left : l.may_change_right))
+    out.push_back(l.right);
+  return out;
+}
+
+}  // namespace
+
+std::vector<char> largestStronglyConnected(const std::vector<Lane>& lanes) {
+  // Kosaraju: finishing order on the graph, then components on its reverse.
+  const size_t n = lanes.size();
+  auto next = [&](size_t i, bool reverse) { return laneNeighbours(lanes, i, reverse); };
+  std::vector<char> seen(n, 0);
+  std::vector<size_t> order;
+  for (size_t r = 0; r < n; ++r) {
+    if (seen[r]) continue;
+    std::vector<std::pair<size_t, size_t>> stack{{r, 0}};  // lane, next child
+    seen[r] = 1;
+    while (!stack.empty()) {
+      auto& [v, k] = stack.back();
+      const auto out = next(v, false);
+      if (k < out.size()) {
+        const auto m = static_cast<size_t>(out[k++]);
+        if (!seen[m]) {
+          seen[m] = 1;
+          stack.push_back({m, 0});
+        }
+      } else {
+        order.push_back(v);
+        stack.pop_back();
+      }
+    }
+  }
+  std::vector<int> comp(n, -1);
+  std::vector<size_t> size;
+  for (auto it = order.rbegin(); it != order.rend(); ++it) {
+    if (comp[*it] >= 0) continue;
+    const int c = static_cast<int>(size.size());
+    size.push_back(0);
+    std::vector<size_t> stack{*it};
+    comp[*it] = c;
+    while (!stack.empty()) {
+      const size_t v = stack.back();
+      stack.pop_back();
+      ++size[static_cast<size_t>(c)];
+      for (LaneId m : next(v, true))
+        if (comp[static_cast<size_t>(m)] < 0) {
+          comp[static_cast<size_t>(m)] = c;
+          stack.push_back(static_cast<size_t>(m));
+        }
+    }
+  }
+  std::vector<char> mask(n, 0);
+  if (size.empty()) return mask;
+  const int best = static_cast<int>(std::max_element(size.begin(), size.end()) - size.begin());
+  for (size_t i = 0; i < n; ++i) mask[i] = comp[i] == best;
+  return mask;
+}
+
 bool Town::stronglyConnected() const {
   const size_t n = lanes_.size();
   if (n == 0) return false;
@@ -230,13 +299,9 @@ bool Town::stronglyConnected() const {
     seen[0] = 1;
     size_t count = 1;
     while (!stack.empty()) {
-      const Lane& l = lanes_[static_cast<size_t>(stack.back())];
+      const auto v = static_cast<size_t>(stack.back());
       stack.pop_back();
-      std::vector<LaneId> next = reverse ? l.predecessors : l.successors;
-      // Lane changes are symmetric between same-direction neighbours.
-      if (l.left != kNone) next.push_back(l.left);
-      if (l.right != kNone) next.push_back(l.right);
-      for (LaneId m : next)
+      for (LaneId m : laneNeighbours(lanes_, v, reverse))
         if (!seen[static_cast<size_t>(m)]) {
           seen[static_cast<size_t>(m)] = 1;
           ++count;

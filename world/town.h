@@ -38,7 +38,9 @@ struct Lane {
   double speed_limit = 13.9;  // m/s
   Polyline centre;
   std::vector<LaneId> successors, predecessors;
-  LaneId left = kNone, right = kNone;  // same-direction neighbours (lane change)
+  LaneId left = kNone, right = kNone;  // same-direction neighbours
+  // Whether a car may change into the left / right neighbour (road marks).
+  bool may_change_left = true, may_change_right = true;
   Marking left_marking = Marking::None, right_marking = Marking::None;
   Turn turn = Turn::None;
   // Control at the lane's end (road lanes entering a junction).
@@ -269,5 +271,9 @@ class Town {
 };
 
 using TownPtr = std::shared_ptr<const Town>;
+
+// The lanes of the largest strongly connected part of a lane graph (over
+// successors and lane changes), as a mask by lane id.
+std::vector<char> largestStronglyConnected(const std::vector<Lane>& lanes);
 
 }  // namespace dt

@@ -189,6 +189,14 @@ void TownBuilder::makeRoads() {
         if (i > 0) t_.lanes_[ids[i]].left = ids[i - 1];
         if (i + 1 < count) t_.lanes_[ids[i]].right = ids[i + 1];
       }
+      const auto& change = fwd ? ed.change_forward : ed.change_backward;
+      for (size_t i = 0; i + 1 < ids.size() && i < change.size(); ++i) {
+        Lane& inner = t_.lanes_[ids[i]];
+        Lane& outer = t_.lanes_[ids[i + 1]];
+        outer.may_change_left = change[i] & 1;
+        inner.may_change_right = change[i] & 2;
+        if (change[i] == 0) inner.right_marking = outer.left_marking = Marking::Solid;
+      }
       return ids;
     };
     r.forward = addLanes(ed.forward, true);

@@ -41,6 +41,10 @@ struct RoadGraph {
     // from the crossing roads' widths (the geometry then runs node to node).
     double trim_a = -1, trim_b = -1;
     bool stop_a = false, stop_b = false;  // stop signs with Control::Stops
+    // Lane changes across the border between lanes i and i + 1 of a
+    // direction (index 0 next to the centre line): bit 1 moving left (from
+    // i + 1 into i), bit 2 moving right. Empty: every change allowed.
+    std::vector<unsigned char> change_forward, change_backward;
   };
   std::vector<Node> nodes;
   std::vector<Edge> edges;
@@ -56,6 +60,10 @@ struct StyleParams {
   int park_trees = 40;
   double street_light_spacing = 30;
   double min_road_length = 8;  // shortest road left between two junctions (m)
+  // Vehicle spawn points only on the largest strongly connected part of the
+  // lanes, when that part holds at least half of them (an imported map with
+  // a few stray pieces), so that every route and traffic car stays on it.
+  bool spawns_in_largest_part = false;
 };
 
 // Builds the Town (throws std::runtime_error if the graph cannot be realised).

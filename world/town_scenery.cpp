@@ -182,8 +182,14 @@ void TownBuilder::placeProps() {
 }
 
 void TownBuilder::makeSpawns() {
+  std::vector<char> usable(t_.lanes_.size(), 1);
+  if (p_.spawns_in_largest_part) {
+    const std::vector<char> part = largestStronglyConnected(t_.lanes_);
+    if (2 * static_cast<size_t>(std::count(part.begin(), part.end(), 1)) >= part.size())
+      usable = part;
+  }
   for (const Lane& l : t_.lanes_) {
-    if (l.isConnector()) continue;
+    if (l.isConnector() || !usable[static_cast<size_t>(l.id)]) continue;
     for (double s = 8; s < l.length() - 12; s += 15) {
       SpawnPoint sp;
       sp.pose = l.centre.poseAt(s);

@@ -9,7 +9,8 @@ HEADER = """<?xml version="1.0" encoding="UTF-8"?>
 """
 
 
-def lanes(left=1, right=1, width=3.5, sidewalk=3.0, width_b=0.0, offset=None):
+def lanes(left=1, right=1, width=3.5, sidewalk=3.0, width_b=0.0, offset=None, marks={}):
+    """marks: laneChange of a lane's outer border by lane id (default both)."""
     out = ["    <lanes>"]
     if offset is not None:
         out.append(f'      <laneOffset s="0" a="{offset}" b="0" c="0" d="0"/>')
@@ -20,8 +21,8 @@ def lanes(left=1, right=1, width=3.5, sidewalk=3.0, width_b=0.0, offset=None):
         for i in range(1, n + 1):
             rows.append(f'          <lane id="{sign * i}" type="driving" level="false">'
                         f'<width sOffset="0" a="{width}" b="{width_b}" c="0" d="0"/>'
-                        f'<roadMark sOffset="0" type="{"solid" if i == 1 else "broken"}" '
-                        f'laneChange="{"none" if i == 1 else "both"}"/></lane>')
+                        f'<roadMark sOffset="0" type="{"broken" if i < n else "solid"}" '
+                        f'laneChange="{marks.get(sign * i, "both") if i < n else "none"}"/></lane>')
         if sidewalk and n:
             rows.append(f'          <lane id="{sign * (n + 1)}" type="sidewalk" level="false">'
                         f'<width sOffset="0" a="{sidewalk}" b="0" c="0" d="0"/></lane>')
@@ -116,6 +117,29 @@ write("lane_width", road(1, 100, [geom(0, 0, 0, 0, 100, "<line/>")],
                          lanes(left=2, right=2, width=3.4, width_b=0.002, offset=0.5)))
 
 
+def connector(cid, jid, p0, h0, p1, h1, pred, succ, W=3.5):
+    """A connecting road from pose (p0, h0) to (p1, h1): a cubic Hermite
+    curve as a normalised paramPoly3, one lane (-1) centred on it."""
+    dx, dy = p1[0] - p0[0], p1[1] - p0[1]
+    c, s_ = math.cos(h0), math.sin(h0)
+    u1, v1 = c * dx + s_ * dy, -s_ * dx + c * dy
+    dh = h1 - h0
+    chord = math.hypot(dx, dy)
+    t0 = (chord, 0.0)
+    t1 = (chord * math.cos(dh), chord * math.sin(dh))
+    bu, bv = t0
+    cu = 3 * u1 - 2 * t0[0] - t1[0]
+    cv = 3 * v1 - 2 * t0[1] - t1[1]
+    du = -2 * u1 + t0[0] + t1[0]
+    dv = -2 * v1 + t0[1] + t1[1]
+    L = pp3_length(bu, cu, du, bv, cv, dv)
+    shape = (f'<paramPoly3 aU="0" bU="{bu:.6f}" cU="{cu:.6f}" dU="{du:.6f}" aV="0" '
+             f'bV="{bv:.6f}" cV="{cv:.6f}" dV="{dv:.6f}" pRange="normalized"/>')
+    return road(cid, L, [geom(0, p0[0], p0[1], h0, L, shape)],
+                lanes(left=0, right=1, sidewalk=0, offset=W / 2, width=W), junction=str(jid),
+                pred=("road",) + pred, succ=("road",) + succ)
+
+
 def junction_file(name, angles, signals, stops):
     """Arms start R m from the origin and run outward 100 m; a junction (id
     100) joins every pair of arms with a connecting road."""
@@ -150,25 +174,7 @@ def junction_file(name, angles, signals, stops):
             p0 = (xi - math.sin(hi) * W / 2, yi + math.cos(hi) * W / 2)
             h0 = hi + math.pi
             p1 = (xo + math.sin(ho) * W / 2, yo - math.cos(ho) * W / 2)
-            dx, dy = p1[0] - p0[0], p1[1] - p0[1]
-            c, s_ = math.cos(h0), math.sin(h0)
-            u1, v1 = c * dx + s_ * dy, -s_ * dx + c * dy
-            dh = ho - h0
-            chord = math.hypot(dx, dy)
-            # Cubic Hermite in the local frame, tangents of the chord's length.
-            t0 = (chord, 0.0)
-            t1 = (chord * math.cos(dh), chord * math.sin(dh))
-            bu, bv = t0
-            cu = 3 * u1 - 2 * t0[0] - t1[0]
-            cv = 3 * v1 - 2 * t0[1] - t1[1]
-            du = -2 * u1 + t0[0] + t1[0]
-            dv = -2 * v1 + t0[1] + t1[1]
-            L = pp3_length(bu, cu, du, bv, cv, dv)
-            shape = (f'<paramPoly3 aU="0" bU="{bu:.6f}" cU="{cu:.6f}" dU="{du:.6f}" aV="0" '
-                     f'bV="{bv:.6f}" cV="{cv:.6f}" dV="{dv:.6f}" pRange="normalized"/>')
-            body += road(cid, L, [geom(0, p0[0], p0[1], h0, L, shape)],
-                         lanes(left=0, right=1, sidewalk=0, offset=W / 2), junction="100",
-                         pred=("road", i, "start"), succ=("road", o, "start"))
+            body += connector(cid, 100, p0, h0, p1, ho, (i, "start"), (o, "start"))
             conns.append(f'    <connection id="{cid}" incomingRoad="{i}" connectingRoad="{cid}" '
                          f'contactPoint="start"><laneLink from="1" to="-1"/></connection>')
             cid += 1
@@ -184,3 +190,69 @@ def junction_file(name, angles, signals, stops):
 
 junction_file("junction4", [0, 90, 180, 270], signals={1, 2, 3, 4}, stops=set())
 junction_file("tjunction", [0, 90, 180], signals=set(), stops={2})
+
+
+# A road whose right side widens from one lane to two at s = 100.
+two_sections = lanes().replace('<laneSection s="0">', '<laneSection s="0">', 1)
+second = lanes(right=2).split("<laneSection")[1].split("</laneSection>")[0]
+two_sections = two_sections.replace("    </lanes>", '      <laneSection' + second.replace(' s="0"', ' s="100"', 1) + "</laneSection>\n    </lanes>")
+write("lane_sections", road(1, 200, [geom(0, 0, 0, 0, 200, "<line/>")], two_sections))
+
+# Two roads joined end to start without a junction: a line, then an arc.
+write("two_roads",
+      road(1, 100, [geom(0, 0, 0, 0, 100, "<line/>")], lanes(), succ=("road", 2, "start")) +
+      road(2, 100, [geom(0, 100, 0, 0, 100, '<arc curvature="0.01"/>')], lanes(),
+           pred=("road", 1, "end")))
+
+
+def roundabout_file():
+    """A one-way ring of four arcs (radius 30 m, counter-clockwise) with four
+    two-way spokes; a junction (ids 101-104) where each spoke meets the ring."""
+    R, gap, W = 30.0, 9.0, 4.0
+    d = gap / R  # the angle each junction takes out of the ring, each side
+    body = ""
+    for k in range(4):
+        th0, th1 = math.radians(90 * k) + d, math.radians(90 * (k + 1)) - d
+        rid = 10 + k
+        L = R * (th1 - th0)
+        body += road(rid, L, [geom(0, R * math.cos(th0), R * math.sin(th0), th0 + math.pi / 2, L,
+                                   f'<arc curvature="{1 / R:.9f}"/>')],
+                     lanes(left=0, right=1, width=W, offset=W / 2),
+                     pred=("junction", 101 + k), succ=("junction", 101 + (k + 1) % 4))
+        th = math.radians(90 * k)
+        body += road(20 + k, 80, [geom(0, (R + gap) * math.cos(th), (R + gap) * math.sin(th), th, 80,
+                                       "<line/>")], lanes(), pred=("junction", 101 + k))
+    cid = 1000
+    for k in range(4):
+        th = math.radians(90 * k)
+        ring_in, ring_out, spoke = 10 + (k - 1) % 4, 10 + k, 20 + k
+        # Ends and starts of the lanes at this junction.
+        a_in = th - d
+        p_ring_in = (R * math.cos(a_in), R * math.sin(a_in))
+        a_out = th + d
+        p_ring_out = (R * math.cos(a_out), R * math.sin(a_out))
+        sp = ((R + gap) * math.cos(th), (R + gap) * math.sin(th))
+        n = (-math.sin(th), math.cos(th))
+        p_spoke_in = (sp[0] + n[0] * 1.75, sp[1] + n[1] * 1.75)  # lane 1 towards the ring
+        p_spoke_out = (sp[0] - n[0] * 1.75, sp[1] - n[1] * 1.75)  # lane -1 away from it
+        conns = []
+        for (p0, h0, in_road, in_contact, in_lane), (p1, h1, out_road, out_contact) in (
+                ((p_ring_in, a_in + math.pi / 2, ring_in, "end", -1), (p_ring_out, a_out + math.pi / 2, ring_out, "start")),
+                ((p_ring_in, a_in + math.pi / 2, ring_in, "end", -1), (p_spoke_out, th, spoke, "start")),
+                ((p_spoke_in, th + math.pi, spoke, "start", 1), (p_ring_out, a_out + math.pi / 2, ring_out, "start"))):
+            body += connector(cid, 101 + k, p0, h0, p1, h1, (in_road, in_contact), (out_road, out_contact))
+            conns.append(f'    <connection id="{cid}" incomingRoad="{in_road}" connectingRoad="{cid}" '
+                         f'contactPoint="start"><laneLink from="{in_lane}" to="-1"/></connection>')
+            cid += 1
+        body += f'  <junction id="{101 + k}" name="ring {k}">\n' + "\n".join(conns) + "\n  </junction>\n"
+    write("roundabout", body)
+
+
+roundabout_file()
+
+# Three lanes one way: -1/-2 may be changed both ways, -2/-3 not at all
+# (solid), and two lanes the other way changeable only towards the centre.
+write("lane_change", road(1, 150, [geom(0, 0, 0, 0, 150, "<line/>")],
+                          lanes(left=2, right=3, marks={-2: "none", 1: "decrease"}).replace(
+                              '<lane id="-2" type="driving" level="false"><width sOffset="0" a="3.5" b="0.0" c="0" d="0"/><roadMark sOffset="0" type="broken"',
+                              '<lane id="-2" type="driving" level="false"><width sOffset="0" a="3.5" b="0.0" c="0" d="0"/><roadMark sOffset="0" type="solid"')))
