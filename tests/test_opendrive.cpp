@@ -439,6 +439,33 @@ TEST_P(RoundTrip, ImportOfTheExportGivesTheSameLaneGraph) {
   EXPECT_EQ(back.lights().size(), orig->lights().size());
   EXPECT_EQ(back.stopSigns().size(), orig->stopSigns().size());
   EXPECT_EQ(back.sidewalks().size(), orig->sidewalks().size());
+  // The scenery comes back as the file's objects (grouped by road), not a new
+  // scatter: each building and prop has its twin.
+  ASSERT_EQ(back.buildings().size(), orig->buildings().size());
+  double worst = 0;
+  for (const Building& a : orig->buildings()) {
+    const Building* twin = nullptr;
+    for (const Building& b : back.buildings())
+      if (!twin || (b.centre - a.centre).norm() < (twin->centre - a.centre).norm()) twin = &b;
+    worst = std::max(worst, (twin->centre - a.centre).norm());
+    EXPECT_NEAR(std::abs(wrapAngle(a.yaw - twin->yaw)), 0, 0.02);
+    EXPECT_NEAR(a.height, twin->height, 1e-9);
+    EXPECT_EQ(a.colour, twin->colour);
+  }
+  EXPECT_LT(worst, 0.05);
+  ASSERT_EQ(back.props().size(), orig->props().size());
+  worst = 0;
+  for (const Prop& a : orig->props()) {
+    const Prop* twin = nullptr;
+    for (const Prop& b : back.props())
+      if (b.kind == a.kind && (!twin || (b.p - a.p).norm() < (twin->p - a.p).norm())) twin = &b;
+    ASSERT_NE(twin, nullptr);
+    if ((twin->p - a.p).norm() > 0.05)
+      ADD_FAILURE() << propKindName(a.kind) << " at " << a.p.transpose() << " came back at "
+                    << twin->p.transpose();
+    worst = std::max(worst, (twin->p - a.p).norm());
+  }
+  EXPECT_LT(worst, 0.05);
 }
 
 INSTANTIATE_TEST_SUITE_P(NamedTowns, RoundTrip,

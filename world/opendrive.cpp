@@ -422,6 +422,22 @@ class Parser {
         s.name = sn.attribute("name").as_string();
         r.signals.push_back(std::move(s));
       }
+    if (pugi::xml_node objs = n.child("objects"))
+      for (pugi::xml_node on : objs.children("object")) {
+        Object o;
+        o.line = lineOf(on);
+        o.id = str(on, "id");
+        o.type = on.attribute("type").as_string();
+        o.name = on.attribute("name").as_string();
+        o.s = num(on, "s");
+        o.t = num(on, "t");
+        o.hdg = num(on, "hdg", 0.0);
+        o.length = num(on, "length", 0.0);
+        o.width = num(on, "width", 0.0);
+        o.height = num(on, "height", 0.0);
+        o.radius = num(on, "radius", 0.0);
+        r.objects.push_back(std::move(o));
+      }
     return r;
   }
 

@@ -80,6 +80,14 @@ struct Signal {
   bool isYield() const { return type == "205"; }
 };
 
+// An <object> beside a road, in the road's coordinates.
+struct Object {
+  std::string id, type, name;
+  double s = 0, t = 0, hdg = 0;  // hdg relative to the reference line
+  double length = 0, width = 0, height = 0, radius = 0;
+  int line = 0;
+};
+
 struct Road {
   std::string id, name, junction = "-1";
   double length = 0;
@@ -88,6 +96,7 @@ struct Road {
   std::vector<Cubic> lane_offset;
   std::vector<LaneSection> sections;
   std::vector<Signal> signals;
+  std::vector<Object> objects;
   double speed_limit = 0;  // m/s, 0 = not given
   bool elevated = false;   // an elevation or superelevation that is not flat
   int line = 0;

@@ -4,6 +4,7 @@
 // each connector lane as a connecting road inside its junction, with the
 // connection and lane links; traffic lights as dynamic signals with one
 // controller per signal group, stop signs as signals of type 206.
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <pugixml.hpp>
@@ -247,6 +248,87 @@ void exportOpenDrive(const Town& town, const std::string& path) {
     pugi::xml_node ll = ln.insert_child_before("link", ln.first_child());
     ll.append_child("predecessor").append_attribute("id") = odrLaneId(rin, from.id);
     ll.append_child("successor").append_attribute("id") = odrLaneId(rout, to.id);
+  }
+
+  // Buildings and props (but the control's lights and signs) as objects of
+  // the nearest road, in its coordinates.
+  // The nearest road or connecting road whose reference line the point
+  // projects onto square (an object's s and t cannot say where a point beyond
+  // a road's end lies): its file id and reference line.
+  std::vector<std::pair<std::string, const Polyline*>> lines;
+  for (const dt::Road& r : town.roads()) lines.push_back({id(r.id), &r.centre});
+  for (const auto& [c, k] : connector_road) lines.push_back({id(k), &town.lane(c).centre});
+  // Where an object goes: the nearest foot of a perpendicular from it onto a
+  // segment of a road's or connecting road's reference line, or onto its
+  // continuation past the end (s and t then put it back exactly); without
+  // one, the nearest point of any line.
+  struct Place {
+    size_t line = 0;
+    double s = 0, distance = 1e18;
+  };
+  auto nearest = [&](const Vec2& p) {
+    Place square, any;
+    for (size_t i = 0; i < lines.size(); ++i) {
+      const Polyline& c = *lines[i].second;
+      const auto& pts = c.points();
+      for (size_t k = 0; k + 1 < pts.size(); ++k) {
+        const Vec2 d = pts[k + 1] - pts[k];
+        const double len2 = d.squaredNorm();
+        if (len2 < 1e-12) continue;
+        const double u = (p - pts[k]).dot(d) / len2;
+        const double uc = std::clamp(u, 0.0, 1.0);
+        const double dist = (pts[k] + d * uc - p).norm();
+        const double s_at = c.sAt(k) + uc * std::sqrt(len2);
+        if (u > 1e-6 && u < 1 - 1e-6 && dist < square.distance) square = {i, s_at, dist};
+        // Past the line's end: s beyond its length (the import goes on
+        // straight along the last heading).
+        if (k + 2 == pts.size() && u >= 1 - 1e-6) {
+          const double far = std::abs(cross2(d, p - pts[k])) / std::sqrt(len2);
+          if (far < square.distance) square = {i, c.sAt(k) + u * std::sqrt(len2), far};
+        }
+        if (dist < any.distance) any = {i, s_at, dist};
+      }
+    }
+    return square.distance < 1e17 ? square : any;
+  };
+  int object_id = 0;
+  auto addObject = [&](const Vec2& p, double yaw, const char* type, const std::string& name,
+                       double length, double width, double height, double radius) {
+    const Place at = nearest(p);
+    const auto& [road_id, centre] = lines[at.line];
+    const double s = at.s;
+    const double h = centre->headingAt(std::min(s, centre->length()));
+    const Vec2 base = s <= centre->length() ? centre->pointAt(s)
+                                            : centre->pointAt(centre->length()) +
+                                                  unitFromHeading(h) * (s - centre->length());
+    pugi::xml_node road = root.find_child_by_attribute("road", "id", road_id.c_str());
+    pugi::xml_node objs = road.child("objects");
+    if (!objs)
+      objs = road.child("signals") ? road.insert_child_before("objects", road.child("signals"))
+                                   : road.append_child("objects");
+    pugi::xml_node o = objs.append_child("object");
+    o.append_attribute("id") = ("o" + std::to_string(object_id++)).c_str();
+    o.append_attribute("type") = type;
+    o.append_attribute("name") = name.c_str();
+    o.append_attribute("s") = s;
+    o.append_attribute("t") = cross2(unitFromHeading(h), p - base);
+    o.append_attribute("zOffset") = 0.0;
+    o.append_attribute("hdg") = wrapAngle(yaw - h);
+    o.append_attribute("orientation") = "none";
+    if (length > 0) o.append_attribute("length") = length;
+    if (width > 0) o.append_attribute("width") = width;
+    if (radius > 0) o.append_attribute("radius") = radius;
+    o.append_attribute("height") = height;
+  };
+  for (const Building& b : town.buildings())
+    addObject(b.centre, b.yaw, "building", "building " + std::to_string(b.colour), b.length,
+              b.width, b.height, 0);
+  for (const Prop& p : town.props()) {
+    const char* type = p.kind == PropKind::Tree          ? "tree"
+                       : p.kind == PropKind::StreetLight ? "streetLamp"
+                       : p.kind == PropKind::Pole        ? "pole"
+                                                         : nullptr;
+    if (type) addObject(p.p, p.yaw, type, type, 0, 0, p.height, p.radius);
   }
 
   for (const dt::Junction& j : town.junctions()) {

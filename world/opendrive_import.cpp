@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <set>
 
@@ -54,6 +55,7 @@ class Importer {
     if (pieces_.empty())
       throw InputError(m_.path + ": every road lies inside a junction; there is no road to drive");
     makeEdges();
+    makeScenery();
     makeMovements();
     makeControl();
     markRings();
@@ -63,6 +65,9 @@ class Importer {
     for (const auto& [type, n] : dropped_)
       warn(std::to_string(n) + " lane(s) of type '" + type +
            "' are not modelled (the sidewalk, if any, moves in to the driving lanes)");
+    for (const auto& [type, n] : unmodelled_objects_)
+      warn(std::to_string(n) + " object(s) of type '" + type +
+           "' are not modelled (dreamtown places buildings, trees, street lamps and poles)");
     if (yields_ > 0)
       warn(std::to_string(yields_) + " yield sign(s): read as right of way (no stop)");
     StyleParams p;
@@ -94,6 +99,7 @@ class Importer {
   std::vector<std::string> elevated_;
   std::map<std::string, int> dropped_;
   int yields_ = 0;
+  std::map<std::string, int> unmodelled_objects_;
 
   std::string at(int line, const char* element) const {
     return m_.path + ":" + std::to_string(line) + ": <" + element + ">: ";
@@ -354,6 +360,65 @@ class Importer {
     }
     for (size_t n = 0; n < g_.nodes.size(); ++n)
       g_.nodes[n].p = node_sum_[n] / std::max(1, node_count_[n]);
+  }
+
+  // The file's buildings, trees, street lamps and poles; with any of them the
+  // builder places these instead of its own scatter.
+  void makeScenery() {
+    for (const Road& r : m_.roads) {
+      if (r.objects.empty()) continue;
+      for (const Object& o : r.objects) {
+        // The pose on the reference line from the one geometry record at s
+        // (exact on lines; 0.25 m samples on curves).
+        const Geometry* g = &r.plan.front();
+        for (const Geometry& x : r.plan)
+          if (x.s <= o.s) g = &x;
+        RefPoint q = interpolate(sampleGeometry(*g, 0.25), o.s);
+        if (o.s > g->s + g->length)  // past the road's end: straight on
+          q.p += unitFromHeading(q.hdg) * (o.s - g->s - g->length);
+        const Vec2 p = q.p + leftNormal(q.hdg) * o.t;
+        const double yaw = wrapAngle(q.hdg + o.hdg);
+        auto positive = [&](double v, const char* what) {
+          if (!(v > 0))
+            throw InputError(at(o.line, "object") + "building '" + o.id + "' needs a positive " +
+                             what);
+        };
+        if (o.type == "building") {
+          positive(o.length, "length");
+          positive(o.width, "width");
+          Building b;
+          b.centre = p;
+          b.yaw = yaw;
+          b.length = o.length;
+          b.width = o.width;
+          b.height = o.height > 0 ? o.height : 10.0;
+          b.footprint = orientedRect(p, yaw, b.length, b.width);
+          int colour = static_cast<int>(g_.buildings.size());
+          if (o.name.rfind("building ", 0) == 0) colour = std::atoi(o.name.c_str() + 9);
+          b.colour = ((colour % 8) + 8) % 8;
+          g_.buildings.push_back(std::move(b));
+        } else if (o.type == "tree" || o.type == "vegetation" || o.type == "streetLamp" ||
+                   o.type == "pole") {
+          Prop pr;
+          pr.kind = o.type == "streetLamp" ? PropKind::StreetLight
+                    : o.type == "pole"     ? PropKind::Pole
+                                           : PropKind::Tree;
+          pr.p = p;
+          pr.yaw = yaw;
+          const double h = pr.kind == PropKind::Tree ? 6.0 : pr.kind == PropKind::Pole ? 3.0 : 7.5;
+          const double rad = pr.kind == PropKind::Tree   ? 0.25
+                             : pr.kind == PropKind::Pole ? 0.08
+                                                         : 0.12;
+          pr.height = o.height > 0 ? o.height : h;
+          pr.radius = o.radius > 0 ? o.radius : rad;
+          g_.props.push_back(pr);
+        } else {
+          ++unmodelled_objects_[o.type.empty() ? "(none)" : o.type];
+          continue;
+        }
+        g_.scenery = true;
+      }
+    }
   }
 
   // The edge at the end of road `id` that touches junction `j`, and which end.

@@ -49,6 +49,12 @@ struct RoadGraph {
   std::vector<Node> nodes;
   std::vector<Edge> edges;
   int rings = 0;  // roundabouts among the `ring` nodes
+  // Buildings and props given with the graph (an imported map's objects):
+  // when `scenery` is set the builder places these instead of its own
+  // (traffic lights and stop signs still follow the junction control).
+  bool scenery = false;
+  std::vector<Building> buildings;
+  std::vector<Prop> props;
 };
 
 struct StyleParams {

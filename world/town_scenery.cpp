@@ -72,6 +72,13 @@ void TownBuilder::rasteriseReserved() {
 }
 
 void TownBuilder::placeBuildings() {
+  if (g_.scenery) {
+    for (const Building& b : g_.buildings) {
+      reserve(b.footprint);
+      t_.buildings_.push_back(b);
+    }
+    return;
+  }
   for (const Sidewalk& s : t_.sidewalks_) {
     const Road& r = t_.roads_[s.road];
     const double hw = (s.side > 0 ? r.halfWidthLeft() : r.halfWidthRight()) + r.sidewalk_width;
@@ -136,6 +143,10 @@ void TownBuilder::placeProps() {
               kFarHeadScale);
   }
   for (const auto& s : t_.stop_signs_) addProp(PropKind::StopSign, s.p, s.yaw, 2.3, 0.05);
+  if (g_.scenery) {
+    t_.props_.insert(t_.props_.end(), g_.props.begin(), g_.props.end());
+    return;
+  }
   for (const Sidewalk& s : t_.sidewalks_) {
     const Road& r = t_.roads_[s.road];
     const double hw = s.side > 0 ? r.halfWidthLeft() : r.halfWidthRight();
