@@ -65,7 +65,7 @@ Vec2 toWorld(const Geometry& g, double u, double v) {
 // steps of p, inverted by interpolation.
 template <typename Eval>
 std::vector<RefPoint> sampleParametric(const Geometry& g, double P, Eval&& eval, double step) {
-  const int fine = std::max(400, static_cast<int>(std::ceil(g.length / 0.02)));
+  const int fine = std::clamp(static_cast<int>(std::ceil(g.length / 0.02)), 400, 200000);
   std::vector<double> ps(fine + 1), ss(fine + 1, 0.0);
   auto speed = [&](double p) {
     double u, v, du, dv;
@@ -175,6 +175,10 @@ std::vector<RefPoint> sampleReference(const Road& r, double step) {
 
 namespace {
 
+constexpr double kMaxLength = 1e5;      // m, one road or geometry
+constexpr double kMaxCoordinate = 1e6;  // m from the origin
+constexpr double kMaxCurvature = 10.0;  // 1/m
+
 class Parser {
  public:
   explicit Parser(std::string path) : path_(std::move(path)) {}
@@ -261,6 +265,12 @@ class Parser {
       fail(n, std::string("attribute '") + name + "' is not a finite number: '" + v + "'");
     return x;
   }
+  int integer(const pugi::xml_node& n, const char* name) const {
+    const double v = num(n, name);
+    if (v != std::floor(v) || std::abs(v) > 1e6)
+      fail(n, std::string("attribute '") + name + "' must be an integer");
+    return static_cast<int>(v);
+  }
   Cubic cubic(const pugi::xml_node& n, const char* s_name) const {
     return {num(n, s_name), num(n, "a"), num(n, "b"), num(n, "c"), num(n, "d")};
   }
@@ -288,6 +298,9 @@ class Parser {
     g.hdg = num(n, "hdg");
     g.length = num(n, "length");
     if (g.length <= 0) fail(n, "length must be positive");
+    if (g.length > kMaxLength) fail(n, "a geometry longer than 100 km is not supported");
+    if (std::abs(g.x) > kMaxCoordinate || std::abs(g.y) > kMaxCoordinate)
+      fail(n, "a start more than 1,000 km from the origin is not supported");
     const pugi::xml_node k = n.first_child();
     if (!k) fail(n, "no shape inside; valid: line, arc, spiral, poly3, paramPoly3");
     const std::string kind = k.name();
@@ -296,10 +309,14 @@ class Parser {
     } else if (kind == "arc") {
       g.kind = Geometry::Kind::Arc;
       g.curvature = num(k, "curvature");
+      if (std::abs(g.curvature) > kMaxCurvature)
+        fail(k, "a curvature above 10 1/m (a radius under 0.1 m) is not supported");
     } else if (kind == "spiral") {
       g.kind = Geometry::Kind::Spiral;
       g.curv_start = num(k, "curvStart");
       g.curv_end = num(k, "curvEnd");
+      if (std::abs(g.curv_start) > kMaxCurvature || std::abs(g.curv_end) > kMaxCurvature)
+        fail(k, "a curvature above 10 1/m (a radius under 0.1 m) is not supported");
     } else if (kind == "poly3") {
       g.kind = Geometry::Kind::Poly3;
       g.a = num(k, "a");
@@ -323,19 +340,23 @@ class Parser {
     } else {
       fail(k, "unknown geometry '" + kind + "'; valid: line, arc, spiral, poly3, paramPoly3");
     }
+    const double kmax =
+        std::max({std::abs(g.curvature), std::abs(g.curv_start), std::abs(g.curv_end)});
+    if (kmax * g.length > 3000)
+      fail(n, "a geometry that turns more than 3000 rad is not supported");
     return g;
   }
 
   Lane lane(const pugi::xml_node& n) const {
     Lane l;
     l.line = lineOf(n);
-    l.id = static_cast<int>(num(n, "id"));
+    l.id = integer(n, "id");
     l.type = str(n, "type");
     for (pugi::xml_node w : n.children("width")) l.width.push_back(cubic(w, "sOffset"));
     if (n.child("border")) fail(n.child("border"), "lane borders are not supported; give <width>");
     const pugi::xml_node lk = n.child("link");
-    if (pugi::xml_node p = lk.child("predecessor")) l.predecessor = static_cast<int>(num(p, "id"));
-    if (pugi::xml_node s = lk.child("successor")) l.successor = static_cast<int>(num(s, "id"));
+    if (pugi::xml_node p = lk.child("predecessor")) l.predecessor = integer(p, "id");
+    if (pugi::xml_node s = lk.child("successor")) l.successor = integer(s, "id");
     if (pugi::xml_node rm = n.child("roadMark")) {
       l.mark_type = rm.attribute("type").as_string();
       l.lane_change = rm.attribute("laneChange").as_string();
@@ -353,6 +374,8 @@ class Parser {
     r.id = str(n, "id");
     r.name = n.attribute("name").as_string();
     r.length = num(n, "length");
+    if (!(r.length > 0) || r.length > kMaxLength)
+      fail(n, "road " + r.id + ": length must lie in (0, 100 km]");
     r.junction = n.attribute("junction").as_string("-1");
     const pugi::xml_node lk = n.child("link");
     r.predecessor = link(lk.child("predecessor"));
@@ -436,6 +459,10 @@ class Parser {
         o.width = num(on, "width", 0.0);
         o.height = num(on, "height", 0.0);
         o.radius = num(on, "radius", 0.0);
+        for (double v : {o.length, o.width, o.height, o.radius})
+          if (v < 0 || v > 1000) fail(on, "object sizes must lie in [0, 1000] m");
+        if (std::abs(o.t) > 1e4 || o.s > r.length + 1e4)
+          fail(on, "an object more than 10 km from its road is not supported");
         r.objects.push_back(std::move(o));
       }
     return r;
@@ -456,8 +483,7 @@ class Parser {
       if (cn.contact != "start" && cn.contact != "end")
         fail(c, "contactPoint '" + cn.contact + "'; valid: start, end");
       for (pugi::xml_node ll : c.children("laneLink"))
-        cn.lane_links.emplace_back(static_cast<int>(num(ll, "from")),
-                                   static_cast<int>(num(ll, "to")));
+        cn.lane_links.emplace_back(integer(ll, "from"), integer(ll, "to"));
       j.connections.push_back(std::move(cn));
     }
     for (pugi::xml_node c : n.children("controller")) j.controllers.push_back(str(c, "id"));

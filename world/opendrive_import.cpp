@@ -23,6 +23,7 @@ namespace {
 
 constexpr double kDefaultSpeed = 13.9;  // m/s, when the file gives none
 constexpr double kLinkGap = 1.5;        // m cut back at road-to-road links (room for a connector)
+constexpr double kMaxSpan = 4000;       // m, the widest network built
 
 struct SideLanes {
   int driving = 0;
@@ -100,6 +101,7 @@ class Importer {
   std::map<std::string, int> dropped_;
   int yields_ = 0;
   std::map<std::string, int> unmodelled_objects_;
+  Vec2 lo_{1e18, 1e18}, hi_{-1e18, -1e18};  // the roads' bounding box
 
   std::string at(int line, const char* element) const {
     return m_.path + ":" + std::to_string(line) + ": <" + element + ">: ";
@@ -250,6 +252,9 @@ class Importer {
                        std::to_string(hi) +
                        " m; dreamtown roads carry one lane width (within 8 %), so this road "
                        "is not supported");
+    if (mean > 20)
+      throw InputError(at(pc.sections.front()->line, "laneSection") + "road " + pc.road->id +
+                       ": driving lanes " + std::to_string(mean) + " m wide are not supported");
     if (mean < 1.5)
       throw InputError(at(pc.sections.front()->line, "laneSection") + "road " + pc.road->id +
                        ": driving lanes " + std::to_string(mean) + " m wide are too narrow");
@@ -312,9 +317,18 @@ class Importer {
         for (const RefPoint& q : ref)
           if (q.s > pc.s0 + 1e-6 && q.s < pc.s1 - 1e-6) pts.push_back(centreAt(q));
         pts.push_back(centreAt(interpolate(ref, pc.s1)));
+        for (const Vec2& q : pts)
+          if (!std::isfinite(q.x()) || !std::isfinite(q.y()) || q.cwiseAbs().maxCoeff() > 1e6)
+            throw InputError(at(r.line, "road") + "road " + r.id +
+                             ": its geometry leaves the 1,000 km around the origin (or is not "
+                             "finite)");
         RoadGraph::Edge e;
         e.geom = Polyline(pts);
         const double len = e.geom.length();
+        if (len < 1.0)
+          throw InputError(at(r.line, "road") + "road " + r.id + " is " + std::to_string(len) +
+                           " m long (from s = " + std::to_string(pc.s0) + " to " +
+                           std::to_string(pc.s1) + "); roads under 1 m are not supported");
         e.forward = pc.forward;
         e.backward = pc.backward;
         e.lane_width = laneWidth(pc);
@@ -330,7 +344,7 @@ class Importer {
         int nsw = 0;
         for (const Lane* l : {sw_left, sw_right})
           if (l) sw += l->widthAt(0), ++nsw;
-        if (nsw) e.sidewalk_width = std::max(1.0, sw / nsw);
+        if (nsw) e.sidewalk_width = std::clamp(sw / nsw, 1.0, 20.0);
         const double gap = std::min(kLinkGap, len / 4);
         // Start: the road's start or the split from the piece before.
         if (k == 0) {
@@ -360,6 +374,14 @@ class Importer {
     }
     for (size_t n = 0; n < g_.nodes.size(); ++n)
       g_.nodes[n].p = node_sum_[n] / std::max(1, node_count_[n]);
+    // The town's ground rasters (0.25 m) bound its size.
+    for (const auto& e : g_.edges)
+      for (const Vec2& q : e.geom.points()) lo_ = lo_.cwiseMin(q), hi_ = hi_.cwiseMax(q);
+    const Vec2 span = hi_ - lo_;
+    if (span.maxCoeff() > kMaxSpan)
+      throw InputError(m_.path + ": the road network spans " + std::to_string(span.x() / 1000) +
+                       " x " + std::to_string(span.y() / 1000) +
+                       " km; dreamtown builds towns up to 4 km across");
   }
 
   // The file's buildings, trees, street lamps and poles; with any of them the
@@ -377,6 +399,11 @@ class Importer {
         if (o.s > g->s + g->length)  // past the road's end: straight on
           q.p += unitFromHeading(q.hdg) * (o.s - g->s - g->length);
         const Vec2 p = q.p + leftNormal(q.hdg) * o.t;
+        const double outside = (p - p.cwiseMax(lo_).cwiseMin(hi_)).norm();
+        if (outside > 200)
+          throw InputError(at(o.line, "object") + "object '" + o.id + "' lies " +
+                           std::to_string(outside) +
+                           " m outside the road network; objects within 200 m of it are built");
         const double yaw = wrapAngle(q.hdg + o.hdg);
         auto positive = [&](double v, const char* what) {
           if (!(v > 0))
@@ -393,9 +420,10 @@ class Importer {
           b.width = o.width;
           b.height = o.height > 0 ? o.height : 10.0;
           b.footprint = orientedRect(p, yaw, b.length, b.width);
-          int colour = static_cast<int>(g_.buildings.size());
-          if (o.name.rfind("building ", 0) == 0) colour = std::atoi(o.name.c_str() + 9);
-          b.colour = ((colour % 8) + 8) % 8;
+          long colour = static_cast<long>(g_.buildings.size());
+          if (o.name.rfind("building ", 0) == 0)
+            colour = std::strtol(o.name.c_str() + 9, nullptr, 10);
+          b.colour = static_cast<int>(((colour % 8) + 8) % 8);
           g_.buildings.push_back(std::move(b));
         } else if (o.type == "tree" || o.type == "vegetation" || o.type == "streetLamp" ||
                    o.type == "pole") {

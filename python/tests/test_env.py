@@ -186,3 +186,20 @@ def test_collected_frames_are_the_observations(tmp_path):
         first, count = frames["actors/first"][j], frames["actors/count"][j]
         assert np.array_equal(a["actors"], frames["actors/rows"][first:first + count])
         assert np.float32(r) == frames["reward"][j]
+
+
+def test_an_opendrive_map_is_a_town(tmp_path):
+    from conftest import ROOT
+    town = ROOT / "tests" / "data" / "opendrive" / "tjunction.xodr"
+    with dreamtown.Env(town=str(town), weather="ClearNoon", rig="front",
+                       route_length_m=(50, 250), vehicles=2, walkers=2,
+                       parked_per_km=0) as env:
+        obs, info = env.reset(seed=1)
+        for _ in range(10):
+            obs, reward, terminated, truncated, info = env.step([0.3, 0.0])
+        frame = env.render()
+    assert frame.shape[2] == 3 and frame.std() > 10  # a picture, not a blank
+    bad = tmp_path / "bad.xodr"
+    bad.write_text(town.read_text().replace("<line/>", "<clothoid/>", 1))
+    with pytest.raises(ValueError, match="unknown geometry 'clothoid'"):
+        dreamtown.Env(town=str(bad), rig=None)

@@ -8,6 +8,7 @@ set(DT_FUZZ_RUNS_mile_config 15000 CACHE STRING "executions of the MILE config f
 set(DT_FUZZ_RUNS_episode_file 1500 CACHE STRING "executions of the episode file fuzzer's short run")
 set(DT_FUZZ_RUNS_manifest 50000 CACHE STRING "executions of the manifest fuzzer's short run")
 set(DT_FUZZ_RUNS_score_log 50000 CACHE STRING "executions of the score log fuzzer's short run")
+set(DT_FUZZ_RUNS_opendrive 3000 CACHE STRING "executions of the OpenDRIVE fuzzer's short run")
 
 function(dt_fuzzer name)
   add_executable(fuzz_${name} fuzz_${name}.cpp)
@@ -29,3 +30,4 @@ dt_fuzzer(mile_config dreamtown_mile_config)
 dt_fuzzer(episode_file dreamtown_dataset)
 dt_fuzzer(manifest dreamtown_dataset)
 dt_fuzzer(score_log dreamtown_eval)
+dt_fuzzer(opendrive dreamtown_world)
