@@ -436,8 +436,23 @@ TEST_P(RoundTrip, ImportOfTheExportGivesTheSameLaneGraph) {
   EXPECT_EQ(sa.crosswalks, sb.crosswalks);
   EXPECT_TRUE(sb.strongly_connected);
   EXPECT_NEAR(sb.lane_length_m, sa.lane_length_m, 0.01 * sa.lane_length_m);
-  EXPECT_EQ(back.lights().size(), orig->lights().size());
+  ASSERT_EQ(back.lights().size(), orig->lights().size());
+  // The same heads (junctions come in another order) in the same groups.
+  for (const TrafficLightHead& a : orig->lights()) {
+    const TrafficLightHead* twin = nullptr;
+    for (const TrafficLightHead& b : back.lights())
+      if (b.road == a.road && (b.stop_line_a - a.stop_line_a).norm() < 1e-6) twin = &b;
+    ASSERT_NE(twin, nullptr) << "light on road " << a.road;
+    EXPECT_EQ(twin->group, a.group) << "light on road " << a.road;
+  }
   EXPECT_EQ(back.stopSigns().size(), orig->stopSigns().size());
+  auto groups = [](const Town& t) {
+    std::vector<size_t> n;
+    for (const dt::Junction& j : t.junctions()) n.push_back(j.signal_groups.size());
+    std::sort(n.begin(), n.end());
+    return n;
+  };
+  EXPECT_EQ(groups(back), groups(*orig));
   EXPECT_EQ(back.sidewalks().size(), orig->sidewalks().size());
   // The scenery comes back as the file's objects (grouped by road), not a new
   // scatter: each building and prop has its twin.

@@ -8,6 +8,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <map>
@@ -466,6 +467,7 @@ class Importer {
   }
 
   void makeMovements() {
+    std::map<int, std::set<std::pair<int, int>>> incomplete;  // by node: movements
     for (const Junction& j : m_.junctions) {
       auto it = node_of_.find("J:" + j.id);
       if (it == node_of_.end()) continue;
@@ -484,8 +486,54 @@ class Importer {
         if (!in || !out) continue;
         const auto mv = std::make_pair(in->first, out->first);
         if (std::find(moves.begin(), moves.end(), mv) == moves.end()) moves.push_back(mv);
+        laneLinks(c, cr, *in, *out, g_.nodes[it->second], incomplete[it->second]);
       }
     }
+    // A movement whose lane links are not all given is the builder's to lay out.
+    for (auto& [n, bad] : incomplete) {
+      auto& lm = g_.nodes[static_cast<size_t>(n)].lane_movements;
+      lm.erase(std::remove_if(lm.begin(), lm.end(),
+                              [&](const std::array<int, 4>& m) {
+                                return bad.count({m[0], m[2]}) > 0;
+                              }),
+               lm.end());
+    }
+  }
+
+  // The lane pairs of one connection: the incoming lane (laneLink from), the
+  // connecting road's lane (to) and that lane's link at its far end, as lane
+  // indices of the two arms. Links from or to lanes that are not driving
+  // lanes of the arm (a sidewalk's) are passed over.
+  void laneLinks(const Connection& c, const Road& cr, std::pair<int, bool> in,
+                 std::pair<int, bool> out, RoadGraph::Node& node,
+                 std::set<std::pair<int, int>>& incomplete) {
+    const auto& ein = g_.edges[static_cast<size_t>(in.first)];
+    const auto& eout = g_.edges[static_cast<size_t>(out.first)];
+    // Traffic into the junction: left lanes (ids > 0) at a road's start,
+    // right lanes (< 0) at its end; out of it the reverse.
+    const int in_sign = in.second ? 1 : -1, out_sign = out.second ? -1 : 1;
+    const int in_count = in.second ? ein.backward : ein.forward;
+    const int out_count = out.second ? eout.forward : eout.backward;
+    const LaneSection& sec = c.contact == "start" ? cr.sections.front() : cr.sections.back();
+    bool any = false;
+    for (const auto& [from, to] : c.lane_links) {
+      if (from * in_sign <= 0 || std::abs(from) > in_count) continue;
+      const Lane* cl = nullptr;
+      for (const auto* side : {&sec.left, &sec.right})
+        for (const Lane& l : *side)
+          if (l.id == to) cl = &l;
+      const std::optional<int> far = !cl                    ? std::nullopt
+                                     : c.contact == "start" ? cl->successor
+                                                            : cl->predecessor;
+      if (!far) {
+        incomplete.insert({in.first, out.first});
+        return;
+      }
+      if (*far * out_sign <= 0 || std::abs(*far) > out_count) continue;
+      node.lane_movements.push_back({in.first, std::abs(from) - 1, out.first, std::abs(*far) - 1});
+      any = true;
+    }
+    if (!any) incomplete.insert({in.first, out.first});
   }
 
   // What the largest strongly connected part leaves out, by the file's road ids.
@@ -565,6 +613,30 @@ class Importer {
       }
       using C = RoadGraph::Node::Control;
       node.control = lights ? C::Signals : stops ? C::Stops : C::None;
+      // Each of the junction's controllers a signal group: the arms its
+      // signals face.
+      for (const std::string& cid : j.controllers) {
+        auto ct = std::find_if(m_.controllers.begin(), m_.controllers.end(),
+                               [&](const Controller& c) { return c.id == cid; });
+        if (ct == m_.controllers.end())
+          throw InputError(at(j.line, "junction") + "junction " + j.id + " names controller '" +
+                           cid + "', which the file does not have");
+        std::vector<std::pair<int, bool>> group;
+        for (const std::string& sid : ct->signals) {
+          for (const Road& r : m_.roads) {
+            const auto arm = armOf(r.id, j.id);
+            if (!arm) continue;
+            for (const Signal& s : r.signals) {
+              if (s.id != sid) continue;
+              const bool here = arm->second ? s.orientation != "+" : s.orientation != "-";
+              const auto a = std::make_pair(arm->first, arm->second);
+              if (here && std::find(group.begin(), group.end(), a) == group.end())
+                group.push_back(a);
+            }
+          }
+        }
+        if (!group.empty()) node.signal_groups.push_back(std::move(group));
+      }
     }
   }
 };

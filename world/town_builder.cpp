@@ -279,6 +279,13 @@ void TownBuilder::makeJunctions() {
         if (&ao == &ai || ao.out.empty() || !allowed(n, ai, ao)) continue;
         const Turn turn = classify(wrapAngle(ao.heading - h_in));
         const int ni = static_cast<int>(ai.in.size()), no = static_cast<int>(ao.out.size());
+        bool given = false;
+        for (const auto& m : g_.nodes[n].lane_movements)
+          if (m[0] == ai.edge && m[2] == ao.edge && m[1] < ni && m[3] < no) {
+            link(ai.in[m[1]], ao.out[m[3]], j.id, turn);
+            given = true;
+          }
+        if (given) continue;
         if (turn == Turn::Straight) {
           for (int i = 0; i < std::max(ni, no); ++i)
             link(ai.in[std::min(i, ni - 1)], ao.out[std::min(i, no - 1)], j.id, turn);
@@ -302,7 +309,9 @@ void TownBuilder::makeJunctions() {
       }
       const int ni = static_cast<int>(ai.in.size());
       for (int i = 0; i < ni; ++i) {
-        if (!t_.lanes_[ai.in[i]].successors.empty() || !leftmost) continue;
+        if (!t_.lanes_[ai.in[i]].successors.empty() || !leftmost ||
+            !g_.nodes[n].lane_movements.empty())
+          continue;
         const bool inner = 2 * i < ni;
         const Arm& ao = inner ? *leftmost : *rightmost;
         const int no = static_cast<int>(ao.out.size());
@@ -388,10 +397,24 @@ void TownBuilder::makeControl(size_t n) {
     t_.crosswalks_.push_back(cw);
   }
   if (signal) {
-    // Arms roughly opposite each other share a green.
+    // The graph's groups first (an imported map's controllers); then arms
+    // roughly opposite each other share a green.
     std::vector<int> group_of(arms.size(), kNone);
+    const auto& given = g_.nodes[n].signal_groups;
+    std::vector<int> remap(given.size(), kNone);
+    for (size_t a = 0; a < arms.size(); ++a)
+      for (size_t gi = 0; gi < given.size() && group_of[a] == kNone; ++gi)
+        if (std::find(given[gi].begin(), given[gi].end(),
+                      std::make_pair(arms[a].edge, arms[a].starts)) != given[gi].end()) {
+          if (remap[gi] == kNone) {
+            remap[gi] = static_cast<int>(j.signal_groups.size());
+            j.signal_groups.emplace_back();
+          }
+          group_of[a] = remap[gi];
+        }
     for (size_t a = 0; a < arms.size(); ++a) {
-      if (group_of[a] != kNone) continue;
+      // With groups given, an arm no traffic enters by needs none.
+      if (group_of[a] != kNone || (!given.empty() && arms[a].in.empty())) continue;
       group_of[a] = static_cast<int>(j.signal_groups.size());
       j.signal_groups.emplace_back();
       for (size_t b = a + 1; b < arms.size(); ++b)

@@ -4,6 +4,7 @@
 // buildings, props and spawn points.
 #pragma once
 
+#include <array>
 #include <random>
 #include <string>
 #include <utility>
@@ -27,6 +28,13 @@ struct RoadGraph {
     // Allowed movements as (incoming edge, outgoing edge); empty allows every
     // movement but U-turns.
     std::vector<std::pair<int, int>> movements;
+    // Lane-level movements {incoming edge, its lane index, outgoing edge, its
+    // lane index} (index 0 next to the centre line). A movement listed here
+    // gets exactly these connectors; the others the builder's lane rule.
+    std::vector<std::array<int, 4>> lane_movements;
+    // Signal groups as lists of arms (edge, whether the edge starts here);
+    // arms in none are grouped by the builder (opposite arms together).
+    std::vector<std::vector<std::pair<int, bool>>> signal_groups;
     bool ring = false;  // already a node of a roundabout ring (an imported map)
   };
   struct Edge {

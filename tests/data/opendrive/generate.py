@@ -117,9 +117,10 @@ write("lane_width", road(1, 100, [geom(0, 0, 0, 0, 100, "<line/>")],
                          lanes(left=2, right=2, width=3.4, width_b=0.002, offset=0.5)))
 
 
-def connector(cid, jid, p0, h0, p1, h1, pred, succ, W=3.5):
+def connector(cid, jid, p0, h0, p1, h1, pred, succ, W=3.5, lane_from=None, lane_to=None):
     """A connecting road from pose (p0, h0) to (p1, h1): a cubic Hermite
-    curve as a normalised paramPoly3, one lane (-1) centred on it."""
+    curve as a normalised paramPoly3, one lane (-1) centred on it, linked to
+    lane_from of the incoming road and lane_to of the outgoing one."""
     dx, dy = p1[0] - p0[0], p1[1] - p0[1]
     c, s_ = math.cos(h0), math.sin(h0)
     u1, v1 = c * dx + s_ * dy, -s_ * dx + c * dy
@@ -135,8 +136,13 @@ def connector(cid, jid, p0, h0, p1, h1, pred, succ, W=3.5):
     L = pp3_length(bu, cu, du, bv, cv, dv)
     shape = (f'<paramPoly3 aU="0" bU="{bu:.6f}" cU="{cu:.6f}" dU="{du:.6f}" aV="0" '
              f'bV="{bv:.6f}" cV="{cv:.6f}" dV="{dv:.6f}" pRange="normalized"/>')
-    return road(cid, L, [geom(0, p0[0], p0[1], h0, L, shape)],
-                lanes(left=0, right=1, sidewalk=0, offset=W / 2, width=W), junction=str(jid),
+    lane_xml = lanes(left=0, right=1, sidewalk=0, offset=W / 2, width=W)
+    if lane_from is not None:
+        lane_xml = lane_xml.replace(
+            '<lane id="-1" type="driving" level="false">',
+            f'<lane id="-1" type="driving" level="false"><link><predecessor id="{lane_from}"/>'
+            f'<successor id="{lane_to}"/></link>', 1)
+    return road(cid, L, [geom(0, p0[0], p0[1], h0, L, shape)], lane_xml, junction=str(jid),
                 pred=("road",) + pred, succ=("road",) + succ)
 
 
@@ -174,7 +180,8 @@ def junction_file(name, angles, signals, stops):
             p0 = (xi - math.sin(hi) * W / 2, yi + math.cos(hi) * W / 2)
             h0 = hi + math.pi
             p1 = (xo + math.sin(ho) * W / 2, yo - math.cos(ho) * W / 2)
-            body += connector(cid, 100, p0, h0, p1, ho, (i, "start"), (o, "start"))
+            body += connector(cid, 100, p0, h0, p1, ho, (i, "start"), (o, "start"),
+                              lane_from=1, lane_to=-1)
             conns.append(f'    <connection id="{cid}" incomingRoad="{i}" connectingRoad="{cid}" '
                          f'contactPoint="start"><laneLink from="1" to="-1"/></connection>')
             cid += 1
@@ -240,7 +247,8 @@ def roundabout_file():
                 ((p_ring_in, a_in + math.pi / 2, ring_in, "end", -1), (p_ring_out, a_out + math.pi / 2, ring_out, "start")),
                 ((p_ring_in, a_in + math.pi / 2, ring_in, "end", -1), (p_spoke_out, th, spoke, "start")),
                 ((p_spoke_in, th + math.pi, spoke, "start", 1), (p_ring_out, a_out + math.pi / 2, ring_out, "start"))):
-            body += connector(cid, 101 + k, p0, h0, p1, h1, (in_road, in_contact), (out_road, out_contact))
+            body += connector(cid, 101 + k, p0, h0, p1, h1, (in_road, in_contact), (out_road, out_contact),
+                              W=4.0 if in_lane == -1 else 3.5, lane_from=in_lane, lane_to=-1)
             conns.append(f'    <connection id="{cid}" incomingRoad="{in_road}" connectingRoad="{cid}" '
                          f'contactPoint="start"><laneLink from="{in_lane}" to="-1"/></connection>')
             cid += 1
