@@ -233,6 +233,15 @@ TEST(OpenDrive, SignalisedFourWayJunctionFollowsItsConnections) {
   int c2 = 0;
   for (const Lane& l : fewer.lanes()) c2 += l.isConnector();
   EXPECT_EQ(c2, 11);
+
+  // A crosswalk object in the file: that one, and none of the builder's.
+  const Town one = buildTown(parseOpenDrive(
+      edited("junction4.xodr", "    <signals><signal s=\"3\" t=\"4\" id=\"11\"",
+             "    <objects><object id=\"x\" type=\"crosswalk\" s=\"6\" t=\"0\" length=\"3\" "
+             "width=\"7\"/></objects>\n    <signals><signal s=\"3\" t=\"4\" id=\"11\"")));
+  ASSERT_EQ(one.crosswalks().size(), 1u);
+  EXPECT_EQ(one.crosswalks()[0].road, 0);
+  EXPECT_NEAR(one.crosswalks()[0].a.x(), 12 + 6, 1e-6);
 }
 
 TEST(OpenDrive, TJunctionStopSignOnItsStem) {
@@ -434,6 +443,12 @@ TEST_P(RoundTrip, ImportOfTheExportGivesTheSameLaneGraph) {
   EXPECT_EQ(sa.signalized_junctions, sb.signalized_junctions);
   EXPECT_EQ(sa.roundabouts, sb.roundabouts);
   EXPECT_EQ(sa.crosswalks, sb.crosswalks);
+  for (const Crosswalk& a : orig->crosswalks()) {
+    bool found = false;
+    for (const Crosswalk& b : back.crosswalks())
+      found = found || (b.road == a.road && (b.a - a.a).norm() < 0.01 && (b.b - a.b).norm() < 0.01);
+    EXPECT_TRUE(found) << "crosswalk on road " << a.road;
+  }
   EXPECT_TRUE(sb.strongly_connected);
   EXPECT_NEAR(sb.lane_length_m, sa.lane_length_m, 0.01 * sa.lane_length_m);
   ASSERT_EQ(back.lights().size(), orig->lights().size());

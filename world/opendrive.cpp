@@ -459,6 +459,17 @@ class Parser {
         o.width = num(on, "width", 0.0);
         o.height = num(on, "height", 0.0);
         o.radius = num(on, "radius", 0.0);
+        // <outline> under the object (1.4) or under <outlines> (1.5 on).
+        auto corners = [&](pugi::xml_node ol) {
+          for (pugi::xml_node c : ol.children("cornerRoad")) {
+            const double cs = num(c, "s");
+            if (!o.outline_s) o.outline_s = std::make_pair(cs, cs);
+            o.outline_s->first = std::min(o.outline_s->first, cs);
+            o.outline_s->second = std::max(o.outline_s->second, cs);
+          }
+        };
+        for (pugi::xml_node ol : on.children("outline")) corners(ol);
+        for (pugi::xml_node ol : on.child("outlines").children("outline")) corners(ol);
         for (double v : {o.length, o.width, o.height, o.radius})
           if (v < 0 || v > 1000) fail(on, "object sizes must lie in [0, 1000] m");
         if (std::abs(o.t) > 1e4 || o.s > r.length + 1e4)

@@ -85,6 +85,8 @@ struct Object {
   std::string id, type, name;
   double s = 0, t = 0, hdg = 0;  // hdg relative to the reference line
   double length = 0, width = 0, height = 0, radius = 0;
+  // The s range of an <outline> of <cornerRoad>s, when there is one.
+  std::optional<std::pair<double, double>> outline_s;
   int line = 0;
 };
 

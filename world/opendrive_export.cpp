@@ -320,6 +320,44 @@ void exportOpenDrive(const Town& town, const std::string& path) {
     if (radius > 0) o.append_attribute("radius") = radius;
     o.append_attribute("height") = height;
   };
+  // Crosswalks: an object across the road with its outline in road
+  // coordinates (kerb to kerb over the zebra's s range).
+  for (const Crosswalk& cw : town.crosswalks()) {
+    const dt::Road& r = town.road(cw.road);
+    double s0 = 1e18, s1 = -1e18;
+    for (const Vec2& c : cw.area) {
+      const double cs = r.centre.project(c).s;
+      s0 = std::min(s0, cs), s1 = std::max(s1, cs);
+    }
+    pugi::xml_node road = root.find_child_by_attribute("road", "id", id(r.id).c_str());
+    pugi::xml_node objs = road.child("objects");
+    if (!objs)
+      objs = road.child("signals") ? road.insert_child_before("objects", road.child("signals"))
+                                   : road.append_child("objects");
+    const double hl = r.halfWidthLeft(), hr = r.halfWidthRight();
+    pugi::xml_node o = objs.append_child("object");
+    o.append_attribute("id") = ("o" + std::to_string(object_id++)).c_str();
+    o.append_attribute("type") = "crosswalk";
+    o.append_attribute("name") = "crosswalk";
+    o.append_attribute("s") = (s0 + s1) / 2;
+    o.append_attribute("t") = (hl - hr) / 2;
+    o.append_attribute("zOffset") = 0.0;
+    o.append_attribute("hdg") = 0.0;
+    o.append_attribute("orientation") = "none";
+    o.append_attribute("length") = s1 - s0;
+    o.append_attribute("width") = hl + hr;
+    o.append_attribute("height") = 0.0;
+    pugi::xml_node outline = o.append_child("outlines").append_child("outline");
+    outline.append_attribute("id") = 0;
+    outline.append_attribute("closed") = "true";
+    for (const auto& [cs, ct] : {std::pair{s0, hl}, {s1, hl}, {s1, -hr}, {s0, -hr}}) {
+      pugi::xml_node c = outline.append_child("cornerRoad");
+      c.append_attribute("s") = cs;
+      c.append_attribute("t") = ct;
+      c.append_attribute("dz") = 0.0;
+      c.append_attribute("height") = 0.0;
+    }
+  }
   for (const Building& b : town.buildings())
     addObject(b.centre, b.yaw, "building", "building " + std::to_string(b.colour), b.length,
               b.width, b.height, 0);

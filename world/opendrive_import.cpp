@@ -75,6 +75,8 @@ class Importer {
     StyleParams p;
     p.min_road_length = 0.5;
     p.spawns_in_largest_part = true;
+    size_t given_crosswalks = 0;
+    for (const auto& e : g_.edges) given_crosswalks += e.crosswalks.size();
     Town town;
     try {
       town = dt::buildTown(std::move(g_), p, m_.name, "opendrive", 0);
@@ -84,6 +86,10 @@ class Importer {
       throw InputError(m_.path + ": cannot build a town from this network: " + e.what());
     }
     connectivity(town);
+    if (given_crosswalks > town.crosswalks().size())
+      warn(std::to_string(given_crosswalks - town.crosswalks().size()) +
+           " crosswalk(s) not built: dreamtown's crosswalks belong to junctions of three or more "
+           "arms (not bends, dead ends or roundabout rings)");
     return town;
   }
 
@@ -399,6 +405,10 @@ class Importer {
         RefPoint q = interpolate(sampleGeometry(*g, 0.25), o.s);
         if (o.s > g->s + g->length)  // past the road's end: straight on
           q.p += unitFromHeading(q.hdg) * (o.s - g->s - g->length);
+        if (o.type == "crosswalk") {
+          crosswalk(r, o);
+          continue;
+        }
         const Vec2 p = q.p + leftNormal(q.hdg) * o.t;
         const double outside = (p - p.cwiseMax(lo_).cwiseMin(hi_)).norm();
         if (outside > 200)
@@ -448,6 +458,28 @@ class Importer {
         g_.scenery = true;
       }
     }
+  }
+
+  // A crosswalk object: its s range (the outline's, else s -/+ length / 2) on
+  // the edge that holds it.
+  void crosswalk(const Road& r, const Object& o) {
+    if (r.inJunction()) {
+      ++unmodelled_objects_["crosswalk (inside a junction)"];
+      return;
+    }
+    const auto [a, b] =
+        o.outline_s ? *o.outline_s : std::make_pair(o.s - o.length / 2, o.s + o.length / 2);
+    if (!(b > a))
+      throw InputError(at(o.line, "object") + "crosswalk '" + o.id +
+                       "' needs a length or an outline of cornerRoads");
+    for (size_t k : pieces_of_.at(r.id)) {
+      const Piece& pc = pieces_[k];
+      if (a < pc.s0 - 1e-6 || b > pc.s1 + 1e-6) continue;
+      g_.edges[static_cast<size_t>(pc.edge)].crosswalks.push_back({a - pc.s0, b - pc.s0});
+      g_.crosswalks_given = true;
+      return;
+    }
+    ++unmodelled_objects_["crosswalk (across lane sections)"];
   }
 
   // The edge at the end of road `id` that touches junction `j`, and which end.

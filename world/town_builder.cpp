@@ -380,11 +380,7 @@ void TownBuilder::makeControl(size_t n) {
       t_.lanes_[l].stop_sign = true;
     }
   };
-  for (const Arm& a : arms) {
-    const Road& r = t_.roads_[a.road];
-    if (r.centre.length() < 16) continue;
-    const double s0 = a.starts ? 0.5 : r.centre.length() - 4.0;
-    const double s1 = s0 + 3.5;
+  auto addCrosswalk = [&](const Road& r, double s0, double s1) {
     Crosswalk cw;
     cw.junction = j.id;
     cw.road = r.id;
@@ -395,6 +391,18 @@ void TownBuilder::makeControl(size_t n) {
     cw.a = c + nl * r.halfWidthLeft();
     cw.b = c - nl * r.halfWidthRight();
     t_.crosswalks_.push_back(cw);
+  };
+  for (const Arm& a : arms) {
+    const Road& r = t_.roads_[a.road];
+    const double L = r.centre.length();
+    if (g_.crosswalks_given) {  // the map's, on the half of the road at this end
+      for (const auto& [s0, s1] : g_.edges[a.edge].crosswalks)
+        if (a.starts == (s0 + s1 < L)) addCrosswalk(r, s0, s1);
+      continue;
+    }
+    if (L < 16) continue;
+    const double s0 = a.starts ? 0.5 : L - 4.0;
+    addCrosswalk(r, s0, s0 + 3.5);
   }
   if (signal) {
     // The graph's groups first (an imported map's controllers); then arms

@@ -53,6 +53,8 @@ struct RoadGraph {
     // direction (index 0 next to the centre line): bit 1 moving left (from
     // i + 1 into i), bit 2 moving right. Empty: every change allowed.
     std::vector<unsigned char> change_forward, change_backward;
+    // Crosswalks as arc-length ranges along the edge (with crosswalks_given).
+    std::vector<std::pair<double, double>> crosswalks;
   };
   std::vector<Node> nodes;
   std::vector<Edge> edges;
@@ -61,6 +63,9 @@ struct RoadGraph {
   // when `scenery` is set the builder places these instead of its own
   // (traffic lights and stop signs still follow the junction control).
   bool scenery = false;
+  // Crosswalks given on the edges (an imported map's): the builder makes none
+  // of its own, and keeps those at the ends of junction arms.
+  bool crosswalks_given = false;
   std::vector<Building> buildings;
   std::vector<Prop> props;
 };
