@@ -48,6 +48,7 @@ target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_planners
 add_executable(dreamtown_render_tests test_render.cpp test_render_looks.cpp test_shadows.cpp)
 target_link_libraries(dreamtown_render_tests PRIVATE dreamtown_render dreamtown_bench GTest::gtest_main)
 target_compile_options(dreamtown_render_tests PRIVATE ${DT_WARNINGS})
+target_compile_definitions(dreamtown_render_tests PRIVATE DT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(dreamtown_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fast TIMEOUT ${DT_RENDER_TIMEOUT} ${DT_EGL_TEST_ENV})
 target_compile_options(dreamtown_tests PRIVATE ${DT_WARNINGS})
 # The suite files under configs/suites are read from the source tree.

@@ -185,9 +185,9 @@ TEST(Bev, RoadAndMarkingsFollowTheLanes) {
   EXPECT_GE(buildings, 5);
 }
 
-TEST(Bev, StaticRasterAgreesWithTheTown) {
-  const Town& t = *harbor();
-  const BevRenderer& r = renderer();
+// Random points of the town: the static raster's road bit is isDrivable (at
+// least `min_drivable` of the 4000 points on the road).
+void expectRasterAgrees(const Town& t, const BevRenderer& r, int min_drivable) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> ux(t.minCorner().x(), t.maxCorner().x());
   std::uniform_real_distribution<double> uy(t.minCorner().y(), t.maxCorner().y());
@@ -200,8 +200,15 @@ TEST(Bev, StaticRasterAgreesWithTheTown) {
     agree += road == t.isDrivable(q);
     drivable += t.isDrivable(q);
   }
-  EXPECT_GT(drivable, n / 20);
+  EXPECT_GT(drivable, min_drivable);
   EXPECT_GT(agree, 0.97 * n);
+}
+
+TEST(Bev, StaticRasterAgreesWithTheTown) { expectRasterAgrees(*harbor(), renderer(), 200); }
+
+TEST(Bev, StaticRasterAgreesWithAnImportedTown) {
+  const TownPtr t = makeTown(std::string(DT_SOURCE_DIR) + "/tests/data/opendrive/roundabout.xodr");
+  expectRasterAgrees(*t, BevRenderer(t), 100);  // a small town in open ground: 3 % road
 }
 
 TEST(Bev, LightBandsShowTheLightState) {

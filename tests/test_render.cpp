@@ -336,7 +336,12 @@ TEST(Render, TrafficLightStateShowsOnTheLamps) {
 // arm has a larger head across the junction, in view and not hidden.
 TEST(Render, FromEveryStopLineTheFrontCameraSeesItsLight) {
   const CameraSpec front = loadRig("front").cameras.front();
-  for (const char* name : {"Harbor", "Metro"}) {
+  // The named towns have more than 4 heads; the imported four-way junction 4.
+  const std::vector<std::pair<std::string, int>> towns = {
+      {"Harbor", 5},
+      {"Metro", 5},
+      {std::string(DT_SOURCE_DIR) + "/tests/data/opendrive/junction4.xodr", 4}};
+  for (const auto& [name, min_heads] : towns) {
     const TownPtr town = makeTown(name);
     World w(town);
     Renderer R(gl(), town);
@@ -373,8 +378,8 @@ TEST(Render, FromEveryStopLineTheFrontCameraSeesItsLight) {
       near_seen += seen(1.0);
     }
     std::printf("[ lights ] %s: from the stop line, %d of %d far-side heads in view, %d near\n",
-                name, far_seen, n, near_seen);
-    ASSERT_GT(n, 4) << name;
+                name.c_str(), far_seen, n, near_seen);
+    ASSERT_GE(n, min_heads) << name;
     EXPECT_GE(far_seen, 0.9 * n) << name;
   }
 }
