@@ -14,6 +14,7 @@
 
 #include "world/bev.h"
 #include "world/episode_file.h"
+#include "world/json_value.h"
 #include "world/town_catalog.h"
 
 namespace dt {
@@ -150,7 +151,7 @@ Manifest readManifest(const std::string& dir) {
   try {
     std::ifstream(path) >> j;
     Manifest m;
-    m.version = j.at("version").get<int>();
+    m.version = jsonValue<int>(j.at("version"), path + ": 'version'");
     m.settings = j.value("settings", json::object());
     for (const json& e : j.at("episodes")) {
       ManifestEpisode ep;
@@ -160,19 +161,20 @@ Manifest readManifest(const std::string& dir) {
       ep.rig = e.at("rig").get<std::string>();
       ep.planner = e.at("planner").get<std::string>();
       ep.role = e.at("role").get<std::string>();
-      ep.vehicle = e.at("vehicle").get<int>();
+      ep.vehicle = jsonValue<int>(e.at("vehicle"), path + ": 'vehicle'");
       ep.sha256 = e.at("sha256").get<std::string>();
-      ep.seed = e.at("seed").get<uint64_t>();
-      ep.ticks = e.at("ticks").get<uint64_t>();
-      ep.episode = e.at("episode").get<int>();
+      ep.seed = jsonValue<uint64_t>(e.at("seed"), path + ": 'seed'");
+      ep.ticks = jsonValue<uint64_t>(e.at("ticks"), path + ": 'ticks'");
+      ep.episode = jsonValue<int>(e.at("episode"), path + ": 'episode'");
       ep.hz = e.at("hz").get<double>();
-      ep.usable_frames = e.at("usable_frames").get<uint64_t>();
+      ep.usable_frames = jsonValue<uint64_t>(e.at("usable_frames"), path + ": 'usable_frames'");
       if (!e.at("discarded").is_null()) ep.discarded = e.at("discarded").get<std::string>();
       for (const json& s : e.at("usable"))
-        ep.usable.emplace_back(s.at(0).get<uint64_t>(), s.at(1).get<uint64_t>());
+        ep.usable.emplace_back(jsonValue<uint64_t>(s.at(0), path + ": 'usable'"),
+                               jsonValue<uint64_t>(s.at(1), path + ": 'usable'"));
       m.episodes.push_back(std::move(ep));
     }
-    m.frames = j.at("frames").get<uint64_t>();
+    m.frames = jsonValue<uint64_t>(j.at("frames"), path + ": 'frames'");
     return m;
   } catch (const json::exception& e) {
     throw InputError(path + ": not a dreamtown manifest (" + e.what() + ")");

@@ -5,6 +5,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "world/json_value.h"
 #include "world/town_catalog.h"
 
 namespace dt {
@@ -40,8 +41,8 @@ std::vector<EpisodeFigures> parseEpisodes(const std::string& text, const std::st
                                      : field("agent").get<std::string>();
       e.town = field("town").get<std::string>();
       e.weather = field("weather").get<std::string>();
-      e.route_seed = field("route_seed").get<uint64_t>();
-      e.repetition = field("repetition").get<int>();
+      e.route_seed = jsonValue<uint64_t>(field("route_seed"), where + ": 'route_seed'");
+      e.repetition = jsonValue<int>(field("repetition"), where + ": 'repetition'");
       for (const std::string& f : comparedFigures()) e.figures[f] = field(f.c_str()).get<double>();
     } catch (const nlohmann::json::type_error& err) {
       throw InputError(where + ": a field has the wrong type (" + err.what() + ")");

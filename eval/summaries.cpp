@@ -9,6 +9,7 @@
 #include "eval/evaluate.h"
 #include "eval/stats.h"
 #include "world/bev.h"
+#include "world/json_value.h"
 #include "world/town_catalog.h"
 
 namespace dt {
@@ -207,11 +208,7 @@ EpisodeRecord episodeFromJson(const std::string& line, const std::string& where)
     };
     // A field's value, or an error naming the field.
     const auto get = [&](const char* key, auto& out) {
-      try {
-        out = need(key).get<std::decay_t<decltype(out)>>();
-      } catch (const nlohmann::json::exception& err) {
-        throw InputError(where + ": '" + key + "' has the wrong type (" + err.what() + ")");
-      }
+      out = jsonValue<std::decay_t<decltype(out)>>(need(key), where + ": '" + key + "'");
     };
     get("suite", e.suite);
     get("index", e.index);
@@ -242,8 +239,9 @@ EpisodeRecord episodeFromJson(const std::string& line, const std::string& where)
       e.bev.uni = b.at("uni").get<std::vector<double>>();
       e.bev.inter_imagined = b.at("inter_imagined").get<std::vector<double>>();
       e.bev.uni_imagined = b.at("uni_imagined").get<std::vector<double>>();
-      e.bev.ticks = b.at("ticks").get<uint64_t>();
-      e.bev.imagined_ticks = b.at("imagined_ticks").get<uint64_t>();
+      e.bev.ticks = jsonValue<uint64_t>(b.at("ticks"), where + ": 'bev_counts.ticks'");
+      e.bev.imagined_ticks =
+          jsonValue<uint64_t>(b.at("imagined_ticks"), where + ": 'bev_counts.imagined_ticks'");
     }
   } catch (const nlohmann::json::exception& err) {
     throw InputError(where + ": a field has the wrong type (" + err.what() + ")");

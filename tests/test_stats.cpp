@@ -3,8 +3,10 @@
 #include <cmath>
 #include <random>
 
+#include "eval/compare.h"
 #include "eval/leaderboard.h"
 #include "eval/stats.h"
+#include "world/town_catalog.h"
 
 using namespace dt;
 
@@ -84,4 +86,34 @@ TEST(Stats, APlantedTenPointDifferenceOver64EpisodesIsSignificant) {
   EXPECT_LT(same.ci95.lo, 0.0);
   EXPECT_GT(same.ci95.hi, 0.0);
   EXPECT_GT(same.p, 0.05);
+}
+
+// compare's reader: integer fields must be JSON integers within range (the
+// fuzzer's route_seed of 5.7e21 was undefined behaviour in get<uint64_t>()).
+TEST(Compare, IntegerFieldsMustBeIntegersInRange) {
+  nlohmann::json j = {{"agent", "expert:rrtconnect"},
+                      {"town", "Harbor"},
+                      {"weather", "ClearNoon"},
+                      {"route_seed", 7},
+                      {"repetition", 1}};
+  for (const std::string& f : comparedFigures()) j[f] = 1.5;
+  EXPECT_EQ(parseEpisodes(j.dump(), "ok.jsonl").at(0).route_seed, 7u);
+  auto message = [&](const nlohmann::json& bad) {
+    try {
+      parseEpisodes(bad.dump(), "bad.jsonl");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  nlohmann::json big = j, half = j, neg = j;
+  big["route_seed"] = 5.7e21;
+  half["repetition"] = 2.5;
+  neg["route_seed"] = -3;
+  EXPECT_NE(message(big).find("bad.jsonl:1: 'route_seed' has the wrong type (an integer is needed"),
+            std::string::npos)
+      << message(big);
+  EXPECT_NE(message(half).find("'repetition' has the wrong type"), std::string::npos);
+  EXPECT_NE(message(neg).find("'route_seed' is out of range: -3"), std::string::npos)
+      << message(neg);
 }

@@ -522,8 +522,9 @@ class Importer {
       }
     }
     // A movement whose lane links are not all given is the builder's to lay out.
-    for (auto& [n, bad] : incomplete) {
-      auto& lm = g_.nodes[static_cast<size_t>(n)].lane_movements;
+    for (const auto& node_bad : incomplete) {
+      const std::set<std::pair<int, int>>& bad = node_bad.second;
+      auto& lm = g_.nodes[static_cast<size_t>(node_bad.first)].lane_movements;
       lm.erase(std::remove_if(lm.begin(), lm.end(),
                               [&](const std::array<int, 4>& m) {
                                 return bad.count({m[0], m[2]}) > 0;

@@ -8,7 +8,7 @@ set(DT_FUZZ_RUNS_mile_config 15000 CACHE STRING "executions of the MILE config f
 set(DT_FUZZ_RUNS_episode_file 1500 CACHE STRING "executions of the episode file fuzzer's short run")
 set(DT_FUZZ_RUNS_manifest 50000 CACHE STRING "executions of the manifest fuzzer's short run")
 set(DT_FUZZ_RUNS_score_log 50000 CACHE STRING "executions of the score log fuzzer's short run")
-set(DT_FUZZ_RUNS_opendrive 3000 CACHE STRING "executions of the OpenDRIVE fuzzer's short run")
+set(DT_FUZZ_RUNS_opendrive 20000 CACHE STRING "executions of the OpenDRIVE fuzzer's short run")
 
 function(dt_fuzzer name)
   add_executable(fuzz_${name} fuzz_${name}.cpp)
