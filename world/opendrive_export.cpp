@@ -252,9 +252,7 @@ void exportOpenDrive(const Town& town, const std::string& path) {
 
   // Buildings and props (but the control's lights and signs) as objects of
   // the nearest road, in its coordinates.
-  // The nearest road or connecting road whose reference line the point
-  // projects onto square (an object's s and t cannot say where a point beyond
-  // a road's end lies): its file id and reference line.
+  // Every road's and connecting road's file id and reference line.
   std::vector<std::pair<std::string, const Polyline*>> lines;
   for (const dt::Road& r : town.roads()) lines.push_back({id(r.id), &r.centre});
   for (const auto& [c, k] : connector_road) lines.push_back({id(k), &town.lane(c).centre});
@@ -291,7 +289,27 @@ void exportOpenDrive(const Town& town, const std::string& path) {
     }
     return square.distance < 1e17 ? square : any;
   };
+  // A new <object> of road `road_id` with the attributes every object has
+  // (the road's <objects> made, before its <signals>, when it has none).
   int object_id = 0;
+  auto newObject = [&](const std::string& road_id, const char* type, const char* name, double s,
+                       double t, double hdg) {
+    pugi::xml_node road = root.find_child_by_attribute("road", "id", road_id.c_str());
+    pugi::xml_node objs = road.child("objects");
+    if (!objs)
+      objs = road.child("signals") ? road.insert_child_before("objects", road.child("signals"))
+                                   : road.append_child("objects");
+    pugi::xml_node o = objs.append_child("object");
+    o.append_attribute("id") = ("o" + std::to_string(object_id++)).c_str();
+    o.append_attribute("type") = type;
+    o.append_attribute("name") = name;
+    o.append_attribute("s") = s;
+    o.append_attribute("t") = t;
+    o.append_attribute("zOffset") = 0.0;
+    o.append_attribute("hdg") = hdg;
+    o.append_attribute("orientation") = "none";
+    return o;
+  };
   auto addObject = [&](const Vec2& p, double yaw, const char* type, const std::string& name,
                        double length, double width, double height, double radius) {
     const Place at = nearest(p);
@@ -301,20 +319,8 @@ void exportOpenDrive(const Town& town, const std::string& path) {
     const Vec2 base = s <= centre->length() ? centre->pointAt(s)
                                             : centre->pointAt(centre->length()) +
                                                   unitFromHeading(h) * (s - centre->length());
-    pugi::xml_node road = root.find_child_by_attribute("road", "id", road_id.c_str());
-    pugi::xml_node objs = road.child("objects");
-    if (!objs)
-      objs = road.child("signals") ? road.insert_child_before("objects", road.child("signals"))
-                                   : road.append_child("objects");
-    pugi::xml_node o = objs.append_child("object");
-    o.append_attribute("id") = ("o" + std::to_string(object_id++)).c_str();
-    o.append_attribute("type") = type;
-    o.append_attribute("name") = name.c_str();
-    o.append_attribute("s") = s;
-    o.append_attribute("t") = cross2(unitFromHeading(h), p - base);
-    o.append_attribute("zOffset") = 0.0;
-    o.append_attribute("hdg") = wrapAngle(yaw - h);
-    o.append_attribute("orientation") = "none";
+    pugi::xml_node o = newObject(road_id, type, name.c_str(), s,
+                                 cross2(unitFromHeading(h), p - base), wrapAngle(yaw - h));
     if (length > 0) o.append_attribute("length") = length;
     if (width > 0) o.append_attribute("width") = width;
     if (radius > 0) o.append_attribute("radius") = radius;
@@ -329,21 +335,9 @@ void exportOpenDrive(const Town& town, const std::string& path) {
       const double cs = r.centre.project(c).s;
       s0 = std::min(s0, cs), s1 = std::max(s1, cs);
     }
-    pugi::xml_node road = root.find_child_by_attribute("road", "id", id(r.id).c_str());
-    pugi::xml_node objs = road.child("objects");
-    if (!objs)
-      objs = road.child("signals") ? road.insert_child_before("objects", road.child("signals"))
-                                   : road.append_child("objects");
     const double hl = r.halfWidthLeft(), hr = r.halfWidthRight();
-    pugi::xml_node o = objs.append_child("object");
-    o.append_attribute("id") = ("o" + std::to_string(object_id++)).c_str();
-    o.append_attribute("type") = "crosswalk";
-    o.append_attribute("name") = "crosswalk";
-    o.append_attribute("s") = (s0 + s1) / 2;
-    o.append_attribute("t") = (hl - hr) / 2;
-    o.append_attribute("zOffset") = 0.0;
-    o.append_attribute("hdg") = 0.0;
-    o.append_attribute("orientation") = "none";
+    pugi::xml_node o =
+        newObject(id(r.id), "crosswalk", "crosswalk", (s0 + s1) / 2, (hl - hr) / 2, 0.0);
     o.append_attribute("length") = s1 - s0;
     o.append_attribute("width") = hl + hr;
     o.append_attribute("height") = 0.0;

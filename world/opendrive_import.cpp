@@ -38,6 +38,7 @@ struct Piece {
   double s0 = 0, s1 = 0;
   int forward = 0, backward = 0;
   std::vector<const LaneSection*> sections;
+  const Lane *sidewalk_left = nullptr, *sidewalk_right = nullptr;  // the first section's
   int edge = 0;
 };
 
@@ -185,6 +186,8 @@ class Importer {
       p.forward = right.driving;
       p.backward = left.driving;
       p.sections.push_back(&sec);
+      p.sidewalk_left = left.sidewalk;
+      p.sidewalk_right = right.sidewalk;
       mine.push_back(pieces_.size());
       pieces_.push_back(p);
     }
@@ -343,8 +346,8 @@ class Importer {
         const LaneSection& first = *pc.sections.front();
         e.change_forward = changes(first.right, pc.forward, true);
         e.change_backward = changes(first.left, pc.backward, false);
-        const Lane* sw_left = side(first.left, r).sidewalk;
-        const Lane* sw_right = side(first.right, r).sidewalk;
+        const Lane* sw_left = pc.sidewalk_left;
+        const Lane* sw_right = pc.sidewalk_right;
         e.sidewalk_left = sw_left != nullptr;
         e.sidewalk_right = sw_right != nullptr;
         double sw = 0;
