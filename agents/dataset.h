@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "agents/route_log.h"
+#include "world/chart.h"
 
 namespace dt {
 
@@ -96,9 +97,11 @@ struct VerifyResult {
 VerifyResult verifyDataset(const std::string& dir);
 
 // Usable frames per town and weather, BEV class frequencies, histograms of
-// speed, steering, acceleration and commands. With a non-empty `plots_dir`,
-// also writes plots_dir/stats.png.
-nlohmann::json datasetStats(const std::string& dir, const std::string& plots_dir = "");
+// speed, steering, acceleration and commands.
+nlohmann::json datasetStats(const std::string& dir);
+
+// The chart of datasetStats' JSON (STEM.png and STEM.svg): a panel each.
+Chart datasetStatsChart(const nlohmann::json& stats, const std::string& stem);
 
 // Lower-case hex SHA-256 of a file (the manifest's hash of each episode).
 std::string sha256File(const std::string& path);

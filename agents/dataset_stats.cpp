@@ -7,9 +7,9 @@
 
 #include "agents/dataset.h"
 #include "world/bev.h"
+#include "world/chart.h"
 #include "world/command.h"
 #include "world/episode_file.h"
-#include "world/plot.h"
 
 namespace dt {
 
@@ -39,23 +39,6 @@ struct Histogram {
       edges.push_back(lo + (hi - lo) * static_cast<double>(i) / static_cast<double>(counts.size()));
     return {{"edges", edges}, {"counts", counts}, {"mean", n ? sum / static_cast<double>(n) : 0.0}};
   }
-  PlotPanel panel(const std::string& title, const std::string& xlabel) const {
-    PlotPanel p;
-    p.kind = PlotPanel::Kind::Bars;
-    p.title = title;
-    p.xlabel = xlabel;
-    p.ylabel = "frames";
-    PlotSeries s;
-    for (size_t i = 0; i < counts.size(); ++i) {
-      char buf[24];
-      std::snprintf(buf, sizeof buf, "%g",
-                    lo + (hi - lo) * static_cast<double>(i) / static_cast<double>(counts.size()));
-      p.categories.push_back(buf);
-      s.y.push_back(static_cast<double>(counts[i]));
-    }
-    p.series.push_back(s);
-    return p;
-  }
 };
 
 template <typename T>
@@ -63,21 +46,6 @@ T at(const std::vector<uint8_t>& b, size_t i) {
   T v;
   std::memcpy(&v, b.data() + i * sizeof(T), sizeof(T));
   return v;
-}
-
-PlotPanel barsOf(const std::string& title, const std::string& ylabel,
-                 const std::vector<std::pair<std::string, double>>& kv) {
-  PlotPanel p;
-  p.kind = PlotPanel::Kind::Bars;
-  p.title = title;
-  p.ylabel = ylabel;
-  PlotSeries s;
-  for (const auto& [k, v] : kv) {
-    p.categories.push_back(k);
-    s.y.push_back(v);
-  }
-  p.series.push_back(s);
-  return p;
 }
 
 // The expert's next control by the ego's speed: accelerating (> +0.2),
@@ -141,7 +109,7 @@ class BevClassShare {
 // the expert's next control accelerates: behaviour cloning's inertia in numbers.
 struct FrameStats {
   Histogram speed{0, 15, 30}, steer{-1, 1, 40}, accel{-1, 1, 40};
-  std::vector<uint64_t> commands = std::vector<uint64_t>(6, 0);
+  std::vector<uint64_t> commands = std::vector<uint64_t>(kCommands, 0);
   BevClassShare classes;
   ActionBySpeed by_speed;
   uint64_t rest = 0, rest_go = 0;
@@ -173,7 +141,7 @@ struct FrameStats {
 
 }  // namespace
 
-json datasetStats(const std::string& dir, const std::string& plots_dir) {
+json datasetStats(const std::string& dir) {
   const Manifest m = readManifest(dir);
   std::map<std::string, uint64_t> per_town, per_weather;
   std::map<std::string, std::string> discarded;
@@ -194,19 +162,9 @@ json datasetStats(const std::string& dir, const std::string& plots_dir) {
     frames += e.usable_frames;
   }
   json classes = json::object(), cmds = json::object();
-  std::vector<std::pair<std::string, double>> class_kv, cmd_kv, town_kv, weather_kv;
-  for (int k = 0; k < kBevClasses; ++k) {
-    const double f = st.classes.share(k);
-    classes[bevClassName(k)] = f;
-    class_kv.emplace_back(bevClassName(k), f);
-  }
-  for (size_t c = 0; c < st.commands.size(); ++c) {
-    const char* name = commandName(static_cast<Command>(c));
-    cmds[name] = st.commands[c];
-    cmd_kv.emplace_back(name, static_cast<double>(st.commands[c]));
-  }
-  for (const auto& [k, v] : per_town) town_kv.emplace_back(k, static_cast<double>(v));
-  for (const auto& [k, v] : per_weather) weather_kv.emplace_back(k, static_cast<double>(v));
+  for (int k = 0; k < kBevClasses; ++k) classes[bevClassName(k)] = st.classes.share(k);
+  for (size_t c = 0; c < st.commands.size(); ++c)
+    cmds[commandName(static_cast<Command>(c))] = st.commands[c];
   json out = {
       {"episodes", m.episodes.size()},
       {"discarded", discarded},
@@ -224,20 +182,59 @@ json datasetStats(const std::string& dir, const std::string& plots_dir) {
         {"frames", st.rest},
         {"accelerating", st.rest_go}}},
       {"acceleration_by_speed", st.by_speed.toJson()}};
-  if (!plots_dir.empty()) {
-    fs::create_directories(plots_dir);
-    std::vector<PlotPanel> panels = {
-        barsOf("usable frames per town", "frames", town_kv),
-        barsOf("usable frames per weather", "frames", weather_kv),
-        barsOf("BEV class frequency (share of pixels)", "share", class_kv),
-        st.speed.panel("speed", "m/s"),
-        st.steer.panel("steering", "steer"),
-        st.accel.panel("acceleration (throttle > 0, brake < 0)", "action"),
-        barsOf("high-level commands", "frames", cmd_kv)};
-    writePlots((fs::path(plots_dir) / "stats.png").string(), panels, 3);
-    out["plots"] = (fs::path(plots_dir) / "stats.png").string();
-  }
   return out;
+}
+
+namespace {
+
+ChartPanel bars(const std::string& title, const std::string& xlabel, const std::string& ylabel,
+                const json& kv, const std::vector<std::string>& order = {}) {
+  ChartPanel p{ChartPanel::Kind::Bars, title, xlabel, ylabel, {}, {}, {}, false};
+  ChartSeries s;
+  for (const std::string& k : order) {
+    p.categories.push_back(k);
+    s.y.push_back(kv.contains(k) ? kv.at(k).get<double>() : 0.0);
+  }
+  if (order.empty())
+    for (const auto& [k, v] : kv.items()) {
+      p.categories.push_back(k);
+      s.y.push_back(v.get<double>());
+    }
+  p.series.push_back(s);
+  return p;
+}
+
+ChartPanel histogram(const std::string& title, const std::string& xlabel, const json& h) {
+  ChartPanel p{ChartPanel::Kind::Histogram, title, xlabel, "frames", {}, {}, {}, false};
+  p.edges = h.at("edges").get<std::vector<double>>();
+  ChartSeries s;
+  s.y = h.at("counts").get<std::vector<double>>();
+  p.series.push_back(s);
+  return p;
+}
+
+}  // namespace
+
+Chart datasetStatsChart(const json& stats, const std::string& stem) {
+  std::vector<std::string> classes, commands;
+  ChartPanel cls = bars("BEV class frequency", "BEV class", "share of pixels",
+                        stats.at("bev_class_frequency"), [&] {
+                          for (int k = 0; k < kBevClasses; ++k) classes.push_back(bevClassName(k));
+                          return classes;
+                        }());
+  cls.log_y = true;
+  for (int k = 0; k < kBevClasses; ++k) cls.series[0].colors.push_back(bevClassColor(k));
+  for (int c = 0; c < kCommands; ++c) commands.push_back(commandName(static_cast<Command>(c)));
+  return Chart{
+      stem,
+      3,
+      {bars("usable frames per town", "town", "frames", stats.at("frames_per_town")),
+       bars("usable frames per weather", "weather", "frames", stats.at("frames_per_weather")), cls,
+       histogram("speed", "speed (m/s)", stats.at("speed")),
+       histogram("steering", "steering (-1 to 1)", stats.at("steering")),
+       histogram("acceleration", "acceleration (throttle > 0, brake < 0)",
+                 stats.at("acceleration")),
+       bars("high-level commands", "command", "frames", stats.at("commands"), commands)}};
 }
 
 }  // namespace dt

@@ -28,9 +28,9 @@
 #include "learning/trainer.h"
 #include "planners/motion.h"
 #include "world/bev.h"
+#include "world/chart.h"
 #include "world/io.h"
 #include "world/opendrive.h"
-#include "world/plot.h"
 #include "world/rig.h"
 #include "world/town_catalog.h"
 #include "world/town_map.h"
@@ -437,7 +437,17 @@ int datasetVerify(const std::string& dir, const std::string& json_path) {
 
 int datasetStatsCommand(const std::string& dir, const std::string& json_path,
                         const std::string& plots_dir) {
-  const json j = datasetStats(dir, plots_dir);
+  namespace fs = std::filesystem;
+  if (!plots_dir.empty()) prepareOutputDir(plots_dir, "--plots");
+  json j = datasetStats(dir);
+  if (!plots_dir.empty()) {  // the figures first, then their chart
+    const std::string data = (fs::path(plots_dir) / "stats.json").string();
+    writeJson(data, j);
+    const std::string stem = (fs::path(plots_dir) / "stats").string();
+    if (drawChartsOrWarn({datasetStatsChart(j, stem)},
+                         "draw them later with `dreamtown plot " + data + "`"))
+      j["plots"] = {stem + ".png", stem + ".svg"};
+  }
   std::printf("%s: %d episode(s) (%zu discarded), %llu usable frames of %llu\n", dir.c_str(),
               j["episodes"].get<int>(), j["discarded"].size(),
               static_cast<unsigned long long>(j["frames"].get<uint64_t>()),
@@ -452,8 +462,66 @@ int datasetStatsCommand(const std::string& dir, const std::string& json_path,
       100 * j["at_rest"]["share"].get<double>(),
       static_cast<unsigned long long>(j["at_rest"]["accelerating"].get<uint64_t>()),
       static_cast<unsigned long long>(j["at_rest"]["frames"].get<uint64_t>()));
-  if (j.contains("plots")) std::printf("  plots: %s\n", j["plots"].get<std::string>().c_str());
+  if (j.contains("plots"))
+    std::printf("  plots: %s, %s\n", j["plots"][0].get<std::string>().c_str(),
+                j["plots"][1].get<std::string>().c_str());
   if (!json_path.empty()) writeJson(json_path, j);
+  return 0;
+}
+
+// The charts of one path given to `plot`, into `out` (empty: beside it).
+std::vector<Chart> chartsOf(const std::string& path, const std::string& out) {
+  namespace fs = std::filesystem;
+  const fs::path p(path);
+  if (!fs::exists(p)) throw InputError("plot: '" + path + "' does not exist");
+  const std::string dir = !out.empty() ? out
+                          : fs::is_directory(p)
+                              ? path
+                              : (p.parent_path().empty() ? "." : p.parent_path().string());
+  const char* kinds =
+      "valid: a training run (holds metrics.jsonl), an eval --out folder (holds summary.json), "
+      "a summary JSON (eval --json, score --summary) or a dataset stats JSON (dataset stats "
+      "--json)";
+  std::string file = path;
+  if (fs::is_directory(p)) {
+    if (fs::exists(p / "metrics.jsonl")) {
+      Chart c = curvesChart(path);
+      if (c.panels.empty()) throw InputError("plot: " + path + "/metrics.jsonl has no lines yet");
+      c.stem = (fs::path(dir) / "curves").string();
+      return {c};
+    }
+    if (!fs::exists(p / "summary.json"))
+      throw InputError("plot: '" + path + "' is neither of the folders charts come from; " + kinds);
+    file = (p / "summary.json").string();
+  }
+  json j;
+  try {
+    j = json::parse(readFile(file));
+  } catch (const json::exception& e) {
+    throw InputError("plot: " + file + " is not JSON (" + e.what() + ")");
+  }
+  try {
+    if (j.is_object() && j.contains("agents")) return evalCharts(j, dir);
+    if (j.is_object() && j.contains("bev_class_frequency"))
+      return {datasetStatsChart(j, (fs::path(dir) / "stats").string())};
+  } catch (const json::exception& e) {
+    throw InputError("plot: " + file + " lacks what its chart needs (" + e.what() + ")");
+  }
+  throw InputError("plot: " + file + " is not a file charts come from; " + kinds);
+}
+
+int plotCommand(const std::vector<std::string>& paths, const std::string& out) {
+  std::vector<Chart> charts;
+  for (const std::string& p : paths)
+    for (Chart& c : chartsOf(p, out)) charts.push_back(std::move(c));
+  if (!out.empty()) prepareOutputDir(out, "--out");
+  try {
+    drawCharts(charts);
+  } catch (const ChartError& e) {
+    std::fprintf(stderr, "dreamtown: charts not drawn: %s\n", e.what());
+    return 1;
+  }
+  for (const Chart& c : charts) std::printf("%s.png\n%s.svg\n", c.stem.c_str(), c.stem.c_str());
   return 0;
 }
 

@@ -72,6 +72,10 @@ struct ScoreArgs {
   std::string json, summary;
 };
 int scoreCommand(const ScoreArgs& a);
+
+// `plot PATH... [--out DIR]`: the charts of training runs, evaluations and
+// dataset statistics drawn again from their files (PNG and SVG).
+int plotCommand(const std::vector<std::string>& paths, const std::string& out);
 struct CompareArgs {
   std::vector<std::string> logs;  // a, b
   std::string agent_a, agent_b, json;

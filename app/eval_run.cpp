@@ -3,13 +3,15 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <optional>
 
 #include "eval/leaderboard_export.h"
 #include "learning/mile_policy.h"
 #include "world/bev.h"
+#include "world/chart.h"
 #include "world/io.h"
-#include "world/plot.h"
 #include "world/town_catalog.h"
 
 namespace dt::app {
@@ -59,33 +61,41 @@ std::string shortName(const std::string& agent) {
   return out;
 }
 
+// A grid cell's label on the charts: its code and what it holds.
+std::string cellLabel(const std::string& cell) {
+  const auto part = [](char c) { return c == 't' ? "training" : "new"; };
+  return cell + ": " + part(cell[0]) + " town,\n" + part(cell[1]) + " weather";
+}
+
 // Driving score (and, with --bev-iou, the decoded BEV's IoU) against the
 // imagination ratio, one line per checkpoint (and class), when the agents
-// include one checkpoint at several ratios.
-void writeImaginationPlot(const std::vector<AgentSummary>& sum, const std::string& path) {
-  std::map<std::string, PlotSeries> score, iou;
-  for (const AgentSummary& s : sum) {
-    if (s.agent.rfind("mile:", 0) != 0 || !s.members.empty()) continue;
-    const MileSpec m = parseMileSpec(s.agent);
+// include one checkpoint at two or more ratios.
+std::optional<Chart> imaginationChart(const json& summary, const std::string& stem) {
+  std::map<std::string, ChartSeries> score, iou;
+  for (const json& a : summary.at("agents")) {
+    const std::string agent = a.at("agent").get<std::string>();
+    if (agent.rfind("mile:", 0) != 0 || a.contains("members")) continue;
+    const MileSpec m = parseMileSpec(agent);
     if (m.mode != "recurrent") continue;
     const std::string run = runName(m.checkpoint);
-    PlotSeries& l = score[m.checkpoint];
+    ChartSeries& l = score[m.checkpoint];
     l.name = run;
     l.x.push_back(m.imagine);
-    l.y.push_back(s.driving_score.mean);
-    if (s.bev.ticks == 0) continue;
-    const std::vector<double> v = s.bev.iou();
-    for (size_t k = 0; k < v.size(); ++k) {
-      const std::string cls = bevClassName(bevScoredClasses()[k]);
-      PlotSeries& b = iou[m.checkpoint + " " + cls];
-      b.name = cls + ", " + run;
+    l.y.push_back(a.at("driving_score").at("mean").get<double>());
+    if (!a.contains("bev_iou")) continue;
+    for (int cls : bevScoredClasses()) {
+      const std::string name = bevClassName(cls);
+      ChartSeries& b = iou[m.checkpoint + " " + name];
+      b.name = name + ", " + run;
+      b.color = bevClassColor(cls);
       b.x.push_back(m.imagine);
-      b.y.push_back(v[k]);
+      b.y.push_back(a.at("bev_iou").at(name).get<double>());
     }
   }
-  const auto panel = [](std::map<std::string, PlotSeries>& lines, const char* title,
+  const auto panel = [](std::map<std::string, ChartSeries>& lines, const char* title,
                         const char* ylabel) {
-    PlotPanel p{PlotPanel::Kind::Lines, title, "share of each 2 s imagined", ylabel, {}, {}, false};
+    ChartPanel p{
+        ChartPanel::Kind::Lines, title, "share of each 2 s imagined", ylabel, {}, {}, {}, false};
     for (auto& [name, l] : lines) {
       if (l.x.size() < 2) continue;
       std::vector<std::pair<double, double>> xy;
@@ -96,84 +106,93 @@ void writeImaginationPlot(const std::vector<AgentSummary>& sum, const std::strin
     }
     return p;
   };
-  std::vector<PlotPanel> panels;
-  PlotPanel p = panel(score, "driving score against imagination", "driving score");
-  if (p.series.empty()) return;
-  panels.push_back(p);
-  PlotPanel b = panel(iou, "decoded BEV IoU against imagination (closed loop)", "IoU");
-  if (!b.series.empty()) panels.push_back(b);
-  writePlots(path, panels, static_cast<int>(panels.size()));
+  Chart c{stem, 2, {}};
+  ChartPanel p = panel(score, "driving score against imagination", "driving score (%)");
+  if (p.series.empty()) return std::nullopt;
+  c.panels.push_back(p);
+  ChartPanel b = panel(iou, "decoded BEV IoU against imagination (closed loop)", "IoU");
+  if (!b.series.empty()) c.panels.push_back(b);
+  return c;
 }
 
-// scores.png: each agent's driving score and route completion with their
-// ci95 whiskers, per grid cell (or for the suite); infractions.png: each
-// agent's infractions per km by type. From the summary JSON.
-void writeScorePlots(const json& summary, const std::string& dir) {
+// scores: each agent's driving score and route completion with their ci95
+// whiskers, per grid cell (or for the suite); infractions: each agent's
+// infractions per km by type, and its metres outside the route's lanes.
+std::vector<Chart> scoreCharts(const json& summary, const std::string& dir) {
   namespace fs = std::filesystem;
-  std::vector<std::string> cats;
+  std::vector<std::string> cats, labels;
   std::vector<const json*> groups;  // per category: its agent summaries
   if (summary.contains("cells")) {
     for (const std::string& c : gridCells())
       if (summary["cells"].contains(c)) {
         cats.push_back(c);
+        labels.push_back(cellLabel(c));
         groups.push_back(&summary["cells"][c]);
       }
   } else {
-    cats.push_back(summary["suite"].get<std::string>());
-    groups.push_back(&summary["agents"]);
+    labels.push_back(summary.at("suite").get<std::string>());
+    groups.push_back(&summary.at("agents"));
   }
   const auto panel = [&](const char* key, const char* title, const char* ylabel) {
-    PlotPanel p{PlotPanel::Kind::Bars,
-                title,
-                summary.contains("cells") ? "grid cell" : "suite",
-                ylabel,
-                {},
-                cats,
-                false};
-    for (const json& a : summary["agents"]) {
-      PlotSeries s;
-      s.name = shortName(a["agent"].get<std::string>());
+    ChartPanel p{ChartPanel::Kind::Bars,
+                 title,
+                 summary.contains("cells") ? "grid cell" : "suite",
+                 ylabel,
+                 {},
+                 labels,
+                 {},
+                 false};
+    for (const json& a : summary.at("agents")) {
+      ChartSeries s;
+      s.name = shortName(a.at("agent").get<std::string>());
       for (const json* g : groups) {
         const json* mine = nullptr;
         for (const json& x : *g)
-          if (x["agent"] == a["agent"]) mine = &x;
+          if (x.at("agent") == a.at("agent")) mine = &x;
         const double nan = std::nan("");
-        s.y.push_back(mine ? (*mine)[key]["mean"].get<double>() : nan);
-        s.lo.push_back(mine ? (*mine)[key]["ci95"][0].get<double>() : nan);
-        s.hi.push_back(mine ? (*mine)[key]["ci95"][1].get<double>() : nan);
+        s.y.push_back(mine ? (*mine)[key].at("mean").get<double>() : nan);
+        s.lo.push_back(mine ? (*mine)[key].at("ci95")[0].get<double>() : nan);
+        s.hi.push_back(mine ? (*mine)[key].at("ci95")[1].get<double>() : nan);
       }
       p.series.push_back(s);
     }
     return p;
   };
-  writePlots((fs::path(dir) / "scores.png").string(),
-             {panel("driving_score", "driving score, 95 % interval", "driving score (%)"),
-              panel("route_completion", "route completion, 95 % interval", "route completion (%)")},
-             2);
-  PlotPanel inf{
-      PlotPanel::Kind::Bars, "infractions per km driven", "infraction", "per km", {}, {}, false};
+  Chart scores{
+      (fs::path(dir) / "scores").string(),
+      2,
+      {panel("driving_score", "driving score, 95 % interval", "driving score (%)"),
+       panel("route_completion", "route completion, 95 % interval", "route completion (%)")}};
+  ChartPanel inf{ChartPanel::Kind::Bars,
+                 "infractions per km driven",
+                 "infraction",
+                 "infractions per km",
+                 {},
+                 {},
+                 {},
+                 false};
   const char* kinds[] = {"pedestrian", "vehicle", "static", "red_light", "stop_sign"};
   for (const char* k : kinds) inf.categories.push_back(k);
-  for (const json& a : summary["agents"]) {
-    PlotSeries s;
-    s.name = shortName(a["agent"].get<std::string>());
-    for (const char* k : kinds) s.y.push_back(a["infractions_per_km"][k].get<double>());
+  ChartPanel off{ChartPanel::Kind::Bars,
+                 "driving outside the route's lanes",
+                 "agent",
+                 "outside the route's lanes (m per km)",
+                 {},
+                 {},
+                 {},
+                 false};
+  ChartSeries o;
+  for (const json& a : summary.at("agents")) {
+    ChartSeries s;
+    s.name = shortName(a.at("agent").get<std::string>());
+    for (const char* k : kinds) s.y.push_back(a.at("infractions_per_km").at(k).get<double>());
     inf.series.push_back(s);
-  }
-  PlotPanel off{PlotPanel::Kind::Bars,
-                "driving outside the route's lanes",
-                "agent",
-                "m per km driven",
-                {},
-                {},
-                false};
-  PlotSeries o;
-  for (const json& a : summary["agents"]) {
-    off.categories.push_back(shortName(a["agent"].get<std::string>()));
-    o.y.push_back(a["infractions_per_km"]["off_road"].get<double>());
+    off.categories.push_back(s.name);
+    o.y.push_back(a.at("infractions_per_km").at("off_road").get<double>());
   }
   off.series.push_back(o);
-  writePlots((fs::path(dir) / "infractions.png").string(), {inf, off}, 2);
+  Chart infractions{(fs::path(dir) / "infractions").string(), 2, {inf, off}};
+  return {scores, infractions};
 }
 
 // The journals of finished episodes in `dir` (every process's, under mpirun).
@@ -213,6 +232,13 @@ std::vector<EpisodeRecord> finishedEpisodes(const std::string& dir) {
 }
 
 }  // namespace
+
+std::vector<Chart> evalCharts(const json& summary, const std::string& dir) {
+  std::vector<Chart> out = scoreCharts(summary, dir);
+  if (auto c = imaginationChart(summary, (std::filesystem::path(dir) / "imagination").string()))
+    out.push_back(*c);
+  return out;
+}
 
 json runEval(const EvalRequest& r, const LearnedAgents& kinds, std::string* markdown) {
   namespace fs = std::filesystem;
@@ -254,11 +280,10 @@ json runEval(const EvalRequest& r, const LearnedAgents& kinds, std::string* mark
     writeFileAtomic((fs::path(r.out) / "episodes.jsonl").string(), episodesJsonl(eps));
     writeFileAtomic((fs::path(r.out) / "summary.json").string(), j.dump(2) + "\n");
     writeFileAtomic((fs::path(r.out) / "summary.md").string(), md);
-    writeImaginationPlot(sum, (fs::path(r.out) / "imagination.png").string());
-    writeScorePlots(j, r.out);
     writeLeaderboardResults(r.out, eps, sum);
     // The run is complete: its journals are in episodes.jsonl now.
     for (const fs::path& p : journals(r.out)) fs::remove(p);
+    drawChartsOrWarn(evalCharts(j, r.out), "draw them later with `dreamtown plot " + r.out + "`");
   }
   return j;
 }

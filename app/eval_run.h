@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "eval/evaluate.h"
+#include "world/chart.h"
 
 namespace dt {
 class MileDriver;
@@ -57,5 +58,11 @@ struct EvalRequest {
 // Runs it and returns the summary JSON (`eval --json`); `markdown` gets the
 // table. Null on an MPI rank other than 0.
 nlohmann::json runEval(const EvalRequest& r, const LearnedAgents& kinds, std::string* markdown);
+
+// The charts of a summary JSON (runEval's, or score --summary's) in `dir`:
+// scores (driving score and route completion with their ci95 per grid cell
+// or suite), infractions, and imagination when one checkpoint drove at two
+// or more imagination ratios.
+std::vector<Chart> evalCharts(const nlohmann::json& summary, const std::string& dir);
 
 }  // namespace dt::app

@@ -393,7 +393,8 @@ void addDataset(CLI::App& app, Commands& cmds) {
       "stats", "frames per town / weather, BEV class frequencies, action histograms");
   dstats->add_option("dir", a->dir, "dataset directory (holds manifest.json)")->required();
   dstats->add_option("--json", a->json, "write the figures to FILE");
-  dstats->add_option("--plots", a->plots, "write stats.png into DIR");
+  dstats->add_option("--plots", a->plots,
+                     "charts into DIR: stats.png and stats.svg, with their figures in stats.json");
 
   cmds.add(dverify, [a] { return dt::app::datasetVerify(a->dir, a->json); });
   cmds.add(dstats, [a] { return dt::app::datasetStatsCommand(a->dir, a->json, a->plots); });
@@ -411,6 +412,23 @@ void addScore(CLI::App& app, Commands& cmds) {
                     "as one unsharded eval --json)");
 
   cmds.add(score, [a] { return dt::app::scoreCommand(*a); });
+}
+
+void addPlot(CLI::App& app, Commands& cmds) {
+  auto* plot = app.add_subcommand(
+      "plot",
+      "charts (PNG and SVG) drawn again from a run's, an evaluation's or a dataset's files");
+  struct Args {
+    std::vector<std::string> paths;
+    std::string out;
+  };
+  auto a = std::make_shared<Args>();
+  plot->add_option("path", a->paths,
+                   "a training run, an eval --out folder, a summary JSON (eval --json, score "
+                   "--summary) or a dataset stats JSON")
+      ->required();
+  plot->add_option("--out", a->out, "write the charts into DIR (default: beside each path)");
+  cmds.add(plot, [a] { return dt::app::plotCommand(a->paths, a->out); });
 }
 
 void addCompare(CLI::App& app, Commands& cmds) {
@@ -482,6 +500,7 @@ int main(int argc, char** argv) {
   addTrain(app, cmds);
   addDataset(app, cmds);
   addScore(app, cmds);
+  addPlot(app, cmds);
   addCompare(app, cmds);
   addDemo(app, cmds);
 

@@ -12,7 +12,6 @@
 #include "app/commands.h"
 #include "world/bev.h"
 #include "world/io.h"
-#include "world/plot.h"
 #include "world/render/gl_context.h"
 #include "world/render/outputs.h"
 #include "world/render/renderer.h"

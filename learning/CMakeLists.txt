@@ -49,6 +49,7 @@ add_library(dreamtown_learning
   checkpoint.cpp
   model_export.cpp
   train_pictures.cpp
+  train_curves.cpp
   trainer.cpp
   distributed.cpp
   run_model.cpp

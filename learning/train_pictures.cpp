@@ -13,7 +13,6 @@
 #include "learning/lift_splat.h"
 #include "world/bev.h"
 #include "world/io.h"
-#include "world/plot.h"
 #include "world/render/semantic.h"
 
 namespace dt::mile {
@@ -222,36 +221,6 @@ void writePictures(MileModel& model, const Batch& batch, const std::string& path
   std::vector<uchar> png;
   cv::imencode(".png", sheet, png);
   writeFileAtomic(path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
-}
-
-void writeCurves(const std::string& run) {
-  std::ifstream in((fs::path(run) / "metrics.jsonl").string());
-  std::map<std::string, PlotSeries> terms;
-  PlotSeries lr, total;
-  lr.name = "lr";
-  total.name = "loss";
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    const json j = json::parse(line);
-    const double step = j.at("step").get<double>();
-    total.x.push_back(step);
-    total.y.push_back(j.at("loss").get<double>());
-    lr.x.push_back(step);
-    lr.y.push_back(j.at("lr").get<double>());
-    for (const auto& [k, v] : j.at("terms").items()) {
-      PlotSeries& s = terms[k];
-      s.name = k;
-      s.x.push_back(step);
-      s.y.push_back(v.get<double>());
-    }
-  }
-  if (total.x.empty()) return;
-  PlotPanel p1{PlotPanel::Kind::Lines, "total loss (weighted)", "step", "loss", {total}, {}, true};
-  PlotPanel p2{PlotPanel::Kind::Lines, "loss terms (unweighted)", "step", "value", {}, {}, true};
-  for (auto& [k, s] : terms) p2.series.push_back(s);
-  PlotPanel p3{PlotPanel::Kind::Lines, "learning rate (OneCycle)", "step", "lr", {lr}, {}, false};
-  writePlots((fs::path(run) / "curves.png").string(), {p1, p2, p3}, 3);
 }
 
 }  // namespace dt::mile

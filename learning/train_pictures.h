@@ -1,7 +1,7 @@
 // The trainer's pictures: a sheet of BEV ground truth, prediction and
 // imagination (with the lifted head, depth and camera classes where the run
-// supervises them) for the first sequence of a batch, and curves.png of a
-// run's metrics.jsonl (total loss, each term, the learning rate).
+// supervises them) for the first sequence of a batch (curvesChart, in
+// trainer.h, is made in the same file).
 //
 // Internal to learning/: includes libtorch (see mile_modules.h).
 #pragma once
@@ -19,8 +19,5 @@ namespace dt::mile {
 // prior: pictures must not change what training draws next) and the model in
 // training mode.
 void writePictures(MileModel& model, const Batch& batch, const std::string& path);
-
-// RUN/curves.png from RUN/metrics.jsonl; nothing while it has no lines.
-void writeCurves(const std::string& run);
 
 }  // namespace dt::mile

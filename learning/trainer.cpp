@@ -345,6 +345,12 @@ TrainResult TrainingLoop::run() {
                       std::max(res.wall_s, 1e-9);
   res.loss = loss_value_;
   res.checkpoint = files_.checkpoint;
+  // The curves once, at the end: drawing is not training's time.
+  if (lead_) {
+    const Chart curves = curvesChart(opt_.out);
+    if (!curves.panels.empty())
+      drawChartsOrWarn({curves}, "draw them later with `dreamtown plot " + opt_.out + "`");
+  }
   return res;
 }
 
@@ -453,12 +459,11 @@ void TrainingLoop::picture(const Batch& batch, const std::string& name) {
   if (lead_) mile::writePictures(model_, batch, (fs::path(opt_.out) / "pictures" / name).string());
 }
 
-// Rank 0 the run's checkpoint and curves, every other rank its RNG state.
+// Rank 0 the run's checkpoint, every other rank its RNG state.
 void TrainingLoop::checkpoint() {
   state_.sampler = loader_.state();
   if (lead_) {
     mile::saveCheckpoint(files_.checkpoint, model_, adam_, state_);
-    mile::writeCurves(opt_.out);
   } else {
     mile::saveRankRng(files_.checkpoint, world_.rank);
   }

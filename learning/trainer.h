@@ -13,6 +13,7 @@
 
 #include "learning/mile_config.h"
 #include "learning/sequences.h"
+#include "world/chart.h"
 
 namespace dt {
 
@@ -38,6 +39,12 @@ struct TrainResult {
 // Throws InputError (bad preset, key, data directory, or a run made with other
 // settings) and std::runtime_error (I/O).
 TrainResult train(const TrainOptions& opt);
+
+// The run's training curves (RUN/curves.png and .svg) from RUN/metrics.jsonl:
+// the total loss and each term (raw values faint, a moving average on top)
+// and the learning rate. No panels while it has no lines. train() draws it
+// when it ends; `dreamtown plot RUN` whenever asked.
+Chart curvesChart(const std::string& run);
 // The windows a config's model trains on: its sequence length and rate, the
 // standstill rule, its image size, and depth and semantic images where its
 // losses need them (dreamtown.data.Sequences reads with the same spec).

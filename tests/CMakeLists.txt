@@ -41,6 +41,7 @@ add_executable(dreamtown_tests
   test_vpq.cpp
   test_suites.cpp
   test_progress.cpp
+  test_chart.cpp
 )
 target_link_libraries(dreamtown_tests PRIVATE dreamtown_world dreamtown_planners dreamtown_agents dreamtown_eval dreamtown_collect dreamtown_sequences dreamtown_bench GTest::gtest_main)
 

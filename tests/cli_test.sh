@@ -59,6 +59,28 @@ check eval-bad-planner 2 "unknown planner 'astar'; valid: rrtconnect" "$bin" eva
 check eval-bad-suite 2 "unknown suite 'moon'; valid: smoke, train, test" "$bin" eval --agent expert:rrtconnect --suite moon
 check eval-smoke 0 "expert:rrtconnect" "$bin" eval --agent expert:rrtconnect,expert:prmstar --suite smoke --repetitions 2 --out "$tmp/ev" --json "$tmp/ev.json"
 check score-of-eval 0 "4 routes" "$bin" score --log "$tmp/ev/episodes.jsonl" --json "$tmp/evscore.json"
+# The charts eval --out draws (matplotlib): every agent, the suite and the
+# infraction types named in the SVG's text; `plot` draws them again, anywhere.
+svg_has() {  # file, then labels that must be among its text elements
+  local f=$1
+  shift
+  /usr/bin/python3 - "$f" "$@" <<'PY'
+import sys, xml.etree.ElementTree as ET
+texts = {"".join(e.itertext()) for e in ET.parse(sys.argv[1]).iter() if e.tag.endswith("}text")}
+missing = [w for w in sys.argv[2:] if w not in texts]
+assert not missing, (sys.argv[1], missing, sorted(texts))
+PY
+}
+svg_has "$tmp/ev/scores.svg" expert:rrtconnect expert:prmstar smoke "driving score (%)" "route completion (%)" &&
+  svg_has "$tmp/ev/infractions.svg" pedestrian vehicle static red_light stop_sign "infractions per km" &&
+  [ -s "$tmp/ev/scores.png" ] && pass=$((pass + 1)) || { echo "FAIL eval charts"; fail=$((fail + 1)); }
+check plot-eval 0 "plots/scores.svg" "$bin" plot "$tmp/ev" --out "$tmp/plots"
+cmp -s "$tmp/ev/scores.svg" "$tmp/plots/scores.svg" && pass=$((pass + 1)) || { echo "FAIL plot draws eval's charts again, to the byte"; fail=$((fail + 1)); }
+check plot-summary 0 "scores.png" "$bin" plot "$tmp/ev.json" --out "$tmp/plots2"
+check plot-missing 2 "'$tmp/nope' does not exist" "$bin" plot "$tmp/nope"
+check plot-not-a-source 2 "valid: a training run \\(holds metrics.jsonl\\)" "$bin" plot "$tmp"
+echo '{"x": 1}' >"$tmp/other.json"
+check plot-other-json 2 "other.json is not a file charts come from" "$bin" plot "$tmp/other.json"
 check list-suites 0 "test +test" "$bin" list suites
 check help 0 "Subcommands" "$bin" --help
 check town-help 0 "--map" "$bin" town --help

@@ -221,6 +221,33 @@ for g, (n, up, down) in zip(got, want):
         assert abs(g["accelerating"] + g["braking"] + g["holding"] - 1) < 1e-9, g
 assert sum(g["frames"] for g in got) > 60, got
 PY
+# The chart: every BEV class, every command (those with no frames too) and
+# each town and weather named in the SVG's text; its figures kept beside it.
+/usr/bin/python3 - "$tmp/plots" <<'PY' && ok "stats chart labels" || bad "stats chart labels"
+import json, sys, xml.etree.ElementTree as ET
+d = sys.argv[1]
+texts = {"".join(e.itertext()) for e in ET.parse(d + "/stats.svg").iter() if e.tag.endswith("}text")}
+want = {"background", "road", "lane_marking", "vehicle", "pedestrian", "green_light", "yellow_light",
+        "red_light_stop_sign", "follow_lane", "left", "right", "straight", "change_lane_left",
+        "change_lane_right", "Maple", "Harbor", "ClearNoon", "WetSunset", "speed (m/s)", "share of pixels"}
+assert want <= texts, sorted(want - texts)
+assert not any(t.startswith("1e0.") for t in texts), texts
+s = json.load(open(d + "/stats.json"))
+assert s["frames"] == 75, s
+PY
+# Without matplotlib the figures are still written, the job still succeeds,
+# and the warning names the package and how to draw the charts later.
+mkdir -p "$tmp/nompl/matplotlib" && echo 'raise ImportError("No module named matplotlib")' >"$tmp/nompl/matplotlib/__init__.py"
+PYTHONPATH="$tmp/nompl" "$bin" dataset stats "$tmp/a" --json "$tmp/s2.json" --plots "$tmp/plots_nompl" >"$tmp/out" 2>&1
+rc=$?
+[ $rc -eq 0 ] && grep -q "apt install python3-matplotlib" "$tmp/out" && grep -q "dreamtown plot $tmp/plots_nompl/stats.json" "$tmp/out" &&
+  /usr/bin/python3 -c 'import json, sys; a, b = (json.load(open(f)) for f in sys.argv[1:]); a.pop("plots"); assert a == b' "$tmp/s.json" "$tmp/s2.json" &&
+  [ -s "$tmp/plots_nompl/stats.json" ] && [ ! -e "$tmp/plots_nompl/stats.png" ] &&
+  ok "stats without matplotlib: figures kept, package named" || { bad "stats without matplotlib (rc $rc)"; cat "$tmp/out"; }
+"$bin" plot "$tmp/plots_nompl/stats.json" >"$tmp/out" 2>&1 && [ -s "$tmp/plots_nompl/stats.svg" ] &&
+  cmp -s "$tmp/plots/stats.svg" "$tmp/plots_nompl/stats.svg" && ok "plot draws the stats chart later, the same" || { bad "plot stats later"; cat "$tmp/out"; }
+PYTHONPATH="$tmp/nompl" "$bin" plot "$tmp/plots_nompl/stats.json" >"$tmp/out" 2>&1
+[ $? -eq 1 ] && grep -q "charts not drawn: matplotlib is not installed" "$tmp/out" && ok "plot without matplotlib: exit 1, package named" || { bad "plot without matplotlib"; cat "$tmp/out"; }
 
 # --all-agents: traffic vehicles that carry the rig are recorded too, each
 # file from its own vehicle (its first pose is where the ego's file saw it).

@@ -175,7 +175,22 @@ assert "camera" not in plain, plain
 PY
 "$bin" eval-bev --agent "mile:$ck" --data "$tmp/data" --context 1 --horizon 2 --sequences 64 --json "$tmp/bev2.json" >/dev/null 2>&1
 cmp -s "$tmp/bev.json" "$tmp/bev2.json" && ok "eval-bev gives the same figures every run" || bad "eval-bev gives the same figures every run"
-[ -s "$tmp/ev/imagination.png" ] && ok "imagination plot" || bad "imagination plot"
+# The charts: curves at the end of training; imagination (one checkpoint at
+# two ratios, IoU per class) and scores beside the evaluation.
+/usr/bin/python3 - "$tmp" <<'PY' && ok "charts: curves, imagination, scores" || bad "charts: curves, imagination, scores"
+import os, sys, xml.etree.ElementTree as ET
+d = sys.argv[1]
+def texts(f):
+    return {"".join(e.itertext()) for e in ET.parse(f).iter() if e.tag.endswith("}text")}
+for f in ("run/curves.png", "ev/imagination.png", "ev/scores.png", "ev/infractions.png"):
+    assert os.path.getsize(os.path.join(d, f)) > 1000, f
+c = texts(d + "/run/curves.svg")
+assert {"total loss (weighted)", "learning rate", "step", "action", "kl"} <= c, sorted(c)
+i = texts(d + "/ev/imagination.svg")
+assert {"share of each 2 s imagined", "driving score (%)", "IoU", "road, run", "vehicle, run"} <= i, sorted(i)
+s = texts(d + "/ev/scores.svg")
+assert {"mile:run", "mile:run?mode=reset", "mile:run?imagine=0.3", "expert:rrtconnect", "mile_smoke"} <= s, sorted(s)
+PY
 expect2() {  # name, then the agent spec; exit 2 and the message names the choices
   local name="$1" spec="$2" want="$3"
   "$bin" eval --agent "$spec" --suite smoke >"$tmp/err" 2>&1

@@ -19,12 +19,21 @@ add_library(dreamtown_world
   bev.cpp
   bev_images.cpp
   episode_file.cpp
-  plot.cpp
+  chart.cpp
+  ${PROJECT_BINARY_DIR}/generated/charts_script.cpp
   progress.cpp
   rig.cpp
   yaml_keys.cpp
 )
 target_include_directories(dreamtown_world PUBLIC ${PROJECT_SOURCE_DIR})
+# The chart script (python/dreamtown/charts.py) built into the library, so that
+# the binary draws its charts wherever it is copied; re-generated when it changes.
+file(READ ${PROJECT_SOURCE_DIR}/python/dreamtown/charts.py DT_CHARTS_PY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+  ${PROJECT_SOURCE_DIR}/python/dreamtown/charts.py)
+configure_file(charts_script.cpp.in ${PROJECT_BINARY_DIR}/generated/charts_script.cpp @ONLY)
+set_source_files_properties(chart.cpp PROPERTIES
+  COMPILE_DEFINITIONS "DT_PYTHON=\"${Python3_EXECUTABLE}\"")
 target_link_libraries(dreamtown_world
   PUBLIC Eigen3::Eigen PkgConfig::BULLET nlohmann_json::nlohmann_json
   PRIVATE ${OpenCV_LIBS} spdlog::spdlog yaml-cpp pugixml::pugixml)

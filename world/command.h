@@ -7,6 +7,7 @@
 namespace dt {
 
 enum class Command : uint8_t { FollowLane, Left, Right, Straight, ChangeLaneLeft, ChangeLaneRight };
+constexpr int kCommands = 6;
 const char* commandName(Command c);
 
 }  // namespace dt
