@@ -446,7 +446,7 @@ int datasetStatsCommand(const std::string& dir, const std::string& json_path,
     const std::string stem = (fs::path(plots_dir) / "stats").string();
     if (drawChartsOrWarn({datasetStatsChart(j, stem)},
                          "draw them later with `dreamtown plot " + data + "`"))
-      j["plots"] = {stem + ".png", stem + ".svg"};
+      j["plots"] = stem + ".png";  // and its .svg beside it
   }
   std::printf("%s: %d episode(s) (%zu discarded), %llu usable frames of %llu\n", dir.c_str(),
               j["episodes"].get<int>(), j["discarded"].size(),
@@ -462,9 +462,10 @@ int datasetStatsCommand(const std::string& dir, const std::string& json_path,
       100 * j["at_rest"]["share"].get<double>(),
       static_cast<unsigned long long>(j["at_rest"]["accelerating"].get<uint64_t>()),
       static_cast<unsigned long long>(j["at_rest"]["frames"].get<uint64_t>()));
-  if (j.contains("plots"))
-    std::printf("  plots: %s, %s\n", j["plots"][0].get<std::string>().c_str(),
-                j["plots"][1].get<std::string>().c_str());
+  if (j.contains("plots")) {
+    const std::string png = j["plots"].get<std::string>();
+    std::printf("  plots: %s, %s.svg\n", png.c_str(), png.substr(0, png.size() - 4).c_str());
+  }
   if (!json_path.empty()) writeJson(json_path, j);
   return 0;
 }

@@ -181,8 +181,9 @@ std::vector<Chart> scoreCharts(const json& summary, const std::string& dir) {
                  {},
                  {},
                  false};
-  ChartSeries o;
+  ChartSeries o;  // one bar per agent, in the agent's colour of the other panels
   for (const json& a : summary.at("agents")) {
+    o.colors.push_back("C" + std::to_string(o.colors.size() % 10));
     ChartSeries s;
     s.name = shortName(a.at("agent").get<std::string>());
     for (const char* k : kinds) s.y.push_back(a.at("infractions_per_km").at(k).get<double>());

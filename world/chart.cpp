@@ -72,7 +72,8 @@ std::string readAll(int fd) {
   return out;
 }
 
-// Runs `python -c charts.py SPEC`; its exit status, its output in `out`.
+// Runs `python -c charts.py SPEC` (a name without a slash is looked up on
+// PATH); its exit status, its output in `out`.
 int runScript(const std::string& python, const std::string& spec, std::string* out) {
   int fds[2];
   if (pipe2(fds, O_CLOEXEC) != 0) throw ChartError(std::string("pipe: ") + std::strerror(errno));
@@ -81,12 +82,13 @@ int runScript(const std::string& python, const std::string& spec, std::string* o
   posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
   posix_spawn_file_actions_adddup2(&fa, fds[1], 1);
   posix_spawn_file_actions_adddup2(&fa, fds[1], 2);
+  posix_spawn_file_actions_addclosefrom_np(&fa, 3);  // none of the job's files or sockets
   std::vector<std::string> args = {python, "-c", kChartsScript, spec};
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
   pid_t pid = 0;
-  const int err = posix_spawn(&pid, python.c_str(), &fa, nullptr, argv.data(), environ);
+  const int err = posix_spawnp(&pid, python.c_str(), &fa, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&fa);
   close(fds[1]);
   if (err != 0) {

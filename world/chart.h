@@ -18,8 +18,8 @@ struct ChartSeries {
   std::string name;                 // in the legend when a panel has several
   std::vector<double> x, y;         // lines: points; bars: y per category; histogram: counts
   std::vector<double> lo, hi;       // bars: each bar's interval, drawn as whiskers
-  std::string color;                // "#rrggbb"; empty: the palette's next
-  std::vector<std::string> colors;  // bars: one per category (BEV classes)
+  std::string color;                // "#rrggbb" or "C0".."C9"; empty: the palette's next
+  std::vector<std::string> colors;  // bars: one per category (BEV classes, agents)
   int smooth = 0;                   // lines: raw values faint, this moving average on top
 };
 

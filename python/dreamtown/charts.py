@@ -9,7 +9,7 @@ A chart is a dict (the JSON the C++ side writes, docs/architecture.md):
          "edges": [float],         # histogram: bin edges, one more than counts
          "series": [{"name": str, "x": [...], "y": [...],
                      "lo": [...], "hi": [...],  # bars: an interval per bar
-                     "color": "#rrggbb", "colors": ["#rrggbb", ...],
+                     "color": "#rrggbb", "colors": ["#rrggbb", ...],  # or "C0"..."C9"
                      "smooth": int}]}]}      # lines: moving-average window
 
 draw(chart) writes STEM.png and STEM.svg (each through STEM.*.partial, then
@@ -131,6 +131,16 @@ def _legend(ax, handles):
                   fontsize="small", frameon=False, borderaxespad=0.0)
 
 
+def _outlined(colour):
+    """A dark edge for a line too pale to see on white (the BEV's lane marking)."""
+    from matplotlib import colors, patheffects
+
+    r, g, b = colors.to_rgb(colour)
+    if 0.299 * r + 0.587 * g + 0.114 * b < 0.8:
+        return None
+    return [patheffects.withStroke(linewidth=3.2, foreground="#555555")]
+
+
 def _lines(ax, p):
     handles, ys, xs = [], [], []
     smoothed = 0
@@ -154,7 +164,9 @@ def _lines(ax, p):
                            color=colour, linewidth=1.6, label=name)
         else:
             (h,) = ax.plot(x, y, color=colour, linewidth=1.4, label=name,
-                           marker="o" if len(x) <= 12 else None, markersize=4)
+                           marker="o" if len(x) <= 12 else None, markersize=4,
+                           markeredgecolor="#555555" if _outlined(colour) else colour,
+                           path_effects=_outlined(colour))
         if name:
             handles.append(h)
         xs += x
@@ -228,6 +240,9 @@ def _bars(ax, p):
     ax.set_xticks(np.arange(len(cats)))
     ax.set_xticklabels(cats)
     ax.set_xlim(-0.5, len(cats) - 0.5)
+    if not any(t > 0 for t in tops):  # an empty panel is a result: say it
+        ax.text(0.5, 0.5, "every value is 0", transform=ax.transAxes, ha="center",
+                va="center", color="#555555")
     if p.get("log_y"):
         _log_axis(ax, tops)
     else:
