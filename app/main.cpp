@@ -360,6 +360,13 @@ void addTrain(CLI::App& app, Commands& cmds) {
   tr->add_option("--picture-every", ta->picture_every, "steps between BEV pictures (0: none)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1000000));
+  tr->add_option("--held-out", ta->held_out,
+                 "datasets (DIR[,DIR]) never trained on: their loss at every checkpoint, in "
+                 "RUN/held_out.jsonl and the curves");
+  tr->add_option("--held-out-batches", ta->held_out_batches,
+                 "batches of the held-out data measured each time (the same ones)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000));
   tr->add_option("--threads", ta->threads,
                  "torch threads (0: the machine's cores over the ranks; 1 runs two trainings "
                  "side by side on 2 cores)")

@@ -39,22 +39,6 @@ void label(cv::Mat& img, const std::string& s) {
   cv::putText(img, s, {4, 14}, cv::FONT_HERSHEY_SIMPLEX, 0.4, {255, 255, 255}, 1, cv::LINE_AA);
 }
 
-// Restores torch's RNG when it goes out of scope: pictures (imagination
-// samples the prior) must not change what training draws next.
-struct RngFork {
-  Tensor saved;
-  RngFork() {
-    at::Generator gen = at::detail::getDefaultCPUGenerator();
-    std::lock_guard<std::mutex> lock(gen.mutex());
-    saved = gen.get_state();
-  }
-  ~RngFork() {
-    at::Generator gen = at::detail::getDefaultCPUGenerator();
-    std::lock_guard<std::mutex> lock(gen.mutex());
-    gen.set_state(saved);
-  }
-};
-
 // Depth in metres (h, w) as a colour map over [0, max] at (rows, cols); NaN black.
 cv::Mat depthImage(const Tensor& metres, double max, int rows, int cols) {
   const Tensor m = metres.to(torch::kFloat32).contiguous();
@@ -146,6 +130,18 @@ cv::Mat cameraClassTile(const Batch& batch, const MileOutput& out, int64_t t, in
 }
 
 }  // namespace
+
+RngFork::RngFork() {
+  at::Generator gen = at::detail::getDefaultCPUGenerator();
+  std::lock_guard<std::mutex> lock(gen.mutex());
+  saved = gen.get_state();
+}
+
+RngFork::~RngFork() {
+  at::Generator gen = at::detail::getDefaultCPUGenerator();
+  std::lock_guard<std::mutex> lock(gen.mutex());
+  gen.set_state(saved);
+}
 
 void writePictures(MileModel& model, const Batch& batch, const std::string& path) {
   fs::create_directories(fs::path(path).parent_path());

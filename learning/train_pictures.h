@@ -13,6 +13,17 @@
 
 namespace dt::mile {
 
+// Restores torch's RNG when it goes out of scope: pictures (imagination
+// samples the prior) and held-out losses must not change what training
+// draws next.
+struct RngFork {
+  Tensor saved;
+  RngFork();
+  ~RngFork();
+  RngFork(const RngFork&) = delete;
+  RngFork& operator=(const RngFork&) = delete;
+};
+
 // Ground truth, prediction (posterior) and imagination (prior + own actions
 // from the middle of the sequence) for the first sequence of `batch`, as a
 // PNG at `path`. Leaves torch's RNG as it found it (imagination samples the

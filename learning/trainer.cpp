@@ -89,7 +89,7 @@ MileConfig resolvedConfig(const TrainOptions& opt) {
 
 // The run directory's files, and the settings as config.yaml holds them.
 struct RunFiles {
-  std::string config, checkpoint, metrics, yaml;
+  std::string config, checkpoint, metrics, held_out, yaml;
 };
 
 // Creates --out; refuses a run to resume that is missing or was made with
@@ -100,6 +100,7 @@ RunFiles openRunDir(const TrainOptions& opt, const MileConfig& cfg) {
   f.config = (fs::path(opt.out) / "config.yaml").string();
   f.checkpoint = (fs::path(opt.out) / "checkpoints" / "last.pt").string();
   f.metrics = (fs::path(opt.out) / "metrics.jsonl").string();
+  f.held_out = (fs::path(opt.out) / "held_out.jsonl").string();
   f.yaml = mileConfigYaml(cfg);
   if (opt.resume) {
     if (!fs::exists(f.checkpoint))
@@ -183,12 +184,113 @@ Checkpoint startOrResume(const TrainOptions& opt, const MileConfig& cfg, const R
     if (opt.steps > 0) state.total = opt.steps;  // extend (or cut short) the run's schedule
     loader.restore(state.sampler);
     if (rank == 0) truncateMetrics(files.metrics, state.step);
+    if (rank == 0 && fs::exists(files.held_out)) truncateMetrics(files.held_out, state.step);
     spdlog::info("resuming {} at step {} of {}", opt.out, state.step, state.total);
   } else if (rank == 0) {
     writeFileAtomic(files.metrics, "");
+    fs::remove(files.held_out);
   }
   return state;
 }
+
+// --held-out: the loss of datasets the run never trains on, at every
+// checkpoint. The same sequences each time (a loader opened afresh with one
+// seed), the model in eval mode without gradients, torch's RNG as it was.
+class HeldOut {
+ public:
+  HeldOut(const TrainOptions& opt, const MileConfig& cfg, const SequenceSpec& spec,
+          const SequenceLoader& train)
+      : opt_(opt), cfg_(cfg), spec_(spec) {
+    if (opt.held_out_batches < 1) throw InputError("--held-out-batches must be >= 1");
+    const std::unique_ptr<SequenceLoader> l = open();
+    const auto rigs = [](const Manifest& m) {
+      std::set<std::string> r;
+      for (const ManifestEpisode& e : m.episodes)
+        if (e.discarded.empty()) r.insert(e.rig);
+      return r;
+    };
+    if (rigs(l->manifest()) != rigs(train.manifest()))
+      throw InputError("--held-out " + opt.held_out + ": its episodes are of rig(s) " +
+                       join(rigs(l->manifest())) + ", the training data's of " +
+                       join(rigs(train.manifest())) + "; the model sees one rig");
+    for (const auto& [name, f] : train.fieldShapes()) {
+      const auto it = l->fieldShapes().find(name);
+      if (it == l->fieldShapes().end() || it->second.frame != f.frame || it->second.type != f.type)
+        throw InputError("--held-out " + opt.held_out + ": its '" + name +
+                         "' frames differ from the training data's");
+    }
+    for (const std::string& d : splitList(opt.held_out))
+      for (const std::string& t : splitList(opt.data))
+        if (fs::weakly_canonical(d) == fs::weakly_canonical(t))
+          spdlog::warn("--held-out {} is also --data: its loss is not a held-out figure", d);
+    windows_ = l->windows();
+    spdlog::info("held out: {} ({} windows), {} batches of {} at every checkpoint", opt.held_out,
+                 windows_, opt.held_out_batches, cfg.batch_size);
+  }
+
+  // One line of held_out.jsonl: the mean total loss and terms over the batches.
+  json measure(mile::MileModel& model, int64_t step) {
+    const auto t0 = clk::now();
+    const mile::RngFork fork;
+    torch::NoGradGuard no_grad;
+    model->eval();
+    const std::unique_ptr<SequenceLoader> l = open();
+    double total = 0;
+    std::map<std::string, double> terms;
+    for (int b = 0; b < opt_.held_out_batches; ++b) {
+      const Batch batch = toTensors(l->next());
+      const mile::MileOutput out = [&] {
+        const mile::AutocastScope autocast(cfg_.precision);
+        return model->forward(batch.obs, batch.applied);
+      }();
+      const mile::Losses losses = mile::mileLosses(cfg_, out, batch.targets);
+      total += losses.total.item<double>();
+      for (const mile::LossTerm& t : losses.terms) terms[t.name] += t.value.item<double>();
+    }
+    model->train();
+    const double n = opt_.held_out_batches;
+    json j = {{"step", step},
+              {"loss", total / n},
+              {"terms", json::object()},
+              {"sequences", static_cast<int64_t>(n) * cfg_.batch_size},
+              {"windows", windows_},
+              {"wall_s", std::chrono::duration<double>(clk::now() - t0).count()}};
+    for (const auto& [k, v] : terms) j["terms"][k] = v / n;
+    if (!std::isfinite(j["loss"].get<double>()))
+      throw std::runtime_error("the held-out loss is not finite at step " + std::to_string(step));
+    spdlog::info("held out at step {}: loss {:.4f} ({} sequences, {:.1f} s)", step,
+                 j["loss"].get<double>(), j["sequences"].get<int64_t>(), j["wall_s"].get<double>());
+    return j;
+  }
+
+ private:
+  std::unique_ptr<SequenceLoader> open() const {
+    try {
+      return std::make_unique<SequenceLoader>(opt_.held_out, spec_, cfg_.batch_size, kSeed, 1, 2);
+    } catch (const InputError& e) {
+      throw InputError("--held-out " + opt_.held_out + ": " + e.what());
+    } catch (const std::invalid_argument& e) {
+      throw InputError("--held-out " + opt_.held_out + ": " + e.what());
+    }
+  }
+  static std::string join(const std::set<std::string>& s) {
+    std::string out;
+    for (const std::string& x : s) out += (out.empty() ? "" : ", ") + x;
+    return out.empty() ? "none" : out;
+  }
+  static std::vector<std::string> splitList(const std::string& s) {
+    std::vector<std::string> out;
+    std::stringstream ss(s);
+    for (std::string item; std::getline(ss, item, ',');)
+      if (!item.empty()) out.push_back(item);
+    return out;
+  }
+  static constexpr uint64_t kSeed = 0;  // the held-out sequences, whatever the run's seed
+  const TrainOptions& opt_;
+  const MileConfig& cfg_;
+  const SequenceSpec spec_;
+  size_t windows_ = 0;
+};
 
 // RUN/dataset.json, what the run learnt from: MilePolicy drives with the same
 // rig. Refuses a dataset of several rigs.
@@ -259,7 +361,7 @@ class TrainingLoop {
   TrainingLoop(const TrainOptions& opt, const MileConfig& cfg, const RunFiles& files,
                const mile::WorldInfo& world, mile::DataParallel* dp, SequenceLoader& loader,
                mile::MileModel& model, torch::optim::AdamW& adam, Checkpoint& state,
-               bool fit_to_time)
+               bool fit_to_time, HeldOut* held_out)
       : opt_(opt),
         cfg_(cfg),
         files_(files),
@@ -271,7 +373,8 @@ class TrainingLoop {
         state_(state),
         lead_(world.rank == 0),
         fit_to_time_(fit_to_time),
-        first_step_(state.step) {
+        first_step_(state.step),
+        held_out_(held_out) {
     if (lead_) log_.open(files.metrics, std::ios::app);
   }
 
@@ -297,6 +400,8 @@ class TrainingLoop {
   Checkpoint& state_;
   const bool lead_, fit_to_time_;
   const int64_t first_step_;
+  HeldOut* held_out_;  // null without --held-out (and on every rank but 0)
+  int64_t held_out_step_ = -1;
   const clk::time_point t_start_ = clk::now();
   clk::time_point t_log_ = clk::now();
   int64_t logged_samples_ = 0;
@@ -464,6 +569,10 @@ void TrainingLoop::checkpoint() {
   state_.sampler = loader_.state();
   if (lead_) {
     mile::saveCheckpoint(files_.checkpoint, model_, adam_, state_);
+    if (held_out_ && held_out_step_ != state_.step) {
+      appendLine(files_.held_out, held_out_->measure(model_, state_.step).dump());
+      held_out_step_ = state_.step;
+    }
   } else {
     mile::saveRankRng(files_.checkpoint, world_.rank);
   }
@@ -486,6 +595,8 @@ TrainResult train(const TrainOptions& opt) {
   torch::set_num_threads(opt.threads > 0 ? opt.threads : std::max(1, cores / world.size));
   const SequenceSpec spec = sequenceSpec(cfg);
   const std::unique_ptr<SequenceLoader> loader = openLoader(opt, cfg, spec, world);
+  std::unique_ptr<HeldOut> held_out;  // checked before any work
+  if (lead && !opt.held_out.empty()) held_out = std::make_unique<HeldOut>(opt, cfg, spec, *loader);
 
   mile::MileModel model(cfg);
   model->train();
@@ -502,7 +613,8 @@ TrainResult train(const TrainOptions& opt) {
   const bool fit_to_time = opt.minutes > 0 && opt.steps == 0 && !opt.resume;
   if (lead) writeDatasetJson(opt, loader->manifest());
   logPlan(opt, cfg, spec, *loader, state.total, fit_to_time, world.size);
-  return TrainingLoop(opt, cfg, files, world, dp.get(), *loader, model, adam, state, fit_to_time)
+  return TrainingLoop(opt, cfg, files, world, dp.get(), *loader, model, adam, state, fit_to_time,
+                      held_out.get())
       .run();
 }
 

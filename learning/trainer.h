@@ -2,7 +2,8 @@
 // directory holds config.yaml (every setting, resolved), metrics.jsonl (one
 // line per logged step: step, loss, every loss term, lr, samples_per_s),
 // checkpoints/last.pt (model, optimiser, schedule, sampler state, step),
-// curves.png and pictures/ (BEV: ground truth, prediction, imagination).
+// curves.png and pictures/ (BEV: ground truth, prediction, imagination) and,
+// with held-out data, held_out.jsonl (its loss at every checkpoint).
 // --resume continues the same run from its last checkpoint; --init starts a
 // new run from another run's weights. Torch-free header.
 #pragma once
@@ -28,6 +29,10 @@ struct TrainOptions {
   int threads = 0;  // torch intra-op threads; 0 = every core
   int log_every = 10, checkpoint_every = 200, picture_every = 500;
   int loader_workers = 1;
+  // Datasets (a comma list) whose loss is measured, never trained on, at
+  // every checkpoint: RUN/held_out.jsonl, the same sequences each time.
+  std::string held_out;
+  int held_out_batches = 8;
 };
 
 struct TrainResult {
@@ -41,9 +46,9 @@ struct TrainResult {
 TrainResult train(const TrainOptions& opt);
 
 // The run's training curves (RUN/curves.png and .svg) from RUN/metrics.jsonl:
-// the total loss and each term (raw values faint, a moving average on top)
-// and the learning rate. No panels while it has no lines. train() draws it
-// when it ends; `dreamtown plot RUN` whenever asked.
+// the total loss and each term (raw values faint, a moving average on top),
+// the held-out loss where RUN/held_out.jsonl has it, and the learning rate. No panels while it has
+// no lines. train() draws it when it ends; `dreamtown plot RUN` whenever asked.
 Chart curvesChart(const std::string& run);
 // The windows a config's model trains on: its sequence length and rate, the
 // standstill rule, its image size, and depth and semantic images where its

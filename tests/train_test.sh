@@ -65,6 +65,35 @@ for x, y in zip(a, b):
 PY
 "$bin" train --data "$tmp/data" --out "$tmp/two" --steps 6 "${micro[@]}" >"$tmp/out" 2>&1
 [ $? -eq 2 ] && grep -q "already holds a run" "$tmp/out" && ok "existing run refused without --resume" || bad "existing run refused without --resume"
+# --held-out: another town's loss at every checkpoint (2, 4, 6), the same
+# sequences each time, in held_out.jsonl and the curves; training itself
+# unchanged (its metrics equal the run without it), and a resumed run's
+# held-out lines are the uninterrupted run's.
+"$bin" collect --towns Harbor --weathers WetSunset --episodes 1 --max-ticks 30 --min-usable-s 1 --out "$tmp/held" >/dev/null 2>&1
+"$bin" train --data "$tmp/data" --held-out "$tmp/held" --held-out-batches 2 --out "$tmp/ho" --steps 6 "${micro[@]}" >"$tmp/log" 2>&1 &&
+  "$bin" train --data "$tmp/data" --held-out "$tmp/held" --held-out-batches 2 --out "$tmp/ho2" --steps 6 --stop-after 4 "${micro[@]}" >/dev/null 2>&1 &&
+  "$bin" train --data "$tmp/data" --held-out "$tmp/held" --held-out-batches 2 --out "$tmp/ho2" "${micro[@]}" --resume >/dev/null 2>&1 &&
+  /usr/bin/python3 - "$tmp" <<'PY' && ok "held-out loss at each checkpoint, training unchanged" || { bad "held-out loss"; tail -5 "$tmp/log"; }
+import json, math, sys, xml.etree.ElementTree as ET
+d = sys.argv[1]
+rows = lambda f: [json.loads(l) for l in open(f)]
+h = rows(d + "/ho/held_out.jsonl")
+assert [x["step"] for x in h] == [2, 4, 6], h
+for x in h:
+    assert math.isfinite(x["loss"]) and x["sequences"] == 4 and x["windows"] > 0, x
+    assert {"action", "bev_segmentation", "kl"} <= set(x["terms"]), x
+assert h[0]["loss"] != h[-1]["loss"], h  # the model changed between checkpoints
+a, b = rows(d + "/one/metrics.jsonl"), rows(d + "/ho/metrics.jsonl")
+assert [x["loss"] for x in a] == [x["loss"] for x in b], "held-out measurement changed training"
+r = rows(d + "/ho2/held_out.jsonl")
+assert [x["step"] for x in r] == [2, 4, 6], r
+for x, y in zip(h, r):
+    assert abs(x["loss"] - y["loss"]) <= 1e-4 * max(1, abs(x["loss"])), (x, y)
+texts = {"".join(e.itertext()) for e in ET.parse(d + "/ho/curves.svg").iter() if e.tag.endswith("}text")}
+assert {"training", "held out", "kl (held out)"} <= texts, sorted(texts)
+PY
+"$bin" train --data "$tmp/data" --held-out "$tmp/nothing" --out "$tmp/ho3" --steps 2 "${micro[@]}" >"$tmp/out" 2>&1
+[ $? -eq 2 ] && grep -q "held-out $tmp/nothing" "$tmp/out" && [ ! -e "$tmp/ho3/checkpoints" ] && ok "--held-out not a dataset: exit 2 before any work" || { bad "--held-out not a dataset"; cat "$tmp/out"; }
 "$bin" train --data "$tmp/data" --out "$tmp/three" --preset huge >"$tmp/out" 2>&1
 [ $? -eq 2 ] && grep -q "tiny" "$tmp/out" && ok "unknown preset names the valid ones" || { bad "unknown preset"; cat "$tmp/out"; }
 "$bin" train --data "$tmp/nothing" --out "$tmp/three" >"$tmp/out" 2>&1

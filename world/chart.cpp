@@ -46,6 +46,7 @@ json seriesJson(const ChartSeries& s) {
   if (!s.color.empty()) j["color"] = s.color;
   if (!s.colors.empty()) j["colors"] = s.colors;
   if (s.smooth > 1) j["smooth"] = s.smooth;
+  if (s.dashed) j["dashed"] = true;
   return j;
 }
 

@@ -21,6 +21,7 @@ struct ChartSeries {
   std::string color;                // "#rrggbb" or "C0".."C9"; empty: the palette's next
   std::vector<std::string> colors;  // bars: one per category (BEV classes, agents)
   int smooth = 0;                   // lines: raw values faint, this moving average on top
+  bool dashed = false;              // lines
 };
 
 struct ChartPanel {

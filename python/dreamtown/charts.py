@@ -10,7 +10,8 @@ A chart is a dict (the JSON the C++ side writes, docs/architecture.md):
          "series": [{"name": str, "x": [...], "y": [...],
                      "lo": [...], "hi": [...],  # bars: an interval per bar
                      "color": "#rrggbb", "colors": ["#rrggbb", ...],  # or "C0"..."C9"
-                     "smooth": int}]}]}      # lines: moving-average window
+                     "smooth": int,          # lines: moving-average window
+                     "dashed": bool}]}]}
 
 draw(chart) writes STEM.png and STEM.svg (each through STEM.*.partial, then
 renamed). The file runs on its own too, as the dreamtown binary runs it:
@@ -164,6 +165,7 @@ def _lines(ax, p):
                            color=colour, linewidth=1.6, label=name)
         else:
             (h,) = ax.plot(x, y, color=colour, linewidth=1.4, label=name,
+                           linestyle="--" if s.get("dashed") else "-",
                            marker="o" if len(x) <= 12 else None, markersize=4,
                            markeredgecolor="#555555" if _outlined(colour) else colour,
                            path_effects=_outlined(colour))
