@@ -107,22 +107,30 @@ class Progress : public EpisodeSink {
       : bar_(episodes, "episode", "frames/s"), max_ticks_(max_ticks) {}
   void tick(const World&, int, const VehicleControl&) override {
     ++ticks_;
-    const double per_ep = done_ ? static_cast<double>(done_ticks_) / done_ : double(max_ticks_);
+    const double per_ep =
+        recorded_ ? static_cast<double>(done_ticks_) / recorded_ : double(max_ticks_);
     bar_.update(done_ + std::min(0.99, static_cast<double>(ticks_) / per_ep),
                 static_cast<double>(done_ticks_ + ticks_));
   }
   void episodeDone(uint64_t ticks) {
     ++done_;
+    ++recorded_;
     done_ticks_ += ticks;
     ticks_ = 0;
     bar_.update(done_, static_cast<double>(done_ticks_));
   }
+  // Another process took it: done, but not an episode's length for the ETA.
+  void episodeTakenElsewhere() {
+    ++done_;
+    bar_.update(done_, static_cast<double>(done_ticks_));
+  }
+  int done() const { return done_; }
   void clear() const { bar_.clear(); }
   std::string eta() const { return bar_.eta(); }
 
  private:
   ProgressBar bar_;
-  int done_ = 0;
+  int done_ = 0, recorded_ = 0;
   uint64_t max_ticks_, ticks_ = 0, done_ticks_ = 0;
 };
 
@@ -545,7 +553,7 @@ CollectResult collect(const CollectOptions& o) {
       if (!claim || fs::exists(path)) {
         if (claim) claim->releaseAndRemove();
         ++res.skipped;
-        progress.episodeDone(0);
+        progress.episodeTakenElsewhere();
         spdlog::info("episode {} ({}): {}", k, ep.file,
                      claim ? "finished by another process" : "another process is collecting it");
         continue;
@@ -609,8 +617,8 @@ CollectResult collect(const CollectOptions& o) {
       progress.clear();
       spdlog::info(
           "[{}/{}, ETA {}] episode {} ({} / {}): {} frames in {:.1f} s ({:.1f} frames/s), {}; {}{}",
-          res.episodes, todo.size(), progress.eta(), k, ep.town, ep.weather, ego.rec.frames(), wall,
-          (ego.rec.frames() + fleet.frames()) / std::max(wall, 1e-9), ego.endReason(),
+          progress.done(), todo.size(), progress.eta(), k, ep.town, ep.weather, ego.rec.frames(),
+          wall, (ego.rec.frames() + fleet.frames()) / std::max(wall, 1e-9), ego.endReason(),
           clean.discarded.empty() ? std::to_string(clean.usableFrames()) + " usable"
                                   : "discarded: " + clean.discarded,
           o.all_agents ? fmt::format("; {} traffic recordings, {} frames", fleet.closed().size(),
