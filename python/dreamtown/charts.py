@@ -276,10 +276,9 @@ KINDS = {"lines": _lines, "bars": _bars, "histogram": _histogram}
 
 def draw(chart):
     """Writes chart["stem"] + ".png" and ".svg"; returns the two paths."""
+    # A bare Figure draws with the format's own canvas: no pyplot, no backend
+    # switched, and the caller's rcParams left as they are.
     import matplotlib
-
-    matplotlib.use("Agg")
-    from matplotlib.figure import Figure
 
     if not isinstance(chart, dict) or not chart.get("stem"):
         raise ValueError("a chart needs a 'stem' (the path its files share, without extension)")
@@ -288,8 +287,14 @@ def draw(chart):
         raise ValueError(f"chart '{chart['stem']}' has no panels")
     cols = max(1, min(int(chart.get("cols", 2)), len(panels)))
     rows = math.ceil(len(panels) / cols)
-    matplotlib.rcParams.update({"svg.fonttype": "none", "svg.hashsalt": "dreamtown",
-                                "font.size": 9, "axes.titlesize": 10})
+    with matplotlib.rc_context({"svg.fonttype": "none", "svg.hashsalt": "dreamtown",
+                                "font.size": 9, "axes.titlesize": 10}):
+        return _render(chart, panels, cols, rows)
+
+
+def _render(chart, panels, cols, rows):
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=(PANEL_INCHES[0] * cols, PANEL_INCHES[1] * rows), dpi=DPI,
                  layout="constrained")
     for k, p in enumerate(panels):
@@ -311,8 +316,12 @@ def draw(chart):
     stem = str(chart["stem"])
     for ext, meta in (("png", {"Software": None}), ("svg", {"Date": None})):
         path = f"{stem}.{ext}"
-        fig.savefig(path + ".partial", format=ext, metadata=meta)
-        os.replace(path + ".partial", path)
+        try:
+            fig.savefig(path + ".partial", format=ext, metadata=meta)
+            os.replace(path + ".partial", path)
+        finally:
+            if os.path.exists(path + ".partial"):
+                os.remove(path + ".partial")
         out.append(path)
     return out
 
