@@ -217,14 +217,12 @@ ChartPanel histogram(const std::string& title, const std::string& xlabel, const 
 
 Chart datasetStatsChart(const json& stats, const std::string& stem) {
   std::vector<std::string> classes, commands;
+  for (int k = 0; k < kBevClasses; ++k) classes.push_back(bevClassName(k));
+  for (int c = 0; c < kCommands; ++c) commands.push_back(commandName(static_cast<Command>(c)));
   ChartPanel cls = bars("BEV class frequency", "BEV class", "share of pixels",
-                        stats.at("bev_class_frequency"), [&] {
-                          for (int k = 0; k < kBevClasses; ++k) classes.push_back(bevClassName(k));
-                          return classes;
-                        }());
+                        stats.at("bev_class_frequency"), classes);
   cls.log_y = true;
   for (int k = 0; k < kBevClasses; ++k) cls.series[0].colors.push_back(bevClassColor(k));
-  for (int c = 0; c < kCommands; ++c) commands.push_back(commandName(static_cast<Command>(c)));
   return Chart{
       stem,
       3,

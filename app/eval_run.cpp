@@ -120,12 +120,11 @@ std::optional<Chart> imaginationChart(const json& summary, const std::string& st
 // infractions per km by type, and its metres outside the route's lanes.
 std::vector<Chart> scoreCharts(const json& summary, const std::string& dir) {
   namespace fs = std::filesystem;
-  std::vector<std::string> cats, labels;
+  std::vector<std::string> labels;
   std::vector<const json*> groups;  // per category: its agent summaries
   if (summary.contains("cells")) {
     for (const std::string& c : gridCells())
       if (summary["cells"].contains(c)) {
-        cats.push_back(c);
         labels.push_back(cellLabel(c));
         groups.push_back(&summary["cells"][c]);
       }

@@ -219,8 +219,8 @@ class HeldOut {
         throw InputError("--held-out " + opt.held_out + ": its '" + name +
                          "' frames differ from the training data's");
     }
-    for (const std::string& d : splitList(opt.held_out))
-      for (const std::string& t : splitList(opt.data))
+    for (const std::string& d : datasetDirs(opt.held_out))
+      for (const std::string& t : datasetDirs(opt.data))
         if (fs::weakly_canonical(d) == fs::weakly_canonical(t))
           spdlog::warn("--held-out {} is also --data: its loss is not a held-out figure", d);
     windows_ = l->windows();
@@ -277,13 +277,6 @@ class HeldOut {
     std::string out;
     for (const std::string& x : s) out += (out.empty() ? "" : ", ") + x;
     return out.empty() ? "none" : out;
-  }
-  static std::vector<std::string> splitList(const std::string& s) {
-    std::vector<std::string> out;
-    std::stringstream ss(s);
-    for (std::string item; std::getline(ss, item, ',');)
-      if (!item.empty()) out.push_back(item);
-    return out;
   }
   static constexpr uint64_t kSeed = 0;  // the held-out sequences, whatever the run's seed
   const TrainOptions& opt_;

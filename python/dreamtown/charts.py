@@ -146,11 +146,11 @@ def _lines(ax, p):
     handles, ys, xs = [], [], []
     smoothed = 0
     for i, s in enumerate(p["series"]):
-        x = _floats(s.get("x", []), f"panel '{p['title']}': series '{s.get('name', i)}' x")
-        y = _floats(s.get("y", []), f"panel '{p['title']}': series '{s.get('name', i)}' y")
+        what = f"panel '{p['title']}': series '{s.get('name', i)}'"
+        x = _floats(s.get("x", []), what + " x")
+        y = _floats(s.get("y", []), what + " y")
         if len(x) != len(y):
-            raise ValueError(f"panel '{p['title']}': series '{s.get('name', i)}' has "
-                             f"{len(x)} x values but {len(y)} y values")
+            raise ValueError(f"{what} has {len(x)} x values but {len(y)} y values")
         if not x:
             continue
         if p.get("log_y"):
@@ -164,11 +164,12 @@ def _lines(ax, p):
             (h,) = ax.plot(x, moving_average(y, window, geometric=bool(p.get("log_y"))),
                            color=colour, linewidth=1.6, label=name)
         else:
+            outline = _outlined(colour)
             (h,) = ax.plot(x, y, color=colour, linewidth=1.4, label=name,
                            linestyle="--" if s.get("dashed") else "-",
                            marker="o" if len(x) <= 12 else None, markersize=4,
-                           markeredgecolor="#555555" if _outlined(colour) else colour,
-                           path_effects=_outlined(colour))
+                           markeredgecolor="#555555" if outline else colour,
+                           path_effects=outline)
         if name:
             handles.append(h)
         xs += x
