@@ -58,8 +58,9 @@ endif()
 
 enable_testing()
 
-# Layers, dependencies pointing down only (docs/architecture.md):
-#   world <- planners <- agents <- learning <- eval <- app
+# Layers, dependencies pointing down only; one library a folder, each folder's
+# CMakeLists.txt adds its sub-folders in order (docs/architecture.md):
+#   world <- planners <- agents <- learning <- eval <- bench <- app <- python
 add_subdirectory(world)
 add_subdirectory(planners)
 add_subdirectory(agents)

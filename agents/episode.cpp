@@ -52,9 +52,8 @@ VehicleControl Episode::advance(const VehicleControl* ego_control) {
   prepare();
   prepared_ = false;
   const auto t0 = clk::now();
-  const VehicleControl c =
-      (ego_control ? *ego_control : ego_.agent->act(world_, ego_.vehicle)).clamped();
-  world_.applyControl(ego_.vehicle, c);
+  const VehicleControl c = world_.applyControl(
+      ego_.vehicle, ego_control ? *ego_control : ego_.agent->act(world_, ego_.vehicle));
   const auto t1 = clk::now();
   world_.tick();
   const auto t2 = clk::now();

@@ -1,4 +1,4 @@
-// The one loop of DESIGN.md: an Episode steps a World at its fixed tick with
+// The one loop (docs/architecture.md): an Episode steps a World at its fixed tick with
 // its agents and hands every tick to sinks. Collection is an expert plus a
 // recorder sink; evaluation is any agent plus monitor sinks.
 #pragma once

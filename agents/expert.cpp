@@ -4,7 +4,7 @@
 #include <cmath>
 #include <map>
 
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 namespace dt {
 

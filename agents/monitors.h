@@ -9,8 +9,8 @@
 #include <utility>
 #include <vector>
 
+#include "agents/dataset/route_log.h"
 #include "agents/episode.h"
-#include "agents/route_log.h"
 #include "planners/route.h"
 #include "planners/route_view.h"
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <random>
 
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 #include "world/weather.h"
 
 namespace dt {

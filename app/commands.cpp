@@ -10,30 +10,30 @@
 #include <map>
 #include <sstream>
 
-#include "agents/collect.h"
-#include "agents/dataset.h"
-#include "app/eval_run.h"
+#include "agents/collect/collect.h"
+#include "agents/dataset/dataset.h"
+#include "app/bridge/eval_run.h"
+#include "app/bridge/registry.h"
 #include "app/mpi.h"
 #include "app/python_run.h"
-#include "app/registry.h"
 #include "bench/sim_bench.h"
 #include "bench/soak.h"
 #include "eval/compare.h"
 #include "eval/evaluate.h"
 #include "eval/leaderboard.h"
+#include "learning/agent/mile_policy.h"
 #include "learning/bench_learning.h"
 #include "learning/bev_eval.h"
-#include "learning/mile_config.h"
-#include "learning/mile_policy.h"
+#include "learning/config/mile_config.h"
 #include "learning/trainer.h"
 #include "planners/motion.h"
 #include "world/bev.h"
-#include "world/chart.h"
-#include "world/io.h"
-#include "world/opendrive.h"
+#include "world/opendrive/opendrive.h"
 #include "world/rig.h"
-#include "world/town_catalog.h"
-#include "world/town_map.h"
+#include "world/towns/town_catalog.h"
+#include "world/towns/town_map.h"
+#include "world/util/chart.h"
+#include "world/util/io.h"
 #include "world/vehicle.h"
 #include "world/weather.h"
 
@@ -143,15 +143,11 @@ int townCommand(const std::string& name, const std::string& seed, const std::str
 }
 
 int benchSoak(const BenchSoakArgs& a) {
-  SoakOptions o;
-  o.episodes = a.episodes;
-  o.suite = a.suite;
-  o.agent = a.agent;
-  o.max_seconds = a.max_seconds;
+  const SoakOptions& o = a.o;
   const SoakResult r = runSoak(o);
   const json j = r.json();
-  std::printf("soak: %zu episodes of %s by %s in %.0f s\n", r.rss_mb.size(), a.suite.c_str(),
-              a.agent.c_str(), r.wall_s);
+  std::printf("soak: %zu episodes of %s by %s in %.0f s\n", r.rss_mb.size(), o.suite.c_str(),
+              o.agent.c_str(), r.wall_s);
   std::printf("  resident memory  %8.1f MB after the first, %.1f MB after the last\n",
               j["rss_first_mb"].get<double>(), j["rss_last_mb"].get<double>());
   std::printf("  growth           %8.2f MB (%.1f kB an episode)\n", r.growthMb(),
@@ -169,13 +165,8 @@ int benchSoak(const BenchSoakArgs& a) {
 }
 
 int benchSim(const BenchSimArgs& a) {
-  SimBenchOptions o;
-  o.town = a.town;
-  o.vehicles = a.vehicles;
-  o.walkers = a.walkers;
-  o.ticks = a.ticks;
-  o.substeps = a.substeps;
-  o.weather = weatherByName(a.weather).name;  // InputError lists the weathers
+  SimBenchOptions o = a.o;
+  o.weather = weatherByName(o.weather).name;  // InputError lists the weathers
   const auto r = runSimBench(o);
   std::printf("bench sim: %s in %s, %d vehicles + %d walkers, %d ticks of %.2f s (%d substeps)\n",
               r.town.c_str(), r.weather.c_str(), r.vehicles, r.walkers, r.ticks, r.tick_s,
@@ -198,16 +189,8 @@ int evalCommand(const EvalArgs& a) {
   MileAgents mile;
   LearnedAgents kinds = mile.kinds();
   if (a.agents.find("python:") != std::string::npos) kinds.kinds.push_back(embeddedPythonAgents());
-  EvalRequest r;
+  EvalRequest r = a.r;
   r.agents = parseAgentSpecs(a.agents, kinds);
-  r.suite = a.suite;
-  r.repetitions = a.repetitions;
-  r.out = a.out;
-  r.video = a.video;
-  r.bev_iou = a.bev_iou;
-  r.grid = a.grid;
-  r.traffic = a.traffic;
-  r.parked_per_km = a.parked_per_km;
   // Under mpirun each rank takes its share of this shard (as collect) and
   // rank 0 merges every rank's episodes into the one run's files.
   MpiSession mpi;
@@ -319,35 +302,19 @@ int scoreCommand(const ScoreArgs& a) {
 }
 
 int collectCommand(const CollectArgs& a) {
-  CollectOptions o;
+  CollectOptions o = a.o;
   o.towns = resolveTowns(a.towns);
   o.weathers = resolveWeathers(a.weathers);
-  o.episodes = a.episodes;
-  o.out = a.out;
-  o.rig = a.rig;
-  o.planner = a.planner;
-  o.seed = a.seed;
-  o.max_ticks = a.max_ticks;
-  o.min_usable_s = a.min_usable_s;
-  o.all_agents = a.all_agents;
-  o.steer_noise = a.steer_noise;
-  o.scene.vehicles = a.vehicles;
-  o.scene.walkers = a.walkers;
-  o.scene.parked_per_km = a.parked_per_km;
-  if (a.parked_every_m > 0 && a.parked_per_km >= 0)
+  if (o.scene.parked_every_m > 0 && o.scene.parked_per_km >= 0)
     throw InputError("--parked-every and --parked-per-km: give one of them, not both");
-  o.scene.parked_every_m = a.parked_every_m;
   MileAgents drivers;
-  if (!a.learner.empty()) {
+  if (!o.learner.empty()) {
     const LearnedAgents learned = drivers.kinds();
     const AgentKind& mile = learned.kinds.front();
-    if (!mile.matches(a.learner))
-      throw InputError("--learner '" + a.learner + "': give " + mile.usage);
-    mile.check(a.learner);
-    o.learner = a.learner;
-    o.learner_share = a.learner_share;
-    o.learner_takeover_m = a.learner_takeover_m;
-    o.make_learner = [learned, spec = a.learner](const TownPtr& town, const Route& route) {
+    if (!mile.matches(o.learner))
+      throw InputError("--learner '" + o.learner + "': give " + mile.usage);
+    mile.check(o.learner);
+    o.make_learner = [learned, spec = o.learner](const TownPtr& town, const Route& route) {
       return learned.kinds.front().make(spec, town, route, nullptr);
     };
   }

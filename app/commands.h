@@ -5,9 +5,13 @@
 #include <string>
 #include <vector>
 
+#include "agents/collect/collect.h"
+#include "app/bridge/eval_run.h"
+#include "bench/sim_bench.h"
+#include "bench/soak.h"
 #include "learning/bev_eval.h"
 #include "learning/trainer.h"
-#include "world/town_map.h"
+#include "world/towns/town_map.h"
 
 namespace dt::app {
 
@@ -15,17 +19,17 @@ int listItems(const std::string& what, const std::string& json_path);
 int townCommand(const std::string& town, const std::string& seed, const std::string& map_path,
                 const std::string& json_path, const MapOptions& map,
                 const std::string& xodr_path = "");
+// Each command's flags bind straight into the options or request of the layer
+// that does the work (`o`, `r`); what is left is the command's own (files to
+// write, specs parsed into the request).
 struct BenchSimArgs {
-  std::string town = "Harbor";
-  std::string weather = "ClearNoon";
-  int vehicles = 50, walkers = 50, ticks = 1000, substeps = 5;
+  SimBenchOptions o;
   std::string json;
 };
 int benchSim(const BenchSimArgs& a);
 struct BenchSoakArgs {
-  int episodes = 20;
-  std::string suite = "test", agent = "expert:rrtconnect", json;
-  double max_seconds = 0;
+  SoakOptions o;
+  std::string json;
 };
 int benchSoak(const BenchSoakArgs& a);
 struct RenderArgs {
@@ -39,24 +43,14 @@ struct BenchRenderArgs {
 };
 int benchRender(const BenchRenderArgs& a);
 struct EvalArgs {
-  std::string agents, suite, out, json, shard = "0/1", traffic = "regular";
-  bool grid = false;
-  int parked_per_km = -1;
-  int repetitions = 3;
-  bool video = false;
-  bool bev_iou = false;
+  EvalRequest r;  // but its agents and shard, parsed from these
+  std::string agents, shard = "0/1", json;
 };
 int evalCommand(const EvalArgs& a);
 int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string& json_path);
 struct CollectArgs {
-  std::string towns = "train", weathers = "train", out, rig = "front", planner = "rrtconnect",
-              shard = "0/1", json, learner;
-  int episodes = 1;
-  uint64_t seed = 0, max_ticks = 600;
-  double min_usable_s = 12.0, steer_noise = 0.0, learner_share = 0.5, learner_takeover_m = 0.0;
-  bool all_agents = false;
-  int vehicles = -1, walkers = -1, parked_per_km = -1;  // -1: drawn per episode
-  double parked_every_m = 0;                            // 0: parked_per_km's placement
+  CollectOptions o;  // but its towns, weathers and shard, parsed from these
+  std::string towns = "train", weathers = "train", shard = "0/1", json;
 };
 int collectCommand(const CollectArgs& a);
 int datasetVerify(const std::string& dir, const std::string& json_path);

@@ -5,15 +5,17 @@
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <spdlog/fmt/fmt.h>
 
 #include "app/commands.h"
+#include "eval/evaluate.h"
+#include "learning/agent/mile_policy.h"
 #include "learning/bench_learning.h"
 #include "learning/bev_eval.h"
-#include "learning/mile_policy.h"
 #include "learning/model_export.h"
 #include "learning/trainer.h"
-#include "world/io.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
+#include "world/util/io.h"
 
 namespace dt::app {
 
@@ -272,6 +274,10 @@ int exportModelCommand(const std::string& checkpoint, const std::string& out) {
   return 0;
 }
 
+// The demo's route: long enough to pass lights and junctions, short enough
+// for the expert to finish within the 150 s a 20-minute demo gives it.
+constexpr int kDemoRouteM[2] = {200, 400};
+
 const char* const kReferenceModel = DT_MODELS_DIR "/tiny-park10/checkpoints/last.pt";
 
 int demo(const std::string& out_dir, double minutes, const std::string& json_path,
@@ -300,15 +306,15 @@ int demo(const std::string& out_dir, double minutes, const std::string& json_pat
           ? ""
           : ", the reference model (models/tiny-park10, 5,000 steps of the project's recipe)");
   CollectArgs ca;
-  ca.episodes = episodes;
-  ca.max_ticks = ticks;
-  ca.min_usable_s = std::min(12.0, 0.08 * static_cast<double>(ticks));
-  ca.out = (fs::path(out_dir) / ("data_" + std::to_string(ticks))).string();
+  ca.o.episodes = episodes;
+  ca.o.max_ticks = ticks;
+  ca.o.min_usable_s = std::min(12.0, 0.08 * static_cast<double>(ticks));
+  ca.o.out = (fs::path(out_dir) / ("data_" + std::to_string(ticks))).string();
   collectCommand(ca);
-  std::printf("[%.1f min] dataset: %s\n\n", elapsed(), ca.out.c_str());
+  std::printf("[%.1f min] dataset: %s\n\n", elapsed(), ca.o.out.c_str());
 
   TrainOptions to;
-  to.data = ca.out;
+  to.data = ca.o.out;
   to.out = (fs::path(out_dir) / "run").string();
   fs::remove_all(to.out);  // the demo trains afresh each time
   to.minutes = std::max(0.5, 0.6 * minutes - elapsed());
@@ -317,29 +323,37 @@ int demo(const std::string& out_dir, double minutes, const std::string& json_pat
   trainCommand(to);
   std::printf("[%.1f min] run: %s (curves.png, pictures/)\n\n", elapsed(), to.out.c_str());
 
-  const double max_s = std::clamp(4.5 * minutes, 10.0, 90.0);
+  // A route the expert drives to its end within the limit of a demo of 20
+  // minutes or more (it completes Metro's at 101 s, waiting at its lights); a
+  // shorter demo's limit may cut it, and says so below.
+  const double max_s = std::clamp(7.5 * minutes, 10.0, 150.0);
   const std::string suite_file = (fs::path(out_dir) / "demo_suite.yaml").string();
-  writeFileAtomic(suite_file,
-                  "name: demo\ntowns: [Metro]\nweathers: [WetSunset]\n"
-                  "routes_per_pair: 1\nroute_length_m: [300, 600]\nseed: 3\n"
-                  "vehicles: 15\nwalkers: 20\nmax_seconds: " +
-                      std::to_string(max_s) + "\n");
+  writeFileAtomic(suite_file, fmt::format("name: demo\ntowns: [Metro]\nweathers: [WetSunset]\n"
+                                          "routes_per_pair: 1\nroute_length_m: [{}, {}]\nseed: 3\n"
+                                          "vehicles: 15\nwalkers: 20\nmax_seconds: {:.0f}\n",
+                                          kDemoRouteM[0], kDemoRouteM[1], max_s));
   EvalArgs ea;
   ea.agents = "mile:" + to.out + "/checkpoints/last.pt," +
               (reference == "none" ? "" : "mile:" + reference + ",") + "expert:rrtconnect";
-  ea.suite = suite_file;
-  ea.repetitions = 1;
-  ea.out = (fs::path(out_dir) / "eval").string();
-  ea.video = true;
-  ea.bev_iou = true;
+  ea.r.suite = suite_file;
+  ea.r.repetitions = 1;
+  ea.r.out = (fs::path(out_dir) / "eval").string();
+  ea.r.video = true;
+  ea.r.bev_iou = true;
   ea.json = json_path;
   evalCommand(ea);
+  // An episode the demo's own time limit ended was cut, not finished or failed.
+  const std::string log = (fs::path(ea.r.out) / "episodes.jsonl").string();
+  for (const EpisodeRecord& e : episodesFromJsonl(readFile(log), log))
+    if (e.end_reason == "tick limit")
+      std::printf("(%s: cut at %.0f %% of its route by the demo's limit of %.0f s)\n",
+                  e.agent.c_str(), e.score.route_completion, max_s);
   std::printf(
       "\n[%.1f min] table: %s/summary.md, episodes: %s/episodes.jsonl, videos: %s/videos/\n"
       "A few minutes of training on 2 cores teach the road's layout, not yet driving. The "
       "reference model is the project's recipe trained for 5,000 steps on 32 expert episodes: "
       "docs/results.md has its scores and the commands that made it.\n",
-      elapsed(), ea.out.c_str(), ea.out.c_str(), ea.out.c_str());
+      elapsed(), ea.r.out.c_str(), ea.r.out.c_str(), ea.r.out.c_str());
   return 0;
 }
 

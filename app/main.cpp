@@ -12,9 +12,9 @@
 
 #include "app/commands.h"
 #include "app/python_run.h"
-#include "world/io.h"
-#include "world/town_catalog.h"
-#include "world/town_map.h"
+#include "world/towns/town_map.h"
+#include "world/util/input_error.h"
+#include "world/util/io.h"
 
 namespace {
 
@@ -77,19 +77,19 @@ void addBenchSim(CLI::App& bench, Commands& cmds) {
   auto* bsim =
       bench.add_subcommand("sim", "world ticks/s against raw Bullet stepping the same bodies");
   auto bs = std::make_shared<dt::app::BenchSimArgs>();
-  bsim->add_option("--town", bs->town, "town to drive in")->capture_default_str();
-  bsim->add_option("--weather", bs->weather, "weather preset (see `list weathers`)")
+  bsim->add_option("--town", bs->o.town, "town to drive in")->capture_default_str();
+  bsim->add_option("--weather", bs->o.weather, "weather preset (see `list weathers`)")
       ->capture_default_str();
-  bsim->add_option("--vehicles", bs->vehicles, "traffic vehicles beside the ego")
+  bsim->add_option("--vehicles", bs->o.vehicles, "traffic vehicles beside the ego")
       ->capture_default_str()
       ->check(CLI::Range(0, 2000));
-  bsim->add_option("--walkers", bs->walkers, "walkers")
+  bsim->add_option("--walkers", bs->o.walkers, "walkers")
       ->capture_default_str()
       ->check(CLI::Range(0, 5000));
-  bsim->add_option("--ticks", bs->ticks, "timed ticks")
+  bsim->add_option("--ticks", bs->o.ticks, "timed ticks")
       ->capture_default_str()
       ->check(CLI::Range(1, 10000000));
-  bsim->add_option("--substeps", bs->substeps, "physics substeps per 0.1 s tick")
+  bsim->add_option("--substeps", bs->o.substeps, "physics substeps per 0.1 s tick")
       ->capture_default_str()
       ->check(CLI::Range(1, 100));
   bsim->add_option("--json", bs->json, "write the figures to FILE");
@@ -101,14 +101,14 @@ void addBenchSoak(CLI::App& bench, Commands& cmds) {
   auto* soak = bench.add_subcommand(
       "soak", "episodes back to back in one process: resident memory and step rate over time");
   auto a = std::make_shared<dt::app::BenchSoakArgs>();
-  soak->add_option("--episodes", a->episodes,
+  soak->add_option("--episodes", a->o.episodes,
                    "at least this many (whole suite entries, repetition after repetition)")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000000));
-  soak->add_option("--suite", a->suite, "the suite whose entries are driven in turn")
+  soak->add_option("--suite", a->o.suite, "the suite whose entries are driven in turn")
       ->capture_default_str();
-  soak->add_option("--agent", a->agent, "the agent (as eval's --agent)")->capture_default_str();
-  soak->add_option("--max-seconds", a->max_seconds,
+  soak->add_option("--agent", a->o.agent, "the agent (as eval's --agent)")->capture_default_str();
+  soak->add_option("--max-seconds", a->o.max_seconds,
                    "end every episode after this many simulated seconds (default: the suite's)")
       ->check(CLI::PositiveNumber);
   soak->add_option("--json", a->json, "write the figures to FILE");
@@ -202,19 +202,19 @@ void addEval(CLI::App& app, Commands& cmds) {
   auto ea = std::make_shared<dt::app::EvalArgs>();
   ev->add_option("--agent", ea->agents, "agent spec(s), comma separated (see `list agents`)")
       ->required();
-  ev->add_option("--suite", ea->suite,
+  ev->add_option("--suite", ea->r.suite,
                  "smoke, train, test, train-short, test-short, mile, grid or a suite YAML file")
       ->required();
-  ev->add_option("--repetitions", ea->repetitions, "repetitions per route")
+  ev->add_option("--repetitions", ea->r.repetitions, "repetitions per route")
       ->capture_default_str()
       ->check(CLI::Range(1, 100));
-  ev->add_option("--out", ea->out, "write episodes.jsonl, summary.json and summary.md to DIR");
-  ev->add_flag("--grid", ea->grid,
+  ev->add_option("--out", ea->r.out, "write episodes.jsonl, summary.json and summary.md to DIR");
+  ev->add_flag("--grid", ea->r.grid,
                "run the suite's routes over the generalisation grid: training / held-out towns x "
                "training / test weathers (tt, tn, nt, nn)");
-  ev->add_option("--traffic", ea->traffic, "with --grid or --suite grid: empty, regular or dense")
+  ev->add_option("--traffic", ea->r.traffic, "with --grid or --suite grid: empty, regular or dense")
       ->capture_default_str();
-  ev->add_option("--parked-per-km", ea->parked_per_km,
+  ev->add_option("--parked-per-km", ea->r.parked_per_km,
                  "with --grid or --suite grid: parked cars a km of route")
       ->check(CLI::Range(0, 50));
   ev->add_option(
@@ -222,9 +222,9 @@ void addEval(CLI::App& app, Commands& cmds) {
         "I/N: run only shard I of N, every agent's share of it (merge with score --summary)")
       ->capture_default_str();
   ev->add_option("--json", ea->json, "write the summary JSON to FILE");
-  ev->add_flag("--video", ea->video,
+  ev->add_flag("--video", ea->r.video,
                "an MP4 per episode in --out DIR/videos (cameras, BEV, belief, route, control)");
-  ev->add_flag("--bev-iou", ea->bev_iou,
+  ev->add_flag("--bev-iou", ea->r.bev_iou,
                "learned agents: IoU of the decoded BEV against the ground truth, every tick");
 
   cmds.add(ev, [ea] { return dt::app::evalCommand(*ea); });
@@ -266,57 +266,57 @@ void addCollect(CLI::App& app, Commands& cmds) {
       ->capture_default_str();
   col->add_option("--weathers", ca->weathers, "comma-separated weathers, or train")
       ->capture_default_str();
-  col->add_option("--episodes", ca->episodes, "episodes in the dataset")
+  col->add_option("--episodes", ca->o.episodes, "episodes in the dataset")
       ->required()
       ->check(CLI::Range(1, 10000000));
-  col->add_option("--out", ca->out, "dataset directory")->required();
-  col->add_option("--rig", ca->rig, "camera rig (see `list rigs`)")->capture_default_str();
-  col->add_option("--planner", ca->planner, "the expert's planner (see `list planners`)")
+  col->add_option("--out", ca->o.out, "dataset directory")->required();
+  col->add_option("--rig", ca->o.rig, "camera rig (see `list rigs`)")->capture_default_str();
+  col->add_option("--planner", ca->o.planner, "the expert's planner (see `list planners`)")
       ->capture_default_str();
-  col->add_option("--seed", ca->seed, "dataset seed")->capture_default_str();
+  col->add_option("--seed", ca->o.seed, "dataset seed")->capture_default_str();
   col->add_option("--shard", ca->shard, "I/N: this process takes episodes k with k % N == I")
       ->capture_default_str();
-  col->add_option("--max-ticks", ca->max_ticks, "ticks per episode at most")
+  col->add_option("--max-ticks", ca->o.max_ticks, "ticks per episode at most")
       ->capture_default_str()
       ->check(CLI::Range(1, 10000000));
-  col->add_flag("--all-agents", ca->all_agents,
+  col->add_flag("--all-agents", ca->o.all_agents,
                 "also record every traffic vehicle (an expert) with its own rig, one file per "
                 "route");
-  col->add_option("--steer-noise", ca->steer_noise,
+  col->add_option("--steer-noise", ca->o.steer_noise,
                   "share of the ego's driving under steering impulses (the recorded action "
                   "stays the expert's; 0 = none)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 0.9));
   col->add_option(
-      "--learner", ca->learner,
+      "--learner", ca->o.learner,
       "DAgger: a learned driver (mile:RUN/checkpoints/last.pt) drives part of the time; "
       "the recorded action stays the expert's");
-  col->add_option("--learner-share", ca->learner_share,
+  col->add_option("--learner-share", ca->o.learner_share,
                   "with --learner: expected share of the ego's ticks it drives, in 2-6 s segments")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
-  col->add_option("--learner-takeover", ca->learner_takeover_m,
+  col->add_option("--learner-takeover", ca->o.learner_takeover_m,
                   "with --learner: the expert takes over when something in the learner's path "
                   "is nearer than this many metres (plus 1 s at its speed), bumper to bumper; "
                   "0 = never")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 30.0));
-  col->add_option("--vehicles", ca->vehicles,
+  col->add_option("--vehicles", ca->o.scene.vehicles,
                   "traffic vehicles in every episode (default: 20-40, drawn per episode; the "
                   "test suite has 40)")
       ->check(CLI::Range(0, 300));
-  col->add_option("--walkers", ca->walkers,
+  col->add_option("--walkers", ca->o.scene.walkers,
                   "walkers in every episode (default: 20-60, drawn per episode; test: 60)")
       ->check(CLI::Range(0, 500));
-  col->add_option("--parked-per-km", ca->parked_per_km,
+  col->add_option("--parked-per-km", ca->o.scene.parked_per_km,
                   "parked cars a km of route in every episode (default: 0-2, drawn per "
                   "episode; test: 2)")
       ->check(CLI::Range(0, 50));
-  col->add_option("--parked-every", ca->parked_every_m,
+  col->add_option("--parked-every", ca->o.scene.parked_every_m,
                   "instead of --parked-per-km: a parked car about every M metres of route "
                   "(0.75-1.25 M apart), so that short episodes meet several")
       ->check(CLI::Range(10.0, 1000.0));
-  col->add_option("--min-usable-s", ca->min_usable_s,
+  col->add_option("--min-usable-s", ca->o.min_usable_s,
                   "discard an episode with fewer usable seconds after cleaning")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1e6));

@@ -11,7 +11,7 @@
 #include <memory>
 #include <stdexcept>
 
-#include "python/bridge/python_agent.h"
+#include "app/bridge/python_agent.h"
 
 namespace dt::app {
 

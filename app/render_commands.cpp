@@ -11,12 +11,12 @@
 #include "agents/driven_scenario.h"
 #include "app/commands.h"
 #include "world/bev.h"
-#include "world/io.h"
 #include "world/render/gl_context.h"
 #include "world/render/outputs.h"
 #include "world/render/renderer.h"
 #include "world/rig.h"
-#include "world/town_catalog.h"
+#include "world/towns/town_catalog.h"
+#include "world/util/io.h"
 #include "world/weather.h"
 
 namespace dt::app {

@@ -8,7 +8,7 @@
 
 #include "agents/driven_scenario.h"
 #include "world/bev.h"
-#include "world/town_catalog.h"
+#include "world/towns/town_catalog.h"
 
 using namespace dt;
 

@@ -4,7 +4,7 @@
 #include <chrono>
 
 #include "agents/driven_scenario.h"
-#include "world/town_catalog.h"
+#include "world/towns/town_catalog.h"
 
 namespace dt {
 

@@ -11,7 +11,7 @@
 
 #include "eval/evaluate.h"
 #include "eval/suites.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 #include "world/world.h"
 
 namespace dt {

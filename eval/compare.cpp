@@ -5,8 +5,8 @@
 #include <sstream>
 #include <tuple>
 
-#include "world/json_value.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
+#include "world/util/json_value.h"
 
 namespace dt {
 

@@ -17,8 +17,8 @@
 #include "agents/scenario.h"
 #include "eval/video.h"
 #include "world/bev.h"
-#include "world/progress.h"
-#include "world/town_catalog.h"
+#include "world/towns/town_catalog.h"
+#include "world/util/progress.h"
 #include "world/weather.h"
 
 namespace dt {

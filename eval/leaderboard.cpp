@@ -5,7 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 namespace dt {
 

@@ -11,7 +11,7 @@
 #include <utility>
 #include <vector>
 
-#include "agents/route_log.h"
+#include "agents/dataset/route_log.h"
 #include "eval/stats.h"
 
 namespace dt {

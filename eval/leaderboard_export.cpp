@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <map>
 
-#include "world/io.h"
+#include "world/util/io.h"
 #include "world/world.h"
 
 namespace dt {

@@ -4,9 +4,9 @@
 
 #include <filesystem>
 
-#include "world/town_catalog.h"
+#include "world/towns/town_catalog.h"
+#include "world/util/yaml_keys.h"
 #include "world/weather.h"
-#include "world/yaml_keys.h"
 
 namespace dt {
 
@@ -43,20 +43,6 @@ Suite grid(const std::string& name, const std::string& about, const std::vector<
   return s;
 }
 
-std::vector<std::string> split(const std::string& which) {
-  std::vector<std::string> out;
-  for (const auto& t : namedTowns())
-    if (t.split == which) out.push_back(t.name);
-  return out;
-}
-
-std::vector<std::string> weathersOf(const std::string& which) {
-  std::vector<std::string> out;
-  for (const auto& w : weatherPresets())
-    if (w.split == which) out.push_back(w.name);
-  return out;
-}
-
 }  // namespace
 
 const std::vector<TrafficLevel>& trafficLevels() {
@@ -85,8 +71,8 @@ Suite gridSuite(const Suite& base, const std::string& traffic, int parked_per_km
   if (parked_per_km >= 0) s.scene.parked_per_km = parked_per_km;
   uint64_t seed = 500;
   for (const std::string& cell : gridCells()) {
-    const auto towns = split(cell[0] == 't' ? "train" : "test");
-    const auto weathers = weathersOf(cell[1] == 't' ? "train" : "test");
+    const auto towns = townsOfSplit(cell[0] == 't' ? "train" : "test");
+    const auto weathers = weathersOfSplit(cell[1] == 't' ? "train" : "test");
     const size_t pairs = towns.size() * weathers.size();
     const int routes = static_cast<int>((16 + pairs - 1) / pairs);
     addRoutes(s, towns, weathers, routes, seed, cell, level->vehicles_per_km,
@@ -104,11 +90,11 @@ const std::vector<Suite>& builtinSuites() {
         grid("train",
              "training towns x training weathers, 2 routes each, 0.5-2 km; 40 vehicles, 60 "
              "walkers (10% jaywalk), 2 parked cars per km",
-             split("train"), weathersOf("train"), 2, 100, 500, 2000),
+             townsOfSplit("train"), weathersOfSplit("train"), 2, 100, 500, 2000),
         grid("test",
              "held-out towns x test weathers, 2 routes each (16), 0.5-2 km; 40 vehicles, 60 "
              "walkers (10% jaywalk), 2 parked cars per km",
-             split("test"), weathersOf("test"), 2, 200, 500, 2000),
+             townsOfSplit("test"), weathersOfSplit("test"), 2, 200, 500, 2000),
     };
     // Traffic, walkers, and standing cars in the route's lanes that the
     // expert's motion planner has to go round.
@@ -125,8 +111,8 @@ const std::vector<Suite>& builtinSuites() {
                          " towns x " + which +
                          " weathers, 1 route each, 250-450 m, at most 120 s; 15 vehicles, 20 "
                          "walkers",
-                     split(which), weathersOf(which), 1, which == std::string("train") ? 300 : 400,
-                     250, 450);
+                     townsOfSplit(which), weathersOfSplit(which), 1,
+                     which == std::string("train") ? 300 : 400, 250, 450);
       q.scene.vehicles = 15;
       q.scene.walkers = 20;
       q.max_seconds = 120;
@@ -146,7 +132,7 @@ const std::vector<Suite>& builtinSuites() {
                    "MILE's protocol: held-out towns x test weathers, 2 routes each (16), 0.5-2 "
                    "km; Town05's traffic (6.4 vehicles and 6.4 walkers a km of lane), no parked "
                    "cars",
-                   split("test"), weathersOf("test"), 2, 600, 500, 2000);
+                   townsOfSplit("test"), weathersOfSplit("test"), 2, 600, 500, 2000);
     m.scene.jaywalkers = 0;
     for (auto& e : m.entries) {
       e.vehicles_per_km = e.walkers_per_km = kTown05PerLaneKm;

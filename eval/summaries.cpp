@@ -9,8 +9,8 @@
 #include "eval/evaluate.h"
 #include "eval/stats.h"
 #include "world/bev.h"
-#include "world/json_value.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
+#include "world/util/json_value.h"
 
 namespace dt {
 

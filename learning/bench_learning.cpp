@@ -9,8 +9,8 @@
 
 #include "learning/autocast.h"
 #include "learning/losses.h"
-#include "learning/mile_model.h"
-#include "world/town_catalog.h"
+#include "learning/model/mile_model.h"
+#include "world/util/input_error.h"
 
 namespace dt {
 

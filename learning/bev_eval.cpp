@@ -7,14 +7,14 @@
 #include <optional>
 #include <vector>
 
+#include "learning/data/vpq.h"
 #include "learning/losses.h"
-#include "learning/mile_model.h"
+#include "learning/model/mile_model.h"
 #include "learning/perfect_lift.h"
 #include "learning/run_model.h"
 #include "learning/tensors.h"
-#include "learning/vpq.h"
 #include "world/bev.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 namespace dt {
 

@@ -43,7 +43,7 @@ struct BevEvalResult {
   std::vector<double> lifted, lifted_near;
   // With BevEvalOptions::ceiling, not MILE: the perfect lift of the observed
   // frames. The cameras' own classes (road, lane marking, vehicle,
-  // pedestrian; learning/sequences.h's camera classes) and their own depth at
+  // pedestrian; learning/data/sequences.h's camera classes) and their own depth at
   // the model's image size, pooled into its feature cells (at
   // encoder.lift_stride) as each cell's share of each class and its
   // histogram over the depth bins, splatted with the model's geometry into
@@ -63,12 +63,12 @@ struct BevEvalResult {
   // (the decoder's pixels take their grid cell's).
   std::vector<double> ceiling_in_view, observed_in_view;
   // Not MILE (a run trained with loss.camera_segmentation > 0): IoU per camera
-  // class (learning/sequences.h, cameraClass) of the camera head over the
+  // class (learning/data/sequences.h, cameraClass) of the camera head over the
   // observed frames' pixels, its logits upsampled to the image as the loss
   // does; empty for other runs.
   std::vector<std::string> camera_classes;
   std::vector<double> camera;
-  // Vehicles' Video Panoptic Quality (learning/vpq.h) over the last observed
+  // Vehicles' Video Panoptic Quality (learning/data/vpq.h) over the last observed
   // step and the imagined ones: whole grid, near range, and PQ per step (step
   // 0 observed); with how many ground-truth vehicle instances it saw.
   double vpq = 0, vpq_near = 0;

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "learning/run_model.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 namespace dt::mile {
 

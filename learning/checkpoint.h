@@ -10,8 +10,8 @@
 #include <cstdint>
 #include <string>
 
-#include "learning/mile_model.h"
-#include "learning/sequences.h"
+#include "learning/data/sequences.h"
+#include "learning/model/mile_model.h"
 
 namespace dt::mile {
 

@@ -1,7 +1,7 @@
 #include "learning/distributed.h"
 
 // Gloo's process group is compiled into Debian's libtorch, but its header is
-// guarded by the build's definition (DESIGN.md); some Torch configs pass it.
+// guarded by the definition USE_C10D_GLOO, which Debian's Torch config does not pass.
 #ifndef USE_C10D_GLOO
 #define USE_C10D_GLOO
 #endif
@@ -11,7 +11,7 @@
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
 
 #include "learning/distributed_impl.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 namespace dt::mile {
 

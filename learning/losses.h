@@ -32,7 +32,7 @@
 #include <string>
 #include <vector>
 
-#include "learning/mile_model.h"
+#include "learning/model/mile_model.h"
 
 namespace dt::mile {
 

@@ -3,7 +3,7 @@
 #include <filesystem>
 
 #include "learning/run_model.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 namespace dt {
 

@@ -1,8 +1,7 @@
 #include "learning/perfect_lift.h"
 
-#include "learning/lift_splat.h"
+#include "learning/model/lift_splat.h"
 #include "world/bev.h"
-#include "world/town_catalog.h"
 #include "world/vehicle.h"
 
 namespace dt::mile {

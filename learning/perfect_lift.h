@@ -8,7 +8,7 @@
 
 #include <torch/torch.h>
 
-#include "learning/mile_config.h"
+#include "learning/config/mile_config.h"
 
 namespace dt::mile {
 

@@ -4,7 +4,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 namespace dt::mile {
 

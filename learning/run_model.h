@@ -5,7 +5,7 @@
 
 #include <string>
 
-#include "learning/mile_model.h"
+#include "learning/model/mile_model.h"
 
 namespace dt::mile {
 

@@ -3,8 +3,8 @@
 // trainer and the offline evaluations. Internal (torch).
 #pragma once
 
+#include "learning/data/sequences.h"
 #include "learning/losses.h"
-#include "learning/sequences.h"
 
 namespace dt::mile {
 

@@ -7,9 +7,9 @@
 #include <sstream>
 
 #include "learning/trainer.h"
-#include "world/chart.h"
-#include "world/io.h"
-#include "world/town_catalog.h"
+#include "world/util/chart.h"
+#include "world/util/input_error.h"
+#include "world/util/io.h"
 
 namespace dt {
 

@@ -10,10 +10,10 @@
 #include <string_view>
 #include <vector>
 
-#include "learning/lift_splat.h"
+#include "learning/model/lift_splat.h"
 #include "world/bev.h"
-#include "world/io.h"
 #include "world/render/semantic.h"
+#include "world/util/io.h"
 
 namespace dt::mile {
 

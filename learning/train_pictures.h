@@ -8,7 +8,7 @@
 
 #include <string>
 
-#include "learning/mile_model.h"
+#include "learning/model/mile_model.h"
 #include "learning/tensors.h"
 
 namespace dt::mile {

@@ -15,17 +15,17 @@
 
 #include "learning/autocast.h"
 #include "learning/checkpoint.h"
+#include "learning/config/mile_config.h"
+#include "learning/data/sequences.h"
 #include "learning/distributed.h"
 #include "learning/distributed_impl.h"
 #include "learning/losses.h"
-#include "learning/mile_config.h"
-#include "learning/mile_model.h"
-#include "learning/sequences.h"
+#include "learning/model/mile_model.h"
 #include "learning/tensors.h"
 #include "learning/train_pictures.h"
-#include "world/io.h"
-#include "world/progress.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
+#include "world/util/io.h"
+#include "world/util/progress.h"
 
 namespace dt {
 
@@ -54,7 +54,7 @@ double oneCycle(double max_lr, double pct_start, int64_t step, int64_t total) {
                 (s - warm) / std::max(1.0, static_cast<double>(total) - 1 - warm));
 }
 
-// --data as absolute paths: "DIR" or "DIR1,DIR2,..." (agents/dataset.h).
+// --data as absolute paths: "DIR" or "DIR1,DIR2,..." (agents/dataset/dataset.h).
 std::string absoluteDataPaths(const std::string& data) {
   std::string out;
   for (const std::string& dir : datasetDirs(data))
@@ -526,7 +526,8 @@ void TrainingLoop::replan() {
   // The first two plans always; later ones when the end has moved by 1 %
   // or more since the log last showed it.
   if (state_.step <= 20 || std::abs(state_.total - shown_total_) * 100 >= shown_total_) {
-    spdlog::info("{:.2f} s a step: {} steps fit {} minutes", per_step, state_.total, opt_.minutes);
+    spdlog::info("{:.2f} s a step: {} steps fit {:.1f} minutes", per_step, state_.total,
+                 opt_.minutes);
     shown_total_ = state_.total;
   }
 }
@@ -546,8 +547,11 @@ void TrainingLoop::logStep(const StepLosses& losses, double lr) {
   if (lead_) log_ << line.dump() << "\n";
   log_.flush();
   bar_.clear();
+  std::string parts;  // the terms as a person reads them: "bev 0.0123, speed 0.0045"
+  for (const auto& [name, v] : terms.items())
+    parts += fmt::format("{}{} {:.4f}", parts.empty() ? "" : ", ", name, v.get<double>());
   spdlog::info("step {}/{}: loss {:.4f} ({}), lr {:.2e}, {:.1f} samples/s, ETA {}", state_.step,
-               state_.total, loss_value_, terms.dump(), lr, sps, bar_.eta());
+               state_.total, loss_value_, parts, lr, sps, bar_.eta());
   t_log_ = clk::now();
   logged_samples_ = 0;
 }

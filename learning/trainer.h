@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "learning/mile_config.h"
-#include "learning/sequences.h"
-#include "world/chart.h"
+#include "learning/config/mile_config.h"
+#include "learning/data/sequences.h"
+#include "world/util/chart.h"
 
 namespace dt {
 

@@ -17,7 +17,7 @@
 #include <atomic>
 #include <chrono>
 
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 namespace dt {
 

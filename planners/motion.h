@@ -1,5 +1,5 @@
 // Motion planning with OMPL in SE(2): Reeds-Shepp curves (Dubins aborted under
-// RRT* in Debian's OMPL, see DESIGN.md) between a start and a goal pose, any
+// RRT* in dubinsRSR: Debian builds OMPL with its asserts) between a start and a goal pose, any
 // validity predicate (the caller decides what is free: drivable corridor,
 // other actors' predicted footprints), planners chosen by name and a bounded
 // amount of work. Sampling (and the planner's own generator, where OMPL lets a

@@ -2,23 +2,13 @@
 # (the C++ extension _core beside the package's .py files), importable with
 # PYTHONPATH=build/python and Debian's /usr/bin/python3.
 #
-# Two layers (docs/architecture.md): python/bridge/ (the environment's C++
-# half, numpy conversions, Python objects as agents of the Episode loop),
-# below app/ because `eval --agent python:...` embeds it; and python/ itself,
-# the extension module, the top layer.
-
-add_library(dreamtown_pybridge bridge/env_core.cpp bridge/convert.cpp bridge/python_agent.cpp)
-target_include_directories(dreamtown_pybridge PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(dreamtown_pybridge PUBLIC dreamtown_collect dreamtown_eval pybind11::pybind11)
-# pybind11's types are hidden in the extension; code holding them must be too.
-set_target_properties(dreamtown_pybridge PROPERTIES CXX_VISIBILITY_PRESET hidden)
-target_compile_options(dreamtown_pybridge PRIVATE ${DT_WARNINGS})
+# The top layer (docs/architecture.md): the extension module over
+# app/bridge/, which it shares with the CLI.
 
 set(DT_PYTHON_DIR ${PROJECT_BINARY_DIR}/python/dreamtown)
 # NO_EXTRAS: no link-time optimisation (slow to link, and noisy) and no stripping.
 pybind11_add_module(_core NO_EXTRAS module.cpp sequences_binding.cpp)
-target_link_libraries(_core PRIVATE dreamtown_pybridge dreamtown_registry dreamtown_evalrun
-  dreamtown_learning)
+target_link_libraries(_core PRIVATE dreamtown_bridge dreamtown_learning)
 target_compile_options(_core PRIVATE ${DT_WARNINGS})
 set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${DT_PYTHON_DIR})
 

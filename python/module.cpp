@@ -9,13 +9,13 @@
 #include <memory>
 #include <set>
 
-#include "app/eval_run.h"
-#include "app/registry.h"
-#include "python/bridge/convert.h"
-#include "python/bridge/env_core.h"
-#include "python/bridge/python_agent.h"
+#include "app/bridge/convert.h"
+#include "app/bridge/env_core.h"
+#include "app/bridge/eval_run.h"
+#include "app/bridge/python_agent.h"
+#include "app/bridge/registry.h"
 #include "python/sequences_binding.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 namespace py = pybind11;
 using dt::py::EnvConfig;

@@ -7,11 +7,11 @@
 
 #include <memory>
 
-#include "learning/mile_config.h"
-#include "learning/sequences.h"
+#include "app/bridge/convert.h"
+#include "learning/config/mile_config.h"
+#include "learning/data/sequences.h"
 #include "learning/trainer.h"
-#include "python/bridge/convert.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 namespace pyb = pybind11;
 

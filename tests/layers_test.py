@@ -2,11 +2,13 @@
 """The layers of docs/architecture.md, checked.
 
 1. Every `#include "folder/..."` under the source folders points to the same
-   layer or a lower one (world < world/render < planners < agents < learning <
-   eval < bench < python/bridge < app < python).
-2. No two source files include each other, directly or round a longer loop
+   layer or a lower one, in the order of LAYERS (a folder is a layer; a
+   sub-folder is a layer of its own, below or above its parent's files).
+2. Every folder that holds sources is in LAYERS.
+3. No two source files include each other, directly or round a longer loop
    (a file's .h, .cpp and _impl.h count as one module).
-3. With --closure FILE NAME...: the link closure CMake wrote for a target
+4. No source file (tests included) is over 650 lines.
+5. With --closure FILE NAME...: the link closure CMake wrote for a target
    names none of the given libraries. With --ldd BINARY NAME...: `ldd BINARY`
    lists no shared library NAME.so*.
 
@@ -19,8 +21,10 @@ import re
 import subprocess
 import sys
 
-LAYERS = ["world", "world/render", "planners", "agents", "learning", "eval", "bench",
-          "python/bridge", "app", "python"]
+LAYERS = ["world/util", "world", "world/opendrive", "world/towns", "world/render", "planners",
+          "agents/dataset", "agents", "agents/collect", "learning/config", "learning/data",
+          "learning/model", "learning", "learning/agent", "eval", "bench", "app/bridge", "app",
+          "python"]
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"')
 SOURCES = (".h", ".hpp", ".cpp", ".cc")
 
@@ -61,6 +65,30 @@ def check_layers(root):
                 continue
             if LAYERS.index(target) > LAYERS.index(own):
                 bad.append(f"{path}:{n}: includes {inc}, a higher layer ({target} above {own})")
+    return bad
+
+
+def check_folders(root):
+    """Every folder holding sources is a layer of its own: a new folder is placed."""
+    folders = sorted({os.path.dirname(p) for p in sources(root)})
+    return [f"{d}/: a source folder that is not in LAYERS (place it in the order)"
+            for d in folders if d not in LAYERS]
+
+
+MAX_LINES = 650
+
+
+def check_sizes(root):
+    """No source file over MAX_LINES lines: a longer one is cut along its parts."""
+    bad = []
+    paths = list(sources(root))
+    for d, _, files in os.walk(os.path.join(root, "tests")):
+        paths += [os.path.relpath(os.path.join(d, f), root) for f in files if f.endswith(SOURCES)]
+    for path in sorted(paths):
+        with open(os.path.join(root, path), encoding="utf-8") as f:
+            n = sum(1 for _ in f)
+        if n > MAX_LINES:
+            bad.append(f"{path}: {n} lines, over {MAX_LINES}: cut it along its parts")
     return bad
 
 
@@ -125,7 +153,8 @@ def main():
     ap.add_argument("--ldd", nargs="+", metavar=("BINARY", "PATTERN"),
                     help="a binary, then shared-library names it must not load")
     a = ap.parse_args()
-    bad = check_layers(a.root) + check_cycles(a.root)
+    bad = (check_folders(a.root) + check_layers(a.root) + check_cycles(a.root) +
+           check_sizes(a.root))
     if a.closure:
         bad += check_closure(a.closure[0], a.closure[1:])
     if a.ldd:

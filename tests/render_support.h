@@ -16,7 +16,6 @@
 #include "world/render/scene.h"
 #include "world/render/semantic.h"
 #include "world/rig.h"
-#include "world/town_catalog.h"
 #include "world/weather.h"
 #include "world/world.h"
 

@@ -3,7 +3,7 @@
 #pragma once
 
 #include "agents/agent.h"
-#include "world/town_catalog.h"
+#include "world/towns/town_catalog.h"
 
 namespace dt::test {
 

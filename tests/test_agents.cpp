@@ -1,11 +1,10 @@
 #include <gtest/gtest.h>
 
-#include "agents/dagger.h"
+#include "agents/collect/dagger.h"
+#include "agents/collect/steer_noise.h"
 #include "agents/route_follower.h"
-#include "agents/steer_noise.h"
 #include "planners/speed.h"
 #include "tests/support.h"
-#include "world/town_catalog.h"
 
 using namespace dt;
 using dt::test::harbor;

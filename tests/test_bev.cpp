@@ -7,7 +7,7 @@
 
 #include "tests/support.h"
 #include "world/bev.h"
-#include "world/town_catalog.h"
+#include "world/towns/town_catalog.h"
 #include "world/world.h"
 
 using namespace dt;

@@ -8,7 +8,7 @@
 #include "agents/scenario.h"
 #include "eval/bev_iou.h"
 #include "world/bev.h"
-#include "world/town_catalog.h"
+#include "world/towns/town_catalog.h"
 
 namespace dt {
 namespace {

@@ -1,4 +1,4 @@
-// world/chart.h: charts drawn by matplotlib, PNG and SVG, with every label
+// world/util/chart.h: charts drawn by matplotlib, PNG and SVG, with every label
 // readable in the SVG's text; a missing interpreter or matplotlib named.
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -8,11 +8,11 @@
 #include <fstream>
 #include <optional>
 
-#include "agents/dataset.h"
+#include "agents/dataset/dataset.h"
 #include "world/bev.h"
-#include "world/chart.h"
 #include "world/command.h"
-#include "world/io.h"
+#include "world/util/chart.h"
+#include "world/util/io.h"
 
 namespace fs = std::filesystem;
 using namespace dt;

@@ -1,8 +1,8 @@
-// The cleaning rule (agents/dataset.h): which frames of an episode are kept,
+// The cleaning rule (agents/dataset/dataset.h): which frames of an episode are kept,
 // at any tick rate, and when a whole episode is discarded.
 #include <gtest/gtest.h>
 
-#include "agents/dataset.h"
+#include "agents/dataset/dataset.h"
 #include "world/render/version.h"
 
 namespace dt {

@@ -10,7 +10,7 @@
 #include <thread>
 
 #include "world/episode_file.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 namespace dt {
 namespace {

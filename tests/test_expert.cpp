@@ -4,7 +4,7 @@
 #include "agents/expert.h"
 #include "agents/monitors.h"
 #include "tests/support.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 using namespace dt;
 using dt::test::harbor;

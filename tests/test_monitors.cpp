@@ -5,7 +5,6 @@
 #include "agents/route_follower.h"
 #include "eval/leaderboard.h"
 #include "tests/support.h"
-#include "world/town_catalog.h"
 
 using namespace dt;
 using dt::test::Constant;

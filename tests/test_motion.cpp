@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "planners/motion.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 using namespace dt;
 

@@ -12,8 +12,9 @@
 #include <sstream>
 
 #include "planners/route.h"
-#include "world/opendrive.h"
-#include "world/town_catalog.h"
+#include "world/opendrive/opendrive.h"
+#include "world/towns/opendrive_import.h"
+#include "world/towns/town_catalog.h"
 
 namespace dt {
 namespace {

@@ -5,7 +5,7 @@
 #include <chrono>
 #include <thread>
 
-#include "world/progress.h"
+#include "world/util/progress.h"
 
 using namespace dt;
 

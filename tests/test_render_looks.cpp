@@ -26,7 +26,7 @@
 #include "world/render/scene.h"
 #include "world/render/semantic.h"
 #include "world/rig.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 #include "world/weather.h"
 #include "world/world.h"
 

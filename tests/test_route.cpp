@@ -5,8 +5,8 @@
 #include <random>
 
 #include "planners/route.h"
-#include "world/town_catalog.h"
-#include "world/town_generator.h"
+#include "world/towns/town_catalog.h"
+#include "world/towns/town_generator.h"
 
 using namespace dt;
 

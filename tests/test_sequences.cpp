@@ -1,4 +1,4 @@
-// Training sequences (learning/sequences.h) from a freshly collected dataset:
+// Training sequences (learning/data/sequences.h) from a freshly collected dataset:
 // windows inside usable spans at the model's stride, what each array holds,
 // the same batches whatever the threads, resume, and bad settings.
 #include <gtest/gtest.h>
@@ -8,11 +8,11 @@
 #include <cstring>
 #include <filesystem>
 
-#include "agents/collect.h"
-#include "learning/sequences.h"
+#include "agents/collect/collect.h"
+#include "learning/data/sequences.h"
 #include "world/bev.h"
 #include "world/episode_file.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 namespace dt {
 namespace {

@@ -6,7 +6,7 @@
 #include "eval/compare.h"
 #include "eval/leaderboard.h"
 #include "eval/stats.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 using namespace dt;
 

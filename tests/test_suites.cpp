@@ -5,8 +5,8 @@
 #include <set>
 
 #include "eval/suites.h"
-#include "world/town_catalog.h"
-#include "world/yaml_keys.h"
+#include "world/util/input_error.h"
+#include "world/util/yaml_keys.h"
 
 using namespace dt;
 

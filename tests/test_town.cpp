@@ -6,7 +6,7 @@
 #include <map>
 #include <set>
 
-#include "world/town_catalog.h"
+#include "world/towns/town_catalog.h"
 
 using namespace dt;
 

@@ -1,4 +1,4 @@
-// FIERY's Video Panoptic Quality (learning/vpq.h) on hand-made frames: boxes
+// FIERY's Video Panoptic Quality (learning/data/vpq.h) on hand-made frames: boxes
 // with a centre peak and offsets pointing at it become instances; a perfect
 // prediction scores 1, none scores 0, a half-overlapping one counts as FP + FN,
 // and an identity switch costs the step where it happens.
@@ -6,7 +6,7 @@
 
 #include <cmath>
 
-#include "learning/vpq.h"
+#include "learning/data/vpq.h"
 
 namespace dt {
 namespace {

@@ -2,7 +2,7 @@
 
 #include "agents/driven_scenario.h"
 #include "tests/support.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 #include "world/world.h"
 
 using namespace dt;

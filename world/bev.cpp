@@ -8,8 +8,8 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
-#include "world/io.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
+#include "world/util/io.h"
 
 namespace dt {
 
@@ -241,7 +241,7 @@ void BevRenderer::rasteriseStatic() {
   }
   for (const auto& j : t.junctions()) fill(j.area, kRoadBit);
 
-  // Markings per road as world/town_map.cpp draws them: the (double) centre
+  // Markings per road as world/towns/town_map.cpp draws them: the (double) centre
   // line, dashed dividers (3 m on, 6 m off), both edges.
   cv::Mat mark = cv::Mat::zeros(rows_, cols_, CV_8U);
   auto dashed = [&](const Polyline& pl) {

@@ -164,6 +164,8 @@ struct BevColour {
   uint8_t r, g, b;
 };
 BevColour bevPalette(int cls);
+// The same colour as "#rrggbb", for charts.
+std::string bevClassColor(int cls);
 std::vector<uint8_t> bevToRgb(const BevLabel& label);  // kBevSize^2 * 3, RGB
 // One class per pixel, as the model's decoder is trained on: the highest class
 // bit set, max-pooled to size x size (size divides kBevSize; 96 pools 2 x 2).

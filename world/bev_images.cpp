@@ -1,5 +1,6 @@
 // BEV labels and route maps as pictures: the palette, RGB images and PNG files.
 #include <algorithm>
+#include <cstdio>
 #include <fstream>
 #include <iterator>
 #include <opencv2/imgcodecs.hpp>
@@ -7,7 +8,7 @@
 #include <stdexcept>
 
 #include "world/bev.h"
-#include "world/io.h"
+#include "world/util/io.h"
 
 namespace dt {
 
@@ -22,6 +23,13 @@ BevColour bevPalette(int cls) {
   if (cls < 0 || cls >= kBevClasses)
     throw std::runtime_error("no BEV class " + std::to_string(cls));
   return colours[cls];
+}
+
+std::string bevClassColor(int cls) {
+  const BevColour c = bevPalette(cls);
+  char buf[8];
+  std::snprintf(buf, sizeof buf, "#%02x%02x%02x", c.r, c.g, c.b);
+  return buf;
 }
 
 std::vector<uint8_t> bevClassMap(const BevLabel& label, int size) {

@@ -9,7 +9,7 @@
 #include <optional>
 #include <stdexcept>
 
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 namespace dt {
 

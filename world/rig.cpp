@@ -7,8 +7,8 @@
 #include <filesystem>
 
 #include "world/geometry.h"
-#include "world/town_catalog.h"
-#include "world/yaml_keys.h"
+#include "world/util/input_error.h"
+#include "world/util/yaml_keys.h"
 
 namespace dt {
 

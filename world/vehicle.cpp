@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 namespace dt {
 

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <random>
 
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 namespace dt {
 
@@ -53,6 +53,13 @@ const Weather& weatherByName(const std::string& name) {
   for (const auto& w : weatherPresets())
     if (w.name == name) return w;
   throw InputError("unknown weather '" + name + "'; valid: " + validWeatherNames());
+}
+
+std::vector<std::string> weathersOfSplit(const std::string& split) {
+  std::vector<std::string> out;
+  for (const auto& w : weatherPresets())
+    if (w.split == split) out.push_back(w.name);
+  return out;
 }
 
 Weather jitterWeather(const Weather& w, uint64_t seed) {

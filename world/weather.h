@@ -1,5 +1,5 @@
 // The weather registry: CARLA's preset names with their parameters, and the
-// train / test split of DESIGN.md. Renderers read these; the World carries the
+// train / test split (docs/world.md). Renderers read these; the World carries the
 // active preset (with a small per-episode jitter drawn from the seed).
 #pragma once
 
@@ -26,8 +26,10 @@ struct Weather {
 };
 
 const std::vector<Weather>& weatherPresets();
-// Throws InputError (town_catalog.h) naming the valid presets.
+// Throws InputError (world/util/input_error.h) naming the valid presets.
 const Weather& weatherByName(const std::string& name);
+// The presets of a split ("train" or "test"), in the registry's order.
+std::vector<std::string> weathersOfSplit(const std::string& split);
 std::string validWeatherNames();
 // Small deterministic variation of a preset for one episode (sun +-5 deg, others +-5 %).
 Weather jitterWeather(const Weather& w, uint64_t seed);

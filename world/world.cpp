@@ -9,7 +9,7 @@
 #include <random>
 #include <stdexcept>
 
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 #include "world/world_impl.h"
 
 namespace dt {
@@ -184,11 +184,12 @@ void World::teleportVehicle(int id, const Pose2& pose, double ground_z) {
   b.control = VehicleControl{0, 1, 0};
 }
 
-void World::applyControl(int id, const VehicleControl& c) {
+VehicleControl World::applyControl(int id, const VehicleControl& c) {
   auto it = impl_->bodies.find(id);
   if (it == impl_->bodies.end() || it->second.kind != ActorKind::Vehicle)
     throw std::out_of_range("no vehicle " + std::to_string(id));
   it->second.control = c.clamped();
+  return it->second.control;
 }
 
 void World::setWalkerVelocity(int id, const Vec2& v) {

@@ -102,8 +102,9 @@ class World {
   // in a jam is moved elsewhere, keeping its id).
   void teleportVehicle(int id, const Pose2& pose, double ground_z = 0);
 
-  // Held until the next call; turned into wheel forces at every tick.
-  void applyControl(int vehicle, const VehicleControl& c);
+  // Held until the next call; turned into wheel forces at every tick. The one
+  // place a control is clamped (VehicleControl::clamped): returns what applies.
+  VehicleControl applyControl(int vehicle, const VehicleControl& c);
   // Walkers are kinematic: they move at this horizontal velocity until told otherwise.
   void setWalkerVelocity(int walker, const Vec2& v);
 

@@ -11,7 +11,6 @@
 #include <memory>
 #include <vector>
 
-#include "world/town_catalog.h"
 #include "world/world.h"
 
 namespace dt::world_detail {

@@ -1,6 +1,6 @@
 """``dreamtown.data``: collected datasets as training batches for PyTorch.
 
-``Sequences`` is the trainer's own sampler and loader (learning/sequences.h):
+``Sequences`` is the trainer's own sampler and loader (learning/data/sequences.h):
 the same windows, order, cleaning (only frames the cleaning rule kept;
 standstill windows thinned as the preset says) and background read-ahead as
 ``dreamtown train``, its batches handed to numpy without a copy.

@@ -1,4 +1,4 @@
-"""Imports tests/agents/simple_agents.py for the tests that make agents in Python."""
+"""Imports python/tests/agents/simple_agents.py for the tests that make agents in Python."""
 
 import importlib.util
 from pathlib import Path

@@ -4,10 +4,10 @@
 #include <cstdint>
 #include <string>
 
-#include "agents/dataset.h"
+#include "agents/dataset/dataset.h"
 #include "tests/fuzz/fuzz_support.h"
 #include "world/episode_file.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string path = dt::fuzz::writeInput("ep.h5", data, size);

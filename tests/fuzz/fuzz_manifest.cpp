@@ -5,9 +5,9 @@
 #include <filesystem>
 #include <string>
 
-#include "agents/dataset.h"
+#include "agents/dataset/dataset.h"
 #include "tests/fuzz/fuzz_support.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 // The seed manifest's episode beside it, so that verify opens a real file.
 extern "C" int LLVMFuzzerInitialize(int*, char***) {

@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "learning/mile_config.h"
+#include "learning/config/mile_config.h"
 #include "tests/fuzz/fuzz_support.h"
 
 // The YAML without its comment lines (the first says which presets and files

@@ -5,8 +5,9 @@
 #include <string>
 
 #include "tests/fuzz/fuzz_support.h"
-#include "world/opendrive.h"
-#include "world/town_catalog.h"
+#include "world/opendrive/opendrive.h"
+#include "world/towns/opendrive_import.h"
+#include "world/util/input_error.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string path = dt::fuzz::writeInput("map.xodr", data, size);

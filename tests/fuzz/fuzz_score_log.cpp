@@ -7,7 +7,7 @@
 #include "eval/compare.h"
 #include "eval/evaluate.h"
 #include "eval/leaderboard.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

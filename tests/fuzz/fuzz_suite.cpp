@@ -6,7 +6,7 @@
 
 #include "eval/suites.h"
 #include "tests/fuzz/fuzz_support.h"
-#include "world/town_catalog.h"
+#include "world/util/input_error.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string path = dt::fuzz::writeInput("suite.yaml", data, size);

@@ -13,7 +13,7 @@ add_executable(dreamtown_learning_tests
   test_warm_start.cpp
 )
 # Training's tests link the training library alone: no renderer, no planners, no
-# agents, no eval (tests/layers_test.sh checks the binary with ldd).
+# agents, no eval (tests/layers_test.py checks the binary with ldd).
 target_link_libraries(dreamtown_learning_tests PRIVATE
   dreamtown_learning ${TORCH_LIBRARIES} GTest::gtest_main)
 target_include_directories(dreamtown_learning_tests SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})

@@ -7,7 +7,7 @@
 #include <string>
 
 #include "learning/losses.h"
-#include "learning/mile_model.h"
+#include "learning/model/mile_model.h"
 #include "world/rig.h"
 
 namespace dt::test {

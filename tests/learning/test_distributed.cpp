@@ -11,7 +11,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "learning/mile_model.h"
+#include "learning/model/mile_model.h"
 #include "tests/learning/shell.h"
 
 using namespace dt;

@@ -8,7 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "learning/mile_config.h"
+#include "learning/config/mile_config.h"
 
 using namespace dt;
 

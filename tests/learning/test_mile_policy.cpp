@@ -9,9 +9,9 @@
 
 #include "agents/episode.h"
 #include "agents/scenario.h"
-#include "learning/mile_policy.h"
+#include "learning/agent/mile_policy.h"
 #include "tests/learning/micro_run.h"
-#include "world/town_catalog.h"
+#include "world/towns/town_catalog.h"
 
 using namespace dt;
 

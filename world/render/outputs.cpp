@@ -6,8 +6,8 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
-#include "world/io.h"
 #include "world/render/semantic.h"
+#include "world/util/io.h"
 
 namespace dt {
 

@@ -12,6 +12,7 @@
 #include "world/render/camera_math.h"
 #include "world/render/gl_resources.h"
 #include "world/render/look.h"
+#include "world/render/renderer_impl.h"
 #include "world/render/scene.h"
 #include "world/render/shaders.h"
 #include "world/render/shadows.h"
@@ -514,72 +515,6 @@ void drawCamera(Renderer::Impl& I, const CameraSpec& cam, int slot,
   }
 }
 
-// Readback in two halves: startReadBack queues the copies of a camera's
-// targets into its pixel-pack buffers and returns; finishReadBack maps them
-// (waiting for the copies) and converts. Between the two the next camera draws.
-void startReadBack(Renderer::Impl& I, const CameraSpec& cam, int slot) {
-  Targets& T = I.targetFor(cam.width, cam.height, slot);
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, T.fbo);
-  const auto read = [&](GLuint pbo, GLenum format, GLenum type) {
-    glBindBuffer(GL_PIXEL_PACK_BUFFER, pbo);
-    glReadPixels(0, 0, T.w, T.h, format, type, nullptr);
-  };
-  if (cam.wants("rgb")) {
-    glReadBuffer(GL_COLOR_ATTACHMENT0);
-    read(T.pbo_rgb, GL_RGBA, GL_UNSIGNED_BYTE);
-  }
-  if (cam.wants("depth")) read(T.pbo_depth, GL_DEPTH_STENCIL, GL_UNSIGNED_INT_24_8);
-  if (cam.wants("semantic") || cam.wants("instance")) {
-    glReadBuffer(GL_COLOR_ATTACHMENT1);
-    read(T.pbo_ids, GL_RED_INTEGER, GL_UNSIGNED_INT);
-  }
-  glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
-}
-
-CameraImage finishReadBack(Renderer::Impl& I, const CameraSpec& cam, int slot) {
-  Targets& T = I.targetFor(cam.width, cam.height, slot);
-  CameraImage img;
-  img.camera = cam.name;
-  img.width = T.w;
-  img.height = T.h;
-  const size_t n = static_cast<size_t>(T.w) * T.h;
-  const auto mapped = [&](GLuint pbo, size_t bytes) {
-    return glMapNamedBufferRange(pbo, 0, static_cast<GLsizeiptr>(bytes), GL_MAP_READ_BIT);
-  };
-  if (cam.wants("rgb")) {
-    const auto* p = static_cast<const uint8_t*>(mapped(T.pbo_rgb, n * 4));
-    img.rgb.resize(n * 3);
-    for (size_t i = 0; i < n; ++i) std::copy(p + 4 * i, p + 4 * i + 3, img.rgb.begin() + 3 * i);
-    glUnmapNamedBuffer(T.pbo_rgb);
-  }
-  if (cam.wants("depth")) {
-    // Window depth in [0, 1] back to metres along the optical axis, with the
-    // near and far planes of projection(); the sky (far plane) reads 1000 m.
-    const auto* p = static_cast<const uint32_t*>(mapped(T.pbo_depth, n * sizeof(uint32_t)));
-    img.depth.resize(n);
-    const float nr = kNear, fr = kFar, unit = 1.0f / 16777215.0f;
-    for (size_t i = 0; i < n; ++i) {
-      const float d = static_cast<float>(p[i] >> 8) * unit;  // 24-bit depth above 8-bit stencil
-      img.depth[i] = 2 * fr * nr / ((fr + nr) - (2 * d - 1) * (fr - nr));
-    }
-    glUnmapNamedBuffer(T.pbo_depth);
-  }
-  if (cam.wants("semantic") || cam.wants("instance")) {
-    const auto* ids = static_cast<const uint32_t*>(mapped(T.pbo_ids, n * sizeof(uint32_t)));
-    if (cam.wants("semantic")) {
-      img.semantic.resize(n);
-      for (size_t i = 0; i < n; ++i) img.semantic[i] = static_cast<uint8_t>(ids[i] >> 24);
-    }
-    if (cam.wants("instance")) {
-      img.instance.resize(n);
-      for (size_t i = 0; i < n; ++i) img.instance[i] = ids[i] & 0xffffffu;
-    }
-    glUnmapNamedBuffer(T.pbo_ids);
-  }
-  return img;
-}
-
 // A frame's start: the actors' instances from the World and, given a look,
 // their shadows and the static shadows for its sun.
 void beginFrame(Renderer::Impl& I, const World& world, const Look* L, RenderStats& st) {
@@ -614,10 +549,15 @@ std::vector<CameraImage> Renderer::render(const World& world, int ego, const Rig
   Impl& I = *impl_;
   drawRig(I, world, ego, rig, weather, frame, stats_);
   const int n = static_cast<int>(rig.cameras.size());
-  for (int k = 0; k < n; ++k) startReadBack(I, rig.cameras[static_cast<size_t>(k)], k);
+  for (int k = 0; k < n; ++k) {
+    const CameraSpec& cam = rig.cameras[static_cast<size_t>(k)];
+    startReadBack(I.targetFor(cam.width, cam.height, k), cam);
+  }
   std::vector<CameraImage> out;
-  for (int k = 0; k < n; ++k)
-    out.push_back(finishReadBack(I, rig.cameras[static_cast<size_t>(k)], k));
+  for (int k = 0; k < n; ++k) {
+    const CameraSpec& cam = rig.cameras[static_cast<size_t>(k)];
+    out.push_back(finishReadBack(I.targetFor(cam.width, cam.height, k), cam));
+  }
   return out;
 }
 
@@ -634,8 +574,8 @@ CameraImage Renderer::renderView(const World& world, const CameraSpec& cam,
   const Look L = lookOf(weather);
   beginFrame(I, world, &L, stats_);
   drawCamera(I, cam, 0, cam_to_world, L, frame, stats_);
-  startReadBack(I, cam, 0);
-  return finishReadBack(I, cam, 0);
+  startReadBack(I.targetFor(cam.width, cam.height, 0), cam);
+  return finishReadBack(I.targetFor(cam.width, cam.height, 0), cam);
 }
 
 void Renderer::renderBare(const World& world, const CameraSpec& cam,

@@ -1,0 +1,247 @@
+#include "app/bridge/env_core.h"
+
+#include <algorithm>
+#include <cstring>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+
+#include "agents/collect/observer.h"
+#include "agents/episode.h"
+#include "agents/expert.h"
+#include "agents/monitors.h"
+#include "agents/reward.h"
+#include "eval/leaderboard.h"
+#include "planners/motion.h"
+#include "world/towns/town_catalog.h"
+#include "world/weather.h"
+
+namespace dt::py {
+
+void Fields::put(const std::string& name, Dtype type, const std::vector<size_t>& shape,
+                 const void* data) {
+  size_t n = dtypeSize(type);
+  for (size_t d : shape) n *= d;
+  Field f{name, type, shape, std::vector<uint8_t>(n)};
+  if (n) std::memcpy(f.bytes.data(), data, n);
+  items.push_back(std::move(f));
+}
+
+TownPtr townFor(const std::string& spec) {
+  // Towns are immutable and slow to build: one per spec for the process.
+  static std::mutex m;
+  static std::map<std::string, TownPtr> towns;
+  std::lock_guard<std::mutex> lock(m);
+  auto it = towns.find(spec);
+  if (it != towns.end()) return it->second;
+  TownPtr t = makeTown(spec);
+  towns[spec] = t;
+  return t;
+}
+
+EnvCore::EnvCore(const EnvConfig& cfg) : cfg_(cfg) {
+  weatherByName(cfg_.scene.weather);  // throws naming the valid weathers
+  if (cfg_.rig) rig_ = loadRig(*cfg_.rig);
+  if (!cfg_.expert.empty()) {
+    const auto& names = motionPlanners();
+    if (std::find(names.begin(), names.end(), cfg_.expert) == names.end())
+      throw InputError("expert: unknown planner '" + cfg_.expert +
+                       "'; valid: " + validMotionPlanners());
+  }
+  if (!(cfg_.scene.min_route_m > 0 && cfg_.scene.min_route_m <= cfg_.scene.max_route_m))
+    throw InputError("route_length_m: give (min, max) metres with 0 < min <= max");
+  if (cfg_.scene.vehicles < 0 || cfg_.scene.walkers < 0 || cfg_.scene.parked_per_km < 0)
+    throw InputError("vehicles, walkers and parked_per_km must be >= 0");
+  if (!(cfg_.scene.jaywalkers >= 0 && cfg_.scene.jaywalkers <= 1))
+    throw InputError("jaywalkers: a share in [0, 1]");
+  if (!(cfg_.max_seconds >= 0)) throw InputError("max_seconds: give seconds > 0, or None");
+  if (cfg_.agents < 1 || cfg_.agents > 64) throw InputError("agents: give 1 to 64 cars");
+  cfg_.scene.extra_egos = cfg_.agents - 1;
+  town_ = townFor(cfg_.town);  // throws naming the valid towns and styles
+}
+
+// One car driven from outside: its route's monitor, reward and speed, what
+// it observes, its expert, and what it was told last.
+struct EnvCore::Car {
+  int vehicle = -1;
+  std::unique_ptr<RouteMonitor> monitor;
+  std::unique_ptr<RewardMonitor> reward;
+  std::unique_ptr<SpeedMonitor> speed;
+  std::unique_ptr<Observer> observer;
+  std::unique_ptr<Expert> expert;
+  Fields obs;
+  StepInfo info;
+  size_t infractions_seen = 0;
+  uint64_t tick_limit = 0;
+  bool done = false;              // reported ended
+  VehicleControl expert_control;  // the last observation's expert/control, as f32
+};
+
+// Every car's monitors as the Episode's sinks, each ticked with its own
+// vehicle and the control it drove with; a finished car's no longer. The
+// episode's end is the cars' (EnvCore decides), not any one monitor's.
+class EnvCore::CarSinks : public EpisodeSink {
+ public:
+  explicit CarSinks(std::vector<std::unique_ptr<Car>>& cars) : cars_(cars) {}
+  void begin(const World& w, int) override {
+    for (auto& c : cars_) {
+      c->monitor->begin(w, c->vehicle);
+      c->reward->begin(w, c->vehicle);
+      c->speed->begin(w, c->vehicle);
+    }
+  }
+  void tick(const World& w, int ego, const VehicleControl& applied) override {
+    for (auto& c : cars_) {
+      if (c->done) continue;
+      const VehicleControl u = c->vehicle == ego ? applied : w.actor(c->vehicle).control;
+      c->monitor->tick(w, c->vehicle, u);
+      c->reward->tick(w, c->vehicle, u);
+      c->speed->tick(w, c->vehicle, u);
+    }
+  }
+
+ private:
+  std::vector<std::unique_ptr<Car>>& cars_;
+};
+
+EnvCore::~EnvCore() = default;
+
+EnvCore::Car& EnvCore::car(int k) { return *cars_.at(static_cast<size_t>(k)); }
+const EnvCore::Car& EnvCore::car(int k) const { return *cars_.at(static_cast<size_t>(k)); }
+const std::vector<Field>& EnvCore::observation(int k) const { return car(k).obs.items; }
+const StepInfo& EnvCore::info(int k) const { return car(k).info; }
+bool EnvCore::carDone(int k) const { return car(k).done; }
+const RouteLog& EnvCore::log(int k) const { return car(k).monitor->log(); }
+
+void EnvCore::reset(uint64_t route_seed, int repetition) {
+  episode_.reset();
+  sinks_.reset();
+  cars_.clear();
+  route_seed_ = route_seed;
+  repetition_ = repetition;
+  ScenarioSpec spec = cfg_.scene;
+  spec.route_seed = route_seed;
+  spec.repetition = repetition;
+  scenario_ = std::make_unique<Scenario>(town_, spec);
+  const double tick_s = scenario_->world().config().tick_s;
+  max_ticks_ = 0;
+  for (size_t k = 0; k < scenario_->egos().size(); ++k) {
+    const Route& route = scenario_->egoRoutes()[k];
+    auto c = std::make_unique<Car>();
+    c->vehicle = scenario_->egos()[k];
+    c->monitor = std::make_unique<RouteMonitor>(*town_, route);
+    c->monitor->markParked(scenario_->parkedIds());
+    c->reward = std::make_unique<RewardMonitor>(*town_, route, *c->monitor);
+    c->speed = std::make_unique<SpeedMonitor>(*town_);
+    if (!cfg_.expert.empty())
+      c->expert = std::make_unique<Expert>(*town_, route, scenario_->expertOptions(cfg_.expert));
+    c->observer = std::make_unique<Observer>(town_, route, rig_, cfg_.privileged);
+    c->tick_limit = c->monitor->tickLimit(tick_s);
+    if (cfg_.max_seconds > 0)  // cut as eval cuts a suite
+      c->tick_limit = std::min(c->tick_limit, static_cast<uint64_t>(cfg_.max_seconds / tick_s));
+    max_ticks_ = std::max(max_ticks_, c->tick_limit);
+    cars_.push_back(std::move(c));
+  }
+  sinks_ = std::make_unique<CarSinks>(cars_);
+  episode_ = std::make_unique<Episode>(scenario_->world(), Driver{scenario_->ego(), nullptr},
+                                       scenario_->others(), std::vector<EpisodeSink*>{sinks_.get()},
+                                       max_ticks_, scenario_->controllers());
+  episode_->begin();
+  constants_ = Fields();
+  cars_.front()->observer->constants(constants_);
+  observe();
+}
+
+bool EnvCore::done() const {
+  if (!episode_ || episode_->done()) return true;
+  for (const auto& c : cars_)
+    if (!c->done) return false;
+  return true;
+}
+
+void EnvCore::step(const std::vector<VehicleControl>& controls) {
+  if (!episode_) throw std::logic_error("Env.step: call reset() first");
+  if (done())
+    throw std::logic_error("Env.step: the episode is over (terminated or truncated); call reset()");
+  if (controls.size() != cars_.size())
+    throw std::logic_error("Env.step: one control per car expected");
+  World& w = scenario_->world();
+  // The ego's control goes through the Episode; the other cars' onto the
+  // World now, after prepare(), as the Episode puts the ego's. A finished car stands.
+  for (size_t k = 1; k < cars_.size(); ++k)
+    w.applyControl(cars_[k]->vehicle, cars_[k]->done ? VehicleControl{0, 1, 0} : controls[k]);
+  episode_->step(cars_[0]->done ? VehicleControl{0, 1, 0} : controls[0]);
+  const uint64_t tick = episode_->result().ticks;
+  for (auto& c : cars_) {
+    if (c->done) {
+      c->info = StepInfo();
+      continue;
+    }
+    StepInfo& i = c->info;
+    i = StepInfo();
+    i.previous_flow = c->observer->previousFlow(w);
+    i.reward = c->reward->last().total();
+    const auto& all = c->monitor->log().infractions;
+    i.infractions.assign(all.begin() + static_cast<long>(c->infractions_seen), all.end());
+    c->infractions_seen = all.size();
+    if (c->monitor->wantsStop() || tick >= c->tick_limit) {
+      // The route's end may add the reward's terminal penalty (unfinished:
+      // -1): it belongs to this last tick, so that the rewards sum to eval's.
+      const double before = c->reward->total();
+      c->reward->end(w, c->vehicle);
+      i.reward += c->reward->total() - before;
+      i.terminated = c->monitor->wantsStop() && c->monitor->endReason() != "timeout";
+      i.truncated = !i.terminated;
+      i.end_reason = c->monitor->endReason().empty() ? "tick limit" : c->monitor->endReason();
+      c->done = true;
+    }
+  }
+  if (done()) episode_->end();
+  observe();
+}
+
+void EnvCore::driveExpert(uint64_t steps) {
+  if (cars_.empty() || !cars_[0]->expert)
+    throw std::logic_error("EnvCore::driveExpert: the Env has no expert");
+  for (uint64_t k = 0; k < steps; ++k) {
+    if (done()) reset(route_seed_ + 1, repetition_);
+    step(cars_[0]->expert_control);
+  }
+}
+
+void EnvCore::observe() {
+  World& w = scenario_->world();
+  for (auto& c : cars_) {
+    c->obs = Fields();
+    c->observer->observe(w, c->vehicle, c->obs);
+  }
+  // The experts choose in the state the ego's agent would see in the loop:
+  // after the walkers and the other drivers have made their choices.
+  if (!done()) episode_->prepare();
+  const uint64_t tick = episode_->result().ticks;
+  for (auto& c : cars_) {
+    if (c->expert) {
+      const VehicleControl e = c->expert->act(w, c->vehicle);
+      putAction("expert/action", e, c->obs);
+      putControl("expert/control", e, c->obs);
+      c->expert_control = {static_cast<float>(e.throttle), static_cast<float>(e.brake),
+                           static_cast<float>(e.steer)};
+    }
+    const RouteScore s = scoreRoute(c->monitor->log());
+    c->info.route_completion = s.route_completion;
+    c->info.driving_score = s.driving_score;
+    c->info.infraction_penalty = s.infraction_penalty;
+    c->info.tick = tick;
+    c->info.sim_time = episode_->result().sim_seconds;
+  }
+}
+
+const Field* EnvCore::videoFrame() const {
+  for (const Field& f : cars_.front()->obs.items)
+    if (f.name.rfind("cameras/", 0) == 0 && f.name.size() > 4 &&
+        f.name.compare(f.name.size() - 4, 4, "/rgb") == 0)
+      return &f;
+  return nullptr;
+}
+
+}  // namespace dt::py
