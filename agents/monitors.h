@@ -16,6 +16,10 @@
 
 namespace dt {
 
+// The end reason of an episode that the loop's own limit ended before any
+// monitor rule did (a suite's max_seconds, collect's --max-ticks, an Env's).
+inline constexpr const char* kTickLimitReason = "tick limit";
+
 struct MonitorRules {
   double deviation_m = 30.0;
   double blocked_speed = 0.1, blocked_s = 180.0;
@@ -40,7 +44,9 @@ class RouteMonitor : public EpisodeSink {
   // that a loop run to this many ticks ends by the monitor's rules.
   uint64_t tickLimit(double tick_s) const;
   double progress() const { return best_s_; }
-  const std::string& endReason() const { return reason_; }
+  const std::string& endReason() const { return reason_; }  // empty while running
+  // Why the episode ended: the rule that ended it, else kTickLimitReason.
+  std::string outcome() const { return reason_.empty() ? kTickLimitReason : reason_; }
 
  private:
   void addInfraction(const std::string& type, double t, const std::string& with = "");

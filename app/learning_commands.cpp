@@ -1,12 +1,14 @@
 // The learning side of the CLI: train, bench train|infer, eval-bev, and the
 // demo that chains collection, training and evaluation.
+#include <spdlog/fmt/fmt.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
-#include <spdlog/fmt/fmt.h>
 
+#include "agents/monitors.h"
 #include "app/commands.h"
 #include "eval/evaluate.h"
 #include "learning/agent/mile_policy.h"
@@ -345,7 +347,7 @@ int demo(const std::string& out_dir, double minutes, const std::string& json_pat
   // An episode the demo's own time limit ended was cut, not finished or failed.
   const std::string log = (fs::path(ea.r.out) / "episodes.jsonl").string();
   for (const EpisodeRecord& e : episodesFromJsonl(readFile(log), log))
-    if (e.end_reason == "tick limit")
+    if (e.end_reason == kTickLimitReason)
       std::printf("(%s: cut at %.0f %% of its route by the demo's limit of %.0f s)\n",
                   e.agent.c_str(), e.score.route_completion, max_s);
   std::printf(

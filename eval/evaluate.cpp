@@ -181,9 +181,7 @@ EpisodeRecord driveEpisode(const EpisodeJob& job, const LearnedAgents& learned,
   rec.normalized_reward = rew.normalized();
   rec.ticks = episode.result().ticks;
   rec.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  rec.end_reason = !rec.error.empty()        ? "agent error"
-                   : mon.endReason().empty() ? "tick limit"
-                                             : mon.endReason();
+  rec.end_reason = !rec.error.empty() ? "agent error" : mon.outcome();
   rec.parked = sc.parkedCars();
   rec.vehicles = sc.trafficVehicles();
   rec.walkers = ss.walkers;

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <map>
 
+#include "agents/monitors.h"
 #include "world/util/io.h"
 #include "world/world.h"
 
@@ -58,7 +59,8 @@ nlohmann::json record(const EpisodeRecord& e, size_t index) {
   if (!e.log.completed) {
     if (e.end_reason == "route deviation") status += " - Agent deviated from the route";
     if (e.end_reason == "blocked") status += " - Agent got blocked";
-    if (e.end_reason == "timeout" || e.end_reason == "tick limit") status += " - Agent timed out";
+    if (e.end_reason == "timeout" || e.end_reason == kTickLimitReason)
+      status += " - Agent timed out";
     if (e.end_reason == "agent error") status += " - Agent crashed: " + e.error;
   }
   return {{"route_id", e.town + "_" + e.weather + "_" + std::to_string(e.route_seed)},

@@ -155,12 +155,21 @@ TEST(Monitor, StandingStillTimesOut) {
   RouteMonitor mon(*town, route);
   const auto r = runEpisode(w, {car, &brake}, {}, {&mon}, 2000);
   EXPECT_EQ(mon.endReason(), "timeout");
+  EXPECT_EQ(mon.outcome(), "timeout");
   EXPECT_NEAR(r.sim_seconds, 0.8 * mon.log().route_length_m + 5, 0.25);
   EXPECT_NEAR(scoreRoute(mon.log()).driving_score, 0, 1.0);
   // A loop run to the monitor's tick limit ends by the timeout, just before it.
   const uint64_t limit = mon.tickLimit(w.config().tick_s);
   EXPECT_GT(limit, r.ticks);
   EXPECT_LE(limit, r.ticks + 12);
+  // A loop stopped by its own limit before any rule: the outcome says so.
+  World w2(town);
+  const int car2 = w2.spawnVehicle("sedan", L.centre.poseAt(3.0));
+  RouteMonitor cut(*town, route);
+  runEpisode(w2, {car2, &brake}, {}, {&cut}, 20);
+  EXPECT_TRUE(cut.endReason().empty());
+  EXPECT_EQ(cut.outcome(), kTickLimitReason);
+  EXPECT_EQ(cut.outcome(), "tick limit");
 }
 
 #include "agents/reward.h"

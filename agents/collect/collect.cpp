@@ -278,9 +278,7 @@ struct Recording : EpisodeSink {
     rec.tick(w, id, c);
   }
   bool wantsStop() const override { return mon.wantsStop(); }
-  std::string endReason() const {
-    return mon.endReason().empty() ? std::string("tick limit") : mon.endReason();
-  }
+  std::string endReason() const { return mon.outcome(); }
   // Ends the file: the last frame, the cleaning rule's verdict, the rename.
   Cleaning close() {
     rec.finish();

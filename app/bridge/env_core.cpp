@@ -192,7 +192,7 @@ void EnvCore::step(const std::vector<VehicleControl>& controls) {
       i.reward += c->reward->total() - before;
       i.terminated = c->monitor->wantsStop() && c->monitor->endReason() != "timeout";
       i.truncated = !i.terminated;
-      i.end_reason = c->monitor->endReason().empty() ? "tick limit" : c->monitor->endReason();
+      i.end_reason = c->monitor->outcome();
       c->done = true;
     }
   }

@@ -574,8 +574,9 @@ CameraImage Renderer::renderView(const World& world, const CameraSpec& cam,
   const Look L = lookOf(weather);
   beginFrame(I, world, &L, stats_);
   drawCamera(I, cam, 0, cam_to_world, L, frame, stats_);
-  startReadBack(I.targetFor(cam.width, cam.height, 0), cam);
-  return finishReadBack(I.targetFor(cam.width, cam.height, 0), cam);
+  const Targets& T = I.targetFor(cam.width, cam.height, 0);
+  startReadBack(T, cam);
+  return finishReadBack(T, cam);
 }
 
 void Renderer::renderBare(const World& world, const CameraSpec& cam,

@@ -69,10 +69,7 @@ std::optional<TownSpec> findTownSpec(const std::string& spec, const std::string&
   TownSpec out;
   const size_t colon = spec.find(':');
   out.style = spec.substr(0, colon);
-  const auto& styles = townStyles();
-  if (std::none_of(styles.begin(), styles.end(),
-                   [&](const TownStyle& st) { return st.name == out.style; }))
-    return std::nullopt;
+  if (!isTownStyle(out.style)) return std::nullopt;
   if (colon != std::string::npos) out.seed = parseSeed(spec.substr(colon + 1), what + " " + spec);
   return out;
 }

@@ -21,6 +21,8 @@ struct NamedTown {
 };
 
 const std::vector<TownStyle>& townStyles();
+// Whether `name` is a procedural style that generateTown builds.
+bool isTownStyle(const std::string& name);
 const std::vector<NamedTown>& namedTowns();
 std::string validTownNames();  // for error messages
 // The named towns of a split ("train" or "test"), in the catalogue's order.

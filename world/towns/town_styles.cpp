@@ -341,6 +341,8 @@ const std::vector<TownStyle>& townStyles() {
   return s;
 }
 
+bool isTownStyle(const std::string& name) { return styleFns().count(name) > 0; }
+
 Town generateTown(const std::string& style, uint64_t seed, const std::string& name) {
   auto it = styleFns().find(style);
   if (it == styleFns().end())
