@@ -14,6 +14,7 @@
 namespace dt {
 
 class EpisodeSink;
+class WorldModel;
 
 // An agent could not choose a control: a user's Python agent raised, or
 // returned NaN or a wrong shape. The message names the agent and the tick.
@@ -53,6 +54,17 @@ class Agent {
   // in a collected frame) returns that sink; the loop adds it after the
   // monitors.
   virtual EpisodeSink* observer() { return nullptr; }
+  // A learned agent whose model imagines the future of given actions
+  // (agents/world_model.h): what `imagine` scores. Null for the others.
+  virtual WorldModel* worldModel() { return nullptr; }
+  // Forks (docs/world.md): what of the agent decides its next controls. An
+  // agent that cannot save its state says so, naming itself.
+  virtual void saveState(StateWriter& /*out*/) const {
+    throw StateError("agent " + name() + " cannot be forked: it does not save its state");
+  }
+  virtual void loadState(StateReader& /*in*/) {
+    throw StateError("agent " + name() + " cannot be forked: it does not load a state");
+  }
 };
 
 // An agent that drives with a control other than the demonstration it stands

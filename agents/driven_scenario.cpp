@@ -4,26 +4,71 @@
 
 namespace dt {
 
-DrivenScenario::DrivenScenario(const TownPtr& town, const ScenarioSpec& spec)
-    : sc_(town, spec),
+namespace {
+constexpr const char* kKind = "driven scenario";
+
+std::vector<EpisodeSink*> sinksOf(RouteMonitor* m, RewardMonitor* r) {
+  if (!m) return {};
+  return {m, r};
+}
+}  // namespace
+
+DrivenScenario::DrivenScenario(const TownPtr& town, const ScenarioSpec& spec, bool scored)
+    : town_(town),
+      spec_(spec),
+      scored_(scored),
+      sc_(town, spec),
       expert_(*town, sc_.route(), sc_.expertOptions()),
       cursor_(sc_.route(), *town),
-      episode_(sc_.world(), {sc_.ego(), &expert_}, sc_.others(), {}, UINT64_MAX,
+      monitor_(scored ? std::make_unique<RouteMonitor>(*town, sc_.route()) : nullptr),
+      reward_(scored ? std::make_unique<RewardMonitor>(*town, sc_.route(), *monitor_) : nullptr),
+      episode_(sc_.world(), {sc_.ego(), &expert_}, sc_.others(),
+               sinksOf(monitor_.get(), reward_.get()),
+               scored ? monitor_->tickLimit(sc_.world().config().tick_s) : UINT64_MAX,
                sc_.controllers()) {
+  if (monitor_) monitor_->markParked(sc_.parkedIds());
   episode_.begin();
   updateCursor();
 }
 
-DrivenScenario::~DrivenScenario() { episode_.end(); }
+DrivenScenario::~DrivenScenario() {
+  if (!episode_.ended()) episode_.end();
+}
 
 void DrivenScenario::step() {
   episode_.step();
   updateCursor();
 }
 
+void DrivenScenario::step(const VehicleControl& control) {
+  episode_.step(control);
+  updateCursor();
+}
+
 void DrivenScenario::updateCursor() {
   const ActorState e = sc_.world().actor(sc_.ego());
   cursor_.update(Vec2(e.position[0], e.position[1]));
+}
+
+std::string DrivenScenario::saveState() const {
+  StateWriter w;
+  episode_.saveState(w);
+  const_cast<RouteCursor&>(cursor_).state(w);
+  return sealState(kKind, w.take());
+}
+
+void DrivenScenario::loadState(const std::string& sealed) {
+  const std::string payload = openState(kKind, sealed, "the scene's state");
+  StateReader r(payload, "the scene's state");
+  episode_.loadState(r);
+  cursor_.state(r);
+  r.finish();
+}
+
+std::unique_ptr<DrivenScenario> DrivenScenario::fork() const {
+  auto twin = std::make_unique<DrivenScenario>(town_, spec_, scored_);
+  twin->loadState(saveState());
+  return twin;
 }
 
 }  // namespace dt

@@ -76,6 +76,68 @@ void Episode::end() {
   for (EpisodeSink* s : sinks_) s->end(world_, ego_.vehicle);
 }
 
+void Episode::saveState(StateWriter& w, bool ego_agent, bool sinks) const {
+  w(begun_, ended_, stopped_, prepared_, result_.ticks, result_.sim_seconds,
+    result_.stopped_by_sink, max_ticks_, ego_.vehicle, static_cast<uint64_t>(others_.size()),
+    static_cast<uint64_t>(controllers_.size()), static_cast<uint64_t>(sinks ? sinks_.size() : 0));
+  world_.saveState(w);
+  for (const WorldController* c : controllers_) c->saveState(w);
+  for (const Driver& d : others_) {
+    w(d.vehicle);
+    d.agent->saveState(w);
+  }
+  w(ego_agent && ego_.agent != nullptr);
+  if (ego_agent && ego_.agent) ego_.agent->saveState(w);
+  w(sinks);
+  if (sinks)
+    for (const EpisodeSink* s : sinks_) s->saveState(w);
+}
+
+void Episode::loadState(StateReader& r) {
+  uint64_t max_ticks = 0, others = 0, controllers = 0, sinks = 0;
+  int ego = -1;
+  EpisodeResult res;
+  bool begun = false, ended = false, stopped = false, prepared = false;
+  r(begun, ended, stopped, prepared, res.ticks, res.sim_seconds, res.stopped_by_sink, max_ticks,
+    ego, others, controllers, sinks);
+  const auto differs = [&](const std::string& what, uint64_t theirs, uint64_t mine) {
+    if (theirs != mine)
+      throw StateError("the state is of an episode with " + what + " " + std::to_string(theirs) +
+                       "; this one has " + std::to_string(mine));
+  };
+  differs("ego vehicle", static_cast<uint64_t>(ego), static_cast<uint64_t>(ego_.vehicle));
+  differs("other drivers:", others, others_.size());
+  differs("world controllers:", controllers, controllers_.size());
+  differs("a tick limit of", max_ticks, max_ticks_);
+  world_.loadState(r);
+  for (WorldController* c : controllers_) c->loadState(r);
+  for (const Driver& d : others_) {
+    int id = -1;
+    r(id);
+    differs("a driver of vehicle", static_cast<uint64_t>(id), static_cast<uint64_t>(d.vehicle));
+    d.agent->loadState(r);
+  }
+  bool has_ego = false;
+  r(has_ego);
+  if (has_ego != (ego_.agent != nullptr))
+    throw StateError(std::string("the state is of an episode whose ego is driven ") +
+                     (has_ego ? "by an agent" : "from outside") + "; this one's is not");
+  if (ego_.agent) ego_.agent->loadState(r);
+  bool has_sinks = false;
+  r(has_sinks);
+  if (has_sinks) {
+    differs("sinks:", sinks, sinks_.size());
+    for (EpisodeSink* s : sinks_) s->loadState(r);
+  }
+  begun_ = begun;
+  ended_ = ended;
+  stopped_ = stopped;
+  prepared_ = prepared;
+  result_.ticks = res.ticks;
+  result_.sim_seconds = res.sim_seconds;
+  result_.stopped_by_sink = res.stopped_by_sink;
+}
+
 EpisodeResult runEpisode(World& world, Driver ego, const std::vector<Driver>& others,
                          const std::vector<EpisodeSink*>& sinks, uint64_t max_ticks,
                          const std::vector<WorldController*>& controllers) {

@@ -3,6 +3,7 @@
 // recorder sink; evaluation is any agent plus monitor sinks.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "agents/agent.h"
@@ -19,6 +20,14 @@ class EpisodeSink {
   virtual void end(const World& /*world*/, int /*ego*/) {}
   // A sink may end the episode (a monitor's termination rule).
   virtual bool wantsStop() const { return false; }
+  // Forks (docs/world.md): what of the sink decides what it does next.
+  virtual std::string sinkName() const { return "a sink"; }
+  virtual void saveState(StateWriter& /*out*/) const {
+    throw StateError(sinkName() + " of this episode cannot be forked: it does not save its state");
+  }
+  virtual void loadState(StateReader& /*in*/) {
+    throw StateError(sinkName() + " of this episode cannot be forked: it does not load a state");
+  }
 };
 
 // Moves what is not a driven vehicle (walkers) before each tick. Unlike
@@ -27,6 +36,12 @@ class WorldController {
  public:
   virtual ~WorldController() = default;
   virtual void control(World& world) = 0;
+  virtual void saveState(StateWriter& /*out*/) const {
+    throw StateError("a world controller of this episode cannot be forked: it saves no state");
+  }
+  virtual void loadState(StateReader& /*in*/) {
+    throw StateError("a world controller of this episode cannot be forked: it loads no state");
+  }
 };
 
 struct Driver {
@@ -73,6 +88,16 @@ class Episode {
   int ego() const { return ego_.vehicle; }
   uint64_t maxTicks() const { return max_ticks_; }
   const EpisodeResult& result() const { return result_; }
+
+  // Forks (docs/world.md): the episode's own counters, the World, then each
+  // controller, driver and sink in order. loadState() needs an Episode set
+  // up as the saved one was (the same scenario, agents and sinks); each part
+  // checks that the state fits it. The wall times are not state.
+  // Without the ego's agent or the sinks (`imagine`'s branches drive the ego
+  // from outside and carry the monitors they need themselves), the state
+  // loads into an Episode without them, whose sinks keep their own state.
+  void saveState(StateWriter& out, bool ego_agent = true, bool sinks = true) const;
+  void loadState(StateReader& in);
 
  private:
   VehicleControl advance(const VehicleControl* ego_control);

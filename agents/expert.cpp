@@ -262,6 +262,21 @@ void Expert::planDetour(const Surroundings& around, const Blockage& block, const
   if (detour_.empty()) wait_ = opt_.retry_ticks;  // no way round now: wait, try again later
 }
 
+void Expert::saveState(StateWriter& w) const {
+  follower_.saveState(w);
+  w(detour_, avoided_, chain_, pulling_out_, plan_times_, plans_, wait_, standing_ticks_);
+}
+
+void Expert::loadState(StateReader& r) {
+  follower_.loadState(r);
+  r(detour_, avoided_, chain_, pulling_out_, plan_times_, plans_, wait_, standing_ticks_);
+  // As act() left it: the follower drives the detour, if there is one.
+  if (detour_.empty())
+    follower_.setDetour(nullptr, {});
+  else
+    follower_.setDetour(&detour_, avoided_);
+}
+
 VehicleControl Expert::act(const World& world, int vehicle) {
   const ActorState me = world.actor(vehicle);
   const Pose2 pose{Vec2(me.position[0], me.position[1]), me.yaw};

@@ -50,6 +50,8 @@ class Expert : public Agent {
   const RouteFollower& follower() const { return follower_; }
   const std::vector<double>& planTimes() const { return plan_times_; }  // s, every plan attempted
   bool detouring() const { return !detour_.empty(); }
+  void saveState(StateWriter& out) const override;
+  void loadState(StateReader& in) override;
 
  private:
   // An S-curve out of the lane at the given turning radius, parallel to the

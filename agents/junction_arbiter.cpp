@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 
 namespace dt {
 
@@ -17,9 +18,10 @@ double polylineGap(const Polyline& a, const Polyline& b) {
   return best;
 }
 
-}  // namespace
+using Conflicts = std::map<LaneId, std::vector<LaneId>>;
 
-JunctionArbiter::JunctionArbiter(const Town& town) : town_(town) {
+Conflicts findConflicts(const Town& town) {
+  Conflicts conflicts;
   for (const Junction& j : town.junctions())
     for (LaneId a : j.connectors)
       for (LaneId b : j.connectors) {
@@ -34,22 +36,41 @@ JunctionArbiter::JunctionArbiter(const Town& town) : town_(town) {
                                   (town.lane(la.successors.front()).left == lb.successors.front() ||
                                    town.lane(la.successors.front()).right == lb.successors.front());
         if (!same_entry && (side_by_side || polylineGap(la.centre, lb.centre) < 3.0))
-          conflicts_[a].push_back(b);
+          conflicts[a].push_back(b);
       }
+  return conflicts;
+}
+
+}  // namespace
+
+// The conflicts are the Town's alone: found once per Town (they are most of
+// the cost of setting up an episode's traffic, and of a fork's) and shared
+// while an arbiter of it lives.
+JunctionArbiter::JunctionArbiter(const Town& town) : town_(town) {
+  static std::mutex mutex;
+  static std::map<const Town*, std::weak_ptr<const Conflicts>> cache;
+  std::lock_guard<std::mutex> lock(mutex);
+  for (auto it = cache.begin(); it != cache.end();)
+    it = it->second.expired() ? cache.erase(it) : std::next(it);
+  conflicts_ = cache[&town].lock();
+  if (!conflicts_) {
+    conflicts_ = std::make_shared<const Conflicts>(findConflicts(town));
+    cache[&town] = conflicts_;
+  }
 }
 
 bool JunctionArbiter::conflicts(LaneId a, LaneId b) const {
-  auto it = conflicts_.find(a);
-  return it != conflicts_.end() &&
+  auto it = conflicts_->find(a);
+  return it != conflicts_->end() &&
          std::find(it->second.begin(), it->second.end(), b) != it->second.end();
 }
 
 bool JunctionArbiter::request(const World& world, int vehicle, LaneId connector) {
   auto mine = claims_.find(vehicle);
   if (mine != claims_.end() && mine->second == connector) return true;
-  auto it = conflicts_.find(connector);
+  auto it = conflicts_->find(connector);
   const std::vector<LaneId> none;
-  const std::vector<LaneId>& against = it == conflicts_.end() ? none : it->second;
+  const std::vector<LaneId>& against = it == conflicts_->end() ? none : it->second;
   for (const auto& [other, lane] : claims_)
     if (other != vehicle && std::find(against.begin(), against.end(), lane) != against.end())
       return false;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <map>
+#include <memory>
 #include <vector>
 
 #include "world/town.h"
@@ -26,10 +27,14 @@ class JunctionArbiter {
   bool holds(int vehicle) const { return claims_.count(vehicle) > 0; }
   bool conflicts(LaneId a, LaneId b) const;
   size_t claims() const { return claims_.size(); }
+  template <class A>
+  void state(A& a) {
+    a(claims_);
+  }
 
  private:
   const Town& town_;
-  std::map<LaneId, std::vector<LaneId>> conflicts_;
+  std::shared_ptr<const std::map<LaneId, std::vector<LaneId>>> conflicts_;  // the Town's, shared
   std::map<int, LaneId> claims_;  // vehicle -> connector (ordered: deterministic)
 };
 

@@ -47,6 +47,15 @@ class RouteMonitor : public EpisodeSink {
   const std::string& endReason() const { return reason_; }  // empty while running
   // Why the episode ended: the rule that ended it, else kTickLimitReason.
   std::string outcome() const { return reason_.empty() ? kTickLimitReason : reason_; }
+  std::string sinkName() const override { return "the route monitor"; }
+  void saveState(StateWriter& out) const override { const_cast<RouteMonitor*>(this)->state(out); }
+  void loadState(StateReader& in) override { state(in); }
+  template <class A>
+  void state(A& a) {
+    const size_t lines = lines_.size();
+    a(lines_, log_, best_s_, s_, slow_since_, ended_, reason_, last_p_, touches_, parked_);
+    if (lines_.size() != lines) throw StateError("the state is of a monitor of another route");
+  }
 
  private:
   void addInfraction(const std::string& type, double t, const std::string& with = "");
@@ -56,6 +65,10 @@ class RouteMonitor : public EpisodeSink {
   RouteView view_;
   struct LineState {
     bool passed = false, stopped = false;
+    template <class A>
+    void state(A& a) {
+      a(passed, stopped);
+    }
   };
   std::vector<LineState> lines_;
   RouteLog log_;
@@ -65,7 +78,11 @@ class RouteMonitor : public EpisodeSink {
   Vec2 last_p_{0, 0};
   struct Touch {
     BodyRef body;
-    double t;
+    double t = 0;
+    template <class A>
+    void state(A& a) {
+      a(body, t);
+    }
   };
   std::vector<Touch> touches_;
   std::vector<int> parked_;
@@ -84,6 +101,13 @@ class SpeedMonitor : public EpisodeSink {
   void begin(const World&, int) override {}
   void tick(const World& world, int ego, const VehicleControl& applied) override;
   SpeedStats stats() const;
+  std::string sinkName() const override { return "the speed monitor"; }
+  void saveState(StateWriter& out) const override { const_cast<SpeedMonitor*>(this)->state(out); }
+  void loadState(StateReader& in) override { state(in); }
+  template <class A>
+  void state(A& a) {
+    a(sum_, max_, over_s_, ticks_);
+  }
 
  private:
   const Town& town_;

@@ -38,6 +38,10 @@ double desiredSpeed(const Hazards& h, const RewardParams& p = {});
 struct TickReward {
   double speed = 0, position = 0, rotation = 0, action = 0, terminal = 0;
   double total() const { return speed + position + rotation + action + terminal; }
+  template <class A>
+  void state(A& a) {
+    a(speed, position, rotation, action, terminal);
+  }
 };
 TickReward tickReward(double v, double v_des, double lateral, double heading_error,
                       double steer_change, const RewardParams& p = {});
@@ -55,6 +59,15 @@ class RewardMonitor : public EpisodeSink {
   double normalized() const { return ticks_ ? total_ / static_cast<double>(ticks_) : 0.0; }
   const TickReward& last() const { return last_; }
   double terminalTotal() const { return terminal_; }  // the terminal penalties paid so far
+  std::string sinkName() const override { return "the reward"; }
+  void saveState(StateWriter& out) const override { const_cast<RewardMonitor*>(this)->state(out); }
+  void loadState(StateReader& in) override { state(in); }
+  template <class A>
+  void state(A& a) {
+    const size_t lines = stopped_at_.size();
+    a(stopped_at_, s_, last_steer_, total_, terminal_, seen_infractions_, ticks_, last_);
+    if (stopped_at_.size() != lines) throw StateError("the state is of a reward of another route");
+  }
 
  private:
   RouteView view_;

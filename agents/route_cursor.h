@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "planners/route.h"
+#include "world/util/state_io.h"
 
 namespace dt {
 
@@ -18,6 +19,11 @@ class RouteCursor {
   Command command() const;
   std::vector<Vec2> mapPoints() const;
   bool empty() const { return waypoints_.empty(); }
+  template <class A>
+  void state(A& a) {
+    a(i_);
+    if (i_ > waypoints_.size()) throw StateError("the state is of a cursor on another route");
+  }
 
  private:
   std::vector<Waypoint> waypoints_;

@@ -51,6 +51,17 @@ class RouteFollower : public Agent {
   }
   // Stop with the front bumper at this arc length of the path (unset: no such stop).
   void setStopAt(std::optional<double> s) { stop_at_ = s; }
+  // A detour is its owner's (setDetour's pointer): the owner puts it back
+  // after loading. Everything else is here.
+  void saveState(StateWriter& out) const override { const_cast<RouteFollower*>(this)->state(out); }
+  void loadState(StateReader& in) override { state(in); }
+  template <class A>
+  void state(A& a) {
+    const size_t lines = cleared_.size();
+    a(cleared_, entry_, granted_, unused_, tracker_, ignore_, stop_at_, s_, last_, last_acc_);
+    if (cleared_.size() != lines || entry_ > view_.junctionEntries().size())
+      throw StateError("the state is of a driver on another route");
+  }
 
  private:
   FollowerOptions opt_;

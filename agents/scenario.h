@@ -69,6 +69,8 @@ class Scenario {
   struct Parked : Agent {
     std::string name() const override { return "parked"; }
     VehicleControl act(const World&, int) override { return {0, 1, 0}; }  // handbrake on
+    void saveState(StateWriter&) const override {}                        // it keeps none
+    void loadState(StateReader&) override {}
   };
   Route route_;
   std::unique_ptr<World> world_;

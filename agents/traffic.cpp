@@ -28,6 +28,23 @@ VehicleControl TrafficDriver::act(const World& world, int vehicle) {
   return expert_->act(world, vehicle);
 }
 
+void TrafficDriver::saveState(StateWriter& w) const {
+  w(route_, routes_, expert_ != nullptr);
+  if (expert_) expert_->saveState(w);
+}
+
+void TrafficDriver::loadState(StateReader& r) {
+  bool has = false;
+  r(route_, routes_, has);
+  for (const RouteStep& st : route_.steps)
+    r.check(st.lane >= 0 && st.lane < static_cast<LaneId>(town_.lanes().size()),
+            "a route through lane " + std::to_string(st.lane));
+  expert_.reset();
+  if (!has) return;
+  expert_ = std::make_unique<Expert>(town_, route_, opt_);
+  expert_->loadState(r);
+}
+
 Traffic::Traffic(World& world, const TrafficOptions& opt, const Pose2& ego_start)
     : arbiter_(world.town()), stuck_s_(opt.stuck_s) {
   unjam_.traffic = this;
@@ -112,6 +129,16 @@ void Traffic::Unjam::control(World& world) {
       break;
     }
   }
+}
+
+void Traffic::Unjam::saveState(StateWriter& w) const {
+  w(still, teleports);
+  const_cast<JunctionArbiter&>(traffic->arbiter_).state(w);
+}
+
+void Traffic::Unjam::loadState(StateReader& r) {
+  r(still, teleports);
+  traffic->arbiter_.state(r);
 }
 
 const TrafficDriver& Traffic::driver(int id) const {

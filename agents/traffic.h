@@ -28,6 +28,8 @@ class TrafficDriver : public Agent {
   const Expert* expert() const { return expert_.get(); }              // the current route's
   const Route* route() const { return expert_ ? &route_ : nullptr; }  // the current one
   void reset() { expert_.reset(); }  // plan a new route from wherever it is next tick
+  void saveState(StateWriter& out) const override;
+  void loadState(StateReader& in) override;
 
  private:
   const Town& town_;
@@ -71,6 +73,9 @@ class Traffic {
     std::map<int, int> still;  // vehicle -> ticks standing
     int teleports = 0;
     void control(World& world) override;
+    // With the junction claims of the arbiter the traffic shares with the ego.
+    void saveState(StateWriter& out) const override;
+    void loadState(StateReader& in) override;
   };
   JunctionArbiter arbiter_;
   Unjam unjam_;

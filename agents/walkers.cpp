@@ -70,6 +70,17 @@ bool WalkerCrowd::mayCross(const World& world, const Snapshot& snap, int crosswa
   return !vehicleNear(snap, 0.5 * (c.a + c.b), 18.0);
 }
 
+void WalkerCrowd::checkLoaded() const {
+  const auto fits = [](int i, size_t n, bool none_ok) {
+    return (none_ok && i == -1) || (i >= 0 && static_cast<size_t>(i) < n);
+  };
+  const size_t sidewalks = town_.sidewalks().size(), crosswalks = town_.crosswalks().size();
+  for (const State& w : walkers_)
+    if (!fits(w.sidewalk, sidewalks, false) || !fits(w.next_sidewalk, sidewalks, true) ||
+        !fits(w.crosswalk, crosswalks, true) || static_cast<int>(w.mode) > 3)
+      throw StateError("the state of walker " + std::to_string(w.id) + " is not of this town");
+}
+
 void WalkerCrowd::startAlong(State& w, int sidewalk, double dir, const Vec2& at) {
   w.mode = Mode::Along;
   w.sidewalk = sidewalk;

@@ -33,10 +33,24 @@ class WalkerCrowd : public WorldController {
     double speed = 1.3;
     bool jaywalker = false;
     int calm = 0;  // ticks before a jaywalker considers crossing again
+    template <class A>
+    void state(A& a) {
+      a(id, mode, sidewalk, dir, s, legs, cross_legs, crosswalk, next_sidewalk, next_dir, speed,
+        jaywalker, calm);
+    }
   };
   const std::vector<State>& states() const { return walkers_; }
   int crossings() const { return crossings_; }
   int jaywalks() const { return jaywalks_; }
+  void saveState(StateWriter& out) const override { const_cast<WalkerCrowd*>(this)->state(out); }
+  void loadState(StateReader& in) override { state(in); }
+  template <class A>
+  void state(A& a) {
+    const size_t n = walkers_.size();
+    a(walkers_, rng_, crossings_, jaywalks_, placed_);
+    if (walkers_.size() != n) throw StateError("the state is of another crowd of walkers");
+    if constexpr (A::kLoading) checkLoaded();
+  }
 
  private:
   struct End {
@@ -44,6 +58,7 @@ class WalkerCrowd : public WorldController {
     JunctionId junction;
     Vec2 p;
   };
+  void checkLoaded() const;  // every index of a loaded state is in the town
   void arrive(State& w, const Vec2& pos);
   void startAlong(State& w, int sidewalk, double dir, const Vec2& at);
   bool mayCross(const World& world, const Snapshot& snap, int crosswalk) const;

@@ -183,6 +183,46 @@ int benchSim(const BenchSimArgs& a) {
   return 0;
 }
 
+int benchFork(const BenchForkArgs& a) {
+  const ForkBenchResult r = runForkBench(a.o);
+  std::printf("bench fork: suite %s, %s in %s, %d traffic vehicles + %d walkers\n", r.suite.c_str(),
+              r.town.c_str(), r.weather.c_str(), r.vehicles, r.walkers);
+  std::printf("  %8s %10s %10s %12s %10s\n", "tick", "fork ms", "tick ms", "fork/tick", "state kB");
+  json fork = json::object(), tick = json::object(), kb = json::object(), ratio = json::object();
+  for (const auto& [at, ms] : r.fork_ms) {
+    const double t = r.tick_ms.at(at);
+    std::printf("  %8d %10.2f %10.2f %12.1f %10.1f\n", at, ms, t, ms / t, r.state_kb.at(at));
+    const std::string k = std::to_string(at);
+    fork[k] = ms;
+    tick[k] = t;
+    kb[k] = r.state_kb.at(at);
+    ratio[k] = ms / t;
+  }
+  const double last_tick = r.tick_ms.rbegin()->second;
+  std::printf("  save %.2f ms, restore in place %.2f ms (%.1f ticks), scene rebuilt %.2f ms\n",
+              r.save_ms, r.restore_ms, r.restore_ms / last_tick, r.rebuild_ms);
+  std::printf("  a fork holds %.2f MB; bit exact over %d ticks: %s\n", r.fork_mb, r.exact_ticks,
+              r.bit_exact ? "yes" : "NO");
+  if (!a.json.empty())
+    writeJson(a.json, {{"suite", r.suite},
+                       {"town", r.town},
+                       {"weather", r.weather},
+                       {"vehicles", r.vehicles},
+                       {"walkers", r.walkers},
+                       {"fork_ms", fork},
+                       {"tick_ms", last_tick},
+                       {"tick_ms_at", tick},
+                       {"fork_per_tick", ratio},
+                       {"state_kb", kb},
+                       {"save_ms", r.save_ms},
+                       {"restore_ms", r.restore_ms},
+                       {"rebuild_ms", r.rebuild_ms},
+                       {"fork_mb", r.fork_mb},
+                       {"bit_exact", r.bit_exact},
+                       {"exact_ticks", r.exact_ticks}});
+  return r.bit_exact ? 0 : 1;
+}
+
 int evalCommand(const EvalArgs& a) {
   int shard = 0, shards = 1;
   parseShard(a.shard, shard, shards);

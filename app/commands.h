@@ -7,6 +7,7 @@
 
 #include "agents/collect/collect.h"
 #include "app/bridge/eval_run.h"
+#include "bench/fork_bench.h"
 #include "bench/sim_bench.h"
 #include "bench/soak.h"
 #include "learning/bev_eval.h"
@@ -32,6 +33,11 @@ struct BenchSoakArgs {
   std::string json;
 };
 int benchSoak(const BenchSoakArgs& a);
+struct BenchForkArgs {
+  ForkBenchOptions o;
+  std::string json;
+};
+int benchFork(const BenchForkArgs& a);
 struct RenderArgs {
   std::string town = "Harbor", weather = "ClearNoon", rig = "front", seed = "1", out;
   int ticks = 20, vehicles = 30, walkers = 30;

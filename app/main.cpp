@@ -115,6 +115,19 @@ void addBenchSoak(CLI::App& bench, Commands& cmds) {
   cmds.add(soak, [a] { return dt::app::benchSoak(*a); });
 }
 
+void addBenchFork(CLI::App& bench, Commands& cmds) {
+  auto* fork = bench.add_subcommand(
+      "fork", "time to fork an episode at ticks 10, 300, 1000 against one tick of it");
+  auto a = std::make_shared<dt::app::BenchForkArgs>();
+  fork->add_option("--suite", a->o.suite, "the suite whose first entry's scene is forked")
+      ->capture_default_str();
+  fork->add_option("--repeats", a->o.repeats, "forks timed at each tick (the median is kept)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  fork->add_option("--json", a->json, "write the figures to FILE");
+  cmds.add(fork, [a] { return dt::app::benchFork(*a); });
+}
+
 void addBenchRender(CLI::App& bench, Commands& cmds) {
   auto* brender =
       bench.add_subcommand("render", "rig frames/s against a bare draw of the same triangles");
@@ -497,6 +510,7 @@ int main(int argc, char** argv) {
   bench->require_subcommand(1);
   addBenchSim(*bench, cmds);
   addBenchSoak(*bench, cmds);
+  addBenchFork(*bench, cmds);
   addRender(app, cmds);
   addBenchRender(*bench, cmds);
   addBenchLearning(*bench, cmds);

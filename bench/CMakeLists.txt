@@ -1,6 +1,6 @@
 # bench/: the measured workloads behind `dreamtown bench ...`, and Google
 # Benchmark binaries over the same code.
-add_library(dreamtown_bench sim_bench.cpp soak.cpp)
+add_library(dreamtown_bench sim_bench.cpp soak.cpp fork_bench.cpp)
 target_link_libraries(dreamtown_bench PUBLIC dreamtown_agents dreamtown_eval PRIVATE spdlog::spdlog)
 target_compile_options(dreamtown_bench PRIVATE ${DT_WARNINGS})
 

@@ -84,21 +84,6 @@ std::vector<std::string> parseAgentSpecs(const std::string& specs, const Learned
 
 namespace {
 
-// A suite entry's scene for one repetition: its weather and route seed, and
-// a traffic level scaled to the town (so many per km of its roads, or of its
-// lanes). Every agent meets the identical episode: same route, same seeds.
-ScenarioSpec entryScene(const Suite& suite, const SuiteEntry& e, const Town& town, int rep) {
-  ScenarioSpec ss = suite.scene;
-  ss.weather = e.weather;
-  ss.route_seed = e.route_seed;
-  const TownStats st = town.stats();
-  const double km = (e.per_lane_km ? st.lane_length_m : st.road_length_m) / 1000;
-  if (e.vehicles_per_km >= 0) ss.vehicles = static_cast<int>(std::lround(e.vehicles_per_km * km));
-  if (e.walkers_per_km >= 0) ss.walkers = static_cast<int>(std::lround(e.walkers_per_km * km));
-  ss.repetition = rep;
-  return ss;
-}
-
 // One episode of the run: the agent `spec` (a driver's spec) on a suite
 // entry's repetition; `video_name` its MP4's name under outputs.video_dir.
 struct EpisodeJob {
@@ -158,10 +143,13 @@ EpisodeRecord driveEpisode(const EpisodeJob& job, const LearnedAgents& learned,
   const auto t0 = std::chrono::steady_clock::now();
   Episode episode(w, {sc.ego(), agent.get()}, sc.others(), sinks, max_ticks, sc.controllers());
   EpisodeRecord rec;
+  EpisodeParts parts{ss, town, sc, episode, *agent, mon, rew, spec};
   try {
     episode.begin();
+    if (outputs.on_begin) outputs.on_begin(parts);
     while (!episode.done()) {
       episode.step();
+      if (outputs.on_tick) outputs.on_tick(parts);
       on_tick(episode.result().ticks, max_ticks);
     }
   } catch (const AgentError& err) {

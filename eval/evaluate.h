@@ -10,7 +10,9 @@
 #include <vector>
 
 #include "agents/agent.h"
+#include "agents/episode.h"
 #include "agents/monitors.h"
+#include "agents/reward.h"
 #include "agents/scenario.h"
 #include "eval/bev_iou.h"
 #include "eval/leaderboard.h"
@@ -87,6 +89,18 @@ struct LearnedAgents {
 // several (poolMembers). Throws InputError for unknown specs.
 std::vector<std::string> parseAgentSpecs(const std::string& specs,
                                          const LearnedAgents& learned = {});
+// One running episode's parts, handed to EvalOutputs::on_tick.
+struct EpisodeParts {
+  const ScenarioSpec& spec;
+  const TownPtr& town;
+  Scenario& scenario;
+  Episode& episode;
+  Agent& agent;
+  RouteMonitor& monitor;
+  RewardMonitor& reward;
+  const std::string& driver;  // the agent's spec
+};
+
 struct EvalOutputs {
   // Each episode also becomes an MP4 here (eval/video.h), named
   // <agent index>_<town>_<weather>_r<repetition>_<route>.mp4.
@@ -109,6 +123,9 @@ struct EvalOutputs {
   std::function<void(const EpisodeRecord&)> on_episode;
   // Sinks every episode also gets (a soak's checks), after the monitors.
   std::vector<EpisodeSink*> sinks;
+  // Called after every tick of every episode (imagine's forks); it may read
+  // and fork the episode, never change it. `begin` is called before the first.
+  std::function<void(EpisodeParts&)> on_begin, on_tick;
 };
 // The shard of episode k (in the unsharded order: entry, repetition, then
 // driver, a pooled agent's members each one) when `drivers` drive every

@@ -241,4 +241,16 @@ Suite loadSuite(const std::string& spec) {
   }
 }
 
+ScenarioSpec entryScene(const Suite& suite, const SuiteEntry& e, const Town& town, int rep) {
+  ScenarioSpec ss = suite.scene;
+  ss.weather = e.weather;
+  ss.route_seed = e.route_seed;
+  const TownStats st = town.stats();
+  const double km = (e.per_lane_km ? st.lane_length_m : st.road_length_m) / 1000;
+  if (e.vehicles_per_km >= 0) ss.vehicles = static_cast<int>(std::lround(e.vehicles_per_km * km));
+  if (e.walkers_per_km >= 0) ss.walkers = static_cast<int>(std::lround(e.walkers_per_km * km));
+  ss.repetition = rep;
+  return ss;
+}
+
 }  // namespace dt

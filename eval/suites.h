@@ -41,6 +41,11 @@ const std::vector<Suite>& builtinSuites();
 // counts). Throws InputError naming what is wrong.
 Suite loadSuite(const std::string& name_or_file);
 
+// A suite entry's scene for one repetition: its weather and route seed, and
+// a traffic level scaled to the town (so many per km of its roads, or of its
+// lanes). Every agent meets the identical episode: same route, same seeds.
+ScenarioSpec entryScene(const Suite& suite, const SuiteEntry& e, const Town& town, int rep);
+
 // NoCrash's traffic levels, as densities per km of road (so that towns of
 // every size are as busy): empty, regular, dense.
 struct TrafficLevel {

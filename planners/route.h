@@ -19,6 +19,10 @@ struct RouteStep {
   LaneId lane = kNone;
   Command command = Command::FollowLane;
   double s_begin = 0, s_end = 0;  // the part of the lane driven
+  template <class A>
+  void state(A& a) {
+    a(lane, command, s_begin, s_end);
+  }
 };
 
 struct Waypoint {
@@ -34,6 +38,10 @@ struct Route {
   std::vector<Waypoint> waypoints(const Town& town, double spacing = 2.0) const;
   // Where a vehicle driving it starts: on its first lane, facing along it.
   Pose2 start(const Town& town) const;
+  template <class A>
+  void state(A& a) {
+    a(steps, length);
+  }
 };
 
 struct NoRoute : std::runtime_error {

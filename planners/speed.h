@@ -25,6 +25,10 @@ struct SpeedInputs {
   std::optional<double> leader_gap;     // m, bumper to bumper along the path
   double leader_speed = 0;              // m/s
   std::optional<double> stop_distance;  // m from the front bumper to where to stop
+  template <class A>
+  void state(A& a) {
+    a(speed, speed_limit, curvature_ahead, leader_gap, leader_speed, stop_distance);
+  }
 };
 
 // Commanded longitudinal acceleration (m/s^2, negative = braking).

@@ -25,6 +25,11 @@ class Tracker {
   VehicleControl control(const Pose2& pose, double speed, const Vec2& target, double accel,
                          double wheelbase, double max_steer, double dt);
 
+  template <class A>
+  void state(A& a) {
+    a(integral_, last_speed_, started_);
+  }
+
  private:
   TrackerParams p_;
   double integral_ = 0, last_speed_ = 0;

@@ -194,6 +194,32 @@ void addEnv(py::module_& m) {
             return observations(e);
           },
           py::arg("actions"), "one tick with every car's action (None: a finished car)")
+      .def(
+          "save_state",
+          [](const EnvCore& e) {
+            std::string s;
+            {
+              py::gil_scoped_release nogil;
+              s = e.saveState();
+            }
+            return py::bytes(s);
+          },
+          "the whole environment as sealed bytes (docs/world.md, Forks)")
+      .def(
+          "load_state",
+          [](EnvCore& e, const py::bytes& state) {
+            std::string s = state;
+            py::gil_scoped_release nogil;
+            e.loadState(s);
+          },
+          py::arg("state"), "put the environment in a saved state; ValueError if it does not fit")
+      .def(
+          "fork",
+          [](const EnvCore& e) {
+            py::gil_scoped_release nogil;
+            return e.fork();
+          },
+          "a new, independent EnvCore in this one's state")
       .def("observations", &observations)
       .def("car_done", &EnvCore::carDone)
       .def_property_readonly("agents", &EnvCore::agents)

@@ -24,6 +24,7 @@ add_executable(dreamtown_tests
   test_town.cpp
   test_opendrive.cpp
   test_world.cpp
+  test_fork.cpp
   test_bev.cpp
   test_route.cpp
   test_leaderboard.cpp

@@ -22,6 +22,7 @@
 #include "agents/scenario.h"
 #include "tests/render_support.h"
 #include "tests/support.h"
+#include "world/bev.h"
 #include "world/render/renderer.h"
 #include "world/render/scene.h"
 #include "world/render/semantic.h"
@@ -193,6 +194,39 @@ TEST(Render, SameStateRendersIdenticalBuffers) {
   expectSameBuffers(a1, B.renderView(w, cam, pose, clear, 1), "second renderer");
   expectSameBuffers(r1, B.renderView(w, cam, pose, rain, 7), "second renderer, rain");
   expectSameBuffers(f1[0], B.render(w, ego, front, clear, 2)[0], "second renderer, front rig");
+}
+
+// A fork of a busy episode, driven as the original, shows the same pictures:
+// camera buffers and BEV labels byte for byte.
+TEST(RenderLooks, AForkShowsWhatTheOriginalShows) {
+  ScenarioSpec spec;
+  spec.route_seed = 3;
+  spec.vehicles = 40;
+  spec.walkers = 60;
+  DrivenScenario scene(harbor(), spec, true);
+  for (int i = 0; i < 30; ++i) scene.step();
+  auto twin = scene.fork();
+  const Rig front = loadRig("front");
+  const BevRenderer bev(harbor());
+  const auto bevOf = [&](DrivenScenario& s) {
+    const Snapshot now = s.world().snapshot();
+    const ActorState ego = s.world().actor(s.ego());
+    s.step();
+    const Snapshot next = s.world().snapshot();
+    return bev.frame(now, &next, ego, s.routeMap());
+  };
+  for (int k = 0; k < 3; ++k) {
+    for (int i = 0; i < 7; ++i) scene.step(), twin->step();
+    const auto a =
+        harborRenderer().render(scene.world(), scene.ego(), front, weather("ClearNoon"), 1);
+    const auto b =
+        harborRenderer().render(twin->world(), twin->ego(), front, weather("ClearNoon"), 1);
+    expectSameBuffers(a[0], b[0], "fork, front camera");
+    const BevFrame x = bevOf(scene), y = bevOf(*twin);
+    EXPECT_TRUE(x.label.bits == y.label.bits) << "BEV label of the fork";
+    EXPECT_TRUE(x.instances.id == y.instances.id && x.instances.flow == y.instances.flow)
+        << "BEV instances of the fork";
+  }
 }
 
 // ---------------------------------------------------------------------------

@@ -14,6 +14,7 @@ add_library(dreamtown_world
   vehicle.cpp
   world.cpp
   world_statics.cpp
+  world_state.cpp
   bev.cpp
   bev_images.cpp
   episode_file.cpp

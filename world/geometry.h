@@ -51,6 +51,10 @@ class Polyline {
   Polyline reversed() const;
 
   const std::vector<Vec2>& points() const { return pts_; }
+  template <class A>
+  void state(A& a) {
+    a(pts_, s_);
+  }
   size_t size() const { return pts_.size(); }
   bool empty() const { return pts_.size() < 2; }
   double length() const { return s_.empty() ? 0.0 : s_.back(); }

@@ -36,6 +36,10 @@ struct VehicleControl {
   double acceleration() const { return throttle > 0 ? throttle : -brake; }
   // Each value in its range (NaN and infinities as 0) and rounded to float.
   VehicleControl clamped() const;
+  template <class A>
+  void state(A& a) {
+    a(throttle, brake, steer);
+  }
 };
 
 }  // namespace dt

@@ -77,21 +77,28 @@ btDiscreteDynamicsWorld* World::bulletWorld() { return &impl_->dyn; }
 
 int World::spawnVehicle(const std::string& name, const Pose2& pose, double ground_z) {
   const VehicleBlueprint& bp = blueprintByName(name);
-  Impl& I = *impl_;
-  Body b;
-  b.id = I.next_id++;
-  b.kind = ActorKind::Vehicle;
-  b.blueprint = blueprintIndex(name);
   const double box_h = bp.height - kClearance;
-  b.extent = {bp.length / 2, bp.width / 2, bp.height / 2};
-  b.shape = std::make_unique<btBoxShape>(btVector3(bp.length / 2, bp.width / 2, box_h / 2));
-  btVector3 inertia(0, 0, 0);
-  b.shape->calculateLocalInertia(static_cast<btScalar>(bp.mass), inertia);
   btTransform tr;
   tr.setIdentity();
   // Start at the suspension's rest height, a little above the settled one.
   tr.setOrigin(btVector3(pose.p.x(), pose.p.y(), ground_z + kClearance + box_h / 2 + 0.05));
   tr.setRotation(btQuaternion(btVector3(0, 0, 1), pose.yaw));
+  const int id = impl_->next_id++;
+  impl_->addVehicle(id, blueprintIndex(name), tr, kDryGrip * gripFactor(cfg_.weather));
+  return id;
+}
+
+Body& World::Impl::addVehicle(int id, int blueprint, const btTransform& tr, double grip) {
+  const VehicleBlueprint& bp = vehicleBlueprints()[static_cast<size_t>(blueprint)];
+  Body b;
+  b.id = id;
+  b.kind = ActorKind::Vehicle;
+  b.blueprint = blueprint;
+  const double box_h = bp.height - kClearance;
+  b.extent = {bp.length / 2, bp.width / 2, bp.height / 2};
+  b.shape = std::make_unique<btBoxShape>(btVector3(bp.length / 2, bp.width / 2, box_h / 2));
+  btVector3 inertia(0, 0, 0);
+  b.shape->calculateLocalInertia(static_cast<btScalar>(bp.mass), inertia);
   b.motion = std::make_unique<btDefaultMotionState>(tr);
   btRigidBody::btRigidBodyConstructionInfo ci(static_cast<btScalar>(bp.mass), b.motion.get(),
                                               b.shape.get(), inertia);
@@ -100,10 +107,10 @@ int World::spawnVehicle(const std::string& name, const Pose2& pose, double groun
   b.body->setUserIndex(static_cast<int>(ActorKind::Vehicle));
   b.body->setUserIndex2(b.id);
   b.body->setFriction(0.6);
-  I.dyn.addRigidBody(b.body.get(), kGroupVehicle,
-                     kGroupStatic | kGroupVehicle | kGroupWalker | kGroupRay);
+  dyn.addRigidBody(b.body.get(), kGroupVehicle,
+                   kGroupStatic | kGroupVehicle | kGroupWalker | kGroupRay);
 
-  b.vehicle = std::make_unique<btRaycastVehicle>(I.tuning, b.body.get(), I.raycaster.get());
+  b.vehicle = std::make_unique<btRaycastVehicle>(tuning, b.body.get(), raycaster.get());
   // Chassis frame: x forward, y left, z up. Bullet's "right" axis is y with the
   // axle pointing to the right (-y), so that up x axle = forward = +x.
   b.vehicle->setCoordinateSystem(1, 2, 0);
@@ -116,34 +123,37 @@ int World::spawnVehicle(const std::string& name, const Pose2& pose, double groun
     const double x = (front ? 1 : -1) * bp.wheelbase / 2;
     const double y = (i % 2 == 0 ? 1 : -1) * bp.track / 2;
     btWheelInfo& w = b.vehicle->addWheel(btVector3(x, y, rest_z), down, axle, kSuspensionRest,
-                                         bp.wheel_radius, I.tuning, front);
+                                         bp.wheel_radius, tuning, front);
     w.m_suspensionStiffness = kSuspensionStiffness;
     w.m_wheelsDampingRelaxation = 2.3f;
     w.m_wheelsDampingCompression = 4.4f;
-    w.m_frictionSlip = static_cast<btScalar>(kDryGrip * gripFactor(cfg_.weather));
+    w.m_frictionSlip = static_cast<btScalar>(grip);
     w.m_rollInfluence = 0.1f;
     w.m_maxSuspensionForce = static_cast<btScalar>(bp.mass * 9.81 * 3);
     w.m_maxSuspensionTravelCm = 25;
   }
-  I.dyn.addAction(b.vehicle.get());
-  const int id = b.id;
-  I.bodies.emplace(id, std::move(b));
-  return id;
+  dyn.addAction(b.vehicle.get());
+  return bodies.emplace(id, std::move(b)).first->second;
 }
 
 int World::spawnWalker(const Pose2& pose, double radius, double height) {
-  Impl& I = *impl_;
-  Body b;
-  b.id = I.next_id++;
-  b.kind = ActorKind::Walker;
-  b.half_height = height / 2;
-  b.extent = {radius, radius, height / 2};
-  b.shape = std::make_unique<btCapsuleShapeZ>(radius, height - 2 * radius);
   const double ground = town_->groundHeight(pose.p);
   btTransform tr;
   tr.setIdentity();
   tr.setOrigin(btVector3(pose.p.x(), pose.p.y(), ground + height / 2));
   tr.setRotation(btQuaternion(btVector3(0, 0, 1), pose.yaw));
+  const int id = impl_->next_id++;
+  impl_->addWalker(id, radius, height, tr);
+  return id;
+}
+
+Body& World::Impl::addWalker(int id, double radius, double height, const btTransform& tr) {
+  Body b;
+  b.id = id;
+  b.kind = ActorKind::Walker;
+  b.half_height = height / 2;
+  b.extent = {radius, radius, height / 2};
+  b.shape = std::make_unique<btCapsuleShapeZ>(radius, height - 2 * radius);
   b.motion = std::make_unique<btDefaultMotionState>(tr);
   btRigidBody::btRigidBodyConstructionInfo ci(0, b.motion.get(), b.shape.get(), btVector3(0, 0, 0));
   b.body = std::make_unique<btRigidBody>(ci);
@@ -151,10 +161,8 @@ int World::spawnWalker(const Pose2& pose, double radius, double height) {
   b.body->setActivationState(DISABLE_DEACTIVATION);
   b.body->setUserIndex(static_cast<int>(ActorKind::Walker));
   b.body->setUserIndex2(b.id);
-  I.dyn.addRigidBody(b.body.get(), kGroupWalker, kGroupVehicle | kGroupRay);
-  const int id = b.id;
-  I.bodies.emplace(id, std::move(b));
-  return id;
+  dyn.addRigidBody(b.body.get(), kGroupWalker, kGroupVehicle | kGroupRay);
+  return bodies.emplace(id, std::move(b)).first->second;
 }
 
 void World::removeActor(int id) {
@@ -231,7 +239,7 @@ void World::updateWheelForces() {
   for (auto& [id, b] : impl_->bodies) {
     if (!b.vehicle) continue;
     const auto& bp = vehicleBlueprints()[static_cast<size_t>(b.blueprint)];
-    const double speed = std::abs(b.vehicle->getCurrentSpeedKmHour() / 3.6);
+    const double speed = std::abs(b.speed_kmh / 3.6);
     const double force =
         b.control.throttle * std::min(bp.max_engine_force, bp.max_power / std::max(speed, 1.0));
     const double steer = -b.control.steer * bp.max_steer;  // Bullet: positive = left
@@ -275,6 +283,7 @@ void World::tick() {
   I.report = true;
   for (int s = 0; s < cfg_.substeps; ++s)
     I.dyn.stepSimulation(static_cast<btScalar>(I.substep), 1, static_cast<btScalar>(I.substep));
+  I.keepSpeeds();
   contacts_.clear();
   for (auto& [k, e] : I.tick_contacts) contacts_.push_back(e);
   ++tick_;
@@ -287,6 +296,7 @@ void World::stepBulletOnly() {
   I.dyn.setInternalTickCallback(nullptr, nullptr, false);
   for (int s = 0; s < cfg_.substeps; ++s)
     I.dyn.stepSimulation(static_cast<btScalar>(I.substep), 1, static_cast<btScalar>(I.substep));
+  I.keepSpeeds();
   I.dyn.setInternalTickCallback(&Impl::preTick, &I, true);
   I.dyn.setInternalTickCallback(&Impl::postTick, &I, false);
 }

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "world/town.h"
+#include "world/util/state_io.h"
 #include "world/vehicle.h"
 #include "world/weather.h"
 
@@ -45,6 +46,10 @@ struct BodyRef {
   ActorKind kind = ActorKind::Ground;
   int id = -1;
   bool operator==(const BodyRef& o) const { return kind == o.kind && id == o.id; }
+  template <class A>
+  void state(A& a) {
+    a(kind, id);
+  }
 };
 
 struct ContactEvent {
@@ -66,6 +71,10 @@ struct ActorState {
   double speed = 0;                       // signed, along the heading
   std::array<double, 3> extent{0, 0, 0};  // half sizes: length, width, height
   VehicleControl control;                 // last applied (vehicles)
+  template <class A>
+  void state(A& a) {
+    a(id, kind, blueprint, position, yaw, pitch, roll, velocity, yaw_rate, speed, extent, control);
+  }
 };
 
 struct LightHeadState {
@@ -74,12 +83,20 @@ struct LightHeadState {
   int group = 0;
   LightState state = LightState::Red;
 };
+template <class A>
+void stateOf(A& a, LightHeadState& h) {
+  a(h.head, h.junction, h.group, h.state);
+}
 
 struct Snapshot {
   uint64_t tick = 0;
   double time = 0;
   std::vector<ActorState> actors;
   std::vector<LightHeadState> lights;
+  template <class A>
+  void state(A& a) {
+    a(tick, time, actors, lights);
+  }
 };
 
 class World {
@@ -135,6 +152,18 @@ class World {
 
   // FNV-1a over every actor's exact pose and velocity bits, the lights and the tick.
   uint64_t stateHash() const;
+
+  // Everything that decides the World's future, as bytes (docs/world.md,
+  // "Forks"): the tick, the lights' timing, the last tick's contacts, and
+  // Bullet's state of every actor (bodies, wheels, the contact points
+  // carried into the next step, the order of its arrays). loadState() puts a
+  // World of the same town and config in exactly that state, actors and ids
+  // included; a state of another town or config is a StateError.
+  void saveState(StateWriter& out) const;
+  void loadState(StateReader& in);
+  // A new World in exactly this state: it steps as this one would, and
+  // neither changes the other. The Town is shared.
+  std::unique_ptr<World> fork() const;
 
   // For benchmarks: the raw Bullet step of the same bodies, with the vehicle
   // model's wheel forces (no walker motion, drag, lights or contact reporting).

@@ -32,6 +32,21 @@ inline double gripFactor(const Weather& w) {
 // vehicles' wheel rays, sensors) use: everything must accept it.
 constexpr int kGroupRay = 1, kGroupVehicle = 2, kGroupWalker = 4, kGroupStatic = 8;
 
+// A Town's static collision shapes, built once per Town and shared by all of
+// its Worlds (forks included): Bullet only reads a shape while stepping.
+struct StaticColliders {
+  struct Item {
+    btCollisionShape* shape;
+    btTransform transform;
+    ActorKind kind;
+    int index;
+  };
+  std::unique_ptr<btTriangleMesh> kerb_mesh;  // before the shape that reads it, freed after
+  std::vector<std::unique_ptr<btCollisionShape>> shapes;
+  std::vector<Item> items;  // ground, kerbs, buildings, props: the order bodies are added in
+};
+std::shared_ptr<StaticColliders> staticColliders(const Town& town);
+
 struct Body {
   int id = -1;
   ActorKind kind = ActorKind::Vehicle;
@@ -44,6 +59,19 @@ struct Body {
   Vec2 walk_velocity{0, 0};
   double half_height = 0;  // walkers: capsule centre above its ground
   std::array<double, 3> extent{0, 0, 0};
+  // Vehicles: Bullet's speed at the end of the last tick, which the next
+  // tick's wheel forces read (kept here, as Bullet has no setter for it).
+  double speed_kmh = 0;
+};
+
+// Bullet's world with the arrays whose order decides the next step in reach,
+// so that a restored world can put them in the order the saved one had.
+struct DynWorld : btDiscreteDynamicsWorld {
+  using btDiscreteDynamicsWorld::btDiscreteDynamicsWorld;
+  btAlignedObjectArray<btCollisionObject*>& objects() { return m_collisionObjects; }
+  btAlignedObjectArray<btRigidBody*>& movers() { return m_nonStaticRigidBodies; }
+  btAlignedObjectArray<btActionInterface*>& actions() { return m_actions; }
+  btScalar& localTime() { return m_localTime; }
 };
 
 }  // namespace dt::world_detail
@@ -57,14 +85,13 @@ struct World::Impl {
   btCollisionDispatcher dispatcher{&config};
   btDbvtBroadphase broadphase;
   btSequentialImpulseConstraintSolver solver;
-  btDiscreteDynamicsWorld dyn{&dispatcher, &broadphase, &solver, &config};
+  DynWorld dyn{&dispatcher, &broadphase, &solver, &config};
   std::unique_ptr<btVehicleRaycaster> raycaster;
   btRaycastVehicle::btVehicleTuning tuning;
 
   // Statics.
-  std::vector<std::unique_ptr<btCollisionShape>> static_shapes;
+  std::shared_ptr<StaticColliders> colliders;
   std::vector<std::unique_ptr<btRigidBody>> statics;
-  std::unique_ptr<btTriangleMesh> kerb_mesh;
 
   std::map<int, Body> bodies;  // ordered by id: deterministic iteration
   int next_id = 0;
@@ -74,7 +101,10 @@ struct World::Impl {
   std::map<std::pair<int, std::pair<int, int>>, ContactEvent> tick_contacts;
   bool report = true;
 
-  Impl() = default;
+  // Bullet processes contact pairs and solves contact manifolds in an order
+  // sorted by body, not in the order their history left them, so a world
+  // rebuilt from a saved state steps exactly as the saved one would.
+  Impl() { dyn.getDispatchInfo().m_deterministicOverlappingPairs = true; }
   ~Impl() {
     for (auto& [id, b] : bodies) detach(b);
     for (auto& o : statics) dyn.removeRigidBody(o.get());
@@ -85,19 +115,26 @@ struct World::Impl {
     if (b.body) dyn.removeRigidBody(b.body.get());
   }
 
-  void addStatic(std::unique_ptr<btCollisionShape> shape, const btTransform& tr, ActorKind kind,
-                 int index) {
+  void addStatic(btCollisionShape* shape, const btTransform& tr, ActorKind kind, int index) {
     // Static rigid bodies, not bare collision objects: btDefaultVehicleRaycaster
     // ignores ray hits on anything that is not a btRigidBody.
-    btRigidBody::btRigidBodyConstructionInfo ci(0, nullptr, shape.get());
+    btRigidBody::btRigidBodyConstructionInfo ci(0, nullptr, shape);
     ci.m_startWorldTransform = tr;
     auto obj = std::make_unique<btRigidBody>(ci);
     obj->setUserIndex(static_cast<int>(kind));
     obj->setUserIndex2(index);
     obj->setFriction(0.9);
     dyn.addRigidBody(obj.get(), kGroupStatic, kGroupVehicle | kGroupRay);
-    static_shapes.push_back(std::move(shape));
     statics.push_back(std::move(obj));
+  }
+
+  // An actor's body with the given id (spawn, and a restored state's actors).
+  Body& addVehicle(int id, int blueprint, const btTransform& tr, double grip);
+  Body& addWalker(int id, double radius, double height, const btTransform& tr);
+
+  void keepSpeeds() {
+    for (auto& [id, b] : bodies)
+      if (b.vehicle) b.speed_kmh = b.vehicle->getCurrentSpeedKmHour();
   }
 
   // The town's static bodies: the ground plane (with the wheels' surface

@@ -1,3 +1,6 @@
+#include <map>
+#include <mutex>
+
 #include "world/world_impl.h"
 
 namespace dt {
@@ -31,32 +34,37 @@ class SurfaceRaycaster : public btVehicleRaycaster {
 
 }  // namespace
 
-void World::Impl::addTownStatics(const Town& town) {
-  Impl& I = *this;
+namespace {
+
+std::shared_ptr<StaticColliders> buildColliders(const Town& town) {
+  auto C = std::make_shared<StaticColliders>();
+  const auto add = [&](std::unique_ptr<btCollisionShape> shape, const btTransform& tr,
+                       ActorKind kind, int index) {
+    C->items.push_back({shape.get(), tr, kind, index});
+    C->shapes.push_back(std::move(shape));
+  };
   // Ground.
   {
     btTransform tr;
     tr.setIdentity();
-    I.addStatic(std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), 0), tr, ActorKind::Ground,
-                0);
-    I.raycaster = std::make_unique<SurfaceRaycaster>(town, I.statics.back().get());
+    add(std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), 0), tr, ActorKind::Ground, 0);
   }
   // Raised sidewalks (and their kerbs) as one triangle mesh of prisms.
-  I.kerb_mesh = std::make_unique<btTriangleMesh>();
+  C->kerb_mesh = std::make_unique<btTriangleMesh>();
   auto prism = [&](const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
     const float h = static_cast<float>(kKerbHeight);
     auto v = [](const Vec2& p, float z) {
       return btVector3(static_cast<float>(p.x()), static_cast<float>(p.y()), z);
     };
-    I.kerb_mesh->addTriangle(v(a, h), v(b, h), v(c, h));
-    I.kerb_mesh->addTriangle(v(a, h), v(c, h), v(d, h));
+    C->kerb_mesh->addTriangle(v(a, h), v(b, h), v(c, h));
+    C->kerb_mesh->addTriangle(v(a, h), v(c, h), v(d, h));
     const Vec2* q[4] = {&a, &b, &c, &d};
     for (int i = 0; i < 4; ++i) {
       const Vec2& p0 = *q[i];
       const Vec2& p1 = *q[(i + 1) % 4];
       if ((p1 - p0).norm() < 1e-4) continue;
-      I.kerb_mesh->addTriangle(v(p0, 0), v(p1, 0), v(p1, h));
-      I.kerb_mesh->addTriangle(v(p0, 0), v(p1, h), v(p0, h));
+      C->kerb_mesh->addTriangle(v(p0, 0), v(p1, 0), v(p1, h));
+      C->kerb_mesh->addTriangle(v(p0, 0), v(p1, h), v(p0, h));
     }
   };
   for (const auto& s : town.sidewalks()) {
@@ -74,11 +82,10 @@ void World::Impl::addTownStatics(const Town& town) {
     for (size_t i = 0; i + 1 < n; ++i)
       prism(c.area[i], c.area[i + 1], c.area[2 * n - 2 - i], c.area[2 * n - 1 - i]);
   }
-  if (I.kerb_mesh->getNumTriangles() > 0) {
+  if (C->kerb_mesh->getNumTriangles() > 0) {
     btTransform tr;
     tr.setIdentity();
-    I.addStatic(std::make_unique<btBvhTriangleMeshShape>(I.kerb_mesh.get(), true), tr,
-                ActorKind::Kerb, 0);
+    add(std::make_unique<btBvhTriangleMeshShape>(C->kerb_mesh.get(), true), tr, ActorKind::Kerb, 0);
   }
   // Buildings and props.
   for (size_t i = 0; i < town.buildings().size(); ++i) {
@@ -87,8 +94,8 @@ void World::Impl::addTownStatics(const Town& town) {
     tr.setIdentity();
     tr.setOrigin(btVector3(b.centre.x(), b.centre.y(), b.height / 2));
     tr.setRotation(btQuaternion(btVector3(0, 0, 1), b.yaw));
-    I.addStatic(std::make_unique<btBoxShape>(btVector3(b.length / 2, b.width / 2, b.height / 2)),
-                tr, ActorKind::Building, static_cast<int>(i));
+    add(std::make_unique<btBoxShape>(btVector3(b.length / 2, b.width / 2, b.height / 2)), tr,
+        ActorKind::Building, static_cast<int>(i));
   }
   for (size_t i = 0; i < town.props().size(); ++i) {
     const Prop& p = town.props()[i];
@@ -96,9 +103,33 @@ void World::Impl::addTownStatics(const Town& town) {
     btTransform tr;
     tr.setIdentity();
     tr.setOrigin(btVector3(p.p.x(), p.p.y(), h / 2));
-    I.addStatic(std::make_unique<btCylinderShapeZ>(btVector3(p.radius, p.radius, h / 2)), tr,
-                ActorKind::Prop, static_cast<int>(i));
+    add(std::make_unique<btCylinderShapeZ>(btVector3(p.radius, p.radius, h / 2)), tr,
+        ActorKind::Prop, static_cast<int>(i));
   }
+  return C;
+}
+
+}  // namespace
+
+std::shared_ptr<StaticColliders> world_detail::staticColliders(const Town& town) {
+  // Weakly held: the shapes live while a World of the Town does.
+  static std::mutex mutex;
+  static std::map<const Town*, std::weak_ptr<StaticColliders>> cache;
+  std::lock_guard<std::mutex> lock(mutex);
+  for (auto it = cache.begin(); it != cache.end();)
+    it = it->second.expired() ? cache.erase(it) : std::next(it);
+  if (auto kept = cache[&town].lock()) return kept;
+  auto built = buildColliders(town);
+  cache[&town] = built;
+  return built;
+}
+
+void World::Impl::addTownStatics(const Town& town) {
+  colliders = staticColliders(town);
+  for (const StaticColliders::Item& it : colliders->items)
+    addStatic(it.shape, it.transform, it.kind, it.index);
+  // The ground is the first static.
+  raycaster = std::make_unique<SurfaceRaycaster>(town, statics.front().get());
 }
 
 }  // namespace dt

@@ -44,6 +44,11 @@ class Observer {
   bool privileged() const { return privileged_; }
   const RouteCursor& cursor() const { return cursor_; }
   double renderSeconds() const { return render_s_; }
+  // Forks: the route cursor and the last tick's snapshot (the flow's past).
+  template <class A>
+  void state(A& a) {
+    a(cursor_, last_snap_, last_ego_);
+  }
 
  private:
   TownPtr town_;

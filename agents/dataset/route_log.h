@@ -18,6 +18,10 @@ struct Infraction {
   double t = 0;  // seconds into the route
   // Collisions: what was hit (vehicle, parked car, walker, building, or a prop's kind).
   std::string with;
+  template <class A>
+  void state(A& a) {
+    a(type, t, with);
+  }
 };
 
 struct RouteLog {
@@ -26,6 +30,10 @@ struct RouteLog {
   double outside_lanes_m = 0;       // of the distance completed
   bool completed = false;
   std::vector<Infraction> infractions;
+  template <class A>
+  void state(A& a) {
+    a(route_length_m, distance_completed_m, outside_lanes_m, completed, infractions);
+  }
 };
 
 }  // namespace dt

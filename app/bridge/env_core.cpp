@@ -4,6 +4,7 @@
 #include <cstring>
 #include <map>
 #include <mutex>
+#include <sstream>
 #include <stdexcept>
 
 #include "agents/collect/observer.h"
@@ -82,16 +83,18 @@ struct EnvCore::Car {
 // episode's end is the cars' (EnvCore decides), not any one monitor's.
 class EnvCore::CarSinks : public EpisodeSink {
  public:
-  explicit CarSinks(std::vector<std::unique_ptr<Car>>& cars) : cars_(cars) {}
+  explicit CarSinks(std::vector<std::unique_ptr<Car>>& cars) : cars_(&cars) {}
+  // The cars' vector moved to another EnvCore (loadState swaps a set-up in).
+  void rebind(std::vector<std::unique_ptr<Car>>& cars) { cars_ = &cars; }
   void begin(const World& w, int) override {
-    for (auto& c : cars_) {
+    for (auto& c : *cars_) {
       c->monitor->begin(w, c->vehicle);
       c->reward->begin(w, c->vehicle);
       c->speed->begin(w, c->vehicle);
     }
   }
   void tick(const World& w, int ego, const VehicleControl& applied) override {
-    for (auto& c : cars_) {
+    for (auto& c : *cars_) {
       if (c->done) continue;
       const VehicleControl u = c->vehicle == ego ? applied : w.actor(c->vehicle).control;
       c->monitor->tick(w, c->vehicle, u);
@@ -99,9 +102,25 @@ class EnvCore::CarSinks : public EpisodeSink {
       c->speed->tick(w, c->vehicle, u);
     }
   }
+  std::string sinkName() const override { return "the cars' monitors"; }
+  // Each car's, in order; the rest of a car is EnvCore's (saveState).
+  void saveState(StateWriter& w) const override {
+    for (const auto& c : *cars_) {
+      c->monitor->saveState(w);
+      c->reward->saveState(w);
+      c->speed->saveState(w);
+    }
+  }
+  void loadState(StateReader& r) override {
+    for (auto& c : *cars_) {
+      c->monitor->loadState(r);
+      c->reward->loadState(r);
+      c->speed->loadState(r);
+    }
+  }
 
  private:
-  std::vector<std::unique_ptr<Car>>& cars_;
+  std::vector<std::unique_ptr<Car>>* cars_;
 };
 
 EnvCore::~EnvCore() = default;
@@ -114,6 +133,11 @@ bool EnvCore::carDone(int k) const { return car(k).done; }
 const RouteLog& EnvCore::log(int k) const { return car(k).monitor->log(); }
 
 void EnvCore::reset(uint64_t route_seed, int repetition) {
+  setUp(route_seed, repetition);
+  observe();
+}
+
+void EnvCore::setUp(uint64_t route_seed, int repetition) {
   episode_.reset();
   sinks_.reset();
   cars_.clear();
@@ -149,7 +173,6 @@ void EnvCore::reset(uint64_t route_seed, int repetition) {
   episode_->begin();
   constants_ = Fields();
   cars_.front()->observer->constants(constants_);
-  observe();
 }
 
 bool EnvCore::done() const {
@@ -234,6 +257,110 @@ void EnvCore::observe() {
     c->info.tick = tick;
     c->info.sim_time = episode_->result().sim_seconds;
   }
+}
+
+namespace {
+
+constexpr const char* kEnvKind = "env";
+
+// What an Env's state is of, field by field: a state fits an EnvCore whose
+// every one is the same.
+std::vector<std::pair<std::string, std::string>> identity(const EnvConfig& c) {
+  const ScenarioSpec& s = c.scene;
+  const auto num = [](double v) {
+    std::ostringstream o;
+    o.precision(17);
+    o << v;
+    return o.str();
+  };
+  return {{"town", c.town},
+          {"weather", s.weather},
+          {"rig", c.rig ? *c.rig : "None"},
+          {"privileged", c.privileged ? "True" : "False"},
+          {"expert", c.expert.empty() ? "None" : c.expert},
+          {"agents", std::to_string(c.agents)},
+          {"route_length_m", num(s.min_route_m) + ", " + num(s.max_route_m)},
+          {"vehicles", std::to_string(s.vehicles)},
+          {"walkers", std::to_string(s.walkers)},
+          {"jaywalkers", num(s.jaywalkers)},
+          {"parked_per_km", std::to_string(s.parked_per_km)},
+          {"max_seconds", num(c.max_seconds)}};
+}
+
+}  // namespace
+
+std::string EnvCore::saveState() const {
+  StateWriter w;
+  w(identity(cfg_), running());
+  if (running()) {
+    w(route_seed_, repetition_, max_ticks_);
+    episode_->saveState(w);
+    for (const auto& c : cars_) {
+      w(c->obs.items, c->info, c->infractions_seen, c->tick_limit, c->done, c->expert_control,
+        c->expert != nullptr);
+      if (c->expert) c->expert->saveState(w);
+      const_cast<Observer&>(*c->observer).state(w);
+    }
+  }
+  return sealState(kEnvKind, w.take());
+}
+
+void EnvCore::loadState(const std::string& sealed) {
+  const std::string what = "the Env's state";
+  const std::string payload = openState(kEnvKind, sealed, what);
+  StateReader r(payload, what);
+  std::vector<std::pair<std::string, std::string>> theirs;
+  bool running = false;
+  r(theirs, running);
+  const auto mine = identity(cfg_);
+  for (size_t i = 0; i < mine.size(); ++i) {
+    if (i >= theirs.size() || theirs[i].first != mine[i].first) r.fail("its options");
+    if (theirs[i].second != mine[i].second)
+      throw StateError(what + " is of an Env with " + mine[i].first + "=" + theirs[i].second +
+                       "; this one has " + mine[i].first + "=" + mine[i].second);
+  }
+  if (theirs.size() != mine.size()) r.fail("its options");
+  if (!running) {
+    r.finish();
+    episode_.reset();
+    sinks_.reset();
+    cars_.clear();
+    scenario_.reset();
+    return;
+  }
+  uint64_t route_seed = 0, max_ticks = 0;
+  int repetition = 0;
+  r(route_seed, repetition, max_ticks);
+  // Into a new set-up of that episode, swapped in once every byte has fitted.
+  EnvCore twin(cfg_);
+  twin.setUp(route_seed, repetition);
+  if (twin.max_ticks_ != max_ticks) r.fail("the tick limit");
+  twin.episode_->loadState(r);
+  for (auto& c : twin.cars_) {
+    bool has_expert = false;
+    r(c->obs.items, c->info, c->infractions_seen, c->tick_limit, c->done, c->expert_control,
+      has_expert);
+    if (has_expert != (c->expert != nullptr)) r.fail("the expert");
+    if (c->expert) c->expert->loadState(r);
+    c->observer->state(r);
+  }
+  r.finish();
+  std::swap(scenario_, twin.scenario_);
+  std::swap(cars_, twin.cars_);
+  std::swap(sinks_, twin.sinks_);
+  std::swap(episode_, twin.episode_);
+  std::swap(constants_, twin.constants_);
+  sinks_->rebind(cars_);
+  if (twin.sinks_) twin.sinks_->rebind(twin.cars_);
+  max_ticks_ = max_ticks;
+  route_seed_ = route_seed;
+  repetition_ = repetition;
+}
+
+std::unique_ptr<EnvCore> EnvCore::fork() const {
+  auto twin = std::make_unique<EnvCore>(cfg_);
+  twin->loadState(saveState());
+  return twin;
 }
 
 const Field* EnvCore::videoFrame() const {

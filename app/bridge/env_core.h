@@ -33,6 +33,10 @@ struct Field {
   Dtype type = Dtype::U8;
   std::vector<size_t> shape;
   std::vector<uint8_t> bytes;
+  template <class A>
+  void state(A& a) {
+    a(name, type, shape, bytes);
+  }
 };
 
 // Collects an observation's fields.
@@ -63,6 +67,11 @@ struct StepInfo {
   uint64_t tick = 0;
   double sim_time = 0;
   std::vector<float> previous_flow;  // bev/flow of the previous observation (privileged)
+  template <class A>
+  void state(A& a) {
+    a(reward, terminated, truncated, infractions, route_completion, driving_score,
+      infraction_penalty, end_reason, tick, sim_time, previous_flow);
+  }
 };
 
 // Throws InputError for an unknown town, weather, rig or planner.
@@ -109,9 +118,20 @@ class EnvCore {
   // The ego's camera picture for people: the first camera's RGB (none without a rig).
   const Field* videoFrame() const;
 
+  // Forks (docs/world.md): the whole environment as sealed bytes, the
+  // current observation included. loadState() puts an EnvCore of the same
+  // town, rig, traffic and options in that state; a state of any other, or a
+  // damaged one, is a StateError naming what does not fit, and changes
+  // nothing. fork() is a new, independent EnvCore in this one's state.
+  std::string saveState() const;
+  void loadState(const std::string& sealed);
+  std::unique_ptr<EnvCore> fork() const;
+
  private:
   struct Car;
   class CarSinks;
+  // A new episode's scenario, cars and loop, not yet observed.
+  void setUp(uint64_t route_seed, int repetition);
   void observe();
   Car& car(int k);
   const Car& car(int k) const;

@@ -10,8 +10,9 @@ from .listing import (agents, blueprints, planners, presets, rigs, styles,
                       suites, towns, weathers)
 from .env import Env
 from .multi import MultiAgentEnv
+from .state import EnvState
 from .evaluate import evaluate
 from . import data
 
-__all__ = ["__version__", "Env", "MultiAgentEnv", "evaluate", "data", "towns", "weathers", "styles", "rigs",
+__all__ = ["__version__", "Env", "MultiAgentEnv", "EnvState", "evaluate", "data", "towns", "weathers", "styles", "rigs",
            "planners", "suites", "agents", "blueprints", "presets"]

@@ -6,10 +6,13 @@ Episode loop; the observation is one frame of the episode file format
 (docs/datasets.md), the reward the Roach reward, the end the leaderboard's.
 """
 
+import copy
+
 import numpy as np
 
 from . import _core
 from .spaces import box, space_of
+from .state import EnvState, checked
 
 
 def make_core(town, weather, rig, route_length_m, vehicles, walkers, jaywalkers,
@@ -105,6 +108,37 @@ class Env:
         """The first camera's RGB frame (H x W x 3, uint8), or None without a rig."""
         self._check_open()
         return self._core.video_frame()
+
+    # forks (docs/python.md) ------------------------------------------------
+    def fork(self):
+        """A new, independent Env in exactly this one's state: driven as this
+        one, it gives the same observations byte for byte."""
+        self._check_open()
+        twin = copy.copy(self)
+        twin._core = self._core.fork()
+        twin._seeds = RouteSeeds(self._seeds.next_seed)
+        twin.metadata = dict(self.metadata)
+        return twin
+
+    def save_state(self):
+        """The whole environment's state (an EnvState: opaque, it pickles)."""
+        self._check_open()
+        extra = {"next_seed": self._seeds.next_seed,
+                 "episode_route_seed": getattr(self, "episode_route_seed", None)}
+        return EnvState("Env", self._core.save_state(), extra)
+
+    def load_state(self, state):
+        """Puts this Env in a saved state (ValueError if it is not one of an
+        Env of the same town, rig, traffic and options)."""
+        self._check_open()
+        state = checked(state, "Env")
+        self._core.load_state(state.core)
+        self._seeds.next_seed = int(state.extra["next_seed"])
+        if state.extra["episode_route_seed"] is not None:
+            self.episode_route_seed = state.extra["episode_route_seed"]
+        if self.observation_space is None and self._core.running:
+            self.observation_space = space_of(self._core.observations()[0][0])
+            self.metadata["render_fps"] = 1.0 / self._core.tick_s
 
     def close(self):
         self._closed = True

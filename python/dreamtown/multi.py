@@ -7,10 +7,13 @@ and walkers; collisions between two of them are infractions of both. It is
 ``Env`` with more cars (the same C++ core; car 0's episode is ``Env``'s).
 """
 
+import copy
+
 import numpy as np
 
 from .env import RouteSeeds, make_core
 from .spaces import box, space_of
+from .state import EnvState, checked
 
 
 class MultiAgentEnv:
@@ -81,6 +84,31 @@ class MultiAgentEnv:
     def render(self):
         """Car 0's first camera frame, or None without a rig."""
         return self._core.video_frame()
+
+    def fork(self):
+        """A new, independent MultiAgentEnv in exactly this one's state."""
+        twin = copy.copy(self)
+        twin._core = self._core.fork()
+        twin._seeds = RouteSeeds(self._seeds.next_seed)
+        twin.agents = list(self.agents)
+        return twin
+
+    def save_state(self):
+        """The whole environment's state (an EnvState: opaque, it pickles)."""
+        extra = {"next_seed": self._seeds.next_seed, "agents": list(self.agents),
+                 "episode_route_seed": getattr(self, "episode_route_seed", None)}
+        return EnvState("MultiAgentEnv", self._core.save_state(), extra)
+
+    def load_state(self, state):
+        """Puts this MultiAgentEnv in a saved state (ValueError if it does not fit)."""
+        state = checked(state, "MultiAgentEnv")
+        self._core.load_state(state.core)
+        self._seeds.next_seed = int(state.extra["next_seed"])
+        self.agents = list(state.extra["agents"])
+        if state.extra["episode_route_seed"] is not None:
+            self.episode_route_seed = state.extra["episode_route_seed"]
+        if self._spaces is None and self._core.running:
+            self._spaces = space_of(self._core.observations()[0][0])
 
     def close(self):
         self._core = None

@@ -3,6 +3,7 @@
 # progress lines and charts.
 add_library(dreamtown_util
   io.cpp
+  state_io.cpp
   yaml_keys.cpp
   progress.cpp
   chart.cpp
