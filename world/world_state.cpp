@@ -29,6 +29,49 @@ void getRaw(StateReader& r, T& v) {
   r.raw(&v, sizeof v);
 }
 
+// Bullet's vectors and transforms have no padding (a btVector3 is four
+// floats, the fourth copied along), so their bytes are their value. Its
+// wheel and contact-point structs have padding, which copies leave
+// undefined: those go field by field.
+void vec(StateWriter& w, const btVector3& v) { putRaw(w, v); }
+void vec(StateReader& r, btVector3& v) { getRaw(r, v); }
+void num(StateWriter& w, const btScalar& v) { w(v); }
+void num(StateReader& r, btScalar& v) { r(v); }
+
+template <class A, class W>
+void wheelFields(A& a, W& w) {
+  auto& rc = w.m_raycastInfo;
+  for (auto* v :
+       {&rc.m_contactNormalWS, &rc.m_contactPointWS, &rc.m_hardPointWS, &rc.m_wheelDirectionWS,
+        &rc.m_wheelAxleWS, &w.m_chassisConnectionPointCS, &w.m_wheelDirectionCS, &w.m_wheelAxleCS})
+    vec(a, *v);
+  for (auto* v : {&w.m_worldTransform.getBasis()[0], &w.m_worldTransform.getBasis()[1],
+                  &w.m_worldTransform.getBasis()[2], &w.m_worldTransform.getOrigin()})
+    vec(a, *v);
+  for (auto* s : {&rc.m_suspensionLength, &w.m_suspensionRestLength1, &w.m_maxSuspensionTravelCm,
+                  &w.m_wheelsRadius, &w.m_suspensionStiffness, &w.m_wheelsDampingCompression,
+                  &w.m_wheelsDampingRelaxation, &w.m_frictionSlip, &w.m_steering, &w.m_rotation,
+                  &w.m_deltaRotation, &w.m_rollInfluence, &w.m_maxSuspensionForce, &w.m_engineForce,
+                  &w.m_brake, &w.m_clippedInvContactDotSuspension, &w.m_suspensionRelativeVelocity,
+                  &w.m_wheelsSuspensionForce, &w.m_skidInfo})
+    num(a, *s);
+  a(rc.m_isInContact, w.m_bIsFrontWheel);
+}
+
+template <class A, class P>
+void pointFields(A& a, P& p) {
+  for (auto* v : {&p.m_localPointA, &p.m_localPointB, &p.m_positionWorldOnB, &p.m_positionWorldOnA,
+                  &p.m_normalWorldOnB, &p.m_lateralFrictionDir1, &p.m_lateralFrictionDir2})
+    vec(a, *v);
+  for (auto* s :
+       {&p.m_distance1, &p.m_combinedFriction, &p.m_combinedRollingFriction,
+        &p.m_combinedSpinningFriction, &p.m_combinedRestitution, &p.m_appliedImpulse, &p.m_prevRHS,
+        &p.m_appliedImpulseLateral1, &p.m_appliedImpulseLateral2, &p.m_contactMotion1,
+        &p.m_contactMotion2, &p.m_contactCFM, &p.m_contactERP, &p.m_frictionCFM})
+    num(a, *s);
+  a(p.m_partId0, p.m_partId1, p.m_index0, p.m_index1, p.m_contactPointFlags, p.m_lifeTime);
+}
+
 struct Layout {
   uint32_t scalar = sizeof(btScalar), transform = sizeof(btTransform),
            point = sizeof(btManifoldPoint), wheel = sizeof(btWheelInfo);
@@ -99,12 +142,9 @@ void World::saveState(StateWriter& w) const {
     if (b.vehicle) {
       w(b.vehicle->getNumWheels());
       for (int i = 0; i < b.vehicle->getNumWheels(); ++i) {
-        btWheelInfo wi = b.vehicle->getWheelInfo(i);
-        const bool on_ground = wi.m_raycastInfo.m_groundObject != nullptr;
-        wi.m_raycastInfo.m_groundObject = nullptr;  // no addresses in the bytes
-        wi.m_clientInfo = nullptr;
-        putRaw(w, wi);
-        w(on_ground);
+        const btWheelInfo& wi = b.vehicle->getWheelInfo(i);
+        wheelFields(w, wi);
+        w(wi.m_raycastInfo.m_groundObject != nullptr);  // no addresses in the bytes
       }
     }
   }
@@ -134,11 +174,7 @@ void World::saveState(StateWriter& w) const {
   for (const btPersistentManifold* m : touching) {
     w(m->getBody0()->getWorldArrayIndex(), m->getBody1()->getWorldArrayIndex(),
       m->getNumContacts());
-    for (int c = 0; c < m->getNumContacts(); ++c) {
-      btManifoldPoint p = m->getContactPoint(c);
-      p.m_userPersistentData = nullptr;
-      putRaw(w, p);
-    }
+    for (int c = 0; c < m->getNumContacts(); ++c) pointFields(w, m->getContactPoint(c));
   }
 }
 
@@ -231,7 +267,7 @@ void World::loadState(StateReader& r) {
       r.check(n == 4, std::to_string(n) + " wheels");
       s.wheels.resize(4);
       for (auto& [wi, on_ground] : s.wheels) {
-        getRaw(r, wi);
+        wheelFields(r, wi);
         r(on_ground);
       }
     }
@@ -262,7 +298,7 @@ void World::loadState(StateReader& r) {
                 m.b < static_cast<int>(n_objects),
             "a contact between bodies " + std::to_string(m.a) + " and " + std::to_string(m.b));
     m.points.resize(static_cast<size_t>(n));
-    for (btManifoldPoint& p : m.points) getRaw(r, p);
+    for (btManifoldPoint& p : m.points) pointFields(r, p);
   }
 
   // The World: its actors rebuilt in id order (the order they were made in,
