@@ -34,6 +34,8 @@ class WorldModel {
   // The actions the model would take itself over `steps` model steps,
   // rolled out in imagination from its belief (its own plan).
   virtual std::vector<ModelAction> plan(int steps) = 0;
+  // Whether plan() is there (a Python model may leave it out: no `own` branch).
+  virtual bool plans() const { return true; }
   // A privileged model (the tests' oracle) may drive the simulator: before
   // each fork, `imagine` hands it a function that drives a branch of the
   // episode with `actions` and returns the true class maps at its size.

@@ -223,6 +223,38 @@ int benchFork(const BenchForkArgs& a) {
   return r.bit_exact ? 0 : 1;
 }
 
+int imagineCommand(const ImagineArgs& a) {
+  MileAgents mile;
+  const LearnedAgents kinds = mile.kinds();
+  ImagineRequest r = a.r;
+  r.agents = parseAgentSpecs(a.agents, kinds);
+  r.branches.clear();
+  std::stringstream list(a.branches);
+  for (std::string b; std::getline(list, b, ',');)
+    if (!b.empty()) r.branches.push_back(b);
+  const json j = runImagine(r, kinds);
+  std::printf("imagine: suite %s, a fork every %.1f s, %d model steps a branch\n",
+              j["suite"].get<std::string>().c_str(), r.every_s, r.horizon);
+  for (const json& ag : j["agents"]) {
+    const json& s = ag["action_sensitivity"];
+    std::printf("  %s: %d forks, action sensitivity %.3f [%.3f, %.3f]\n",
+                ag["agent"].get<std::string>().c_str(), ag["forks"].get<int>(),
+                s["mean"].get<double>(), s["ci95"][0].get<double>(), s["ci95"][1].get<double>());
+    std::printf("    %-8s %8s %8s %8s %8s  (IoU at the last step)\n", "branch", "road", "vehicle",
+                "walker", "lights");
+    for (const auto& [b, v] : ag["branches"].items()) {
+      const auto last = [&](const char* c) {
+        const json& steps = v["iou"][c];
+        return steps.empty() ? 0.0 : steps.back()["mean"].get<double>();
+      };
+      std::printf("    %-8s %8.3f %8.3f %8.3f %8.3f\n", b.c_str(), last("road"), last("vehicle"),
+                  last("pedestrian"), last("lights"));
+    }
+  }
+  if (!a.json.empty()) writeJson(a.json, j);
+  return 0;
+}
+
 int evalCommand(const EvalArgs& a) {
   int shard = 0, shards = 1;
   parseShard(a.shard, shard, shards);

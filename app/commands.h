@@ -10,6 +10,7 @@
 #include "bench/fork_bench.h"
 #include "bench/sim_bench.h"
 #include "bench/soak.h"
+#include "eval/imagine.h"
 #include "learning/bev_eval.h"
 #include "learning/trainer.h"
 #include "world/towns/town_map.h"
@@ -53,6 +54,11 @@ struct EvalArgs {
   std::string agents, shard = "0/1", json;
 };
 int evalCommand(const EvalArgs& a);
+struct ImagineArgs {
+  ImagineRequest r;  // but its agents and branches, parsed from these
+  std::string agents, branches = "own,expert,brake,keep,left,right", json;
+};
+int imagineCommand(const ImagineArgs& a);
 int evalBevCommand(const std::string& agent, BevEvalOptions o, const std::string& json_path);
 struct CollectArgs {
   CollectOptions o;  // but its towns, weathers and shard, parsed from these

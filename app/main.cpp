@@ -243,6 +243,29 @@ void addEval(CLI::App& app, Commands& cmds) {
   cmds.add(ev, [ea] { return dt::app::evalCommand(*ea); });
 }
 
+void addImagine(CLI::App& app, Commands& cmds) {
+  auto* im = app.add_subcommand(
+      "imagine", "score a world model's imagined futures against forked, driven branches");
+  auto a = std::make_shared<dt::app::ImagineArgs>();
+  im->add_option("--agent", a->agents, "agent spec(s) with a world model (mile:...)")->required();
+  im->add_option("--suite", a->r.suite, "a suite name or YAML file (as eval's)")
+      ->capture_default_str();
+  im->add_option("--every", a->r.every_s, "simulated seconds between forks")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  im->add_option("--horizon", a->r.horizon, "model steps each branch is driven and imagined")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
+  im->add_option("--branches", a->branches, "comma separated: own,expert,brake,keep,left,right")
+      ->capture_default_str();
+  im->add_option("--repetitions", a->r.repetitions, "repetitions per route")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
+  im->add_option("--out", a->r.out, "write the IoU chart and one fork's BEVs to DIR");
+  im->add_option("--json", a->json, "write the figures to FILE");
+  cmds.add(im, [a] { return dt::app::imagineCommand(*a); });
+}
+
 void addEvalBev(CLI::App& app, Commands& cmds) {
   auto* evb = app.add_subcommand(
       "eval-bev", "offline BEV IoU of a run: observed frames, then imagined futures");
@@ -516,6 +539,7 @@ int main(int argc, char** argv) {
   addBenchLearning(*bench, cmds);
   addBenchPython(*bench, cmds);
   addEval(app, cmds);
+  addImagine(app, cmds);
   addEvalBev(app, cmds);
   addCollect(app, cmds);
   addTrain(app, cmds);

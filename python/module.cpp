@@ -13,7 +13,9 @@
 #include "app/bridge/env_core.h"
 #include "app/bridge/eval_run.h"
 #include "app/bridge/python_agent.h"
+#include "app/bridge/python_world_model.h"
 #include "app/bridge/registry.h"
+#include "eval/imagine.h"
 #include "python/sequences_binding.h"
 #include "world/util/input_error.h"
 
@@ -94,6 +96,29 @@ py::object evaluate(const py::dict& agents, const std::string& suite, int repeti
   {
     py::gil_scoped_release nogil;
     j = dt::app::runEval(r, kinds, nullptr);
+  }
+  return fromJson(j);
+}
+
+// dreamtown.evaluate_world_model: `model` scored by `imagine` (eval/imagine.h)
+// under `name`; returns `imagine --json`'s figures.
+py::object evaluateWorldModel(py::object model, const std::string& name, const std::string& suite,
+                              const std::vector<std::string>& branches, int horizon, double every,
+                              int repetitions, const std::string& out) {
+  dt::LearnedAgents kinds;
+  kinds.kinds.push_back(dt::py::pythonWorldModels({{name, model}}));
+  dt::ImagineRequest r;
+  r.suite = suite;
+  r.agents = {name};
+  r.branches = branches;
+  r.horizon = horizon;
+  r.every_s = every;
+  r.repetitions = repetitions;
+  r.out = out;
+  nlohmann::json j;
+  {
+    py::gil_scoped_release nogil;
+    j = dt::runImagine(r, kinds);
   }
   return fromJson(j);
 }
@@ -263,6 +288,9 @@ PYBIND11_MODULE(_core, m) {
         "the items of one registry, as `dreamtown list WHAT --json` gives them");
   m.def("registry_names", &dt::app::registryNames);
   dt::py_bindings::addSequences(m);
+  m.def("evaluate_world_model", &evaluateWorldModel, py::arg("model"), py::arg("name"),
+        py::arg("suite"), py::arg("branches"), py::arg("horizon"), py::arg("every"),
+        py::arg("repetitions"), py::arg("out"));
   m.def("evaluate", &evaluate, py::arg("agents"), py::arg("suite"), py::arg("repetitions"),
         py::arg("out"), py::arg("video"), py::arg("bev_iou"),
         "runs `dreamtown eval` on these agents; returns its summary JSON");

@@ -25,6 +25,7 @@ add_executable(dreamtown_tests
   test_opendrive.cpp
   test_world.cpp
   test_fork.cpp
+  test_imagine.cpp
   test_bev.cpp
   test_route.cpp
   test_leaderboard.cpp

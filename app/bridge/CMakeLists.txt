@@ -3,7 +3,8 @@
 # agents of the Episode loop (`eval --agent python:...`), the registries
 # `list` prints, and one evaluation run (eval's and dreamtown.evaluate's).
 # pybind11's headers, no libpython: the extension and the CLI bring their own.
-add_library(dreamtown_bridge env_core.cpp convert.cpp python_agent.cpp registry.cpp eval_run.cpp)
+add_library(dreamtown_bridge env_core.cpp convert.cpp python_agent.cpp python_world_model.cpp
+  registry.cpp eval_run.cpp)
 target_include_directories(dreamtown_bridge PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dreamtown_bridge
   PUBLIC dreamtown_collect dreamtown_eval pybind11::pybind11 nlohmann_json::nlohmann_json

@@ -46,9 +46,10 @@ Sensors sensorsOf(pyb::handle agent, const std::string& name) {
 }
 
 PythonAgent::PythonAgent(pyb::object agent, std::string name, const TownPtr& town,
-                         const Route& route, Scenario* scenario, const Sensors& sensors)
+                         const Route& route, Scenario* scenario, const Sensors& sensors,
+                         bool needs_act)
     : agent_(std::move(agent)), name_(std::move(name)), town_(town), route_length_m_(route.length) {
-  if (!pyb::hasattr(agent_, "act"))
+  if (needs_act && !pyb::hasattr(agent_, "act"))
     throw InputError("agent '" + name_ + "' has no act(obs) method");
   std::optional<Rig> rig;
   if (sensors.rig) rig = loadRig(*sensors.rig);
@@ -99,7 +100,7 @@ void PythonAgent::tick(const World& world, int ego, const VehicleControl&) {
   observer_->observe(world, ego, obs_);
 }
 
-VehicleControl PythonAgent::act(const World& world, int vehicle) {
+std::vector<Field> PythonAgent::observation(const World& world, int vehicle) {
   std::vector<Field> fields = obs_.items;
   if (expert_) {
     Fields labels;
@@ -109,6 +110,11 @@ VehicleControl PythonAgent::act(const World& world, int vehicle) {
     fields.insert(fields.end(), labels.items.begin(), labels.items.end());
   }
   fields.insert(fields.end(), constants_.items.begin(), constants_.items.end());
+  return fields;
+}
+
+VehicleControl PythonAgent::act(const World& world, int vehicle) {
+  std::vector<Field> fields = observation(world, vehicle);
   pyb::gil_scoped_acquire gil;
   pyb::object out;
   try {

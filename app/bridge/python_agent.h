@@ -43,7 +43,7 @@ class PythonAgent : public Agent, public EpisodeSink {
  public:
   // The GIL must be held.
   PythonAgent(pybind11::object agent, std::string name, const TownPtr& town, const Route& route,
-              Scenario* scenario, const Sensors& sensors);
+              Scenario* scenario, const Sensors& sensors, bool needs_act = true);
   ~PythonAgent() override;
 
   std::string name() const override { return name_; }
@@ -52,8 +52,11 @@ class PythonAgent : public Agent, public EpisodeSink {
   void begin(const World& world, int ego) override;
   void tick(const World& world, int ego, const VehicleControl& applied) override;
 
- private:
+ protected:
   [[noreturn]] void fail(const std::string& what) const;
+  // What Env would show the object now (the last tick's observation, the
+  // expert's labels where asked for, the episode's constants). GIL not held.
+  std::vector<Field> observation(const World& world, int vehicle);
   pybind11::object agent_;
   std::string name_;
   TownPtr town_;

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "agents/route_cursor.h"
+#include "agents/world_model.h"
 #include "learning/config/mile_config.h"
 #include "learning/data/sequences.h"
 #include "learning/model/mile_model.h"
@@ -75,11 +76,62 @@ struct MileDriver::Impl {
 
 namespace {
 
-class MilePolicy : public Agent {
+class MilePolicy : public Agent, public WorldModel {
  public:
   MilePolicy(MileDriver::Impl& d, const TownPtr& town, const Route& route)
       : d_(d), town_(town), cursor_(route, *town) {}
   std::string name() const override { return d_.spec.spec; }
+
+  // The world model (agents/world_model.h): the RSSM's prior rolled from the
+  // belief of the last model step on given actions, each state's mean decoded.
+  WorldModel* worldModel() override {
+    return d_.model->rssm && d_.model->bev_decoder ? this : nullptr;
+  }
+  double modelHz() const override { return d_.model_hz; }
+  int bevSize() const override {
+    if (bev_size_ == 0) {
+      torch::NoGradGuard ng;
+      const int64_t L = d_.cfg.rssm.hidden + d_.cfg.rssm.state;
+      bev_size_ = static_cast<int>(d_.model->decodeBev(torch::zeros({1, L})).logits.size(-1));
+    }
+    return bev_size_;
+  }
+  bool stepped() const override { return stepped_; }
+  std::vector<ClassMap> imagine(const std::vector<ModelAction>& actions) override {
+    torch::NoGradGuard ng;
+    auto [h, s] = nextBelief();
+    std::vector<Tensor> latents;
+    for (const ModelAction& a : actions) {
+      h = d_.model->rssm->transition(h, s, actionTensor(a.acceleration, a.steering));
+      s = d_.model->rssm->prior(h).mu;
+      latents.push_back(torch::cat({h, s}, -1));
+    }
+    std::vector<ClassMap> out;
+    if (latents.empty()) return out;
+    const Tensor cls = d_.model->decodeBev(torch::cat(latents, 0))
+                           .logits.argmax(1)
+                           .to(torch::kUInt8)
+                           .contiguous();  // (T, S, S)
+    for (int64_t t = 0; t < cls.size(0); ++t) {
+      const Tensor m = cls[t];
+      out.emplace_back(m.data_ptr<uint8_t>(), m.data_ptr<uint8_t>() + m.numel());
+    }
+    return out;
+  }
+  std::vector<ModelAction> plan(int steps) override {
+    torch::NoGradGuard ng;
+    auto [h, s] = nextBelief();
+    std::vector<ModelAction> out;
+    for (int k = 0; k < steps; ++k) {
+      const Tensor a = d_.model->act(torch::cat({h, s}, -1), state_.read);
+      const Tensor c = a.reshape({-1}).to(torch::kDouble);
+      out.push_back(
+          {std::clamp(c[0].item<double>(), -1.0, 1.0), std::clamp(c[1].item<double>(), -1.0, 1.0)});
+      h = d_.model->rssm->transition(h, s, a);
+      s = d_.model->rssm->prior(h).mu;
+    }
+    return out;
+  }
   void keepView() override { keep_view_ = true; }
   const AgentView* belief() const override { return keep_view_ ? &view_ : nullptr; }
 
@@ -216,6 +268,20 @@ class MilePolicy : public Agent {
     return a;
   }
 
+  static Tensor actionTensor(double acceleration, double steering) {
+    return torch::tensor({static_cast<float>(acceleration), static_cast<float>(steering)})
+        .reshape({1, 2});
+  }
+  // The belief one model step on from the last one, imagined: the prior after
+  // the control the car drives until the next step (the one applied).
+  std::pair<Tensor, Tensor> nextBelief() const {
+    if (!state_.h.defined())
+      throw std::logic_error("MilePolicy::imagine: the model has not stepped yet");
+    const Tensor h = d_.model->rssm->transition(state_.h, state_.s,
+                                                actionTensor(last_.acceleration(), last_.steer));
+    return {h, d_.model->rssm->prior(h).mu};
+  }
+
   MileDriver::Impl& d_;
   TownPtr town_;
   RouteCursor cursor_;
@@ -229,6 +295,7 @@ class MilePolicy : public Agent {
   AgentView view_;
   std::vector<std::vector<std::vector<uint8_t>>> futures_;  // [sample][step] class maps
   int future_step_ = 0;  // model steps since the last roll-out; 0 before the first
+  mutable int bev_size_ = 0;
 };
 
 }  // namespace

@@ -11,8 +11,8 @@ from .listing import (agents, blueprints, planners, presets, rigs, styles,
 from .env import Env
 from .multi import MultiAgentEnv
 from .state import EnvState
-from .evaluate import evaluate
+from .evaluate import evaluate, evaluate_world_model
 from . import data
 
-__all__ = ["__version__", "Env", "MultiAgentEnv", "EnvState", "evaluate", "data", "towns", "weathers", "styles", "rigs",
+__all__ = ["__version__", "Env", "MultiAgentEnv", "EnvState", "evaluate", "evaluate_world_model", "data", "towns", "weathers", "styles", "rigs",
            "planners", "suites", "agents", "blueprints", "presets"]

@@ -8,7 +8,7 @@ A chart is a dict (the JSON the C++ side writes, docs/architecture.md):
          "categories": [str],      # bars: one label per bar group
          "edges": [float],         # histogram: bin edges, one more than counts
          "series": [{"name": str, "x": [...], "y": [...],
-                     "lo": [...], "hi": [...],  # bars: an interval per bar
+                     "lo": [...], "hi": [...],  # an interval per bar or point (whiskers)
                      "color": "#rrggbb", "colors": ["#rrggbb", ...],  # or "C0"..."C9"
                      "smooth": int,          # lines: moving-average window
                      "dashed": bool}]}]}
@@ -170,6 +170,14 @@ def _lines(ax, p):
                            marker="o" if len(x) <= 12 else None, markersize=4,
                            markeredgecolor="#555555" if outline else colour,
                            path_effects=outline)
+        lo, hi = s.get("lo", []), s.get("hi", [])
+        if lo or hi:
+            lo, hi = _floats(lo, what + " lo"), _floats(hi, what + " hi")
+            if len(lo) != len(x) or len(hi) != len(x):
+                raise ValueError(f"{what}: give lo and hi for each of its {len(x)} points")
+            ax.errorbar(x, y, yerr=[[max(0.0, a - b) for a, b in zip(y, lo)],
+                                    [max(0.0, b - a) for a, b in zip(y, hi)]],
+                        fmt="none", ecolor=colour, elinewidth=1.0, capsize=3)
         if name:
             handles.append(h)
         xs += x
