@@ -59,10 +59,21 @@ std::string DrivenScenario::saveState() const {
 
 void DrivenScenario::loadState(const std::string& sealed) {
   const std::string payload = openState(kKind, sealed, "the scene's state");
-  StateReader r(payload, "the scene's state");
-  episode_.loadState(r);
-  cursor_.state(r);
-  r.finish();
+  const auto load = [this](const std::string& bytes) {
+    StateReader r(bytes, "the scene's state");
+    episode_.loadState(r);
+    cursor_.state(r);
+    r.finish();
+  };
+  // A state can be found not to fit halfway (a walker's after the World's):
+  // then the scene goes back to where it was.
+  const std::string before = openState(kKind, saveState(), "the scene's state");
+  try {
+    load(payload);
+  } catch (...) {
+    load(before);
+    throw;
+  }
 }
 
 std::unique_ptr<DrivenScenario> DrivenScenario::fork() const {

@@ -142,8 +142,10 @@ TEST(EpisodeFork, ForkOfAForkAndSaveRestoreSave) {
 // score figures and infractions.
 TEST(EpisodeFork, MonitorsEndTheForkAsTheOriginal) {
   ScenarioSpec spec = busy(6);
+  spec.vehicles = 20;
+  spec.walkers = 30;
   spec.min_route_m = 150;
-  spec.max_route_m = 300;
+  spec.max_route_m = 250;
   DrivenScenario scene(harbor(), spec, true);
   for (int i = 0; i < 40; ++i) scene.step();
   auto twin = scene.fork();

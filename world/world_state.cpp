@@ -8,6 +8,7 @@
 // boxes overlap, a kept one may hold a few more whose boxes drifted apart,
 // and those carry no contact points; with Bullet's sorted pair order
 // (World::Impl) the two step alike.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -285,6 +286,23 @@ void World::loadState(StateReader& r) {
   objects.resize(static_cast<size_t>(n_objects - I.statics.size()));
   for (int& id : objects) r(id);
   const std::vector<int> movers = ids(saved.size()), actions = ids(saved.size());
+  // Each array must hold each of its actors once, so that nothing below can
+  // fail once the World has begun to change.
+  {
+    std::vector<int> all, vehicles;
+    for (const Saved& s : saved) {
+      all.push_back(s.meta.id);
+      if (s.meta.kind == ActorKind::Vehicle) vehicles.push_back(s.meta.id);
+    }
+    const auto same = [](std::vector<int> a, const std::vector<int>& b) {
+      std::sort(a.begin(), a.end());
+      return a == b;  // b is sorted: saved in id order
+    };
+    r.check(same(objects, all), "the order of Bullet's objects");
+    // (A walker is kinematic and has no mass: Bullet counts it as static.)
+    r.check(same(movers, vehicles), "the order of Bullet's moving bodies");
+    r.check(same(actions, vehicles), "the order of the vehicles' actions");
+  }
   struct SavedManifold {
     int a = -1, b = -1;
     std::vector<btManifoldPoint> points;

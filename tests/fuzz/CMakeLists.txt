@@ -9,6 +9,7 @@ set(DT_FUZZ_RUNS_episode_file 1500 CACHE STRING "executions of the episode file 
 set(DT_FUZZ_RUNS_manifest 50000 CACHE STRING "executions of the manifest fuzzer's short run")
 set(DT_FUZZ_RUNS_score_log 50000 CACHE STRING "executions of the score log fuzzer's short run")
 set(DT_FUZZ_RUNS_opendrive 20000 CACHE STRING "executions of the OpenDRIVE fuzzer's short run")
+set(DT_FUZZ_RUNS_state 20000 CACHE STRING "executions of the state fuzzer's short run")
 
 function(dt_fuzzer name)
   add_executable(fuzz_${name} fuzz_${name}.cpp)
@@ -31,3 +32,4 @@ dt_fuzzer(episode_file dreamtown_dataset)
 dt_fuzzer(manifest dreamtown_dataset)
 dt_fuzzer(score_log dreamtown_eval)
 dt_fuzzer(opendrive dreamtown_towns)
+dt_fuzzer(state dreamtown_agents dreamtown_towns)

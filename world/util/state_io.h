@@ -62,7 +62,9 @@ class StateWriter {
     (put(v), ...);
   }
   // Bytes as they are in memory (a Bullet struct of this build).
-  void raw(const void* p, size_t n) { out_.append(static_cast<const char*>(p), n); }
+  void raw(const void* p, size_t n) {
+    if (n > 0) out_.append(static_cast<const char*>(p), n);  // an empty vector's data() may be null
+  }
   const std::string& bytes() const { return out_; }
   std::string take() { return std::move(out_); }
 
@@ -138,6 +140,7 @@ class StateReader {
   }
   void raw(void* p, size_t n) {
     need(n);
+    if (n == 0) return;  // an empty vector's data() may be null
     std::memcpy(p, p_, n);
     p_ += n;
   }
