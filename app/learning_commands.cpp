@@ -52,6 +52,7 @@ void printBevTable(const std::string& agent, const BevEvalOptions& o, const BevE
     row(name, r.future[s]);
   }
   row("imagined mean", r.future_mean);
+  row("own actions (no truth)", r.future_own_actions);
   char near[48];
   std::snprintf(near, sizeof near, "observed, %.0f m", r.near_m);
   row(near, r.observed_near);
@@ -166,6 +167,7 @@ void addBevJson(const BevEvalResult& r, json& j) {
   j["observed"] = r.observed;
   j["future"] = r.future;
   j["future_mean"] = r.future_mean;
+  j["future_own_actions"] = r.future_own_actions;
   j["near"] = {{"metres", r.near_m},
                {"observed", r.observed_near},
                {"future_mean", r.future_mean_near},

@@ -462,15 +462,19 @@ Tensor ownActions(mile::MileModel& model, const mile::Observation& ctx, int cont
 }
 
 // The batch's decoded BEV at the decoder's size: the observed frames (posterior
-// mean) and one imagined future from the last of them.
+// mean) and the future imagined from the last of them along the actions the
+// file recorded (the expert's, which made the labels' future), each state the
+// prior's mean. With `own`, along the policy's own actions instead, sampled:
+// a future the file has no truth of (docs/evaluation.md).
 DecodedFrames decode(mile::MileModel& model, const mile::MileOutput& out, const mile::Batch& b,
-                     int label_size, int context, int horizon) {
+                     int label_size, int context, int horizon, bool own = false) {
   DecodedFrames d;
   d.S = static_cast<int>(out.bev.logits.size(-1));
   d.t = mile::downsampleTargets(b.targets, label_size / d.S);
   d.observed = out.bev.logits.argmax(2);
-  d.im = model->imagine(out.h.select(1, context - 1), out.s.select(1, context - 1), horizon, 1,
-                        mile::stepOf(out.read, context - 1));
+  const Tensor h = out.h.select(1, context - 1), s = out.s.select(1, context - 1);
+  d.im = own ? model->imagine(h, s, horizon, 1, mile::stepOf(out.read, context - 1))
+             : model->imagineWith(h, s, b.applied.slice(1, context - 1, context - 1 + horizon));
   d.future = d.im.bev.logits.select(1, 0).argmax(2);  // (B, horizon, S, S)
   return d;
 }
@@ -507,7 +511,7 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
   NearRange near(cfg, r.near_m);
   std::optional<PerfectLiftIou> ceiling;
   if (o.ceiling) ceiling.emplace(cfg);
-  DecodedIou decoded(o.horizon);
+  DecodedIou decoded(o.horizon), decoded_own(o.horizon);
   VpqPair vpq(o.horizon);
   CameraIou camera;
   ActionErrors actions;
@@ -527,6 +531,8 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
       const DecodedFrames d = decode(model, out, b, sb.bev, o.context, o.horizon);
       decoded.add(d, out, b, sb.bev, seen, o.context, near);
       vpq.add(d, out, o.context, near);
+      decoded_own.add(decode(model, out, b, sb.bev, o.context, o.horizon, true), out, b, sb.bev,
+                      seen, o.context, near);
     }
     if (out.camera.defined()) camera.add(out.camera, b.targets.semantic.slice(1, 0, o.context));
     const Tensor expert = b.targets.action.slice(1, 0, o.context);
@@ -552,6 +558,9 @@ BevEvalResult evaluateBev(const BevEvalOptions& o) {
   if (spec.semantic) camera.finish(r);
   if (!bev) return r;
   decoded.finish(r, o.ceiling, !model->lifted_head.is_empty());
+  BevEvalResult own;
+  decoded_own.finish(own, false, false);
+  r.future_own_actions = own.future_mean;
   if (ceiling) ceiling->finish(r);
   vpq.finish(r);
   return r;

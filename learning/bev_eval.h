@@ -32,6 +32,11 @@ struct BevEvalResult {
   std::vector<double> observed;             // IoU per class over the context frames
   std::vector<std::vector<double>> future;  // [step][class] IoU of the imagined frames
   std::vector<double> future_mean;          // per class over the horizon
+  // The future imagined along the policy's own actions instead of the file's
+  // (sampled from the prior), against the file's labels, which another
+  // future made: a figure of its own, not a prediction's accuracy. Per class
+  // over the horizon. `dreamtown imagine` scores own actions against a truth.
+  std::vector<double> future_own_actions;
   // The same inside FIERY's short range, a 30 m x 30 m square centred on the
   // ego, clipped to our grid (which reaches 6.4 m behind the ego, 32 m ahead).
   // FIERY's 100 m range has no counterpart: our labels span 38.4 m.

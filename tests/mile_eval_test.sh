@@ -50,7 +50,8 @@ import json, sys
 j = json.load(open(sys.argv[1]))
 assert j["classes"] == ["road", "lane_marking", "vehicle", "pedestrian"], j["classes"]
 assert len(j["future"]) == 2 and all(len(r) == 4 for r in j["future"]) and j["sequences"] >= 2
-assert all(0 <= x <= 1 for x in j["observed"] + j["future_mean"])
+assert all(0 <= x <= 1 for x in j["observed"] + j["future_mean"] + j["future_own_actions"])
+assert len(j["future_own_actions"]) == 4, j["future_own_actions"]
 n = j["near"]  # FIERY's 30 m x 30 m around the ego, clipped to our grid
 assert n["metres"] == 30 and len(n["observed"]) == 4 and len(n["future_mean"]) == 4, n
 assert all(0 <= x <= 1 for x in n["observed"] + n["future_mean"]), n

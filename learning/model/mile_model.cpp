@@ -255,6 +255,31 @@ Imagination MileModelImpl::imagine(const Tensor& h0, const Tensor& s0, int steps
   return out;
 }
 
+Imagination MileModelImpl::imagineWith(const Tensor& h0, const Tensor& s0, const Tensor& actions) {
+  TORCH_CHECK(rssm, "imagination needs the RSSM (not with single_frame)");
+  const int64_t B = h0.size(0), steps = actions.size(1);
+  Tensor h = h0, s = s0;
+  std::vector<Tensor> latents;
+  for (int64_t i = 0; i < steps; ++i) {
+    h = rssm->transition(h, s, actions.select(1, i));
+    s = rssm->prior(h).mu;
+    latents.push_back(torch::cat({h, s}, -1));
+  }
+  Imagination out;
+  if (steps == 0) return out;
+  out.action = actions.unsqueeze(1);  // (B, 1, steps, 2)
+  if (bev_decoder) {
+    const BevPrediction p = decodeBev(torch::stack(latents, 1).flatten(0, 1));
+    const auto back = [&](const Tensor& x) {
+      std::vector<int64_t> d{B, 1, steps};
+      for (int64_t k = 1; k < x.dim(); ++k) d.push_back(x.size(k));
+      return x.view(d);
+    };
+    out.bev = {back(p.logits), back(p.centre), back(p.offset)};
+  }
+  return out;
+}
+
 std::vector<std::pair<std::string, int64_t>> MileModelImpl::parameterCounts() const {
   std::vector<std::pair<std::string, int64_t>> n;
   const auto& e = *encoder;

@@ -82,6 +82,11 @@ class MileModelImpl : public torch::nn::Module {
   Imagination imagine(const Tensor& h, const Tensor& s, int steps, int samples,
                       const Tensor& read = {});
 
+  // From the states (B, hidden) and (B, state): one future along `actions`
+  // (B, steps, 2), each s the prior's mean: what the model expects those
+  // actions to do (eval-bev with a file's actions, `imagine`'s branches).
+  Imagination imagineWith(const Tensor& h, const Tensor& s, const Tensor& actions);
+
   // The policy's action from the latent [h_t, s_t] (or single_frame's x_t),
   // with `read` (MileOutput::read) beside it where the policy reads one; any
   // leading dimensions.
