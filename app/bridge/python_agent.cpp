@@ -191,22 +191,31 @@ AgentKind pythonFileAgents() {
   return k;
 }
 
-AgentKind pythonObjectAgents(std::map<std::string, pyb::object> agents) {
-  auto objects = std::make_shared<std::map<std::string, pyb::object>>(std::move(agents));
+AgentKind objectKind(std::map<std::string, pyb::object> objects, std::string usage,
+                     const MakeFromObject& make) {
+  auto held = std::make_shared<std::map<std::string, pyb::object>>(std::move(objects));
   AgentKind k;
-  k.usage = "a Python object with act(obs)";
-  k.matches = [objects](const std::string& spec) { return objects->count(spec) > 0; };
-  k.check = [objects](const std::string& spec) {
+  k.usage = std::move(usage);
+  k.matches = [held](const std::string& spec) { return held->count(spec) > 0; };
+  k.check = [held](const std::string& spec) {
     pyb::gil_scoped_acquire gil;
-    sensorsOf(objects->at(spec), spec);
+    sensorsOf(held->at(spec), spec);
   };
-  k.make = [objects](const std::string& spec, const TownPtr& town, const Route& route,
-                     Scenario* sc) -> std::unique_ptr<Agent> {
+  k.make = [held, make](const std::string& spec, const TownPtr& town, const Route& route,
+                        Scenario* sc) -> std::unique_ptr<Agent> {
     pyb::gil_scoped_acquire gil;
-    pyb::object agent = objects->at(spec);
-    return std::make_unique<PythonAgent>(agent, spec, town, route, sc, sensorsOf(agent, spec));
+    pyb::object o = held->at(spec);
+    return make(o, spec, town, route, sc, sensorsOf(o, spec));
   };
   return k;
+}
+
+AgentKind pythonObjectAgents(std::map<std::string, pyb::object> agents) {
+  return objectKind(std::move(agents), "a Python object with act(obs)",
+                    [](pyb::object o, const std::string& spec, const TownPtr& town,
+                       const Route& route, Scenario* sc, const Sensors& s) {
+                      return std::make_unique<PythonAgent>(o, spec, town, route, sc, s);
+                    });
 }
 
 }  // namespace dt::py

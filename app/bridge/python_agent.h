@@ -13,6 +13,7 @@
 
 #include <pybind11/pybind11.h>
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -73,6 +74,12 @@ class PythonAgent : public Agent, public EpisodeSink {
 AgentKind pythonFileAgents();
 // Objects already made in Python, by the names given to them.
 AgentKind pythonObjectAgents(std::map<std::string, pybind11::object> agents);
+// The same for any agent made from such an object (the GIL held).
+using MakeFromObject =
+    std::function<std::unique_ptr<Agent>(pybind11::object, const std::string& spec, const TownPtr&,
+                                         const Route&, Scenario*, const Sensors&)>;
+AgentKind objectKind(std::map<std::string, pybind11::object> objects, std::string usage,
+                     const MakeFromObject& make);
 
 }  // namespace py
 }  // namespace dt

@@ -169,21 +169,12 @@ class PythonWorldModel : public PythonAgent, public WorldModel {
 }  // namespace
 
 AgentKind pythonWorldModels(std::map<std::string, pyb::object> models) {
-  auto objects = std::make_shared<std::map<std::string, pyb::object>>(std::move(models));
-  AgentKind k;
-  k.usage = "a Python world model with observe(obs) and imagine(actions)";
-  k.matches = [objects](const std::string& spec) { return objects->count(spec) > 0; };
-  k.check = [objects](const std::string& spec) {
-    pyb::gil_scoped_acquire gil;
-    sensorsOf(objects->at(spec), spec);
-  };
-  k.make = [objects](const std::string& spec, const TownPtr& town, const Route& route,
-                     Scenario* sc) -> std::unique_ptr<Agent> {
-    pyb::gil_scoped_acquire gil;
-    pyb::object m = objects->at(spec);
-    return std::make_unique<PythonWorldModel>(m, spec, town, route, sc, sensorsOf(m, spec));
-  };
-  return k;
+  return objectKind(std::move(models),
+                    "a Python world model with observe(obs) and imagine(actions)",
+                    [](pyb::object o, const std::string& spec, const TownPtr& town,
+                       const Route& route, Scenario* sc, const Sensors& s) {
+                      return std::make_unique<PythonWorldModel>(o, spec, town, route, sc, s);
+                    });
 }
 
 }  // namespace dt::py

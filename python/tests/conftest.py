@@ -36,3 +36,14 @@ def cli_json(tmp_path, *args):
 
 def pytest_configure(config):
     config.addinivalue_line("markers", "slow: long end-to-end checks (ctest label slow)")
+
+
+def arrays(tree, prefix=""):
+    """Every array of a nested observation dict, by its file path."""
+    out = {}
+    for k, v in tree.items():
+        if isinstance(v, dict):
+            out.update(arrays(v, prefix + k + "/"))
+        else:
+            out[prefix + k] = v
+    return out

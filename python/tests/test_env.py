@@ -12,21 +12,10 @@ import numpy as np
 import pytest
 
 import dreamtown
-from conftest import run_cli
+from conftest import arrays, run_cli
 
 SMALL = dict(town="Harbor", weather="ClearNoon", route_length_m=(150, 300),
              vehicles=6, walkers=6, parked_per_km=0)
-
-
-def arrays(tree, prefix=""):
-    """Every array of a nested observation dict, by its file path."""
-    out = {}
-    for k, v in tree.items():
-        if isinstance(v, dict):
-            out.update(arrays(v, prefix + k + "/"))
-        else:
-            out[prefix + k] = v
-    return out
 
 
 @pytest.mark.parametrize("kwargs, needle", [

@@ -8,19 +8,10 @@ import numpy as np
 import pytest
 
 import dreamtown
+from conftest import arrays
 
 BUSY = dict(town="Harbor", weather="ClearNoon", route_length_m=(150, 400),
             vehicles=20, walkers=30, parked_per_km=0)
-
-
-def arrays(tree, prefix=""):
-    out = {}
-    for k, v in tree.items():
-        if isinstance(v, dict):
-            out.update(arrays(v, prefix + k + "/"))
-        else:
-            out[prefix + k] = v
-    return out
 
 
 def same_obs(a, b):
