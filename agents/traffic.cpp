@@ -36,9 +36,23 @@ void TrafficDriver::saveState(StateWriter& w) const {
 void TrafficDriver::loadState(StateReader& r) {
   bool has = false;
   r(route_, routes_, has);
-  for (const RouteStep& st : route_.steps)
+  // A route the town can hold: its lanes, and stretches of them (what an
+  // Expert is then built over, sampled every 2 m).
+  double length = 0;
+  for (const RouteStep& st : route_.steps) {
     r.check(st.lane >= 0 && st.lane < static_cast<LaneId>(town_.lanes().size()),
             "a route through lane " + std::to_string(st.lane));
+    const double L = town_.lane(st.lane).length();
+    r.check(std::isfinite(st.s_begin) && std::isfinite(st.s_end) && st.s_begin >= -1.0 &&
+                st.s_begin <= st.s_end && st.s_end <= L + 1.0,
+            "a route's stretch of lane " + std::to_string(st.lane));
+    r.check(static_cast<int>(st.command) <= static_cast<int>(Command::ChangeLaneRight),
+            "a route's command");
+    length += st.s_end - st.s_begin;
+  }
+  r.check(std::isfinite(route_.length) && route_.length >= 0 && route_.steps.size() < 100000 &&
+              length < 1e6,
+          "a route's length");
   expert_.reset();
   if (!has) return;
   expert_ = std::make_unique<Expert>(town_, route_, opt_);
