@@ -341,6 +341,12 @@ void EnvCore::loadState(const std::string& sealed) {
     r(c->obs.items, c->info, c->infractions_seen, c->tick_limit, c->done, c->expert_control,
       has_expert);
     if (has_expert != (c->expert != nullptr)) r.fail("the expert");
+    for (const Field& f : c->obs.items) {  // numpy will read shape x dtype bytes of each
+      r.check(static_cast<int>(f.type) >= 0 && f.type <= Dtype::F64, "the type of " + f.name);
+      size_t n = dtypeSize(f.type);
+      for (size_t d : f.shape) n = d == 0 || n <= f.bytes.size() / d ? n * d : f.bytes.size() + 1;
+      r.check(n == f.bytes.size(), "the size of " + f.name);
+    }
     if (c->expert) c->expert->loadState(r);
     c->observer->state(r);
   }
