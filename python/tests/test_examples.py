@@ -47,3 +47,29 @@ def test_collect_train_evaluate(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     cli = json.loads((tmp_path / "e.json").read_text())
     assert cli["agents"][0]["driving_score"] == summary["agents"][0]["driving_score"]
+
+
+def test_world_model_collect_train_score(tmp_path):
+    """The world-model example: a dataset, a few training steps, then scored
+    against the simulator's branches (docs/python.md)."""
+    pytest.importorskip("torch")
+    data = tmp_path / "data"
+    run_cli("collect", "--towns", "Harbor", "--weathers", "ClearNoon", "--episodes", "1",
+            "--out", data, "--vehicles", "4", "--walkers", "4", "--parked-per-km", "0",
+            "--max-ticks", "60", "--min-usable-s", "0")
+    out = python("train_world_model.py", "--data", data, "--steps", "3", "--horizon", "3",
+                 "--batch-size", "2", "--out", tmp_path / "wm.pt", cwd=tmp_path)
+    assert json.loads(out.strip().splitlines()[-1])["steps"] == 3
+    suite = tmp_path / "s.yaml"
+    suite.write_text("name: s\ntowns: [Harbor]\nweathers: [ClearNoon]\nroutes_per_pair: 1\n"
+                     "route_length_m: [150, 300]\nseed: 1\nvehicles: 4\nwalkers: 4\n"
+                     "max_seconds: 8\n")
+    out = python("score_world_model.py", "--model", tmp_path / "wm.pt", "--suite", suite,
+                 "--horizon", "3", "--every", "2", "--out", tmp_path / "im", cwd=tmp_path)
+    r = json.loads(out.strip().splitlines()[-1])
+    a = r["agents"][0]
+    assert a["agent"] == "conv" and a["forks"] >= 2 and a["errors"] == []
+    assert set(a["branches"]) == {"expert", "brake", "keep", "left", "right"}
+    road = a["branches"]["keep"]["iou"]["road"]
+    assert len(road) == 3 and all(0 <= s["mean"] <= 1 for s in road)
+    assert (tmp_path / "im" / "agent0_fork.png").exists()
