@@ -50,15 +50,17 @@ void DrivenScenario::updateCursor() {
   cursor_.update(Vec2(e.position[0], e.position[1]));
 }
 
-std::string DrivenScenario::saveState() const {
+std::string DrivenScenario::payload() const {
   StateWriter w;
   episode_.saveState(w);
   const_cast<RouteCursor&>(cursor_).state(w);
-  return sealState(kKind, w.take());
+  return w.take();
 }
 
+std::string DrivenScenario::saveState() const { return sealState(kKind, payload()); }
+
 void DrivenScenario::loadState(const std::string& sealed) {
-  const std::string payload = openState(kKind, sealed, "the scene's state");
+  const std::string wanted = openState(kKind, sealed, "the scene's state");
   const auto load = [this](const std::string& bytes) {
     StateReader r(bytes, "the scene's state");
     episode_.loadState(r);
@@ -67,9 +69,9 @@ void DrivenScenario::loadState(const std::string& sealed) {
   };
   // A state can be found not to fit halfway (a walker's after the World's):
   // then the scene goes back to where it was.
-  const std::string before = openState(kKind, saveState(), "the scene's state");
+  const std::string before = payload();
   try {
-    load(payload);
+    load(wanted);
   } catch (...) {
     load(before);
     throw;

@@ -51,6 +51,7 @@ class DrivenScenario {
 
  private:
   void updateCursor();
+  std::string payload() const;  // the state, unsealed
   TownPtr town_;
   ScenarioSpec spec_;
   bool scored_;

@@ -2,7 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <mutex>
+
+#include "world/town_cache.h"
 
 namespace dt {
 
@@ -46,18 +47,10 @@ Conflicts findConflicts(const Town& town) {
 // The conflicts are the Town's alone: found once per Town (they are most of
 // the cost of setting up an episode's traffic, and of a fork's) and shared
 // while an arbiter of it lives.
-JunctionArbiter::JunctionArbiter(const Town& town) : town_(town) {
-  static std::mutex mutex;
-  static std::map<const Town*, std::weak_ptr<const Conflicts>> cache;
-  std::lock_guard<std::mutex> lock(mutex);
-  for (auto it = cache.begin(); it != cache.end();)
-    it = it->second.expired() ? cache.erase(it) : std::next(it);
-  conflicts_ = cache[&town].lock();
-  if (!conflicts_) {
-    conflicts_ = std::make_shared<const Conflicts>(findConflicts(town));
-    cache[&town] = conflicts_;
-  }
-}
+JunctionArbiter::JunctionArbiter(const Town& town)
+    : town_(town), conflicts_(sharedForTown<const Conflicts>(town, [&] {
+        return std::make_shared<const Conflicts>(findConflicts(town));
+      })) {}
 
 bool JunctionArbiter::conflicts(LaneId a, LaneId b) const {
   auto it = conflicts_->find(a);

@@ -6,6 +6,8 @@
 // and sets the true BEV beside the predicted one.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -16,6 +18,11 @@ namespace dt {
 struct ModelAction {
   double acceleration = 0, steering = 0;
 };
+
+// Ticks of `tick_s` in one step of a model at `hz` (at least one).
+inline int ticksPerModelStep(double tick_s, double hz) {
+  return std::max(1, static_cast<int>(std::lround(1.0 / (tick_s * hz))));
+}
 
 // One class per pixel (bevClassMap's convention, world/bev.h), size x size.
 using ClassMap = std::vector<uint8_t>;

@@ -248,26 +248,24 @@ class Forker {
     const uint64_t ticks = p.episode.result().ticks;
     const auto every =
         static_cast<uint64_t>(std::max(1L, std::lround(req_.every_s / w.config().tick_s)));
-    const int stride =
-        std::max(1, static_cast<int>(std::lround(1.0 / (w.config().tick_s * wm_->modelHz()))));
+    const int stride = ticksPerModelStep(w.config().tick_s, wm_->modelHz());
     // Only where every branch can run its whole horizon before the tick limit.
     const uint64_t needs = static_cast<uint64_t>(stride - 1 + req_.horizon * stride);
     if (ticks < last_fork_ + every || !wm_->stepped() || p.episode.done() ||
         ticks + needs > p.episode.maxTicks())
       return;
     last_fork_ = ticks;
-    fork(p);
+    fork(p, stride);
   }
 
   std::map<std::string, Figures>& figures() { return figures_; }
 
  private:
-  void fork(EpisodeParts& p) {
+  // `stride`: the ticks of one model step.
+  void fork(EpisodeParts& p, int stride) {
     if (!runner_) runner_ = std::make_unique<BranchRunner>(p);
     const World& w = p.scenario.world();
     const int ego = p.scenario.ego();
-    const int stride =
-        std::max(1, static_cast<int>(std::lround(1.0 / (w.config().tick_s * wm_->modelHz()))));
     const int H = req_.horizon, S = wm_->bevSize();
     const std::string state = BranchRunner::save(p);
     StateWriter xs;

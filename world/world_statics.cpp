@@ -1,6 +1,4 @@
-#include <map>
-#include <mutex>
-
+#include "world/town_cache.h"
 #include "world/world_impl.h"
 
 namespace dt {
@@ -112,16 +110,7 @@ std::shared_ptr<StaticColliders> buildColliders(const Town& town) {
 }  // namespace
 
 std::shared_ptr<StaticColliders> world_detail::staticColliders(const Town& town) {
-  // Weakly held: the shapes live while a World of the Town does.
-  static std::mutex mutex;
-  static std::map<const Town*, std::weak_ptr<StaticColliders>> cache;
-  std::lock_guard<std::mutex> lock(mutex);
-  for (auto it = cache.begin(); it != cache.end();)
-    it = it->second.expired() ? cache.erase(it) : std::next(it);
-  if (auto kept = cache[&town].lock()) return kept;
-  auto built = buildColliders(town);
-  cache[&town] = built;
-  return built;
+  return sharedForTown<StaticColliders>(town, [&] { return buildColliders(town); });
 }
 
 void World::Impl::addTownStatics(const Town& town) {

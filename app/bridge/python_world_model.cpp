@@ -47,7 +47,7 @@ class PythonWorldModel : public PythonAgent, public WorldModel {
 
   VehicleControl act(const World& world, int vehicle) override {
     tick_s_ = world.config().tick_s;
-    const int stride = std::max(1, static_cast<int>(std::lround(1.0 / (tick_s_ * modelHz()))));
+    const int stride = ticksPerModelStep(tick_s_, modelHz());
     stepped_ = ticks_++ % static_cast<uint64_t>(stride) == 0;
     if (!stepped_) return held_;
     std::vector<Field> fields = observation(world, vehicle);

@@ -138,8 +138,7 @@ class MilePolicy : public Agent, public WorldModel {
   VehicleControl act(const World& world, int vehicle) override {
     const ActorState& ego = world.actor(vehicle);
     cursor_.update(Vec2(ego.position[0], ego.position[1]));
-    const int stride =
-        std::max(1, static_cast<int>(std::lround(1.0 / (world.config().tick_s * d_.model_hz))));
+    const int stride = ticksPerModelStep(world.config().tick_s, d_.model_hz);
     stepped_ = ticks_++ % stride == 0;
     if (!stepped_) return last_;
     torch::NoGradGuard ng;
