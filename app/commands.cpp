@@ -438,7 +438,9 @@ int collectCommand(const CollectArgs& a) {
       {"wall_s", r.wall_s},
       {"steer_noise_share", r.ego_ticks ? static_cast<double>(r.noised_ticks) / r.ego_ticks : 0.0},
       {"learner_share", r.ego_ticks ? static_cast<double>(r.learner_ticks) / r.ego_ticks : 0.0},
-      {"learner_takeovers", r.takeovers}};
+      {"learner_takeovers", r.takeovers},
+      {"branch_files", r.branch_files},
+      {"branch_frames", r.branch_frames}};
   if (o.steer_noise > 0)
     std::printf("steering noise on %.1f%% of the ego's ticks\n",
                 100.0 * j["steer_noise_share"].get<double>());
@@ -446,6 +448,9 @@ int collectCommand(const CollectArgs& a) {
     std::printf("the learner drove %.1f%% of the ego's ticks (%llu takeovers)\n",
                 100.0 * j["learner_share"].get<double>(),
                 static_cast<unsigned long long>(r.takeovers));
+  if (o.branches > 0)
+    std::printf("%d branch file(s), %llu frames\n", r.branch_files,
+                static_cast<unsigned long long>(r.branch_frames));
   std::printf(
       "collected %d episode(s) (%d already there), %llu frames (%llu usable, %d of %d file(s) "
       "discarded), %.1f frames/s, %.0f bytes/frame\n"

@@ -337,6 +337,23 @@ void addCollect(CLI::App& app, Commands& cmds) {
                   "0 = never")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 30.0));
+  col->add_option("--branches", ca->o.branches,
+                  "counterfactual branches at each fork (brake, left, right, keep, then "
+                  "sampled), each its own file linked to its parent; 0 = none")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 16));
+  col->add_option("--branch-horizon", ca->o.branch_horizon_s,
+                  "with --branches: seconds each branch drives its own actions")
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 10.0));
+  col->add_option("--branch-every", ca->o.branch_every_s,
+                  "with --branches: seconds of the episode between forks")
+      ->capture_default_str();
+  col->add_option("--branch-lead", ca->o.branch_lead_s,
+                  "with --branches: seconds of the parent's own driving each branch starts "
+                  "with (its first frames are the parent's)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 10.0));
   col->add_option("--vehicles", ca->o.scene.vehicles,
                   "traffic vehicles in every episode (default: 20-40, drawn per episode; the "
                   "test suite has 40)")

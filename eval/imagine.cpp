@@ -8,6 +8,7 @@
 #include <set>
 
 #include "agents/expert.h"
+#include "agents/manoeuvres.h"
 #include "agents/world_model.h"
 #include "world/bev.h"
 #include "world/util/chart.h"
@@ -291,11 +292,7 @@ class Forker {
         StateReader r(expert_state, "the expert's state");
         expert->loadState(r);
       } else {
-        ModelAction a = keep;
-        if (b == "brake") a = {-1.0, 0.0};
-        if (b == "left") a.steering = std::clamp(keep.steering - req_.steer_step, -1.0, 1.0);
-        if (b == "right") a.steering = std::clamp(keep.steering + req_.steer_step, -1.0, 1.0);
-        actions.assign(static_cast<size_t>(H), a);
+        actions.assign(static_cast<size_t>(H), manoeuvre(b, keep, req_.steer_step));
       }
       truth[b] = runner_->drive(state, stride - 1, held, stride, H, actions, expert.get(), S,
                                 b == "own" ? &own : nullptr);

@@ -26,6 +26,7 @@ add_executable(dreamtown_tests
   test_world.cpp
   test_fork.cpp
   test_imagine.cpp
+  test_branches.cpp
   test_bev.cpp
   test_route.cpp
   test_leaderboard.cpp

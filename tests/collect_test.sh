@@ -101,6 +101,8 @@ expect2 "empty town name" "an empty name between commas" --towns test,, --episod
 expect2 "empty weather name" "an empty name between commas" --weathers ,ClearNoon --episodes 1 --out "$tmp/x"
 
 expect2 "steering noise out of range" "steer-noise" --steer-noise 2 --episodes 1 --out "$tmp/x"
+expect2 "branches out of range" "branches" --branches 40 --episodes 1 --out "$tmp/x"
+expect2 "branch forks shorter than their lead-in" "branch-every" --branches 2 --branch-every 0.5 --episodes 1 --out "$tmp/x"
 expect2 "steering noise is a setting" "other settings" --towns Maple,Harbor --weathers ClearNoon,WetSunset --episodes 3 --max-ticks 25 --min-usable-s 1 --out "$tmp/a" --steer-noise 0.3
 
 # --steer-noise: impulses on the ego's steering, recorded apart from the

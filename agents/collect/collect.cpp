@@ -9,9 +9,12 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
+#include "agents/collect/branches.h"
 #include "agents/collect/dagger.h"
+#include "agents/collect/recording.h"
 #include "agents/collect/steer_noise.h"
 #include "agents/dataset/dataset.h"
 #include "agents/monitors.h"
@@ -134,15 +137,6 @@ class Progress : public EpisodeSink {
 
 }  // namespace
 
-ScenarioSpec collectionScene() {
-  ScenarioSpec s;
-  s.min_route_m = 300;
-  s.max_route_m = 1500;
-  s.shrink_route = true;
-  s.vehicles = s.walkers = s.parked_per_km = -1;
-  return s;
-}
-
 namespace {
 
 json settingsOf(const CollectOptions& o) {
@@ -168,14 +162,14 @@ json settingsOf(const CollectOptions& o) {
   if (o.scene.walkers >= 0) s["walkers"] = o.scene.walkers;
   if (o.scene.parked_per_km >= 0) s["parked_per_km"] = o.scene.parked_per_km;
   if (o.scene.parked_every_m > 0) s["parked_every_m"] = o.scene.parked_every_m;
+  if (o.branches > 0) {
+    s["branches"] = o.branches;
+    s["branch_horizon_s"] = o.branch_horizon_s;
+    s["branch_every_s"] = o.branch_every_s;
+    s["branch_lead_s"] = o.branch_lead_s;
+  }
   return s;
 }
-
-struct EpisodePlan {
-  int index;
-  std::string town, weather, file;
-  ScenarioSpec spec;
-};
 
 EpisodePlan planEpisode(const CollectOptions& o, int k) {
   EpisodePlan e;
@@ -203,106 +197,18 @@ EpisodePlan planEpisode(const CollectOptions& o, int k) {
   return e;
 }
 
-// The cleaning rule of a collection: the defaults, with its --min-usable-s.
-CleaningRule cleaningRuleOf(const CollectOptions& o) {
-  CleaningRule rule;
-  rule.min_usable_s = o.min_usable_s;
-  if (!o.learner.empty())
-    rule.before_violation_s = 0;  // the learner's violations, the expert's labels
-  return rule;
-}
-
 json cleaningJson(const CleaningRule& c) {
-  return {{"before_violation_s", c.before_violation_s},
-          {"after_violation_s", c.after_violation_s},
-          {"blocked_s", c.blocked_s},
-          {"min_usable_s", c.min_usable_s}};
+  json j = {{"before_violation_s", c.before_violation_s},
+            {"after_violation_s", c.after_violation_s},
+            {"blocked_s", c.blocked_s},
+            {"min_usable_s", c.min_usable_s}};
+  if (!c.discard_deviation) j["discard_deviation"] = false;
+  return j;
 }
 
 }  // namespace
 
 namespace {
-
-// What every recording of one episode shares.
-struct Context {
-  const CollectOptions& o;
-  const EpisodePlan& ep;
-  const Rig& rig;
-  Renderer& renderer;
-  BevRenderer& bev;
-  Scenario& sc;
-  double hz;
-};
-
-// One vehicle's demonstration in one file: its route's monitor and reward,
-// the Recorder, and the cleaning rule applied when it closes.
-struct Recording : EpisodeSink {
-  Recording(const Context& cx, std::string file_path, int vehicle, const std::string& role,
-            int route_index, const Route& route)
-      : path(std::move(file_path)),
-        id(vehicle),
-        hz(cx.hz),
-        rule(cleaningRuleOf(cx.o)),
-        mon(cx.sc.world().town(), route),
-        rew(cx.sc.world().town(), route, mon),
-        out(path),
-        rec(out, cx.renderer, cx.bev, cx.rig, route, mon, rew) {
-    out.attribute("town", cx.ep.town);
-    out.attribute("weather", cx.ep.weather);
-    out.attribute("seed", static_cast<int64_t>(cx.o.seed));
-    out.attribute("episode", static_cast<int64_t>(cx.ep.index));
-    out.attribute("route_seed", static_cast<int64_t>(cx.ep.spec.route_seed));
-    out.attribute("rig", cx.rig.name);
-    out.attribute("planner", cx.o.planner);
-    out.attribute("hz", cx.hz);
-    out.attribute("dreamtown_version", std::string(DT_VERSION));
-    out.attribute("schema_version", static_cast<int64_t>(kEpisodeSchemaVersion));
-    out.attribute("renderer_version", static_cast<int64_t>(kRendererVersion));
-    out.attribute("traffic_vehicles", static_cast<int64_t>(cx.sc.trafficVehicles()));
-    out.attribute("walkers", static_cast<int64_t>(cx.ep.spec.walkers));
-    out.attribute("parked_cars", static_cast<int64_t>(cx.sc.parkedCars()));
-    out.attribute("role", role);  // "ego", or "traffic" (--all-agents)
-    out.attribute("vehicle", static_cast<int64_t>(vehicle));
-    out.attribute("vehicle_route", static_cast<int64_t>(route_index));
-  }
-  void begin(const World& w, int) override {
-    mon.begin(w, id);
-    rew.begin(w, id);
-    rec.begin(w, id);
-  }
-  // Every recorded vehicle is ticked with its own id and the control it applied.
-  void tick(const World& w, int, const VehicleControl&) override {
-    const VehicleControl c = w.actor(id).control;
-    mon.tick(w, id, c);
-    rew.tick(w, id, c);
-    rec.tick(w, id, c);
-  }
-  bool wantsStop() const override { return mon.wantsStop(); }
-  std::string endReason() const { return mon.outcome(); }
-  // Ends the file: the last frame, the cleaning rule's verdict, the rename.
-  Cleaning close() {
-    rec.finish();
-    out.attribute("end_reason", endReason());
-    const Cleaning clean = cleanEpisode(rec.frames(), hz, mon.log().infractions, endReason(), rule);
-    out.constant("usable", Dtype::U8, {clean.usable.size()}, clean.usable.data());
-    json dropped = json::array();
-    for (const DroppedSpan& d : clean.dropped)
-      dropped.push_back({{"from", d.from}, {"to", d.to}, {"reason", d.reason}});
-    out.attribute("dropped", dropped.dump());
-    out.attribute("discarded", clean.discarded);
-    out.finish();
-    return clean;
-  }
-
-  std::string path;
-  int id;
-  double hz;
-  CleaningRule rule;
-  RouteMonitor mon;
-  RewardMonitor rew;
-  EpisodeWriter out;
-  Recorder rec;
-};
 
 // --all-agents: every traffic vehicle that can carry the rig as the ego does
 // (roof below the lowest camera, so the cameras see what the ego's would: a
@@ -390,6 +296,34 @@ std::string claimPath(const CollectOptions& o, const std::string& file) {
 // A file the manifest does not list yet is taken as whole.
 // `listed`: the manifest's entries by file, read once for the scan (it is
 // replaced atomically, so a read needs no lock).
+// Drops these files' entries from the manifest, if there is one.
+void forgetEntries(const CollectOptions& o, const std::set<std::string>& files) {
+  const fs::path manifest = fs::path(o.out) / "manifest.json";
+  const auto guard = FileLock::lock((fs::path(o.out) / ".manifest.lock").string());
+  if (!fs::exists(manifest)) return;
+  json j;
+  std::ifstream(manifest) >> j;
+  json kept = json::array();
+  for (const json& x : j.value("episodes", json::array()))
+    if (!files.count(x.value("file", ""))) kept.push_back(x);
+  j["episodes"] = kept;
+  writeFileAtomic(manifest.string(), j.dump(2) + "\n");
+}
+
+// An episode collected again (its file was missing or bad) gets new
+// branches: those of an earlier, unfinished try go, with their entries.
+void removeBranches(const CollectOptions& o, const std::string& file) {
+  std::set<std::string> gone;
+  const std::string prefix = Brancher::prefix(file);
+  for (const auto& entry : fs::directory_iterator(o.out)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(prefix, 0) == 0 && entry.path().extension() == ".h5") gone.insert(name);
+  }
+  if (gone.empty()) return;
+  for (const std::string& name : gone) fs::remove(fs::path(o.out) / name);
+  forgetEntries(o, gone);
+}
+
 bool repairIfBad(const CollectOptions& o, const std::string& file,
                  const std::map<std::string, ManifestEpisode>& listed) {
   const auto it = listed.find(file);
@@ -397,16 +331,8 @@ bool repairIfBad(const CollectOptions& o, const std::string& file,
   const std::string why = checkEpisode((fs::path(o.out) / file).string(), it->second);
   if (why.empty()) return false;
   spdlog::warn("{}: {}; moved aside as {}.bad and collected again", file, why, file);
-  const fs::path manifest = fs::path(o.out) / "manifest.json";
-  const auto guard = FileLock::lock((fs::path(o.out) / ".manifest.lock").string());
   fs::rename(fs::path(o.out) / file, fs::path(o.out) / (file + ".bad"));
-  json j;
-  std::ifstream(manifest) >> j;
-  json kept = json::array();
-  for (const json& x : j.value("episodes", json::array()))
-    if (x.value("file", "") != file) kept.push_back(x);
-  j["episodes"] = kept;
-  writeFileAtomic(manifest.string(), j.dump(2) + "\n");
+  forgetEntries(o, {file});
   return true;
 }
 
@@ -450,9 +376,14 @@ void writeCollectManifest(const CollectOptions& o) {
     if (std::sscanf(name.c_str(), "ep%d_", &k) != 1 || k < 0) continue;
     const std::string own = planEpisode(o, k).file;
     const std::string fleet = fs::path(own).stem().string() + "_v";
+    const bool h5 = fs::path(name).extension() == ".h5";
     if (name == own)
       files[{k, ""}] = name;
-    else if (o.all_agents && name.rfind(fleet, 0) == 0 && fs::path(name).extension() == ".h5")
+    else if (o.all_agents && name.rfind(fleet, 0) == 0 && h5)
+      files[{k, name}] = name;
+    // A branch only with its parent: one of a parent never finished is not whole.
+    else if (o.branches > 0 && name.rfind(Brancher::prefix(own), 0) == 0 && h5 &&
+             fs::exists(fs::path(o.out) / own))
       files[{k, name}] = name;
   }
   for (const auto& [key, file] : files) {
@@ -464,14 +395,16 @@ void writeCollectManifest(const CollectOptions& o) {
       ++discarded;
     eps.push_back(std::move(e));
   }
-  const json manifest = {{"version", kEpisodeSchemaVersion},
-                         {"dreamtown_version", DT_VERSION},
-                         {"settings", settingsOf(o)},
-                         {"cleaning", cleaningJson(cleaningRuleOf(o))},
-                         {"episodes", eps},
-                         {"ticks", ticks},
-                         {"discarded", discarded},
-                         {"frames", frames}};
+  json manifest = {{"version", kEpisodeSchemaVersion},
+                   {"dreamtown_version", DT_VERSION},
+                   {"settings", settingsOf(o)},
+                   {"cleaning", cleaningJson(cleaningRuleOf(o))},
+
+                   {"episodes", eps},
+                   {"ticks", ticks},
+                   {"discarded", discarded},
+                   {"frames", frames}};
+  if (o.branches > 0) manifest["branch_cleaning"] = cleaningJson(branchCleaningRule(o));
   writeFileAtomic(manifest_path, manifest.dump(2) + "\n");
 }
 
@@ -496,6 +429,22 @@ void checkOptions(const CollectOptions& o) {
       throw InputError("--learner-takeover " + std::to_string(o.learner_takeover_m) +
                        ": give metres in [0, 30]");
     if (!o.make_learner) throw std::invalid_argument("collect: a learner without make_learner");
+  }
+  if (o.branches < 0 || o.branches > 16)
+    throw InputError("--branches " + std::to_string(o.branches) + ": give 0 to 16 branches a fork");
+  if (o.branches > 0) {
+    if (!o.learner.empty())
+      throw InputError("--branches with --learner: a learner's state cannot be forked");
+    if (!(o.branch_horizon_s >= 0.1 && o.branch_horizon_s <= 10))
+      throw InputError("--branch-horizon " + std::to_string(o.branch_horizon_s) +
+                       ": give seconds in [0.1, 10]");
+    if (!(o.branch_lead_s >= 0 && o.branch_lead_s <= 10))
+      throw InputError("--branch-lead " + std::to_string(o.branch_lead_s) +
+                       ": give seconds in [0, 10]");
+    if (!(o.branch_every_s >= o.branch_lead_s && o.branch_every_s > 0))
+      throw InputError("--branch-every " + std::to_string(o.branch_every_s) +
+                       ": give seconds > 0 and at least --branch-lead (" +
+                       std::to_string(o.branch_lead_s) + ")");
   }
 }
 
@@ -579,14 +528,23 @@ CollectResult collect(const CollectOptions& o) {
       Demonstration& driver = mix ? static_cast<Demonstration&>(*mix) : noisy;
       const double hz = 1.0 / sc.world().config().tick_s;
       const Context cx{o, ep, rig, *renderers[ep.town], *bevs[ep.town], sc, hz};
+      if (o.branches > 0) removeBranches(o, ep.file);
       Recording ego(cx, path, sc.ego(), "ego", 0, sc.route());
       if (o.steer_noise > 0 || mix) ego.rec.setDemonstration(&driver);
       FleetRecorder fleet(cx);
+      Brancher brancher(cx, ego, noisy);
       std::vector<EpisodeSink*> sinks = {&ego, &progress};
       if (o.all_agents) sinks.push_back(&fleet);
       const auto t0 = clk::now();
-      const EpisodeResult r = runEpisode(sc.world(), {sc.ego(), &driver}, sc.others(), sinks,
-                                         o.max_ticks, sc.controllers());
+      Episode run(sc.world(), {sc.ego(), &driver}, sc.others(), sinks, o.max_ticks,
+                  sc.controllers());
+      run.begin();
+      while (!run.done()) {
+        brancher.beforeTick(run);
+        run.step();
+      }
+      run.end();
+      const EpisodeResult r = run.result();
       const Cleaning clean = ego.close();
       claim->releaseAndRemove();  // after the files have their names
       const double wall = since(t0);
@@ -603,6 +561,11 @@ CollectResult collect(const CollectOptions& o) {
       };
       add(ego, clean);
       for (const auto& [rc, c] : fleet.closed()) add(*rc, c);
+      for (const auto& [rc, c] : brancher.closed()) {
+        add(*rc, c);
+        ++res.branch_files;
+        res.branch_frames += rc->rec.frames();
+      }
       res.ego_ticks += mix ? mix->ticks() : noisy.ticks();
       res.noised_ticks += noisy.perturbedTicks();
       if (mix) res.learner_ticks += mix->learnerTicks();
@@ -612,14 +575,16 @@ CollectResult collect(const CollectOptions& o) {
       ++res.episodes;
       progress.clear();
       spdlog::info(
-          "[{}/{}, ETA {}] episode {} ({} / {}): {} frames in {:.1f} s ({:.1f} frames/s), {}; {}{}",
+          "[{}/{}, ETA {}] episode {} ({} / {}): {} frames in {:.1f} s ({:.1f} frames/s), {}; "
+          "{}{}{}",
           progress.done(), todo.size(), progress.eta(), k, ep.town, ep.weather, ego.rec.frames(),
           wall, (ego.rec.frames() + fleet.frames()) / std::max(wall, 1e-9), ego.endReason(),
           clean.discarded.empty() ? std::to_string(clean.usableFrames()) + " usable"
                                   : "discarded: " + clean.discarded,
           o.all_agents ? fmt::format("; {} traffic recordings, {} frames", fleet.closed().size(),
                                      fleet.frames())
-                       : std::string());
+                       : std::string(),
+          o.branches > 0 ? fmt::format("; {} branches", brancher.closed().size()) : std::string());
     }
   } catch (...) {
     // The episode in flight is gone with its .partial (~EpisodeWriter); the

@@ -42,6 +42,11 @@ class Recorder : public EpisodeSink {
   // then record the expert's own control as its action and the applied
   // steering minus the expert's as expert/steer_noise.
   void setDemonstration(const Demonstration* d) { noise_ = d; }
+  // A branch's recorder (agents/collect/branches.h) starts its own file
+  // where another recorder stands: the route cursor and the infractions
+  // counted so far (not the frame it has yet to write, nor its file).
+  void saveProgress(StateWriter& out) const { out(route_, infractions_seen_); }
+  void loadProgress(StateReader& in) { in(route_, infractions_seen_); }
   uint64_t frames() const { return frames_; }
   double renderSeconds() const { return render_s_; }
   double labelSeconds() const { return label_s_; }

@@ -38,6 +38,15 @@ class SteerNoise : public Demonstration {
   double steerOffset() const override { return offset_; }  // the steering added this tick
   uint64_t ticks() const { return ticks_; }
   uint64_t perturbedTicks() const { return perturbed_; }
+  // Forks: the wrapped agent's state, then the impulse and the random stream.
+  void saveState(StateWriter& out) const override {
+    inner_.saveState(out);
+    out(rng_, intended_, offset_, length_, at_, peak_, ticks_, perturbed_);
+  }
+  void loadState(StateReader& in) override {
+    inner_.loadState(in);
+    in(rng_, intended_, offset_, length_, at_, peak_, ticks_, perturbed_);
+  }
 
  private:
   Agent& inner_;

@@ -100,7 +100,7 @@ Cleaning cleanEpisode(uint64_t frames, double hz, const std::vector<Infraction>&
       drop(frames > back ? frames - back : 0, frames, inf.type);
     }
   }
-  if (end_reason == "route deviation") {
+  if (end_reason == "route deviation" && rule.discard_deviation) {
     c.discarded = "route deviation";
   } else {
     const uint64_t n = static_cast<uint64_t>(std::count(c.usable.begin(), c.usable.end(), 1));
@@ -126,22 +126,29 @@ json manifestEntry(const std::string& dir, const std::string& file, int episode)
   json spans = json::array();
   for (const auto& [from, to] : clean.spans()) spans.push_back({from, to});
   const uint64_t n = clean.usableFrames();
-  return {{"file", file},
-          {"town", r.stringAttribute("town")},
-          {"weather", r.stringAttribute("weather")},
-          {"seed", static_cast<uint64_t>(r.numberAttribute("route_seed"))},
-          {"episode", episode},
-          {"ticks", ticks},
-          {"hz", r.numberAttribute("hz")},
-          {"rig", r.stringAttribute("rig")},
-          {"planner", r.stringAttribute("planner")},
-          {"role", r.stringAttribute("role")},
-          {"vehicle", static_cast<int>(r.numberAttribute("vehicle"))},
-          {"usable_frames", n},
-          {"usable", spans},
-          {"dropped", json::parse(r.stringAttribute("dropped"))},
-          {"discarded", clean.discarded.empty() ? json(nullptr) : json(clean.discarded)},
-          {"sha256", sha256File(path)}};
+  json e = {{"file", file},
+            {"town", r.stringAttribute("town")},
+            {"weather", r.stringAttribute("weather")},
+            {"seed", static_cast<uint64_t>(r.numberAttribute("route_seed"))},
+            {"episode", episode},
+            {"ticks", ticks},
+            {"hz", r.numberAttribute("hz")},
+            {"rig", r.stringAttribute("rig")},
+            {"planner", r.stringAttribute("planner")},
+            {"role", r.stringAttribute("role")},
+            {"vehicle", static_cast<int>(r.numberAttribute("vehicle"))},
+            {"usable_frames", n},
+            {"usable", spans},
+            {"dropped", json::parse(r.stringAttribute("dropped"))},
+            {"discarded", clean.discarded.empty() ? json(nullptr) : json(clean.discarded)},
+            {"sha256", sha256File(path)}};
+  if (e["role"] == "branch") {
+    e["parent"] = r.stringAttribute("parent");
+    e["fork_tick"] = static_cast<uint64_t>(r.numberAttribute("fork_tick"));
+    e["branch"] = r.stringAttribute("branch");
+    e["lead_frames"] = static_cast<uint64_t>(r.numberAttribute("lead_frames"));
+  }
+  return e;
 }
 
 Manifest readManifest(const std::string& dir) {
@@ -169,6 +176,12 @@ Manifest readManifest(const std::string& dir) {
       ep.hz = e.at("hz").get<double>();
       ep.usable_frames = jsonValue<uint64_t>(e.at("usable_frames"), path + ": 'usable_frames'");
       if (!e.at("discarded").is_null()) ep.discarded = e.at("discarded").get<std::string>();
+      if (ep.role == "branch") {
+        ep.parent = e.at("parent").get<std::string>();
+        ep.branch = e.at("branch").get<std::string>();
+        ep.fork_tick = jsonValue<uint64_t>(e.at("fork_tick"), path + ": 'fork_tick'");
+        ep.lead_frames = jsonValue<uint64_t>(e.at("lead_frames"), path + ": 'lead_frames'");
+      }
       for (const json& s : e.at("usable"))
         ep.usable.emplace_back(jsonValue<uint64_t>(s.at(0), path + ": 'usable'"),
                                jsonValue<uint64_t>(s.at(1), path + ": 'usable'"));
@@ -385,16 +398,53 @@ std::string checkEpisode(const std::string& path, const ManifestEpisode& m) {
   return out;
 }
 
+namespace {
+
+// What is wrong with a branch beside its parent (both whole): the parent
+// must be listed and long enough, and the branch's lead-in must be the
+// parent's frames before the fork (the ego's pose and BEV label), as a
+// deterministic fork makes them.
+std::string checkBranch(const std::string& dir, const ManifestEpisode& b,
+                        const std::map<std::string, const ManifestEpisode*>& by_file) {
+  const auto it = by_file.find(b.parent);
+  if (it == by_file.end()) return "its parent " + b.parent + " is not in the manifest";
+  const ManifestEpisode& p = *it->second;
+  if (b.lead_frames > b.fork_tick || b.fork_tick > p.ticks || b.lead_frames > b.ticks)
+    return "fork_tick " + std::to_string(b.fork_tick) + " and lead_frames " +
+           std::to_string(b.lead_frames) + " do not fit its parent's " + std::to_string(p.ticks) +
+           " frames and its own " + std::to_string(b.ticks);
+  if (b.lead_frames == 0) return "";
+  EpisodeReader rb((fs::path(dir) / b.file).string()), rp((fs::path(dir) / p.file).string());
+  const size_t from = b.fork_tick - b.lead_frames;
+  for (const char* field : {"/ego/pose", "/bev/label"})
+    if (rb.frames(field, 0, b.lead_frames) != rp.frames(field, from, b.lead_frames))
+      return std::string("its first ") + std::to_string(b.lead_frames) + " frames' " + field +
+             " differ from its parent's frames " + std::to_string(from) + "-" +
+             std::to_string(b.fork_tick - 1);
+  return "";
+}
+
+}  // namespace
+
 VerifyResult verifyDataset(const std::string& dir) {
   const Manifest m = readManifest(dir);
   VerifyResult res;
   std::set<std::string> listed;
+  std::map<std::string, const ManifestEpisode*> by_file;
+  std::map<std::string, std::string> why;  // by file: what is wrong with it, if anything
+  for (const ManifestEpisode& e : m.episodes) {
+    by_file[e.file] = &e;
+    why[e.file] = checkEpisode((fs::path(dir) / e.file).string(), e);
+  }
   for (const ManifestEpisode& e : m.episodes) {
     listed.insert(e.file);
-    const std::string why = checkEpisode((fs::path(dir) / e.file).string(), e);
+    std::string bad = why[e.file];
+    if (bad.empty() && e.role == "branch")
+      bad = why.count(e.parent) && !why[e.parent].empty() ? "its parent " + e.parent + " is bad"
+                                                          : checkBranch(dir, e, by_file);
     ++res.episodes;
-    if (!why.empty()) {
-      res.bad.emplace_back(e.file, why);
+    if (!bad.empty()) {
+      res.bad.emplace_back(e.file, bad);
       continue;
     }
     res.frames += e.usable_frames;

@@ -27,6 +27,10 @@ struct CleaningRule {
   double after_violation_s = 2.0;    // the crash itself and the recoil
   double blocked_s = 24.0;           // Roach: 600 frames at 25 Hz
   double min_usable_s = 12.0;        // Roach: 300 frames at 25 Hz
+  // A deviation discards the episode (its expert no longer drives the
+  // route); a branch of `collect --branches` keeps its frames, whose future
+  // is what its actions made.
+  bool discard_deviation = true;
 };
 
 struct DroppedSpan {
@@ -49,8 +53,13 @@ Cleaning cleanEpisode(uint64_t frames, double hz, const std::vector<Infraction>&
 
 struct ManifestEpisode {
   std::string file, town, weather, rig, planner, sha256, discarded;
-  std::string role;  // "ego", or "traffic" for --all-agents recordings
+  std::string role;  // "ego", "traffic" (--all-agents) or "branch" (--branches)
   int vehicle = 0;
+  // A branch (collect --branches): its parent episode's file, the parent's
+  // frame its actions first change (frames [fork_tick - lead_frames,
+  // fork_tick) of the parent are its first lead_frames frames), its name.
+  std::string parent, branch;
+  uint64_t fork_tick = 0, lead_frames = 0;
   uint64_t seed = 0, ticks = 0, usable_frames = 0;
   int episode = 0;
   double hz = 0;

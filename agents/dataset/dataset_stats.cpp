@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "agents/dataset/dataset.h"
 #include "world/bev.h"
@@ -141,6 +142,57 @@ struct FrameStats {
 
 }  // namespace
 
+namespace {
+
+// collect --branches: per branch name, its files, usable frames, and how far
+// its ego ended from where its parent's was at the same moment (the parent's
+// frame, where the parent lasted that long): how different a future its
+// actions made. Null without branches.
+json branchStats(const std::string& dir, const Manifest& m) {
+  std::map<std::string, const ManifestEpisode*> by_file;
+  for (const ManifestEpisode& e : m.episodes) by_file[e.file] = &e;
+  struct Per {
+    uint64_t files = 0, frames = 0;
+    std::vector<double> apart;
+  };
+  std::map<std::string, Per> per;
+  std::set<std::pair<std::string, uint64_t>> forks;
+  for (const ManifestEpisode& e : m.episodes) {
+    if (e.role != "branch") continue;
+    Per& p = per[e.branch];
+    ++p.files;
+    p.frames += e.usable_frames;
+    forks.insert({e.parent, e.fork_tick});
+    const auto parent = by_file.find(e.parent);
+    if (parent == by_file.end() || e.ticks == 0) continue;
+    const uint64_t same = e.fork_tick - e.lead_frames + e.ticks - 1;  // the parent's frame
+    if (same >= parent->second->ticks) continue;
+    const auto mine =
+        EpisodeReader((fs::path(dir) / e.file).string()).frame("/ego/pose", e.ticks - 1);
+    const auto theirs = EpisodeReader((fs::path(dir) / e.parent).string()).frame("/ego/pose", same);
+    p.apart.push_back(std::hypot(at<double>(mine, 0) - at<double>(theirs, 0),
+                                 at<double>(mine, 1) - at<double>(theirs, 1)));
+  }
+  if (per.empty()) return nullptr;
+  json out = {{"forks", forks.size()}, {"per_branch", json::object()}};
+  uint64_t files = 0, frames = 0;
+  for (const auto& [name, p] : per) {
+    files += p.files;
+    frames += p.frames;
+    double sum = 0;
+    for (double d : p.apart) sum += d;
+    out["per_branch"][name] = {
+        {"files", p.files},
+        {"frames", p.frames},
+        {"end_apart_m", p.apart.empty() ? json(nullptr) : json(sum / p.apart.size())}};
+  }
+  out["files"] = files;
+  out["frames"] = frames;
+  return out;
+}
+
+}  // namespace
+
 json datasetStats(const std::string& dir) {
   const Manifest m = readManifest(dir);
   std::map<std::string, uint64_t> per_town, per_weather;
@@ -182,6 +234,8 @@ json datasetStats(const std::string& dir) {
         {"frames", st.rest},
         {"accelerating", st.rest_go}}},
       {"acceleration_by_speed", st.by_speed.toJson()}};
+  const json branches = branchStats(dir, m);
+  if (!branches.is_null()) out["branches"] = branches;
   return out;
 }
 

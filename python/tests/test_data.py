@@ -91,3 +91,29 @@ def test_bad_arguments_raise_value_error(dataset, tmp_path):
         dreamtown.data.Sequences(tmp_path, fields=["ego/speed"])
     with pytest.raises(ValueError, match="tinyy"):
         dreamtown.data.Sequences(dataset, preset="tinyy")
+
+
+def test_branches_are_read_as_episodes_with_the_actions_they_drove(tmp_path):
+    # collect --branches: a branch is an episode file of its own, linked to
+    # its parent in the manifest; its windows carry the action it drove.
+    import json
+    d = tmp_path / "cf"
+    run_cli("collect", "--towns", "Harbor", "--weathers", "ClearNoon", "--episodes", "1",
+            "--out", d, "--vehicles", "4", "--walkers", "4", "--parked-per-km", "0",
+            "--max-ticks", "50", "--min-usable-s", "0", "--branches", "2",
+            "--branch-every", "3")
+    entries = {e["file"]: e for e in json.loads((d / "manifest.json").read_text())["episodes"]}
+    branches = [e for e in entries.values() if e["role"] == "branch"]
+    assert sorted(e["branch"] for e in branches) == ["brake", "left"]
+    assert all(e["parent"] in entries and e["fork_tick"] == 30 for e in branches)
+    s = dreamtown.data.Sequences([d], sequence_length=3, batch_size=8, seed=0,
+                                 fields=["ego/applied_action"], batches=None)
+    seen = set()
+    for _ in range((s.windows + 7) // 8):
+        b = s.next_batch()
+        for k, (e, start) in enumerate(b["windows"]):
+            entry = entries[s.episodes[e]]
+            seen.add(entry.get("branch"))
+            if entry.get("branch") == "brake" and start >= entry["lead_frames"]:
+                assert np.all(b["ego"]["applied_action"][k, :, 0] == -1.0)
+    assert seen == {None, "brake", "left"}
