@@ -38,6 +38,15 @@ class WorldModel {
   // The class maps of the next actions.size() model steps if the car takes
   // `actions` (one a step, the first from now); the belief stays as it was.
   virtual std::vector<ClassMap> imagine(const std::vector<ModelAction>& actions) = 0;
+  // The vehicles' instances of the last imagine(), one per step, as FIERY
+  // predicts them (learning/data/vpq.h): a centre heatmap (size x size, in
+  // [0, 1]) and offsets (2 x size x size: rows, then columns; pixels from a
+  // pixel to its centre). None for a model without them: `imagine` then
+  // takes the connected components of its vehicle pixels as its instances.
+  struct Instances {
+    std::vector<float> centre, offset;
+  };
+  virtual std::vector<Instances> imaginedInstances() const { return {}; }
   // The actions the model would take itself over `steps` model steps,
   // rolled out in imagination from its belief (its own plan).
   virtual std::vector<ModelAction> plan(int steps) = 0;

@@ -20,6 +20,7 @@
 #include "bench/soak.h"
 #include "eval/compare.h"
 #include "eval/evaluate.h"
+#include "eval/imagine_baselines.h"
 #include "eval/leaderboard.h"
 #include "learning/agent/mile_policy.h"
 #include "learning/bench_learning.h"
@@ -225,7 +226,8 @@ int benchFork(const BenchForkArgs& a) {
 
 int imagineCommand(const ImagineArgs& a) {
   MileAgents mile;
-  const LearnedAgents kinds = mile.kinds();
+  LearnedAgents kinds = mile.kinds();
+  kinds.kinds.push_back(imagineBaselines());
   ImagineRequest r = a.r;
   r.agents = parseAgentSpecs(a.agents, kinds);
   r.branches.clear();
@@ -240,15 +242,19 @@ int imagineCommand(const ImagineArgs& a) {
     std::printf("  %s: %d forks, action sensitivity %.3f [%.3f, %.3f]\n",
                 ag["agent"].get<std::string>().c_str(), ag["forks"].get<int>(),
                 s["mean"].get<double>(), s["ci95"][0].get<double>(), s["ci95"][1].get<double>());
-    std::printf("    %-8s %8s %8s %8s %8s  (IoU at the last step)\n", "branch", "road", "vehicle",
-                "walker", "lights");
+    std::printf("    %-8s %8s %8s %8s %8s %8s  (IoU, VPQ at the last step)\n", "branch", "road",
+                "vehicle", "walker", "lights", "VPQ");
     for (const auto& [b, v] : ag["branches"].items()) {
       const auto last = [&](const char* c) {
         const json& steps = v["iou"][c];
         return steps.empty() ? 0.0 : steps.back()["mean"].get<double>();
       };
-      std::printf("    %-8s %8.3f %8.3f %8.3f %8.3f\n", b.c_str(), last("road"), last("vehicle"),
-                  last("pedestrian"), last("lights"));
+      const json& vpq = v["vpq_vehicle"];
+      const std::string q = vpq.empty() || vpq.back()["mean"].is_null()
+                                ? "-"
+                                : fmt::format("{:.3f}", vpq.back()["mean"].get<double>());
+      std::printf("    %-8s %8.3f %8.3f %8.3f %8.3f %8s\n", b.c_str(), last("road"),
+                  last("vehicle"), last("pedestrian"), last("lights"), q.c_str());
     }
   }
   if (!a.json.empty()) writeJson(a.json, j);

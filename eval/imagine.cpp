@@ -10,6 +10,7 @@
 #include "agents/expert.h"
 #include "agents/manoeuvres.h"
 #include "agents/world_model.h"
+#include "eval/imagine_vpq.h"
 #include "world/bev.h"
 #include "world/util/chart.h"
 #include "world/util/input_error.h"
@@ -139,10 +140,12 @@ class BranchRunner {
   // From `state`: `prefix` ticks holding `held` (the rest of the model step
   // under way), then one model step of `stride` ticks for each action; with
   // an `expert`, its control at each step's first tick, held, is the action
-  // (written into `actions`). The true class maps (side S) after each step.
+  // (written into `actions`). The true class maps (side S) after each step,
+  // and into `vehicles` (if given) the true vehicles' instances.
   std::vector<ClassMap> drive(const std::string& state, int prefix, const VehicleControl& held,
                               int stride, int steps, std::vector<ModelAction>& actions,
-                              Expert* expert, int S, Outcome* outcome) {
+                              Expert* expert, int S, Outcome* outcome,
+                              std::vector<InstanceMap>* vehicles = nullptr) {
     StateReader r(state, "a fork");
     ep_.loadState(r);
     mon_.loadState(r);
@@ -178,7 +181,11 @@ class BranchRunner {
       bool alive = true;
       for (int i = 0; i < stride && alive; ++i) alive = tick(c);
       if (!alive) break;
-      truth.push_back(bevClassMap(bev_.label(w.snapshot(), poseOf(w.actor(ego)), ego), S));
+      const Snapshot now = w.snapshot();
+      const BevLabel label = bev_.label(now, poseOf(w.actor(ego)), ego);
+      truth.push_back(bevClassMap(label, S));
+      if (vehicles)
+        vehicles->push_back(trueVehicles(label, bev_.instances(now, nullptr, w.actor(ego)), S));
     }
     if (outcome) {
       for (size_t i = infractions; i < mon_.log().infractions.size(); ++i)
@@ -203,14 +210,16 @@ struct Figures {
   int forks = 0;
   // [branch][class][step]: IoU over forks (finite values only).
   std::map<std::string, std::vector<std::vector<std::vector<double>>>> iou;
+  std::map<std::string, BranchVpq> vpq;  // per branch
   std::vector<double> sensitivity;
   std::vector<double> own_collision, own_imagined_collision, own_left_lanes, own_imagined_off_road,
       own_distance_m, own_collision_agrees, own_lanes_agree;
-  // The first fork's futures, for the picture: branch -> (truth, imagined).
+  // One fork's futures, for the picture: branch -> (truth, imagined).
   std::vector<std::pair<std::string, std::pair<std::vector<ClassMap>, std::vector<ClassMap>>>>
       shown;
   int shown_size = 0;
-  double hz = 0;  // the model's steps a second
+  double shown_spread = 0;  // 1 - the mean similarity of its branches' true futures
+  double hz = 0;            // the model's steps a second
 };
 
 class Forker {
@@ -280,6 +289,7 @@ class Forker {
                             S, nullptr);
     });
     std::map<std::string, std::vector<ClassMap>> truth, imagined;
+    std::map<std::string, std::vector<InstanceMap>> true_vehicles, imagined_vehicles;
     Outcome own;
     for (const std::string& b : req_.branches) {
       std::vector<ModelAction> actions;
@@ -295,8 +305,9 @@ class Forker {
         actions.assign(static_cast<size_t>(H), manoeuvre(b, keep, req_.steer_step));
       }
       truth[b] = runner_->drive(state, stride - 1, held, stride, H, actions, expert.get(), S,
-                                b == "own" ? &own : nullptr);
+                                b == "own" ? &own : nullptr, &true_vehicles[b]);
       imagined[b] = wm_->imagine(actions);
+      const std::vector<WorldModel::Instances> inst = wm_->imaginedInstances();
       if (imagined[b].size() != actions.size())
         throw AgentError(p.driver + ": imagined " + std::to_string(imagined[b].size()) +
                          " steps for " + std::to_string(actions.size()) + " actions");
@@ -304,9 +315,25 @@ class Forker {
         if (m.size() != static_cast<size_t>(S) * static_cast<size_t>(S))
           throw AgentError(p.driver + ": an imagined BEV of " + std::to_string(m.size()) +
                            " pixels, not " + std::to_string(S) + " x " + std::to_string(S));
+      if (!inst.empty() && inst.size() != actions.size())
+        throw AgentError(p.driver + ": instances for " + std::to_string(inst.size()) +
+                         " imagined steps, not " + std::to_string(actions.size()));
+      const size_t n = static_cast<size_t>(S) * static_cast<size_t>(S);
+      for (size_t k = 0; k < imagined[b].size(); ++k) {
+        if (!inst.empty() && (inst[k].centre.size() != n || inst[k].offset.size() != 2 * n))
+          throw AgentError(p.driver + ": imagined instances of the wrong size (a centre of " +
+                           std::to_string(n) + " and offsets of " + std::to_string(2 * n) +
+                           " values are needed)");
+        imagined_vehicles[b].push_back(
+            imaginedVehicles(imagined[b][k], inst.empty() ? nullptr : &inst[k], S));
+      }
     }
     wm_->offerSimulator({});
     record(p, truth, imagined, own, S);
+    Figures& f = figures_[p.driver];
+    for (const std::string& b : req_.branches)
+      f.vpq.emplace(b, BranchVpq(req_.horizon))
+          .first->second.add(imagined_vehicles[b], true_vehicles[b]);
   }
 
   void record(EpisodeParts& p, const std::map<std::string, std::vector<ClassMap>>& truth,
@@ -351,7 +378,17 @@ class Forker {
       f.own_lanes_agree.push_back(own.left_lanes == im.off_road);
       f.own_distance_m.push_back(own.distance_m);
     }
-    if (f.shown.empty()) {
+    // The picture shows the fork whose branches' true futures differ most
+    // (the first of them): a car waiting at a red light has one future.
+    double spread = 0;
+    int pairs = 0;
+    for (size_t a = 0; a < req_.branches.size(); ++a)
+      for (size_t b = a + 1; b < req_.branches.size(); ++b, ++pairs)
+        spread += 1.0 - similarity(truth.at(req_.branches[a]), truth.at(req_.branches[b]));
+    if (pairs) spread /= pairs;
+    if (f.shown.empty() || spread > f.shown_spread) {
+      f.shown.clear();
+      f.shown_spread = spread;
       f.shown_size = S;
       for (const std::string& b : req_.branches)
         f.shown.push_back({b, {truth.at(b), imagined.at(b)}});
@@ -450,7 +487,7 @@ json runImagine(const ImagineRequest& req, const LearnedAgents& learned) {
     for (const auto& [b, per] : f.iou) {
       json classes = json::object();
       for (size_t c = 0; c < per.size(); ++c) classes[imagineClasses()[c]] = stepsJson(per[c]);
-      branches[b] = {{"iou", classes}};
+      branches[b] = {{"iou", classes}, {"vpq_vehicle", f.vpq.at(b).toJson()}};
     }
     const auto rate = [](const std::vector<double>& v) { return meanStdJson(meanStd(v)); };
     json a = {{"agent", driver},

@@ -1,4 +1,5 @@
-// `imagine` against models whose answers are known: an oracle that drives
+// `imagine` against models whose answers are known (its reference models,
+// eval/imagine_baselines.h): an oracle that drives
 // the simulator for its imagination must score IoU 1 and a clear action
 // sensitivity; a model that imagines the same future whatever the actions
 // must score a sensitivity of 0; and the forks must change nothing of the
@@ -12,6 +13,8 @@
 #include "agents/world_model.h"
 #include "eval/evaluate.h"
 #include "eval/imagine.h"
+#include "eval/imagine_baselines.h"
+#include "eval/imagine_vpq.h"
 #include "tests/support.h"
 #include "world/util/input_error.h"
 
@@ -19,56 +22,7 @@ using namespace dt;
 
 namespace {
 
-// Drives as the expert does (privileged, at 10 Hz with a model step every
-// second tick); imagines by asking the simulator (oracle) or by asking it
-// for braking whatever the actions (blind).
-class TestModel : public Agent, public WorldModel {
- public:
-  TestModel(const Town& town, const Route& route, Scenario* sc, bool blind)
-      : expert_(town, route, sc->expertOptions()), blind_(blind) {}
-  std::string name() const override { return blind_ ? "blind" : "oracle"; }
-  VehicleControl act(const World& w, int v) override {
-    stepped_ = ticks_++ % 2 == 0;
-    if (stepped_)
-      last_ = expert_.act(w, v);
-    else
-      expert_.act(w, v);
-    return last_;
-  }
-  WorldModel* worldModel() override { return this; }
-  double modelHz() const override { return 5.0; }
-  int bevSize() const override { return 96; }
-  bool stepped() const override { return stepped_; }
-  void offerSimulator(const Simulate& s) override { simulate_ = s; }
-  std::vector<ClassMap> imagine(const std::vector<ModelAction>& actions) override {
-    std::vector<ClassMap> m = simulate_(
-        blind_ ? std::vector<ModelAction>(actions.size(), ModelAction{-1.0, 0.0}) : actions);
-    m.resize(actions.size(), m.empty() ? ClassMap(96 * 96, 0) : m.back());  // a branch cut short
-    return m;
-  }
-  std::vector<ModelAction> plan(int steps) override {
-    return std::vector<ModelAction>(static_cast<size_t>(steps), ModelAction{0.4, 0.1});
-  }
-
- private:
-  Expert expert_;
-  bool blind_;
-  Simulate simulate_;
-  uint64_t ticks_ = 0;
-  bool stepped_ = false;
-  VehicleControl last_;
-};
-
-LearnedAgents testKinds() {
-  AgentKind k;
-  k.usage = "oracle: or blind:";
-  k.matches = [](const std::string& s) { return s == "oracle:" || s == "blind:"; };
-  k.check = [](const std::string&) {};
-  k.make = [](const std::string& s, const TownPtr& town, const Route& route, Scenario* sc) {
-    return std::make_unique<TestModel>(*town, route, sc, s == "blind:");
-  };
-  return {{k}};
-}
+LearnedAgents testKinds() { return {{imagineBaselines()}}; }
 
 std::string smallSuite() {
   const auto dir = std::filesystem::temp_directory_path() / "dt_test_imagine";
@@ -109,11 +63,58 @@ TEST(Imagine, AnOracleScoresOneAndFollowsItsActions) {
       }
     }
   EXPECT_GT(a["branches"]["brake"]["iou"]["road"][4]["n"].get<int>(), 0);
+  // Vehicles' VPQ: its instances (the connected components of its vehicle
+  // pixels, the truth's) are the label's own, one per car, where cars do not
+  // touch (TrueVehiclesAreOnePerCarEvenWhereTheyTouch).
+  double instances = 0;
+  for (const auto& [b, v] : a["branches"].items()) {
+    ASSERT_EQ(v["vpq_vehicle"].size(), 5u) << b;
+    for (const auto& s : v["vpq_vehicle"]) {
+      instances += s["instances"].get<double>();
+      // Cars queued nose to tail touch and are one component: not quite 1.
+      if (!s["mean"].is_null()) {
+        EXPECT_GE(s["mean"].get<double>(), 0.75) << b;
+      }
+    }
+  }
+  EXPECT_GT(instances, 10.0);
   EXPECT_GT(a["action_sensitivity"]["mean"].get<double>(), 0.05);
   EXPECT_GT(a["action_sensitivity"]["ci95"][0].get<double>(), 0.0);
   // The own plan's outcome against what the oracle imagined: they agree.
   EXPECT_DOUBLE_EQ(a["own_plan"]["collision_agrees"]["mean"].get<double>(), 1.0);
   EXPECT_TRUE(std::filesystem::exists(a["fork_sheet"].get<std::string>()));
+}
+
+TEST(Imagine, TrueVehiclesAreOnePerCarEvenWhereTheyTouch) {
+  const BevRenderer bev(dt::test::harbor());
+  const Pose2 ego{{100, -50}, 0.7};
+  const auto car = [&](int id, const Vec2& e) {
+    ActorState a;
+    a.id = id;
+    a.kind = ActorKind::Vehicle;
+    const Vec2 p = ego.p + unitFromHeading(ego.yaw) * e.x() + leftNormal(ego.yaw) * e.y();
+    a.position = {p.x(), p.y(), 0.7};
+    a.yaw = ego.yaw;
+    a.extent = {2.4, 0.9, 0.7};
+    return a;
+  };
+  Snapshot now;
+  // Two cars nose to tail, 0.2 m apart, and one alone; the ego (0) is left out.
+  now.actors = {car(0, {0, 0}), car(3, {10, 0}), car(4, {15, 0}), car(6, {8, -12})};
+  const BevLabel label = bev.label(now, ego, 0);
+  const BevInstances inst = bev.instances(now, nullptr, ego, 0);
+  const InstanceMap truth = trueVehicles(label, inst, 96);
+  ASSERT_EQ(truth.centres.size(), 3u);
+  // Centres where the cars are: 10 and 15 m ahead are 20 and 30 pixels up at 96.
+  std::vector<double> rows;
+  for (const auto& c : truth.centres) rows.push_back(c[0]);
+  std::sort(rows.begin(), rows.end());
+  const BevPoint at = egoToBev(Vec2(15, 0)), mid = egoToBev(Vec2(10, 0));
+  EXPECT_NEAR(rows[0], at.row / 2, 1.5);
+  EXPECT_NEAR(rows[1], mid.row / 2, 1.5);
+  // The class map alone merges the touching pair.
+  const ClassMap classes = bevClassMap(label, 96);
+  EXPECT_EQ(imaginedVehicles(classes, nullptr, 96).centres.size(), 2u);
 }
 
 TEST(Imagine, AModelBlindToActionsHasNoSensitivity) {

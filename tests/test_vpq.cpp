@@ -101,5 +101,32 @@ TEST(Vpq, AnIdentitySwitchCostsItsStep) {
   EXPECT_NEAR(v.vpq(), 2.0 / 3.0, 1e-12);
 }
 
+TEST(Vpq, ConnectedComponentsAreInstancesCentredOnTheirCentroids) {
+  // Two blobs, one diagonal pair (8-connected: one instance), one lone pixel.
+  std::vector<uint8_t> mask(6 * 6, 0);
+  for (int r = 0; r < 2; ++r)
+    for (int c = 0; c < 2; ++c) mask[static_cast<size_t>(r * 6 + c)] = 1;
+  mask[2 * 6 + 2] = 1;  // touches (1, 1) diagonally
+  mask[5 * 6 + 5] = 1;
+  const InstanceMap m = componentInstances(mask, 6);
+  ASSERT_EQ(m.centres.size(), 2u);
+  EXPECT_EQ(m.id[0], 1);
+  EXPECT_EQ(m.id[2 * 6 + 2], 1);
+  EXPECT_EQ(m.id[5 * 6 + 5], 2);
+  EXPECT_EQ(m.id[3], 0);
+  EXPECT_NEAR(m.centres[0][0], 0.8, 1e-12);  // rows 0, 0, 1, 1, 2 over 5 pixels
+  EXPECT_NEAR(m.centres[1][1], 5.0, 1e-12);
+  // Made instances score as extracted ones do: the same maps are a perfect match.
+  VpqAccumulator v(2);
+  v.add(std::vector<InstanceMap>{m, m}, std::vector<InstanceMap>{m, m});
+  EXPECT_NEAR(v.vpq(), 1.0, 1e-12);
+  // Against nothing: false positives only.
+  VpqAccumulator none(1);
+  none.add(std::vector<InstanceMap>{m},
+           std::vector<InstanceMap>{componentInstances(std::vector<uint8_t>(36, 0), 6)});
+  EXPECT_EQ(none.counts()[0].fp, 2);
+  EXPECT_EQ(none.pq()[0], 0.0);
+}
+
 }  // namespace
 }  // namespace dt

@@ -107,17 +107,22 @@ class MilePolicy : public Agent, public WorldModel {
       latents.push_back(torch::cat({h, s}, -1));
     }
     std::vector<ClassMap> out;
+    instances_.clear();
     if (latents.empty()) return out;
-    const Tensor cls = d_.model->decodeBev(torch::cat(latents, 0))
-                           .logits.argmax(1)
-                           .to(torch::kUInt8)
-                           .contiguous();  // (T, S, S)
+    const auto bev = d_.model->decodeBev(torch::cat(latents, 0));
+    const Tensor cls = bev.logits.argmax(1).to(torch::kUInt8).contiguous();  // (T, S, S)
+    const Tensor centre = bev.centre.to(torch::kFloat32).contiguous();       // (T, 1, S, S)
+    const Tensor offset = bev.offset.to(torch::kFloat32).contiguous();       // (T, 2, S, S)
     for (int64_t t = 0; t < cls.size(0); ++t) {
-      const Tensor m = cls[t];
+      const Tensor m = cls[t], c = centre[t], o = offset[t];
       out.emplace_back(m.data_ptr<uint8_t>(), m.data_ptr<uint8_t>() + m.numel());
+      instances_.push_back(
+          {std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel()),
+           std::vector<float>(o.data_ptr<float>(), o.data_ptr<float>() + o.numel())});
     }
     return out;
   }
+  std::vector<Instances> imaginedInstances() const override { return instances_; }
   std::vector<ModelAction> plan(int steps) override {
     torch::NoGradGuard ng;
     auto [h, s] = nextBelief();
@@ -290,6 +295,7 @@ class MilePolicy : public Agent, public WorldModel {
   uint64_t ticks_ = 0, steps_ = 0;
   bool stepped_ = false;  // this tick's act() ran the model
   VehicleControl last_;
+  std::vector<Instances> instances_;  // of the last imagine()
   bool keep_view_ = false;
   AgentView view_;
   std::vector<std::vector<std::vector<uint8_t>>> futures_;  // [sample][step] class maps

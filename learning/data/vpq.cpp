@@ -49,6 +49,36 @@ InstanceMap extractInstances(const InstanceFrame& f, const VpqOptions& o) {
   return m;
 }
 
+InstanceMap componentInstances(const std::vector<uint8_t>& mask, int S) {
+  const size_t n = static_cast<size_t>(S) * static_cast<size_t>(S);
+  if (mask.size() != n) throw std::invalid_argument("componentInstances: a mask of the wrong size");
+  InstanceMap m;
+  m.id.assign(n, 0);
+  std::vector<size_t> stack;
+  for (size_t start = 0; start < n; ++start) {
+    if (!mask[start] || m.id[start]) continue;
+    const int id = static_cast<int>(m.centres.size()) + 1;
+    double rows = 0, cols = 0, count = 0;
+    m.id[start] = id;
+    stack.assign(1, start);
+    while (!stack.empty()) {
+      const size_t i = stack.back();
+      stack.pop_back();
+      const int y = static_cast<int>(i) / S, x = static_cast<int>(i) % S;
+      rows += y, cols += x, count += 1;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int yy = y + dy, xx = x + dx;
+          if (yy < 0 || yy >= S || xx < 0 || xx >= S) continue;
+          const size_t j = static_cast<size_t>(yy * S + xx);
+          if (mask[j] && !m.id[j]) m.id[j] = id, stack.push_back(j);
+        }
+    }
+    m.centres.push_back({rows / count, cols / count});
+  }
+  return m;
+}
+
 namespace {
 
 // Track ids for every frame's instances: linked to the previous frame's
@@ -92,6 +122,15 @@ void VpqAccumulator::add(const std::vector<InstanceFrame>& pred,
     P.push_back(extractInstances(pred[t], o_));
     G.push_back(extractInstances(gt[t], o_));
   }
+  add(P, G);
+}
+
+void VpqAccumulator::add(const std::vector<InstanceMap>& P, const std::vector<InstanceMap>& G) {
+  if (P.size() != counts_.size() || G.size() != counts_.size())
+    throw std::invalid_argument("VpqAccumulator::add: expected one frame per step");
+  for (size_t t = 0; t < P.size(); ++t)
+    if (P[t].id.size() != G[t].id.size())
+      throw std::invalid_argument("VpqAccumulator::add: maps of different sizes");
   const auto ptrack = track(P, o_.link_px), gtrack = track(G, o_.link_px);
   std::map<int, int> last_match;  // ground-truth track -> predicted track of its last TP
   for (size_t t = 0; t < P.size(); ++t) {

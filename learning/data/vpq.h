@@ -44,12 +44,18 @@ struct VpqOptions {
 };
 
 InstanceMap extractInstances(const InstanceFrame& f, const VpqOptions& o = {});
+// The 8-connected components of a mask (S x S) as instances, each centred
+// on its centroid: the instances of a model that predicts classes only.
+InstanceMap componentInstances(const std::vector<uint8_t>& mask, int size);
 
 class VpqAccumulator {
  public:
   explicit VpqAccumulator(int steps, const VpqOptions& o = {});
   // One sequence: `steps` predicted and ground-truth frames, in time order.
   void add(const std::vector<InstanceFrame>& pred, const std::vector<InstanceFrame>& gt);
+  // The same with the instances already made (`imagine`: the label's own, or
+  // a model's connected components): ids 1..centres.size() per pixel.
+  void add(const std::vector<InstanceMap>& pred, const std::vector<InstanceMap>& gt);
   std::vector<double> pq() const;  // per step
   double vpq() const;              // mean over the steps
   struct Counts {
