@@ -306,6 +306,11 @@ class Forker {
       }
       truth[b] = runner_->drive(state, stride - 1, held, stride, H, actions, expert.get(), S,
                                 b == "own" ? &own : nullptr, &true_vehicles[b]);
+      // A branch the episode's end cut before its first step has nothing to imagine.
+      if (actions.empty()) {
+        imagined[b].clear();
+        continue;
+      }
       imagined[b] = wm_->imagine(actions);
       const std::vector<WorldModel::Instances> inst = wm_->imaginedInstances();
       if (imagined[b].size() != actions.size())
