@@ -410,8 +410,16 @@ class TrainingLoop {
 
 TrainResult TrainingLoop::run() {
   std::optional<Batch> last_batch;
+  // The last step's losses when it was not logged: a run the clock ends
+  // before log_every steps (a loaded machine) still has a line, and curves.
+  // (A run --stop-after slices is logged as the whole run would be.)
+  std::optional<std::pair<StepLosses, double>> unlogged;
+  bool clock_ended = false;
   while (state_.step < state_.total) {
-    if (timeUp()) break;
+    if (timeUp()) {
+      clock_ended = true;
+      break;
+    }
     if (opt_.stop_after > 0 && state_.step - first_step_ >= opt_.stop_after) break;
     const SequenceBatch sb = loader_.next();
     const Batch batch = toTensors(sb);
@@ -424,12 +432,18 @@ TrainResult TrainingLoop::run() {
       bar_.setTotal(static_cast<double>(state_.total - first_step_));
       bar_.update(done, done * cfg_.batch_size * world_.size);
     }
-    if (state_.step % opt_.log_every == 0 || state_.step == state_.total) logStep(losses, lr);
+    if (state_.step % opt_.log_every == 0 || state_.step == state_.total) {
+      logStep(losses, lr);
+      unlogged.reset();
+    } else {
+      unlogged.emplace(losses, lr);
+    }
     if (opt_.picture_every > 0 && state_.step % opt_.picture_every == 0)
       picture(batch, "bev_" + std::to_string(state_.step) + ".png");
     if (state_.step % opt_.checkpoint_every == 0) checkpoint();
     if (opt_.picture_every > 0) last_batch = batch;
   }
+  if (clock_ended && unlogged) logStep(unlogged->first, unlogged->second);
   // The last batch's pictures, however the run ended (steps done, time up, sliced).
   if (opt_.picture_every > 0 && last_batch) picture(*last_batch, "last.png");
   checkpoint();
