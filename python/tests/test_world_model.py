@@ -61,6 +61,10 @@ def test_an_action_blind_model_scores_no_sensitivity(suite, tmp_path):
     assert s["n"] == a["forks"] and abs(s["mean"]) < 1e-12
     road = a["branches"]["brake"]["iou"]["road"]
     assert len(road) == 5 and all(0 < x["mean"] <= 1 for x in road)
+    # Vehicles' VPQ per step, its instances the components of its vehicle pixels.
+    vpq = a["branches"]["brake"]["vpq_vehicle"]
+    assert len(vpq) == 5 and vpq[0]["n"] == a["forks"]
+    assert all(v["mean"] is None or 0 <= v["mean"] <= 1 for v in vpq)
     assert model.observed > 20  # it watched the expert drive, at its 5 Hz
     assert r["driving"]["agents"][0]["episodes"] == 1
     assert (tmp_path / "im" / "agent0_fork.png").exists()
