@@ -67,7 +67,7 @@ std::vector<float> floats(const EpisodeReader& r, const std::string& name, size_
   return v;
 }
 
-TEST(Branches, EachForkGivesItsBranchesLinkedToTheirParent) {
+void eachForkGivesItsBranchesLinkedToTheirParent() {
   const Manifest m = readManifest(dataset());
   // Forks at 3 s and 6 s (ticks 30 and 60); one at 9 s would end after the 90 ticks.
   std::map<uint64_t, std::vector<std::string>> forks;
@@ -97,7 +97,7 @@ TEST(Branches, EachForkGivesItsBranchesLinkedToTheirParent) {
   EXPECT_EQ(v.episodes, 11);
 }
 
-TEST(Branches, TheLeadInIsTheParentsThenTheBranchsActionsDrive) {
+void theLeadInIsTheParentsThenTheBranchsActionsDrive() {
   const std::string dir = dataset();
   const std::string stem = (fs::path(dir) / "ep000000_Maple_ClearNoon").string();
   EpisodeReader parent(stem + ".h5");
@@ -145,7 +145,7 @@ TEST(Branches, TheLeadInIsTheParentsThenTheBranchsActionsDrive) {
     for (size_t j = i + 1; j < ends.size(); ++j) EXPECT_NE(ends[i], ends[j]);
 }
 
-TEST(Branches, StatsAndSequencesReadThem) {
+void statsAndSequencesReadThem() {
   const nlohmann::json st = datasetStats(dataset());
   ASSERT_TRUE(st.contains("branches"));
   EXPECT_EQ(st["branches"]["forks"], 2);
@@ -195,6 +195,23 @@ TEST(Branches, StatsAndSequencesReadThem) {
     }
   }
   EXPECT_GT(checked, 10u);
+}
+
+// One collection read three ways: rendering is most of a test's time (minutes
+// under the sanitizers), and each test runs in a process of its own.
+TEST(Branches, LinkedToTheirParentItsLeadInThenTheirActionsReadAsEpisodes) {
+  {
+    SCOPED_TRACE("the manifest and verify");
+    eachForkGivesItsBranchesLinkedToTheirParent();
+  }
+  {
+    SCOPED_TRACE("the frames");
+    theLeadInIsTheParentsThenTheBranchsActionsDrive();
+  }
+  {
+    SCOPED_TRACE("stats and Sequences");
+    statsAndSequencesReadThem();
+  }
 }
 
 TEST(Branches, ARerunKeepsThemAndAnEpisodeCollectedAgainGetsNewOnes) {
