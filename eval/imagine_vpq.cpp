@@ -75,9 +75,9 @@ nlohmann::json BranchVpq::toJson() const {
       if (denom) *denom = d;
       return d > 0 ? iou / d : 0.0;
     };
-    double denom = 0, instances = 0;
+    double denom = 0, instances = 0, imagined = 0;
     const double mean = pq(at, &denom);
-    for (const auto* c : at) instances += c->tp + c->fn;
+    for (const auto* c : at) instances += c->tp + c->fn, imagined += c->tp + c->fp;
     // Percentile bootstrap over forks, seeded per step.
     std::mt19937_64 rng(0x5eedull + t);
     std::vector<double> draws;
@@ -98,7 +98,8 @@ nlohmann::json BranchVpq::toJson() const {
     out.push_back({{"mean", denom > 0 ? nlohmann::json(mean) : nlohmann::json(nullptr)},
                    {"n", at.size()},
                    {"ci95", intervalJson({q(0.025), q(0.975)})},
-                   {"instances", instances}});
+                   {"instances", instances},
+                   {"imagined", imagined}});
   }
   return out;
 }

@@ -30,8 +30,8 @@ class BranchVpq {
   explicit BranchVpq(int horizon) : horizon_(horizon) {}
   // One fork: its imagined and true steps (the shorter sets the length).
   void add(const std::vector<InstanceMap>& imagined, const std::vector<InstanceMap>& truth);
-  // Per step {"mean", "n" (forks), "ci95", "instances" (true ones)}; mean
-  // null where no fork had a vehicle either way.
+  // Per step {"mean", "n" (forks), "ci95", "instances" (true ones),
+  // "imagined" (the model's)}; mean null where no fork had a vehicle either way.
   nlohmann::json toJson() const;
 
  private:

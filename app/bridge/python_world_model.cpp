@@ -26,6 +26,8 @@ class PythonWorldModel : public PythonAgent, public WorldModel {
       if (!pyb::hasattr(agent_, m))
         throw InputError("world model '" + name + "' has no " + m + "() method");
     drives_ = pyb::hasattr(agent_, "act");
+    instances_ =
+        pyb::hasattr(agent_, "imagined_instances") && !agent_.attr("imagined_instances").is_none();
     plans_ = pyb::hasattr(agent_, "plan") && !agent_.attr("plan").is_none();
     if (pyb::hasattr(agent_, "hz") && !agent_.attr("hz").is_none()) {
       hz_ = agent_.attr("hz").cast<double>();
@@ -73,8 +75,16 @@ class PythonWorldModel : public PythonAgent, public WorldModel {
     }
     pyb::object out;
     call("imagine", [&] { out = agent_.attr("imagine")(a); });
-    return classMaps(out, actions.size());
+    std::vector<ClassMap> maps = classMaps(out, actions.size());
+    last_instances_.clear();
+    if (instances_) {
+      pyb::object inst;
+      call("imagined_instances", [&] { inst = agent_.attr("imagined_instances")(); });
+      last_instances_ = instances(inst, actions.size());
+    }
+    return maps;
   }
+  std::vector<Instances> imaginedInstances() const override { return last_instances_; }
 
   std::vector<ModelAction> plan(int steps) override {
     pyb::gil_scoped_acquire gil;
@@ -159,7 +169,36 @@ class PythonWorldModel : public PythonAgent, public WorldModel {
          pyb::str(arr.dtype()).cast<std::string>() + "; give " + want);
   }
 
-  bool drives_ = false, plans_ = false, stepped_ = false;
+  // imagined_instances() -> (centre (T, 192, 192), offset (T, 2, 192, 192)) floats.
+  std::vector<Instances> instances(const pyb::object& out, size_t T) {
+    const auto S = static_cast<pyb::ssize_t>(kBevSize), t = static_cast<pyb::ssize_t>(T);
+    const std::string want = "a (centre, offset) pair of float arrays of shapes (" +
+                             std::to_string(T) + ", 192, 192) and (" + std::to_string(T) +
+                             ", 2, 192, 192)";
+    if (!pyb::isinstance<pyb::tuple>(out) || pyb::len(out) != 2)
+      fail("imagined_instances() must return " + want);
+    using F = pyb::array_t<float, pyb::array::c_style | pyb::array::forcecast>;
+    const pyb::tuple pair = out.cast<pyb::tuple>();
+    const F centre = F::ensure(pair[0]), offset = F::ensure(pair[1]);
+    if (!centre || !offset || centre.ndim() != 3 || centre.shape(0) != t || centre.shape(1) != S ||
+        centre.shape(2) != S || offset.ndim() != 4 || offset.shape(0) != t ||
+        offset.shape(1) != 2 || offset.shape(2) != S || offset.shape(3) != S)
+      fail("imagined_instances() must return " + want);
+    const size_t plane = static_cast<size_t>(S * S);
+    std::vector<Instances> v(T);
+    for (size_t k = 0; k < T; ++k) {
+      v[k].centre.assign(centre.data() + k * plane, centre.data() + (k + 1) * plane);
+      v[k].offset.assign(offset.data() + 2 * k * plane, offset.data() + 2 * (k + 1) * plane);
+      for (float x : v[k].centre)
+        if (!std::isfinite(x)) fail("imagined_instances() returned NaN");
+      for (float x : v[k].offset)
+        if (!std::isfinite(x)) fail("imagined_instances() returned NaN");
+    }
+    return v;
+  }
+
+  bool drives_ = false, plans_ = false, stepped_ = false, instances_ = false;
+  std::vector<Instances> last_instances_;
   double hz_ = 0, tick_s_ = 0.1;
   uint64_t ticks_ = 0;
   VehicleControl held_;

@@ -70,6 +70,36 @@ def test_an_action_blind_model_scores_no_sensitivity(suite, tmp_path):
     assert (tmp_path / "im" / "agent0_fork.png").exists()
 
 
+class NoCentres(StillPicture):
+    """Its instance head finds no centre: no instances, whatever its classes say."""
+
+    def imagined_instances(self):
+        t = self.imagined
+        return np.zeros((t, 192, 192), np.float32), np.zeros((t, 2, 192, 192), np.float32)
+
+    def imagine(self, actions):
+        self.imagined = len(actions)
+        return super().imagine(actions)
+
+
+def test_a_models_own_instances_are_scored_when_it_gives_them(suite):
+    # Without imagined_instances() its vehicles are the components of its
+    # vehicle pixels; with a head that finds no centre, it has none.
+    kw = dict(suite=suite, branches=["brake", "keep"], horizon=3, every=3.0)
+    parts = dreamtown.evaluate_world_model(StillPicture(), **kw)["agents"][0]
+    none = dreamtown.evaluate_world_model(NoCentres(), **kw)["agents"][0]
+    first = parts["branches"]["brake"]["vpq_vehicle"][0]
+    assert first["instances"] > 0 and first["imagined"] > 0
+    for v in none["branches"]["brake"]["vpq_vehicle"]:
+        assert v["imagined"] == 0 and v["mean"] in (0.0, None)
+    assert none["branches"]["brake"]["iou"] == parts["branches"]["brake"]["iou"]
+
+
+class BadInstances(NoCentres):
+    def imagined_instances(self):
+        return np.zeros((self.imagined, 96, 96), np.float32), None
+
+
 class WrongShape(StillPicture):
     def imagine(self, actions):
         return np.zeros((len(actions), 96, 96), np.uint8)
@@ -93,6 +123,9 @@ def test_broken_models_get_named_errors(suite):
         dreamtown.evaluate_world_model(object(), suite=suite)
     with pytest.raises(ValueError, match="sideways"):
         dreamtown.evaluate_world_model(StillPicture(), suite=suite, branches=["sideways"])
+    r = dreamtown.evaluate_world_model(BadInstances(), suite=suite, branches=["brake"],
+                                       horizon=3, every=3.0)
+    assert "imagined_instances() must return" in r["agents"][0]["errors"][0]
     r = dreamtown.evaluate_world_model(Raises(), suite=suite, branches=["brake"], horizon=3,
                                        every=3.0)
     assert "no future today" in r["agents"][0]["errors"][0]
