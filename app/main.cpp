@@ -247,7 +247,10 @@ void addImagine(CLI::App& app, Commands& cmds) {
   auto* im = app.add_subcommand(
       "imagine", "score a world model's imagined futures against forked, driven branches");
   auto a = std::make_shared<dt::app::ImagineArgs>();
-  im->add_option("--agent", a->agents, "agent spec(s) with a world model (mile:...)")->required();
+  im->add_option(
+        "--agent", a->agents,
+        "agent spec(s) with a world model (mile:...), and the reference models oracle:, blind:")
+      ->required();
   im->add_option("--suite", a->r.suite, "a suite name or YAML file (as eval's)")
       ->capture_default_str();
   im->add_option("--every", a->r.every_s, "simulated seconds between forks")
