@@ -271,6 +271,9 @@ class Forker {
   std::map<std::string, Figures>& figures() { return figures_; }
 
  private:
+  using Maps = std::map<std::string, std::vector<ClassMap>>;  // per branch
+  using Vehicles = std::map<std::string, std::vector<InstanceMap>>;
+
   // `stride`: the ticks of one model step.
   void fork(EpisodeParts& p, int stride) {
     if (!runner_) runner_ = std::make_unique<BranchRunner>(p);
@@ -288,8 +291,8 @@ class Forker {
       return runner_->drive(state, stride - 1, held, stride, static_cast<int>(a.size()), a, nullptr,
                             S, nullptr);
     });
-    std::map<std::string, std::vector<ClassMap>> truth, imagined;
-    std::map<std::string, std::vector<InstanceMap>> true_vehicles, imagined_vehicles;
+    Maps truth, imagined;
+    Vehicles true_vehicles, imagined_vehicles;
     Outcome own;
     for (const std::string& b : req_.branches) {
       std::vector<ModelAction> actions;
@@ -306,48 +309,51 @@ class Forker {
       }
       truth[b] = runner_->drive(state, stride - 1, held, stride, H, actions, expert.get(), S,
                                 b == "own" ? &own : nullptr, &true_vehicles[b]);
+      std::vector<ClassMap>& maps = imagined[b];
+      std::vector<InstanceMap>& vehicles = imagined_vehicles[b];
       // A branch the episode's end cut before its first step has nothing to imagine.
-      if (actions.empty()) {
-        imagined[b].clear();
-        continue;
-      }
-      imagined[b] = wm_->imagine(actions);
-      const std::vector<WorldModel::Instances> inst = wm_->imaginedInstances();
-      if (imagined[b].size() != actions.size())
-        throw AgentError(p.driver + ": imagined " + std::to_string(imagined[b].size()) +
-                         " steps for " + std::to_string(actions.size()) + " actions");
-      for (const ClassMap& m : imagined[b])
-        if (m.size() != static_cast<size_t>(S) * static_cast<size_t>(S))
-          throw AgentError(p.driver + ": an imagined BEV of " + std::to_string(m.size()) +
-                           " pixels, not " + std::to_string(S) + " x " + std::to_string(S));
-      if (!inst.empty() && inst.size() != actions.size())
-        throw AgentError(p.driver + ": instances for " + std::to_string(inst.size()) +
-                         " imagined steps, not " + std::to_string(actions.size()));
-      const size_t n = static_cast<size_t>(S) * static_cast<size_t>(S);
-      for (size_t k = 0; k < imagined[b].size(); ++k) {
-        if (!inst.empty() && (inst[k].centre.size() != n || inst[k].offset.size() != 2 * n))
-          throw AgentError(p.driver + ": imagined instances of the wrong size (a centre of " +
-                           std::to_string(n) + " and offsets of " + std::to_string(2 * n) +
-                           " values are needed)");
-        imagined_vehicles[b].push_back(
-            imaginedVehicles(imagined[b][k], inst.empty() ? nullptr : &inst[k], S));
-      }
+      if (!actions.empty()) imagine(p.driver, actions, S, maps, vehicles);
     }
     wm_->offerSimulator({});
-    record(p, truth, imagined, own, S);
-    Figures& f = figures_[p.driver];
-    for (const std::string& b : req_.branches)
-      f.vpq.emplace(b, BranchVpq(req_.horizon))
-          .first->second.add(imagined_vehicles[b], true_vehicles[b]);
+    record(p, truth, imagined, true_vehicles, imagined_vehicles, own, S);
   }
 
-  void record(EpisodeParts& p, const std::map<std::string, std::vector<ClassMap>>& truth,
-              const std::map<std::string, std::vector<ClassMap>>& imagined, const Outcome& own,
+  // The model's class maps and vehicles for `actions`, checked: a wrong
+  // count or size is the model's error (AgentError), naming it.
+  void imagine(const std::string& driver, const std::vector<ModelAction>& actions, int S,
+               std::vector<ClassMap>& maps, std::vector<InstanceMap>& vehicles) {
+    maps = wm_->imagine(actions);
+    const std::vector<WorldModel::Instances> inst = wm_->imaginedInstances();
+    if (maps.size() != actions.size())
+      throw AgentError(driver + ": imagined " + std::to_string(maps.size()) + " steps for " +
+                       std::to_string(actions.size()) + " actions");
+    const size_t n = static_cast<size_t>(S) * static_cast<size_t>(S);
+    for (const ClassMap& m : maps)
+      if (m.size() != n)
+        throw AgentError(driver + ": an imagined BEV of " + std::to_string(m.size()) +
+                         " pixels, not " + std::to_string(S) + " x " + std::to_string(S));
+    if (!inst.empty() && inst.size() != actions.size())
+      throw AgentError(driver + ": instances for " + std::to_string(inst.size()) +
+                       " imagined steps, not " + std::to_string(actions.size()));
+    for (size_t k = 0; k < maps.size(); ++k) {
+      if (!inst.empty() && (inst[k].centre.size() != n || inst[k].offset.size() != 2 * n))
+        throw AgentError(driver + ": imagined instances of the wrong size (a centre of " +
+                         std::to_string(n) + " and offsets of " + std::to_string(2 * n) +
+                         " values are needed)");
+      vehicles.push_back(imaginedVehicles(maps[k], inst.empty() ? nullptr : &inst[k], S));
+    }
+  }
+
+  void record(EpisodeParts& p, const Maps& truth, const Maps& imagined,
+              const Vehicles& true_vehicles, const Vehicles& imagined_vehicles, const Outcome& own,
               int S) {
     Figures& f = figures_[p.driver];
     ++f.forks;
     f.hz = wm_->modelHz();
     const int H = req_.horizon;
+    for (const std::string& b : req_.branches)
+      f.vpq.emplace(b, BranchVpq(H))
+          .first->second.add(imagined_vehicles.at(b), true_vehicles.at(b));
     for (const std::string& b : req_.branches) {
       auto& per = f.iou[b];
       per.resize(kClasses, std::vector<std::vector<double>>(static_cast<size_t>(H)));

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "agents/manoeuvres.h"
+#include "world/util/mix64.h"
 
 namespace dt {
 
@@ -19,13 +20,6 @@ namespace {
 const std::vector<std::string> kFixed = {"brake", "left", "right", "keep"};
 constexpr double kSampleEvery_s = 0.5;
 
-uint64_t mix64(uint64_t x) {
-  x += 0x9e3779b97f4a7c15ull;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-  return x ^ (x >> 31);
-}
-
 // The ego's agent in a branch: the parent's driver (the expert, under its
 // steering noise) for the lead-in, then the branch's actions. The expert
 // acts every tick, so every frame records what it would do from there.
@@ -35,6 +29,7 @@ class BranchDriver : public Demonstration {
                double tick_s)
       : lead_(lead),
         branch_(std::move(branch)),
+        fixed_(std::find(kFixed.begin(), kFixed.end(), branch_) != kFixed.end()),
         lead_ticks_(lead_ticks),
         rng_(seed),
         resample_(std::max(1L, std::lround(kSampleEvery_s / tick_s))) {}
@@ -48,7 +43,7 @@ class BranchDriver : public Demonstration {
       const VehicleControl& held = world.actor(vehicle).control;
       held_ = {held.acceleration(), held.steer};
     }
-    if (std::find(kFixed.begin(), kFixed.end(), branch_) != kFixed.end()) {
+    if (fixed_) {
       action_ = manoeuvre(branch_, held_);
     } else if (k % static_cast<uint64_t>(resample_) == 0) {
       std::uniform_real_distribution<double> acc(-1.0, 1.0), steer(-0.6, 0.6);
@@ -66,6 +61,7 @@ class BranchDriver : public Demonstration {
  private:
   SteerNoise& lead_;
   std::string branch_;
+  bool fixed_;  // a manoeuvre, else sampled
   uint64_t lead_ticks_, ticks_ = 0;
   std::mt19937_64 rng_;
   long resample_;
@@ -139,12 +135,7 @@ void Brancher::fork(const Episode& episode, uint64_t fork_tick) {
   parent_.rec.saveProgress(w);
   const std::string state = w.take();
   const uint64_t t0 = episode.result().ticks;
-  if (!scene_) {
-    SteerNoiseOptions noise;  // its options are loaded with its state but for these
-    noise.share = cx_.o.steer_noise;
-    noise.seed = cx_.o.seed * 1000003ULL + static_cast<uint64_t>(cx_.ep.index);
-    scene_ = std::make_unique<Scene>(cx_, noise);
-  }
+  if (!scene_) scene_ = std::make_unique<Scene>(cx_, driver_.options());
   Scenario& sc = scene_->sc;
   World& world = sc.world();
   const std::string parent_file = fs::path(parent_.path).filename().string();
@@ -172,9 +163,7 @@ void Brancher::fork(const Episode& episode, uint64_t fork_tick) {
     r.finish();
     rc->first_infraction = rc->mon.log().infractions.size();
     rc->t0_s = static_cast<double>(t0) * world.config().tick_s;
-    const uint64_t seed =
-        mix64(mix64(cx_.o.seed * 0x100000001b3ull + static_cast<uint64_t>(cx_.ep.index)) ^
-              (fork_tick << 8) ^ b);
+    const uint64_t seed = mix64(cx_.ep.hash ^ (fork_tick << 8) ^ b);
     BranchDriver driver(scene_->noisy, names[b], lead_, seed, world.config().tick_s);
     rc->rec.setDemonstration(&driver);
     for (uint64_t i = 0; i < lead_ + horizon_ && !ep.done(); ++i) {

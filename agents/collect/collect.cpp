@@ -27,6 +27,7 @@
 #include "world/rig.h"
 #include "world/towns/town_catalog.h"
 #include "world/util/io.h"
+#include "world/util/mix64.h"
 #include "world/util/progress.h"
 #include "world/weather.h"
 
@@ -54,13 +55,6 @@ std::vector<std::string> splitList(const std::string& s, const char* flag) {
   if (gap || (!s.empty() && s.back() == ','))
     throw InputError(std::string(flag) + " '" + s + "': an empty name between commas");
   return out;
-}
-
-uint64_t mix64(uint64_t x) {
-  x += 0x9e3779b97f4a7c15ull;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-  return x ^ (x >> 31);
 }
 
 }  // namespace
@@ -178,6 +172,7 @@ EpisodePlan planEpisode(const CollectOptions& o, int k) {
   e.town = o.towns[static_cast<size_t>(k) % nt];
   e.weather = o.weathers[(static_cast<size_t>(k) / nt) % nw];
   const uint64_t h = mix64(o.seed * 0x100000001b3ull + static_cast<uint64_t>(k));
+  e.hash = h;
   e.spec = o.scene;
   e.spec.weather = e.weather;
   e.spec.route_seed = h % 1000000007ull;
@@ -290,12 +285,6 @@ std::string claimPath(const CollectOptions& o, const std::string& file) {
   return (fs::path(o.out) / ("." + fs::path(file).stem().string() + ".lock")).string();
 }
 
-// An episode file already there that `dataset verify` would find bad (a
-// damaged file, or one whose manifest hash was taken of damage) is moved
-// aside as FILE.bad, its manifest entry dropped, and collected again: true.
-// A file the manifest does not list yet is taken as whole.
-// `listed`: the manifest's entries by file, read once for the scan (it is
-// replaced atomically, so a read needs no lock).
 // Drops these files' entries from the manifest, if there is one.
 void forgetEntries(const CollectOptions& o, const std::set<std::string>& files) {
   const fs::path manifest = fs::path(o.out) / "manifest.json";
@@ -324,6 +313,12 @@ void removeBranches(const CollectOptions& o, const std::string& file) {
   forgetEntries(o, gone);
 }
 
+// An episode file already there that `dataset verify` would find bad (a
+// damaged file, or one whose manifest hash was taken of damage) is moved
+// aside as FILE.bad, its manifest entry dropped, and collected again: true.
+// A file the manifest does not list yet is taken as whole.
+// `listed`: the manifest's entries by file, read once for the scan (it is
+// replaced atomically, so a read needs no lock).
 bool repairIfBad(const CollectOptions& o, const std::string& file,
                  const std::map<std::string, ManifestEpisode>& listed) {
   const auto it = listed.find(file);
@@ -399,7 +394,6 @@ void writeCollectManifest(const CollectOptions& o) {
                    {"dreamtown_version", DT_VERSION},
                    {"settings", settingsOf(o)},
                    {"cleaning", cleaningJson(cleaningRuleOf(o))},
-
                    {"episodes", eps},
                    {"ticks", ticks},
                    {"discarded", discarded},

@@ -24,6 +24,7 @@ struct EpisodePlan {
   int index;
   std::string town, weather, file;
   ScenarioSpec spec;
+  uint64_t hash = 0;  // of (seed, index): the episode's draws come from it
 };
 
 // The cleaning rule of a collection: the defaults, with its --min-usable-s.

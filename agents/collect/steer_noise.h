@@ -38,6 +38,7 @@ class SteerNoise : public Demonstration {
   double steerOffset() const override { return offset_; }  // the steering added this tick
   uint64_t ticks() const { return ticks_; }
   uint64_t perturbedTicks() const { return perturbed_; }
+  const SteerNoiseOptions& options() const { return opt_; }
   // Forks: the wrapped agent's state, then the impulse and the random stream.
   void saveState(StateWriter& out) const override {
     inner_.saveState(out);

@@ -415,7 +415,7 @@ std::string checkBranch(const std::string& dir, const ManifestEpisode& b,
            " frames and its own " + std::to_string(b.ticks);
   if (b.lead_frames == 0) return "";
   EpisodeReader rb((fs::path(dir) / b.file).string()), rp((fs::path(dir) / p.file).string());
-  const size_t from = b.fork_tick - b.lead_frames;
+  const size_t from = b.parentFrame(0);
   for (const char* field : {"/ego/pose", "/bev/label"})
     if (rb.frames(field, 0, b.lead_frames) != rp.frames(field, from, b.lead_frames))
       return std::string("its first ") + std::to_string(b.lead_frames) + " frames' " + field +
@@ -429,7 +429,6 @@ std::string checkBranch(const std::string& dir, const ManifestEpisode& b,
 VerifyResult verifyDataset(const std::string& dir) {
   const Manifest m = readManifest(dir);
   VerifyResult res;
-  std::set<std::string> listed;
   std::map<std::string, const ManifestEpisode*> by_file;
   std::map<std::string, std::string> why;  // by file: what is wrong with it, if anything
   for (const ManifestEpisode& e : m.episodes) {
@@ -437,7 +436,6 @@ VerifyResult verifyDataset(const std::string& dir) {
     why[e.file] = checkEpisode((fs::path(dir) / e.file).string(), e);
   }
   for (const ManifestEpisode& e : m.episodes) {
-    listed.insert(e.file);
     std::string bad = why[e.file];
     if (bad.empty() && e.role == "branch")
       bad = why.count(e.parent) && !why[e.parent].empty() ? "its parent " + e.parent + " is bad"
@@ -451,7 +449,7 @@ VerifyResult verifyDataset(const std::string& dir) {
   }
   std::vector<std::string> strays;
   for (const auto& entry : fs::directory_iterator(dir))
-    if (entry.path().extension() == ".h5" && !listed.count(entry.path().filename().string()))
+    if (entry.path().extension() == ".h5" && !by_file.count(entry.path().filename().string()))
       strays.push_back(entry.path().filename().string());
   std::sort(strays.begin(), strays.end());
   for (const std::string& s : strays)

@@ -60,6 +60,8 @@ struct ManifestEpisode {
   // fork_tick) of the parent are its first lead_frames frames), its name.
   std::string parent, branch;
   uint64_t fork_tick = 0, lead_frames = 0;
+  // A branch's frame i is the moment of its parent's frame parentFrame(i).
+  uint64_t parentFrame(uint64_t i) const { return fork_tick - lead_frames + i; }
   uint64_t seed = 0, ticks = 0, usable_frames = 0;
   int episode = 0;
   double hz = 0;

@@ -165,7 +165,7 @@ json branchStats(const std::string& dir, const Manifest& m) {
     forks.insert({e.parent, e.fork_tick});
     const auto parent = by_file.find(e.parent);
     if (parent == by_file.end() || e.ticks == 0) continue;
-    const uint64_t same = e.fork_tick - e.lead_frames + e.ticks - 1;  // the parent's frame
+    const uint64_t same = e.parentFrame(e.ticks - 1);
     if (same >= parent->second->ticks) continue;
     const auto mine =
         EpisodeReader((fs::path(dir) / e.file).string()).frame("/ego/pose", e.ticks - 1);
