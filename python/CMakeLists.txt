@@ -7,7 +7,8 @@
 
 set(DT_PYTHON_DIR ${PROJECT_BINARY_DIR}/python/dreamtown)
 # NO_EXTRAS: no link-time optimisation (slow to link, and noisy) and no stripping.
-pybind11_add_module(_core NO_EXTRAS module.cpp sequences_binding.cpp)
+pybind11_add_module(_core NO_EXTRAS module.cpp sequences_binding.cpp
+  vector_binding.cpp)
 target_link_libraries(_core PRIVATE dreamtown_bridge dreamtown_learning)
 target_compile_options(_core PRIVATE ${DT_WARNINGS})
 set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${DT_PYTHON_DIR})
@@ -35,3 +36,4 @@ foreach(t ${DT_PY_TESTS})
     ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=${PROJECT_BINARY_DIR}/python;DREAMTOWN=${PROJECT_BINARY_DIR}/dreamtown;OMP_WAIT_POLICY=PASSIVE"
     LABELS python TIMEOUT 900)
 endforeach()
+

@@ -17,38 +17,19 @@
 #include "app/bridge/registry.h"
 #include "eval/imagine.h"
 #include "python/sequences_binding.h"
+#include "python/vector_binding.h"
 #include "world/util/input_error.h"
 
 namespace py = pybind11;
 using dt::py::EnvConfig;
 using dt::py::EnvCore;
 using dt::py::Field;
+using dt::py::infoDict;
 using dt::py::insertField;
 using dt::py::toArray;
 using dt::py::toDict;
 
 namespace {
-
-py::dict infoDict(const dt::py::StepInfo& i, uint64_t max_ticks) {
-  py::list inf;
-  for (const dt::Infraction& x : i.infractions) {
-    py::dict d;
-    d["type"] = x.type;
-    d["t"] = x.t;
-    if (!x.with.empty()) d["with"] = x.with;
-    inf.append(d);
-  }
-  py::dict d;
-  d["route_completion"] = i.route_completion;
-  d["driving_score"] = i.driving_score;
-  d["infraction_penalty"] = i.infraction_penalty;
-  d["infractions"] = inf;
-  d["end_reason"] = i.end_reason.empty() ? py::object(py::none()) : py::str(i.end_reason);
-  d["tick"] = i.tick;
-  d["sim_time"] = i.sim_time;
-  d["max_ticks"] = max_ticks;
-  return d;
-}
 
 py::object fromJson(const nlohmann::json& j) {
   return py::module_::import("json").attr("loads")(j.dump());
@@ -127,22 +108,13 @@ py::object evaluateWorldModel(py::object model, const std::string& name, const s
 py::tuple observation(EnvCore& env, int k = 0) {
   std::vector<Field> obs = env.observation(k);
   const dt::py::StepInfo& i = env.info(k);
-  py::dict info = infoDict(i, env.maxTicks());
-  if (!i.previous_flow.empty()) {
-    Field f{"bev_flow",
-            dt::Dtype::F32,
-            {dt::kBevSize, dt::kBevSize, 2},
-            std::vector<uint8_t>(i.previous_flow.size() * sizeof(float))};
-    std::memcpy(f.bytes.data(), i.previous_flow.data(), f.bytes.size());
-    info["previous_bev_flow"] = toArray(std::move(f));
-  }
+  py::dict info = infoDict(env, k);
   py::dict o = toDict(std::move(obs));
   // The per-episode camera calibration, in every observation as in the file.
   for (Field f : env.constants()) {
     const std::string name = f.name;
     insertField(o, name, toArray(std::move(f)));
   }
-  info["route_length_m"] = env.log(k).route_length_m;
   return py::make_tuple(o, i.reward, i.terminated, i.truncated, info);
 }
 
@@ -245,6 +217,15 @@ void addEnv(py::module_& m) {
             return e.fork();
           },
           "a new, independent EnvCore in this one's state")
+      .def_property_readonly(
+          "observation_fields",
+          [](const EnvCore& e) {
+            py::list out;
+            for (const dt::FieldSpec& f : e.observationFields())
+              out.append(py::make_tuple(f.name, dt::py::dtypeOf(f.type),
+                                        py::tuple(py::cast(f.shape)), f.rows_vary));
+            return out;
+          })
       .def("observations", &observations)
       .def("car_done", &EnvCore::carDone)
       .def_property_readonly("agents", &EnvCore::agents)
@@ -265,8 +246,7 @@ void addEnv(py::module_& m) {
       .def_property_readonly("running", &EnvCore::running)
       .def_property_readonly("done", &EnvCore::done)
       .def_property_readonly("max_ticks", &EnvCore::maxTicks)
-      .def_property_readonly("tick_s",
-                             [](const EnvCore& e) { return e.scenario().world().config().tick_s; })
+      .def_property_readonly("tick_s", &EnvCore::tickSeconds)
       .def_property_readonly("route_length_m",
                              [](const EnvCore& e) { return e.log().route_length_m; })
       .def_property_readonly("cameras", [](const EnvCore& e) {
@@ -296,4 +276,5 @@ PYBIND11_MODULE(_core, m) {
         "runs `dreamtown eval` on these agents; returns its summary JSON");
 
   addEnv(m);
+  dt::py_bindings::addVector(m);
 }

@@ -194,6 +194,17 @@ TEST(Render, SameStateRendersIdenticalBuffers) {
   expectSameBuffers(a1, B.renderView(w, cam, pose, clear, 1), "second renderer");
   expectSameBuffers(r1, B.renderView(w, cam, pose, rain, 7), "second renderer, rain");
   expectSameBuffers(f1[0], B.render(w, ego, front, clear, 2)[0], "second renderer, front rig");
+
+  // Suns in turn (worlds of several weathers on one renderer, as Envs
+  // stepped in turn): the static shadows of a recent sun are kept, and the
+  // pixels are those of a renderer that never saw another sun.
+  const Weather& sunset = weather("ClearSunset");
+  const CameraImage s1 = A.renderView(w, cam, pose, sunset, 1);
+  EXPECT_FALSE(s1.rgb == a1.rgb) << "another sun should move the shadows";
+  expectSameBuffers(a1, A.renderView(w, cam, pose, clear, 1), "noon after sunset");
+  expectSameBuffers(s1, A.renderView(w, cam, pose, sunset, 1), "sunset after noon");
+  Renderer C(gl(), harbor());
+  expectSameBuffers(s1, C.renderView(w, cam, pose, sunset, 1), "sunset, a new renderer");
 }
 
 // A fork of a busy episode, driven as the original, shows the same pictures:

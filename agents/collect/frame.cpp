@@ -95,4 +95,36 @@ std::vector<uint8_t> lightStates(const Snapshot& snap) {
   return lights;
 }
 
+std::vector<FieldSpec> observedFields(const Rig* rig, bool privileged, size_t light_heads) {
+  std::vector<FieldSpec> f;
+  if (rig)
+    for (const CameraSpec& c : rig->cameras) {
+      const std::string base = "cameras/" + c.name + "/";
+      const size_t h = static_cast<size_t>(c.height), w = static_cast<size_t>(c.width);
+      if (c.wants("rgb")) f.push_back({base + "rgb", Dtype::U8, {h, w, 3}});
+      if (c.wants("depth")) f.push_back({base + "depth_mm", Dtype::U16, {h, w}});
+      if (c.wants("semantic")) f.push_back({base + "semantic", Dtype::U8, {h, w}});
+      if (c.wants("instance")) f.push_back({base + "instance", Dtype::U32, {h, w}});
+      f.push_back({base + "intrinsics", Dtype::F64, {3, 3}});
+      f.push_back({base + "extrinsics", Dtype::F64, {4, 4}});
+    }
+  const size_t B = kBevSize;
+  if (privileged) {
+    f.push_back({"bev/label", Dtype::U8, {B, B}});
+    f.push_back({"bev/centre", Dtype::F32, {B, B}});
+    f.push_back({"bev/offset", Dtype::F32, {B, B, 2}});
+    f.push_back({"bev/flow", Dtype::F32, {B, B, 2}});
+  }
+  f.push_back({"route_map", Dtype::U8, {kRouteSize, kRouteSize}});
+  if (privileged) {
+    f.push_back({"actors", Dtype::F32, {0, kActorRow}, true});
+    f.push_back({"lights", Dtype::U8, {light_heads}});
+  }
+  f.push_back({"ego/pose", Dtype::F64, {6}});
+  f.push_back({"ego/velocity", Dtype::F32, {3}});
+  f.push_back({"ego/speed", Dtype::F32, {}});
+  f.push_back({"command", Dtype::U8, {}});
+  return f;
+}
+
 }  // namespace dt

@@ -53,4 +53,18 @@ std::vector<float> actorRows(const Snapshot& snap, int ego_id);
 // Each light head's state (u8, LightState), in Town::lights order.
 std::vector<uint8_t> lightStates(const Snapshot& snap);
 
+// One field of an observation before it is made: its name, dtype and shape.
+// `rows_vary`: the first dimension is a count that changes between episodes
+// (actors: parked cars come with the route).
+struct FieldSpec {
+  std::string name;
+  Dtype type = Dtype::U8;
+  std::vector<size_t> shape;
+  bool rows_vary = false;
+};
+// The fields an Observer puts (and the cameras' constants) for `rig` (none:
+// no cameras), with or without the privileged ones, in a town of
+// `light_heads` light heads: what an environment's observation space says.
+std::vector<FieldSpec> observedFields(const Rig* rig, bool privileged, size_t light_heads);
+
 }  // namespace dt

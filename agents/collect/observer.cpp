@@ -12,9 +12,7 @@ Observer::Observer(const TownPtr& town, const Route& route, std::optional<Rig> r
       rig_(std::move(rig)),
       privileged_(privileged),
       bev_(std::make_unique<BevRenderer>(town)),
-      cursor_(route, *town) {
-  if (rig_) renderer_ = &sharedRenderer(town);
-}
+      cursor_(route, *town) {}
 
 Observer::~Observer() = default;
 
@@ -28,8 +26,11 @@ void Observer::observe(const World& world, int ego, FieldSink& out) {
     const auto t0 = std::chrono::steady_clock::now();
     // The frame index seeds the rain as in the Recorder, so that the same
     // tick renders the same pixels as in a collected episode.
-    putCameras(renderer_->render(world, ego, *rig_, world.config().weather, world.tickIndex()),
-               out);
+    // The calling thread's renderer: an Observer may be stepped on another
+    // thread than the one that made it (VectorEnv's workers).
+    putCameras(
+        sharedRenderer(town_).render(world, ego, *rig_, world.config().weather, world.tickIndex()),
+        out);
     render_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
   cursor_.update(Vec2(e.position[0], e.position[1]));

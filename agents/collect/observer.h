@@ -17,12 +17,12 @@
 
 namespace dt {
 
-class Renderer;
 class BevRenderer;
 
 class Observer {
  public:
-  // `rig` empty: no cameras. Renders on the process's shared EGL context.
+  // `rig` empty: no cameras. Renders on the calling thread's EGL context
+  // (sharedRenderer).
   Observer(const TownPtr& town, const Route& route, std::optional<Rig> rig, bool privileged);
   ~Observer();
 
@@ -54,7 +54,6 @@ class Observer {
   TownPtr town_;
   std::optional<Rig> rig_;
   bool privileged_;
-  Renderer* renderer_ = nullptr;
   std::unique_ptr<BevRenderer> bev_;
   RouteCursor cursor_;
   std::optional<Snapshot> last_snap_;

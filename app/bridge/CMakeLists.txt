@@ -3,7 +3,7 @@
 # agents of the Episode loop (`eval --agent python:...`), the registries
 # `list` prints, and one evaluation run (eval's and dreamtown.evaluate's).
 # pybind11's headers, no libpython: the extension and the CLI bring their own.
-add_library(dreamtown_bridge env_core.cpp convert.cpp python_agent.cpp python_world_model.cpp
+add_library(dreamtown_bridge env_core.cpp vector_core.cpp convert.cpp python_agent.cpp python_world_model.cpp
   registry.cpp eval_run.cpp)
 target_include_directories(dreamtown_bridge PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dreamtown_bridge

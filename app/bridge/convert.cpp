@@ -11,6 +11,21 @@ namespace dt::py {
 
 namespace {
 
+double finite(pyb::handle v, const char* what) {
+  double x;
+  try {
+    x = pyb::cast<double>(v);
+  } catch (const pyb::cast_error&) {
+    throw std::invalid_argument(std::string(what) +
+                                " is not a number: " + pyb::str(pyb::repr(v)).cast<std::string>());
+  }
+  if (!std::isfinite(x))
+    throw std::invalid_argument(std::string(what) + " is not finite (" + std::to_string(x) + ")");
+  return x;
+}
+
+}  // namespace
+
 pyb::dtype dtypeOf(Dtype t) {
   switch (t) {
     case Dtype::U8:
@@ -28,21 +43,6 @@ pyb::dtype dtypeOf(Dtype t) {
   }
   throw std::logic_error("unknown dtype");
 }
-
-double finite(pyb::handle v, const char* what) {
-  double x;
-  try {
-    x = pyb::cast<double>(v);
-  } catch (const pyb::cast_error&) {
-    throw std::invalid_argument(std::string(what) +
-                                " is not a number: " + pyb::str(pyb::repr(v)).cast<std::string>());
-  }
-  if (!std::isfinite(x))
-    throw std::invalid_argument(std::string(what) + " is not finite (" + std::to_string(x) + ")");
-  return x;
-}
-
-}  // namespace
 
 pyb::array toArray(Field&& f) {
   auto* bytes = new std::vector<uint8_t>(std::move(f.bytes));
@@ -71,6 +71,35 @@ pyb::dict toDict(std::vector<Field> fields) {
     insertField(out, name, toArray(std::move(f)));
   }
   return out;
+}
+
+pyb::dict infoDict(const EnvCore& env, int car) {
+  const StepInfo& i = env.info(car);
+  pyb::list inf;
+  for (const Infraction& x : i.infractions) {
+    pyb::dict d;
+    d["type"] = x.type;
+    d["t"] = x.t;
+    if (!x.with.empty()) d["with"] = x.with;
+    inf.append(d);
+  }
+  pyb::dict d;
+  d["route_completion"] = i.route_completion;
+  d["driving_score"] = i.driving_score;
+  d["infraction_penalty"] = i.infraction_penalty;
+  d["infractions"] = inf;
+  d["end_reason"] = i.end_reason.empty() ? pyb::object(pyb::none()) : pyb::str(i.end_reason);
+  d["tick"] = i.tick;
+  d["sim_time"] = i.sim_time;
+  d["max_ticks"] = env.maxTicks();
+  if (!i.previous_flow.empty()) {
+    const auto* p = reinterpret_cast<const uint8_t*>(i.previous_flow.data());
+    const size_t b = static_cast<size_t>(kBevSize);
+    d["previous_bev_flow"] = toArray(
+        {"bev_flow", Dtype::F32, {b, b, 2}, {p, p + i.previous_flow.size() * sizeof(float)}});
+  }
+  d["route_length_m"] = env.log(car).route_length_m;
+  return d;
 }
 
 VehicleControl controlFrom(pyb::handle action) {

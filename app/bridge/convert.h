@@ -15,11 +15,16 @@
 
 namespace dt::py {
 
+pybind11::dtype dtypeOf(Dtype t);
 // The field's bytes handed to a read-only numpy array (no copy).
 pybind11::array toArray(Field&& f);
 // "cameras/front/rgb" goes to d["cameras"]["front"]["rgb"].
 void insertField(pybind11::dict& root, const std::string& name, pybind11::object value);
 pybind11::dict toDict(std::vector<Field> fields);
+// Car `car`'s `info` after a step or reset (docs/python.md): the score so
+// far, the new infractions, the end, the tick, the previous observation's
+// BEV flow (privileged), the route's length.
+pybind11::dict infoDict(const EnvCore& env, int car);
 
 // A float32 [acceleration, steering] array (any sequence of two numbers) or a
 // dict with throttle, brake and steer (missing keys 0). Throws

@@ -23,9 +23,8 @@ void Fields::put(const std::string& name, Dtype type, const std::vector<size_t>&
                  const void* data) {
   size_t n = dtypeSize(type);
   for (size_t d : shape) n *= d;
-  Field f{name, type, shape, std::vector<uint8_t>(n)};
-  if (n) std::memcpy(f.bytes.data(), data, n);
-  items.push_back(std::move(f));
+  const auto* p = static_cast<const uint8_t*>(data);
+  items.push_back({name, type, shape, std::vector<uint8_t>(p, p + n)});  // one copy, no zeroing
 }
 
 TownPtr townFor(const std::string& spec) {
@@ -232,6 +231,16 @@ void EnvCore::driveExpert(uint64_t steps) {
   }
 }
 
+std::vector<FieldSpec> EnvCore::observationFields() const {
+  std::vector<FieldSpec> f =
+      observedFields(rig_ ? &*rig_ : nullptr, cfg_.privileged, town_->lights().size());
+  if (!cfg_.expert.empty()) {
+    f.push_back({"expert/action", Dtype::F32, {2}});
+    f.push_back({"expert/control", Dtype::F32, {3}});
+  }
+  return f;
+}
+
 void EnvCore::observe() {
   World& w = scenario_->world();
   for (auto& c : cars_) {
@@ -369,7 +378,12 @@ std::unique_ptr<EnvCore> EnvCore::fork() const {
   return twin;
 }
 
+double EnvCore::tickSeconds() const {
+  return scenario_ ? scenario_->world().config().tick_s : WorldConfig{}.tick_s;
+}
+
 const Field* EnvCore::videoFrame() const {
+  if (cars_.empty()) return nullptr;
   for (const Field& f : cars_.front()->obs.items)
     if (f.name.rfind("cameras/", 0) == 0 && f.name.size() > 4 &&
         f.name.compare(f.name.size() - 4, 4, "/rgb") == 0)

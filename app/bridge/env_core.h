@@ -104,6 +104,9 @@ class EnvCore {
   void driveExpert(uint64_t steps);
 
   int agents() const { return cfg_.agents; }
+  // What each car's observation holds, known before the first reset: the
+  // observation space.
+  std::vector<FieldSpec> observationFields() const;
   const std::vector<Field>& observation(int car = 0) const;
   // Camera calibration (cameras/NAME/intrinsics|extrinsics), per episode.
   const std::vector<Field>& constants() const { return constants_.items; }
@@ -115,7 +118,10 @@ class EnvCore {
   const Scenario& scenario() const { return *scenario_; }
   const RouteLog& log(int car = 0) const;
   uint64_t maxTicks() const { return max_ticks_; }
-  // The ego's camera picture for people: the first camera's RGB (none without a rig).
+  // Simulated seconds per step (the World's tick, known before the first reset).
+  double tickSeconds() const;
+  // The ego's camera picture for people: the first camera's RGB (none
+  // without a rig, or before the first reset).
   const Field* videoFrame() const;
 
   // Forks (docs/world.md): the whole environment as sealed bytes, the

@@ -11,25 +11,33 @@ import copy
 import numpy as np
 
 from . import _core
-from .spaces import box, space_of
+from .spaces import EnvBase, box, observation_space_of
 from .state import EnvState, checked
 
 
-def make_core(town, weather, rig, route_length_m, vehicles, walkers, jaywalkers,
-              parked_per_km, max_seconds, privileged, expert, agents=1):
-    """The C++ half of Env and MultiAgentEnv, from their arguments."""
+def core_arguments(town, weather, rig, route_length_m, vehicles, walkers, jaywalkers,
+                   parked_per_km, max_seconds, privileged, expert):
+    """The C++ cores' arguments (EnvCore's, VectorCore's) from Env's."""
     try:
         lo, hi = (float(x) for x in route_length_m)
     except (TypeError, ValueError):
         raise ValueError("route_length_m: give (min, max) metres, "
                          f"got {route_length_m!r}") from None
-    return _core.EnvCore(
+    return dict(
         town=str(town), weather=str(weather), rig=None if rig is None else str(rig),
         min_route_m=lo, max_route_m=hi, vehicles=int(vehicles), walkers=int(walkers),
         jaywalkers=float(jaywalkers), parked_per_km=int(parked_per_km),
         max_seconds=0.0 if max_seconds is None else float(max_seconds),
-        privileged=bool(privileged), expert="" if expert is None else str(expert),
-        agents=int(agents))
+        privileged=bool(privileged), expert="" if expert is None else str(expert))
+
+
+def make_core(town, weather, rig, route_length_m, vehicles, walkers, jaywalkers,
+              parked_per_km, max_seconds, privileged, expert, agents=1):
+    """The C++ half of Env and MultiAgentEnv, from their arguments."""
+    return _core.EnvCore(**core_arguments(town, weather, rig, route_length_m, vehicles,
+                                          walkers, jaywalkers, parked_per_km, max_seconds,
+                                          privileged, expert),
+                         agents=int(agents))
 
 
 class RouteSeeds:
@@ -55,7 +63,7 @@ class RouteSeeds:
         return route_seed, int(options.get("repetition", 0))
 
 
-class Env:
+class Env(EnvBase):
     """One car driven from Python. See docs/python.md for every argument.
 
     ``reset(seed=None, options=None) -> (obs, info)`` and
@@ -64,6 +72,8 @@ class Env:
     without one, each reset takes the next seed after the previous episode's,
     starting at ``route_seed``. ``options["repetition"]`` is eval's repetition.
     """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": None}
 
     def __init__(self, town="Metro", weather="WetSunset", rig="front",
                  route_seed=0, route_length_m=(500, 2000), vehicles=40,
@@ -81,18 +91,17 @@ class Env:
         self._closed = False
         self.action_space = box(low=[-1.0, -1.0], high=[1.0, 1.0], shape=(2,),
                                 dtype=np.float32)
-        self.observation_space = None  # set by the first reset
-        self.metadata = {"render_modes": ["rgb_array"], "render_fps": None}
+        self.observation_space = observation_space_of(self._core.observation_fields)
+        self.metadata = dict(self.metadata, render_fps=1.0 / self._core.tick_s)
 
     # gymnasium API -----------------------------------------------------
     def reset(self, seed=None, options=None):
         self._check_open()
         route_seed, repetition = self._seeds.episode(seed, options)
+        if EnvBase is not object:  # pragma: no cover - gymnasium.Env seeds np_random
+            super().reset(seed=seed)
         obs, _, _, _, info = self._core.reset(route_seed, repetition)[0]
         self.episode_route_seed = route_seed
-        if self.observation_space is None:
-            self.observation_space = space_of(obs)
-            self.metadata["render_fps"] = 1.0 / self._core.tick_s
         info["route_seed"] = route_seed
         return obs, info
 
@@ -106,7 +115,7 @@ class Env:
 
     def render(self):
         """The first camera's RGB frame (H x W x 3, uint8), or None without a rig."""
-        self._check_open()
+        self._check_started("render")
         return self._core.video_frame()
 
     # forks (docs/python.md) ------------------------------------------------
@@ -136,9 +145,6 @@ class Env:
         self._seeds.next_seed = int(state.extra["next_seed"])
         if state.extra["episode_route_seed"] is not None:
             self.episode_route_seed = state.extra["episode_route_seed"]
-        if self.observation_space is None and self._core.running:
-            self.observation_space = space_of(self._core.observations()[0][0])
-            self.metadata["render_fps"] = 1.0 / self._core.tick_s
 
     def close(self):
         self._closed = True
@@ -155,6 +161,7 @@ class Env:
     @property
     def tick_s(self):
         """Seconds of simulated time per step."""
+        self._check_open()
         return self._core.tick_s
 
     @property
@@ -165,3 +172,8 @@ class Env:
     def _check_open(self):
         if self._closed:
             raise RuntimeError("Env: closed")
+
+    def _check_started(self, what):
+        self._check_open()
+        if not self._core.running:
+            raise RuntimeError(f"Env.{what}: call reset() first")

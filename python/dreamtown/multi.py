@@ -12,7 +12,7 @@ import copy
 import numpy as np
 
 from .env import RouteSeeds, make_core
-from .spaces import box, space_of
+from .spaces import box, observation_space_of
 from .state import EnvState, checked
 
 
@@ -37,30 +37,32 @@ class MultiAgentEnv:
         self.agents = []
         self.route_seed = int(route_seed)
         self._seeds = RouteSeeds(self.route_seed)
-        self._spaces = None
+        self._observation_space = observation_space_of(self._core.observation_fields)
         self._action_space = box(low=[-1.0, -1.0], high=[1.0, 1.0], shape=(2,),
                                  dtype=np.float32)
 
     def observation_space(self, agent):
-        if self._spaces is None:
-            raise RuntimeError("MultiAgentEnv.observation_space: call reset() first")
-        return self._spaces
+        """Every car's observation space (the same object for all of them)."""
+        self._check_agent(agent)
+        return self._observation_space
 
     def action_space(self, agent):
+        """Every car's action space (the same object for all of them)."""
+        self._check_agent(agent)
         return self._action_space
 
     def reset(self, seed=None, options=None):
+        self._check_open()
         route_seed, repetition = self._seeds.episode(seed, options)
         out = self._core.reset(route_seed, repetition)
         self.agents = list(self.possible_agents)
         self.episode_route_seed = route_seed
         obs = {a: o[0] for a, o in zip(self.possible_agents, out)}
         infos = {a: dict(o[4], route_seed=route_seed) for a, o in zip(self.possible_agents, out)}
-        if self._spaces is None:
-            self._spaces = space_of(obs[self.possible_agents[0]])
         return obs, infos
 
     def step(self, actions):
+        self._check_open()
         if not self.agents:
             raise RuntimeError("MultiAgentEnv.step: no car is driving; call reset()")
         unknown = set(actions) - set(self.possible_agents)
@@ -83,10 +85,14 @@ class MultiAgentEnv:
 
     def render(self):
         """Car 0's first camera frame, or None without a rig."""
+        self._check_open()
+        if not self._core.running:
+            raise RuntimeError("MultiAgentEnv.render: call reset() first")
         return self._core.video_frame()
 
     def fork(self):
         """A new, independent MultiAgentEnv in exactly this one's state."""
+        self._check_open()
         twin = copy.copy(self)
         twin._core = self._core.fork()
         twin._seeds = RouteSeeds(self._seeds.next_seed)
@@ -95,20 +101,20 @@ class MultiAgentEnv:
 
     def save_state(self):
         """The whole environment's state (an EnvState: opaque, it pickles)."""
+        self._check_open()
         extra = {"next_seed": self._seeds.next_seed, "agents": list(self.agents),
                  "episode_route_seed": getattr(self, "episode_route_seed", None)}
         return EnvState("MultiAgentEnv", self._core.save_state(), extra)
 
     def load_state(self, state):
         """Puts this MultiAgentEnv in a saved state (ValueError if it does not fit)."""
+        self._check_open()
         state = checked(state, "MultiAgentEnv")
         self._core.load_state(state.core)
         self._seeds.next_seed = int(state.extra["next_seed"])
         self.agents = list(state.extra["agents"])
         if state.extra["episode_route_seed"] is not None:
             self.episode_route_seed = state.extra["episode_route_seed"]
-        if self._spaces is None and self._core.running:
-            self._spaces = space_of(self._core.observations()[0][0])
 
     def close(self):
         self._core = None
@@ -120,3 +126,11 @@ class MultiAgentEnv:
     def __exit__(self, *exc):
         self.close()
         return False
+
+    def _check_open(self):
+        if self._core is None:
+            raise RuntimeError("MultiAgentEnv: closed")
+
+    def _check_agent(self, agent):
+        if agent not in self.possible_agents:
+            raise ValueError(f"unknown agent {agent!r}; valid: {self.possible_agents}")

@@ -22,16 +22,15 @@ namespace {
 // for the same device, and eglTerminate ends it for all of them: a display is
 // terminated only when its last GlContext goes (a collection with a learned
 // driver holds two contexts, and the first to go took the other's with it).
-std::mutex displays_mu;
+// Contexts are made and freed under one lock: threads making theirs at once
+// (VectorEnv's workers) would otherwise terminate a display that another has
+// initialised and not yet counted.
+std::mutex egl_mu;
 std::map<EGLDisplay, int> display_users;
 
-void useDisplay(EGLDisplay d) {
-  std::lock_guard<std::mutex> lock(displays_mu);
-  ++display_users[d];
-}
+void useDisplay(EGLDisplay d) { ++display_users[d]; }
 
 void releaseDisplay(EGLDisplay d) {
-  std::lock_guard<std::mutex> lock(displays_mu);
   if (--display_users[d] > 0) return;
   display_users.erase(d);
   eglTerminate(d);
@@ -68,6 +67,7 @@ EGLContext tryContext(EGLDisplay d) {
 }  // namespace
 
 GlContext::GlContext(int device) : impl_(std::make_unique<Impl>()) {
+  std::lock_guard<std::mutex> lock(egl_mu);
   std::string tried;
   if (epoxy_has_egl_extension(EGL_NO_DISPLAY, "EGL_EXT_device_enumeration") ||
       epoxy_has_egl_extension(EGL_NO_DISPLAY, "EGL_EXT_device_base")) {
@@ -124,6 +124,7 @@ GlContext::GlContext(int device) : impl_(std::make_unique<Impl>()) {
 }
 
 GlContext::~GlContext() {
+  std::lock_guard<std::mutex> lock(egl_mu);
   if (impl_->display != EGL_NO_DISPLAY) {
     eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     if (impl_->context != EGL_NO_CONTEXT) eglDestroyContext(impl_->display, impl_->context);

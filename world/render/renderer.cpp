@@ -217,15 +217,37 @@ struct Renderer::Impl {
     shadow_gpu.setActors(static_shadows.vertices, shadow[0]);
   }
 
-  // The static scene's shadows, rebuilt when the sun moves (a new weather).
+  // The static scene's shadows for the sun of the frame: rebuilt when the sun
+  // moves (another weather), unless it is one of the last few suns. Worlds
+  // of different weathers rendered in turn on one renderer (several Envs,
+  // VectorEnv's workers) would otherwise rebuild them every frame.
   void prepareStaticShadows(const Eigen::Vector3f& sun) {
     if (sun == static_sun) return;
-    static_shadows = buildStaticShadows(town_mesh.casters, sun);
+    auto hit = std::find_if(recent_suns.begin(), recent_suns.end(),
+                            [&](const SunShadows& r) { return r.sun == sun; });
+    SunShadows current{static_sun, std::move(static_shadows), std::move(shadow_index)};
+    if (hit != recent_suns.end()) {
+      static_shadows = std::move(hit->mesh);
+      shadow_index = std::move(hit->index);
+      recent_suns.erase(hit);
+    } else {
+      static_shadows = buildStaticShadows(town_mesh.casters, sun);
+      shadow_index = ShadowIndex(static_shadows);
+    }
+    if (static_sun != Eigen::Vector3f::Zero())
+      recent_suns.insert(recent_suns.begin(), std::move(current));
+    if (recent_suns.size() > kRecentSuns) recent_suns.pop_back();
     shadow_gpu.allocate(static_shadows.vertices, std::max<size_t>(shadow_gpu.room, 4096));
-    shadow_index = ShadowIndex(static_shadows);
     static_sun = sun;
   }
   ShadowIndex shadow_index;
+  struct SunShadows {
+    Eigen::Vector3f sun;
+    ShadowMesh mesh;
+    ShadowIndex index;
+  };
+  static constexpr size_t kRecentSuns = 8;
+  std::vector<SunShadows> recent_suns;  // the last suns but the current one, latest first
 
   // An actor's share of the sun: the fraction of five ground points (its
   // footprint's centre and corners) outside the static scene's shadow.
@@ -597,8 +619,9 @@ void Renderer::renderBare(const World& world, const CameraSpec& cam,
 }
 
 Renderer& sharedRenderer(const TownPtr& town) {
-  static std::unique_ptr<GlContext> gl;
-  static std::map<const Town*, std::pair<TownPtr, std::unique_ptr<Renderer>>> renderers;
+  // The renderers go before their context (reverse order of construction).
+  thread_local std::unique_ptr<GlContext> gl;
+  thread_local std::map<const Town*, std::pair<TownPtr, std::unique_ptr<Renderer>>> renderers;
   if (!gl) gl = std::make_unique<GlContext>();
   gl->makeCurrent();
   auto& r = renderers[town.get()];

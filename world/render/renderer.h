@@ -67,9 +67,12 @@ class Renderer {
   RenderStats stats_;
 };
 
-// One EGL context for the process and one Renderer per town on it, made on
-// first use: for what renders beside an Episode (a learned agent's cameras,
-// evaluation videos). The context is made current on every call.
+// One EGL context per thread and one Renderer per town on it, made on the
+// thread's first use and freed when the thread ends: for what renders beside
+// an Episode (an environment's cameras, a learned agent's, evaluation videos).
+// Each thread renders on its own context, so environments stepped on several
+// threads at once (dreamtown.VectorEnv) render side by side, with the same
+// pixels as on one. The context is made current on every call.
 Renderer& sharedRenderer(const TownPtr& town);
 
 // Camera-to-world pose of a camera mounted on an actor.
