@@ -19,7 +19,21 @@ std::string pythonPackageDir() {
   std::error_code ec;
   const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
   if (ec) throw std::runtime_error("cannot find the dreamtown binary: " + ec.message());
-  return (exe.parent_path() / "python").string();
+  // The build tree: build/dreamtown beside build/python/dreamtown/. An
+  // installed package (pip): SITE/dreamtown/bin/dreamtown, so SITE.
+  const auto build_tree = exe.parent_path() / "python";
+  const auto installed = exe.parent_path().parent_path();
+  if (!std::filesystem::exists(build_tree / "dreamtown") &&
+      std::filesystem::exists(installed / "__init__.py"))
+    return installed.parent_path().string();
+  return build_tree.string();
+}
+
+std::string pythonInterpreter() {
+  // Set by the installed package's `dreamtown` command: the interpreter it
+  // was installed into.
+  const char* given = std::getenv("DREAMTOWN_PYTHON");
+  return given && *given ? given : DT_PYTHON3;
 }
 
 int runPythonModule(const std::string& module, const std::vector<std::string>& args) {
@@ -28,7 +42,8 @@ int runPythonModule(const std::string& module, const std::vector<std::string>& a
     throw std::runtime_error("no Python package at " + dir + "/dreamtown; run `make build`");
   const char* old = std::getenv("PYTHONPATH");
   const std::string path = old && *old ? dir + ":" + old : dir;
-  std::vector<std::string> argv{DT_PYTHON3, "-m", module};
+  const std::string python = pythonInterpreter();
+  std::vector<std::string> argv{python, "-m", module};
   argv.insert(argv.end(), args.begin(), args.end());
   std::vector<char*> cargv;
   for (std::string& a : argv) cargv.push_back(a.data());
@@ -37,8 +52,8 @@ int runPythonModule(const std::string& module, const std::vector<std::string>& a
   if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
   if (pid == 0) {
     setenv("PYTHONPATH", path.c_str(), 1);
-    execv(DT_PYTHON3, cargv.data());
-    std::fprintf(stderr, "cannot run %s: %s\n", DT_PYTHON3, std::strerror(errno));
+    execv(python.c_str(), cargv.data());
+    std::fprintf(stderr, "cannot run %s: %s\n", python.c_str(), std::strerror(errno));
     _exit(127);
   }
   int status = 0;

@@ -10,8 +10,13 @@
 
 namespace dt::app {
 
-// The folder that holds the package: python/ beside the dreamtown binary.
+// The folder that holds the package: python/ beside the dreamtown binary in
+// the build tree; the site-packages folder of an installed package (pip
+// puts the binary in dreamtown/bin/).
 std::string pythonPackageDir();
+// The interpreter for the package's modules: $DREAMTOWN_PYTHON (the installed
+// package's command sets it to its own), else the one it was built for.
+std::string pythonInterpreter();
 // `python3 -m MODULE ARGS...` with the package on PYTHONPATH; its exit code.
 int runPythonModule(const std::string& module, const std::vector<std::string>& args);
 

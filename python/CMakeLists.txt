@@ -37,3 +37,8 @@ foreach(t ${DT_PY_TESTS})
     LABELS python TIMEOUT 900)
 endforeach()
 
+# `pip install .` into a scratch venv, from this build tree (nothing compiled twice).
+add_test(NAME python_wheel COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/wheel_test.sh
+  ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR} ${Python3_EXECUTABLE})
+set_tests_properties(python_wheel PROPERTIES LABELS python TIMEOUT 600
+  ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")

@@ -24,6 +24,8 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev clang-14 libclang-rt-14-dev
   # the Python package (pybind11 extension), its tests and the PyTorch examples
   pybind11-dev python3-dev python3-numpy python3-pytest python3-torch
+  # `pip install .` into a venv or another interpreter (pyproject.toml, setup.py)
+  python3-pip python3-venv python3-setuptools python3-wheel
   # charts (PNG and SVG; docs/architecture.md)
   python3-matplotlib
 )
