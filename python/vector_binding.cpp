@@ -47,7 +47,8 @@ VectorOp opFrom(pyb::handle h, size_t i) {
 // One batch: the ops run, each field that stacks copied by the workers
 // straight into a new numpy array of shape (N, ...) (made here, not zeroed),
 // a field whose rows vary as a tuple of arrays. Returns (obs, rewards,
-// terminations, truncations, infos), the infos one dict per environment.
+// terminations, truncations, infos, previous_bev_flow): the infos one dict
+// per environment, the flow (N, B, B, 2) or None (not privileged).
 pyb::tuple runBatch(VectorCore& v, const std::vector<VectorOp>& ops) {
   const auto n = static_cast<pyb::ssize_t>(v.size());
   std::vector<dt::py::StackTarget> into;
@@ -62,6 +63,15 @@ pyb::tuple runBatch(VectorCore& v, const std::vector<VectorOp>& ops) {
     pyb::array a(dt::py::dtypeOf(f.type), shape);
     into.push_back({f.name, static_cast<uint8_t*>(a.mutable_data()), bytes});
     arrays.emplace_back(f.name, std::move(a));
+  }
+  // The previous observation's BEV flow, stacked as the fields are.
+  const auto b = static_cast<pyb::ssize_t>(dt::kBevSize);
+  pyb::object flow = pyb::none();
+  if (v.env(0).config().privileged) {
+    pyb::array f(pyb::dtype::of<float>(), std::vector<pyb::ssize_t>{n, b, b, 2});
+    into.push_back({dt::py::kPreviousFlow, static_cast<uint8_t*>(f.mutable_data()),
+                    static_cast<size_t>(b * b * 2) * sizeof(float)});
+    flow = f;
   }
   {
     pyb::gil_scoped_release nogil;
@@ -91,9 +101,9 @@ pyb::tuple runBatch(VectorCore& v, const std::vector<VectorOp>& ops) {
     rewards.mutable_at(i) = s.reward;
     terms.mutable_at(i) = s.terminated;
     truncs.mutable_at(i) = s.truncated;
-    infos.append(dt::py::infoDict(v.env(i), 0));
+    infos.append(dt::py::infoDict(v.env(i), 0, false));
   }
-  return pyb::make_tuple(obs, rewards, terms, truncs, infos);
+  return pyb::make_tuple(obs, rewards, terms, truncs, infos, flow);
 }
 
 }  // namespace
@@ -136,7 +146,7 @@ void addVector(pyb::module_& m) {
           },
           pyb::arg("ops"),
           "one batch: per environment ('reset', seed, repetition), ('step', action) or None; "
-          "returns (obs, rewards, terminations, truncations, infos)")
+          "returns (obs, rewards, terminations, truncations, infos, previous_bev_flow)")
       .def("video_frames",
            [](const VectorCore& v) {
              pyb::list out;

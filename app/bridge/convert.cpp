@@ -73,7 +73,7 @@ pyb::dict toDict(std::vector<Field> fields) {
   return out;
 }
 
-pyb::dict infoDict(const EnvCore& env, int car) {
+pyb::dict infoDict(const EnvCore& env, int car, bool with_flow) {
   const StepInfo& i = env.info(car);
   pyb::list inf;
   for (const Infraction& x : i.infractions) {
@@ -92,7 +92,7 @@ pyb::dict infoDict(const EnvCore& env, int car) {
   d["tick"] = i.tick;
   d["sim_time"] = i.sim_time;
   d["max_ticks"] = env.maxTicks();
-  if (!i.previous_flow.empty()) {
+  if (with_flow && !i.previous_flow.empty()) {
     const auto* p = reinterpret_cast<const uint8_t*>(i.previous_flow.data());
     const size_t b = static_cast<size_t>(kBevSize);
     d["previous_bev_flow"] = toArray(

@@ -23,8 +23,8 @@ void insertField(pybind11::dict& root, const std::string& name, pybind11::object
 pybind11::dict toDict(std::vector<Field> fields);
 // Car `car`'s `info` after a step or reset (docs/python.md): the score so
 // far, the new infractions, the end, the tick, the previous observation's
-// BEV flow (privileged), the route's length.
-pybind11::dict infoDict(const EnvCore& env, int car);
+// BEV flow (privileged; VectorEnv stacks it itself), the route's length.
+pybind11::dict infoDict(const EnvCore& env, int car, bool with_flow = true);
 
 // A float32 [acceleration, steering] array (any sequence of two numbers) or a
 // dict with throttle, brake and steer (missing keys 0). Throws

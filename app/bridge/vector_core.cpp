@@ -53,11 +53,20 @@ void VectorCore::runShare(int w) {
       if (op.kind == VectorOp::Reset) env.reset(op.route_seed, op.repetition);
       if (op.kind == VectorOp::Step) env.step(op.control);
       for (const StackTarget& t : *into_) {
+        uint8_t* to = t.data + static_cast<size_t>(i) * t.bytes;
+        if (t.name == kPreviousFlow) {
+          const std::vector<float>& flow = env.info().previous_flow;
+          if (flow.size() * sizeof(float) == t.bytes)
+            std::memcpy(to, flow.data(), t.bytes);
+          else
+            std::memset(to, 0, t.bytes);
+          continue;
+        }
         const Field* f = fieldNamed(env, t.name);
         if (!f || f->bytes.size() != t.bytes)
           throw std::logic_error("VectorEnv: environment " + std::to_string(i) + "'s " + t.name +
                                  (f ? " differs in size from its space" : " is missing"));
-        std::memcpy(t.data + static_cast<size_t>(i) * t.bytes, f->bytes.data(), t.bytes);
+        std::memcpy(to, f->bytes.data(), t.bytes);
       }
     } catch (...) {
       errors_[static_cast<size_t>(i)] = std::current_exception();

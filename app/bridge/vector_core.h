@@ -30,8 +30,12 @@ struct VectorOp {
 // Where run() puts one observation field of every environment: N x `bytes`
 // at `data` (environment i's at data + i * bytes), filled by the worker that
 // ran environment i.
+// The target name of StepInfo::previous_flow (info["previous_bev_flow"]):
+// zeros for an environment that has none (just reset).
+inline const char* const kPreviousFlow = "info/previous_bev_flow";
+
 struct StackTarget {
-  std::string name;  // "cameras/front/rgb"
+  std::string name;  // "cameras/front/rgb", or kPreviousFlow
   uint8_t* data = nullptr;
   size_t bytes = 0;  // one environment's
 };

@@ -139,7 +139,7 @@ class VectorEnv(VectorEnvBase):
                     self._next[i] = int(seeds[i])
         repetition = int(options.get("repetition", 0))
         ops = [("reset", self._seed_for(i), repetition) if mask[i] else None for i in range(n)]
-        obs, _, _, _, infos = self._core.run(ops)
+        obs, _, _, _, infos, _ = self._core.run(ops)
         self._running = True
         self._ended[mask] = False
         for i in range(n):
@@ -164,14 +164,18 @@ class VectorEnv(VectorEnvBase):
         ops = [("reset", self._seed_for(i), 0) if self._ended[i] else ("step", a[i])
                for i in range(n)]
         reset = self._ended.copy()
-        obs, rewards, terms, truncs, infos = self._core.run(ops)
+        obs, rewards, terms, truncs, infos, flow = self._core.run(ops)
         rewards[reset] = 0.0
         terms[reset] = False
         truncs[reset] = False
         for i in np.flatnonzero(reset):
             infos[i]["route_seed"] = int(self.episode_route_seeds[i])
         self._ended = terms | truncs
-        return obs, rewards, terms, truncs, merge_infos(infos)
+        infos = merge_infos(infos)
+        if flow is not None:  # stacked in C++; none after a reset
+            infos["previous_bev_flow"] = flow
+            infos["_previous_bev_flow"] = ~reset
+        return obs, rewards, terms, truncs, infos
 
     def render(self):
         """Each environment's first camera frame (H x W x 3, uint8), or Nones without a rig."""

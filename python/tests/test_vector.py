@@ -60,6 +60,10 @@ def test_the_same_episodes_as_separate_envs_frame_for_frame():
                 assert not infos.get("_route_seed", np.zeros(n, bool))[i]
             assert_same_obs(row(obs, i), o, f"step {t}, env {i}")
             assert (rewards[i], terms[i], truncs[i]) == (r, te, tr), f"step {t}, env {i}"
+            assert infos["_previous_bev_flow"][i] == ("previous_bev_flow" in info)
+            if "previous_bev_flow" in info:
+                assert (infos["previous_bev_flow"][i].tobytes()
+                        == info["previous_bev_flow"].tobytes()), f"step {t}, env {i}: flow"
             assert infos["tick"][i] == info["tick"]
             assert infos["driving_score"][i] == info["driving_score"]
             ended[i] = te or tr
