@@ -128,31 +128,13 @@ py::list observations(EnvCore& env) {
 // EnvCore: the C++ half of Env and MultiAgentEnv (python/dreamtown/env.py, multi.py).
 void addEnv(py::module_& m) {
   py::class_<EnvCore>(m, "EnvCore")
-      .def(py::init([](const std::string& town, const std::string& weather,
-                       std::optional<std::string> rig, double min_route_m, double max_route_m,
-                       int vehicles, int walkers, double jaywalkers, int parked_per_km,
-                       double max_seconds, bool privileged, const std::string& expert, int agents) {
-             EnvConfig c;
-             c.town = town;
-             c.scene.weather = weather;
-             c.rig = std::move(rig);
-             c.scene.min_route_m = min_route_m;
-             c.scene.max_route_m = max_route_m;
-             c.scene.vehicles = vehicles;
-             c.scene.walkers = walkers;
-             c.scene.jaywalkers = jaywalkers;
-             c.scene.parked_per_km = parked_per_km;
-             c.max_seconds = max_seconds;
-             c.privileged = privileged;
-             c.expert = expert;
+      .def(py::init([](const py::dict& config, int agents) {
+             EnvConfig c = dt::py::envConfigFrom(config);
              c.agents = agents;
              py::gil_scoped_release nogil;
              return std::make_unique<EnvCore>(c);
            }),
-           py::arg("town"), py::arg("weather"), py::arg("rig"), py::arg("min_route_m"),
-           py::arg("max_route_m"), py::arg("vehicles"), py::arg("walkers"), py::arg("jaywalkers"),
-           py::arg("parked_per_km"), py::arg("max_seconds"), py::arg("privileged"),
-           py::arg("expert"), py::arg("agents") = 1)
+           py::arg("config"), py::arg("agents") = 1)
       .def(
           "reset",
           [](EnvCore& e, uint64_t route_seed, int repetition) {

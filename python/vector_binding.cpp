@@ -110,31 +110,12 @@ pyb::tuple runBatch(VectorCore& v, const std::vector<VectorOp>& ops) {
 
 void addVector(pyb::module_& m) {
   pyb::class_<VectorCore>(m, "VectorCore")
-      .def(pyb::init([](const std::string& town, const std::string& weather,
-                        std::optional<std::string> rig, double min_route_m, double max_route_m,
-                        int vehicles, int walkers, double jaywalkers, int parked_per_km,
-                        double max_seconds, bool privileged, const std::string& expert,
-                        int num_envs, int threads) {
-             dt::py::EnvConfig c;
-             c.town = town;
-             c.scene.weather = weather;
-             c.rig = std::move(rig);
-             c.scene.min_route_m = min_route_m;
-             c.scene.max_route_m = max_route_m;
-             c.scene.vehicles = vehicles;
-             c.scene.walkers = walkers;
-             c.scene.jaywalkers = jaywalkers;
-             c.scene.parked_per_km = parked_per_km;
-             c.max_seconds = max_seconds;
-             c.privileged = privileged;
-             c.expert = expert;
+      .def(pyb::init([](const pyb::dict& config, int num_envs, int threads) {
+             const dt::py::EnvConfig c = dt::py::envConfigFrom(config);
              pyb::gil_scoped_release nogil;
              return std::make_unique<VectorCore>(c, num_envs, threads);
            }),
-           pyb::arg("town"), pyb::arg("weather"), pyb::arg("rig"), pyb::arg("min_route_m"),
-           pyb::arg("max_route_m"), pyb::arg("vehicles"), pyb::arg("walkers"),
-           pyb::arg("jaywalkers"), pyb::arg("parked_per_km"), pyb::arg("max_seconds"),
-           pyb::arg("privileged"), pyb::arg("expert"), pyb::arg("num_envs"), pyb::arg("threads"))
+           pyb::arg("config"), pyb::arg("num_envs"), pyb::arg("threads"))
       .def(
           "run",
           [](VectorCore& v, const pyb::list& ops) {

@@ -1,6 +1,7 @@
 #include "app/bridge/convert.h"
 
 #include <pybind11/numpy.h>
+#include <pybind11/stl.h>
 
 #include <cmath>
 #include <stdexcept>
@@ -71,6 +72,23 @@ pyb::dict toDict(std::vector<Field> fields) {
     insertField(out, name, toArray(std::move(f)));
   }
   return out;
+}
+
+EnvConfig envConfigFrom(const pyb::dict& d) {
+  EnvConfig c;
+  c.town = d["town"].cast<std::string>();
+  c.scene.weather = d["weather"].cast<std::string>();
+  c.rig = d["rig"].cast<std::optional<std::string>>();
+  c.scene.min_route_m = d["min_route_m"].cast<double>();
+  c.scene.max_route_m = d["max_route_m"].cast<double>();
+  c.scene.vehicles = d["vehicles"].cast<int>();
+  c.scene.walkers = d["walkers"].cast<int>();
+  c.scene.jaywalkers = d["jaywalkers"].cast<double>();
+  c.scene.parked_per_km = d["parked_per_km"].cast<int>();
+  c.max_seconds = d["max_seconds"].cast<double>();
+  c.privileged = d["privileged"].cast<bool>();
+  c.expert = d["expert"].cast<std::string>();
+  return c;
 }
 
 pyb::dict infoDict(const EnvCore& env, int car, bool with_flow) {

@@ -21,6 +21,10 @@ pybind11::array toArray(Field&& f);
 // "cameras/front/rgb" goes to d["cameras"]["front"]["rgb"].
 void insertField(pybind11::dict& root, const std::string& name, pybind11::object value);
 pybind11::dict toDict(std::vector<Field> fields);
+// An Env's set-up from the dict dreamtown.env.core_arguments makes (town,
+// weather, rig, min_route_m, max_route_m, vehicles, walkers, jaywalkers,
+// parked_per_km, max_seconds, privileged, expert).
+EnvConfig envConfigFrom(const pybind11::dict& d);
 // Car `car`'s `info` after a step or reset (docs/python.md): the score so
 // far, the new infractions, the end, the tick, the previous observation's
 // BEV flow (privileged; VectorEnv stacks it itself), the route's length.

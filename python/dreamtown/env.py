@@ -34,9 +34,9 @@ def core_arguments(town, weather, rig, route_length_m, vehicles, walkers, jaywal
 def make_core(town, weather, rig, route_length_m, vehicles, walkers, jaywalkers,
               parked_per_km, max_seconds, privileged, expert, agents=1):
     """The C++ half of Env and MultiAgentEnv, from their arguments."""
-    return _core.EnvCore(**core_arguments(town, weather, rig, route_length_m, vehicles,
-                                          walkers, jaywalkers, parked_per_km, max_seconds,
-                                          privileged, expert),
+    return _core.EnvCore(core_arguments(town, weather, rig, route_length_m, vehicles, walkers,
+                                        jaywalkers, parked_per_km, max_seconds, privileged,
+                                        expert),
                          agents=int(agents))
 
 
@@ -63,7 +63,35 @@ class RouteSeeds:
         return route_seed, int(options.get("repetition", 0))
 
 
-class Env(EnvBase):
+class Closable:
+    """close() (twice is fine), ``with``, and RuntimeError once closed: the
+    part of Env's and VectorEnv's lifetime they share."""
+
+    _closed = False
+
+    def close(self, **kwargs):
+        self._closed = True
+        self._core = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    @property
+    def tick_s(self):
+        """Seconds of simulated time per step."""
+        self._check_open()
+        return self._core.tick_s
+
+    def _check_open(self):
+        if self._closed:
+            raise RuntimeError(f"{type(self).__name__}: closed")
+
+
+class Env(Closable, EnvBase):
     """One car driven from Python. See docs/python.md for every argument.
 
     ``reset(seed=None, options=None) -> (obs, info)`` and
@@ -146,32 +174,12 @@ class Env(EnvBase):
         if state.extra["episode_route_seed"] is not None:
             self.episode_route_seed = state.extra["episode_route_seed"]
 
-    def close(self):
-        self._closed = True
-        self._core = None
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-        return False
-
     # helpers -----------------------------------------------------------
-    @property
-    def tick_s(self):
-        """Seconds of simulated time per step."""
-        self._check_open()
-        return self._core.tick_s
-
     @property
     def max_ticks(self):
         """Steps after which the episode is truncated (the route's timeout or max_seconds)."""
         return self._core.max_ticks
 
-    def _check_open(self):
-        if self._closed:
-            raise RuntimeError("Env: closed")
 
     def _check_started(self, what):
         self._check_open()

@@ -11,7 +11,7 @@ ones N separate ``Env`` would give (docs/python.md).
 import numpy as np
 
 from . import _core
-from .env import core_arguments
+from .env import Closable, core_arguments
 from .spaces import VectorEnvBase, batch_space, box, observation_space_of
 
 try:  # pragma: no cover - depends on the machine
@@ -54,7 +54,7 @@ def merge_infos(infos):
     return out
 
 
-class VectorEnv(VectorEnvBase):
+class VectorEnv(Closable, VectorEnvBase):
     """``num_envs`` independent episodes, every other argument as ``Env``'s.
 
     ``reset(seed=S)`` starts episode i on route seed S + i (a list gives each
@@ -81,8 +81,8 @@ class VectorEnv(VectorEnvBase):
         except (TypeError, ValueError):
             raise ValueError(f"num_envs: give a number of environments, got {num_envs!r}") from None
         self._core = _core.VectorCore(
-            **core_arguments(town, weather, rig, route_length_m, vehicles, walkers, jaywalkers,
-                             parked_per_km, max_seconds, privileged, expert),
+            core_arguments(town, weather, rig, route_length_m, vehicles, walkers, jaywalkers,
+                           parked_per_km, max_seconds, privileged, expert),
             num_envs=n, threads=0 if threads is None else int(threads))
         self.num_envs = n
         self.town, self.weather, self.rig = town, weather, rig
@@ -183,25 +183,6 @@ class VectorEnv(VectorEnvBase):
         if not self._running:
             return None
         return self._core.video_frames()
-
-    def close(self, **kwargs):
-        self._closed = True
-        self._core = None
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-        return False
-
-    @property
-    def tick_s(self):
-        return self._core.tick_s
-
-    def _check_open(self):
-        if self._closed:
-            raise RuntimeError("VectorEnv: closed")
 
     def __repr__(self):
         return f"VectorEnv(num_envs={self.num_envs}, town={self.town!r}, rig={self.rig!r})"
