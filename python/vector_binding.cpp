@@ -44,11 +44,56 @@ VectorOp opFrom(pyb::handle h, size_t i) {
   return op;
 }
 
+// gymnasium's vector infos, made here rather than from N dicts: each key of
+// Env's info (convert.h, infoDict) as an (N,) array (an object array for
+// the infractions and the end reason), beside its mask `_key` of the
+// environments that report it (those the batch ran), and the stacked flow.
+pyb::dict batchInfos(const VectorCore& v, const std::vector<VectorOp>& ops,
+                     const pyb::object& flow) {
+  const auto n = static_cast<pyb::ssize_t>(v.size());
+  pyb::array_t<bool> ran(n), flowed(n);
+  pyb::array_t<double> completion(n), score(n), penalty(n), sim_time(n), length(n);
+  pyb::array_t<int64_t> tick(n), max_ticks(n);
+  const pyb::module_ np = pyb::module_::import("numpy");
+  pyb::array infractions = np.attr("full")(n, pyb::none(), "object");
+  pyb::array end = np.attr("full")(n, pyb::none(), "object");
+  for (pyb::ssize_t i = 0; i < n; ++i) {
+    const dt::py::EnvCore& env = v.env(static_cast<int>(i));
+    const dt::py::StepInfo& s = env.info();
+    ran.mutable_at(i) = ops[static_cast<size_t>(i)].kind != VectorOp::Skip;
+    flowed.mutable_at(i) = ran.at(i) && !s.previous_flow.empty();
+    completion.mutable_at(i) = s.route_completion;
+    score.mutable_at(i) = s.driving_score;
+    penalty.mutable_at(i) = s.infraction_penalty;
+    sim_time.mutable_at(i) = s.sim_time;
+    length.mutable_at(i) = env.log().route_length_m;
+    tick.mutable_at(i) = static_cast<int64_t>(s.tick);
+    max_ticks.mutable_at(i) = static_cast<int64_t>(env.maxTicks());
+    infractions[pyb::int_(i)] = dt::py::infractionList(s);
+    if (!s.end_reason.empty()) end[pyb::int_(i)] = pyb::str(s.end_reason);
+  }
+  pyb::dict d;
+  auto put = [&](const char* key, const pyb::object& value, const pyb::object& mask) {
+    d[key] = value;
+    d[(std::string("_") + key).c_str()] = mask;
+  };
+  put("route_completion", completion, ran);
+  put("driving_score", score, ran);
+  put("infraction_penalty", penalty, ran);
+  put("infractions", infractions, ran);
+  put("end_reason", end, ran);
+  put("tick", tick, ran);
+  put("sim_time", sim_time, ran);
+  put("max_ticks", max_ticks, ran);
+  if (!flow.is_none()) put("previous_bev_flow", flow, flowed);
+  put("route_length_m", length, ran);
+  return d;
+}
+
 // One batch: the ops run, each field that stacks copied by the workers
 // straight into a new numpy array of shape (N, ...) (made here, not zeroed),
 // a field whose rows vary as a tuple of arrays. Returns (obs, rewards,
-// terminations, truncations, infos, previous_bev_flow): the infos one dict
-// per environment, the flow (N, B, B, 2) or None (not privileged).
+// terminations, truncations, infos), the infos as batchInfos makes them.
 pyb::tuple runBatch(VectorCore& v, const std::vector<VectorOp>& ops) {
   const auto n = static_cast<pyb::ssize_t>(v.size());
   std::vector<dt::py::StackTarget> into;
@@ -64,7 +109,8 @@ pyb::tuple runBatch(VectorCore& v, const std::vector<VectorOp>& ops) {
     into.push_back({f.name, static_cast<uint8_t*>(a.mutable_data()), bytes});
     arrays.emplace_back(f.name, std::move(a));
   }
-  // The previous observation's BEV flow, stacked as the fields are.
+  // The previous observation's BEV flow (info["previous_bev_flow"]), stacked
+  // as the fields are.
   const auto b = static_cast<pyb::ssize_t>(dt::kBevSize);
   pyb::object flow = pyb::none();
   if (v.env(0).config().privileged) {
@@ -95,15 +141,13 @@ pyb::tuple runBatch(VectorCore& v, const std::vector<VectorOp>& ops) {
   }
   pyb::array_t<double> rewards(n);
   pyb::array_t<bool> terms(n), truncs(n);
-  pyb::list infos;
   for (int i = 0; i < v.size(); ++i) {
     const dt::py::StepInfo& s = v.env(i).info();
     rewards.mutable_at(i) = s.reward;
     terms.mutable_at(i) = s.terminated;
     truncs.mutable_at(i) = s.truncated;
-    infos.append(dt::py::infoDict(v.env(i), 0, false));
   }
-  return pyb::make_tuple(obs, rewards, terms, truncs, infos, flow);
+  return pyb::make_tuple(obs, rewards, terms, truncs, batchInfos(v, ops, flow));
 }
 
 }  // namespace
@@ -127,7 +171,7 @@ void addVector(pyb::module_& m) {
           },
           pyb::arg("ops"),
           "one batch: per environment ('reset', seed, repetition), ('step', action) or None; "
-          "returns (obs, rewards, terminations, truncations, infos, previous_bev_flow)")
+          "returns (obs, rewards, terminations, truncations, infos)")
       .def("video_frames",
            [](const VectorCore& v) {
              pyb::list out;

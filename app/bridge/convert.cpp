@@ -91,8 +91,7 @@ EnvConfig envConfigFrom(const pyb::dict& d) {
   return c;
 }
 
-pyb::dict infoDict(const EnvCore& env, int car, bool with_flow) {
-  const StepInfo& i = env.info(car);
+pyb::list infractionList(const StepInfo& i) {
   pyb::list inf;
   for (const Infraction& x : i.infractions) {
     pyb::dict d;
@@ -101,16 +100,21 @@ pyb::dict infoDict(const EnvCore& env, int car, bool with_flow) {
     if (!x.with.empty()) d["with"] = x.with;
     inf.append(d);
   }
+  return inf;
+}
+
+pyb::dict infoDict(const EnvCore& env, int car) {
+  const StepInfo& i = env.info(car);
   pyb::dict d;
   d["route_completion"] = i.route_completion;
   d["driving_score"] = i.driving_score;
   d["infraction_penalty"] = i.infraction_penalty;
-  d["infractions"] = inf;
+  d["infractions"] = infractionList(i);
   d["end_reason"] = i.end_reason.empty() ? pyb::object(pyb::none()) : pyb::str(i.end_reason);
   d["tick"] = i.tick;
   d["sim_time"] = i.sim_time;
   d["max_ticks"] = env.maxTicks();
-  if (with_flow && !i.previous_flow.empty()) {
+  if (!i.previous_flow.empty()) {
     const auto* p = reinterpret_cast<const uint8_t*>(i.previous_flow.data());
     const size_t b = static_cast<size_t>(kBevSize);
     d["previous_bev_flow"] = toArray(

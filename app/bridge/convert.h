@@ -27,8 +27,10 @@ pybind11::dict toDict(std::vector<Field> fields);
 EnvConfig envConfigFrom(const pybind11::dict& d);
 // Car `car`'s `info` after a step or reset (docs/python.md): the score so
 // far, the new infractions, the end, the tick, the previous observation's
-// BEV flow (privileged; VectorEnv stacks it itself), the route's length.
-pybind11::dict infoDict(const EnvCore& env, int car, bool with_flow = true);
+// BEV flow (privileged), the route's length.
+pybind11::dict infoDict(const EnvCore& env, int car);
+// The infractions new this tick, as dicts with type, t and (if any) with.
+pybind11::list infractionList(const StepInfo& i);
 
 // A float32 [acceleration, steering] array (any sequence of two numbers) or a
 // dict with throttle, brake and steer (missing keys 0). Throws

@@ -82,12 +82,26 @@ namespace {
 // core: only as long as a batch's work).
 constexpr auto kSpin = std::chrono::microseconds(500);
 
+// The CPU's hint that this is a wait loop: it yields the core's resources to
+// a thread sharing it (SMT, or a VM's cores on one physical core).
+inline void pause() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#elif defined(__aarch64__)
+  asm volatile("yield");
+#endif
+}
+
 template <class Ready>
 bool spinFor(Ready ready) {
   const auto until = std::chrono::steady_clock::now() + kSpin;
-  while (!ready())
-    if (std::chrono::steady_clock::now() > until) return false;
-  return true;
+  for (;;) {
+    for (int k = 0; k < 64; ++k) {
+      if (ready()) return true;
+      pause();
+    }
+    if (std::chrono::steady_clock::now() > until) return ready();
+  }
 }
 
 }  // namespace

@@ -21,39 +21,6 @@ except ImportError:  # pragma: no cover
     _MODES = {"next_step": "NextStep", "disabled": "Disabled"}
 
 
-def merge_infos(infos):
-    """gymnasium's vector infos: one dict of arrays (N,) for a list of N
-    dicts, each key with a boolean mask ``_key`` of the environments that
-    have it; nested dicts are merged the same way."""
-    n = len(infos)
-    out = {}
-    keys = []
-    for info in infos:
-        keys.extend(k for k in info if k not in keys)
-    for k in keys:
-        have = [k in info for info in infos]
-        values = [info[k] for info in infos if k in info]
-        first = values[0]
-        if all(isinstance(v, dict) for v in values):
-            merged = merge_infos([info.get(k, {}) for info in infos])
-        elif isinstance(first, (bool, int, float, np.number)) and not isinstance(first, np.ndarray) \
-                and all(type(v) is type(first) for v in values):
-            merged = np.zeros(n, dtype=np.asarray(first).dtype)
-        elif isinstance(first, np.ndarray) and all(
-                isinstance(v, np.ndarray) and v.shape == first.shape and v.dtype == first.dtype
-                for v in values):
-            merged = np.zeros((n, *first.shape), dtype=first.dtype)
-        else:
-            merged = np.full(n, None, dtype=object)
-        if not isinstance(merged, dict):
-            for i, info in enumerate(infos):
-                if k in info:
-                    merged[i] = info[k]
-        out[k] = merged
-        out["_" + k] = np.array(have, dtype=bool)
-    return out
-
-
 class VectorEnv(Closable, VectorEnvBase):
     """``num_envs`` independent episodes, every other argument as ``Env``'s.
 
@@ -139,13 +106,12 @@ class VectorEnv(Closable, VectorEnvBase):
                     self._next[i] = int(seeds[i])
         repetition = int(options.get("repetition", 0))
         ops = [("reset", self._seed_for(i), repetition) if mask[i] else None for i in range(n)]
-        obs, _, _, _, infos, _ = self._core.run(ops)
+        obs, _, _, _, infos = self._core.run(ops)
         self._running = True
         self._ended[mask] = False
-        for i in range(n):
-            if mask[i]:
-                infos[i]["route_seed"] = int(self.episode_route_seeds[i])
-        return obs, merge_infos(infos)
+        infos["route_seed"] = self.episode_route_seeds.copy()
+        infos["_route_seed"] = mask.copy()
+        return obs, infos
 
     def step(self, actions):
         self._check_open()
@@ -164,17 +130,14 @@ class VectorEnv(Closable, VectorEnvBase):
         ops = [("reset", self._seed_for(i), 0) if self._ended[i] else ("step", a[i])
                for i in range(n)]
         reset = self._ended.copy()
-        obs, rewards, terms, truncs, infos, flow = self._core.run(ops)
+        obs, rewards, terms, truncs, infos = self._core.run(ops)
         rewards[reset] = 0.0
         terms[reset] = False
         truncs[reset] = False
-        for i in np.flatnonzero(reset):
-            infos[i]["route_seed"] = int(self.episode_route_seeds[i])
+        if reset.any():  # the new episodes' route seeds, as Env's reset info has them
+            infos["route_seed"] = self.episode_route_seeds.copy()
+            infos["_route_seed"] = reset
         self._ended = terms | truncs
-        infos = merge_infos(infos)
-        if flow is not None:  # stacked in C++; none after a reset
-            infos["previous_bev_flow"] = flow
-            infos["_previous_bev_flow"] = ~reset
         return obs, rewards, terms, truncs, infos
 
     def render(self):

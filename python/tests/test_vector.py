@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import dreamtown
-from dreamtown.vector import VectorEnv, merge_infos
+from dreamtown.vector import VectorEnv
 
 SMALL = dict(town="Harbor", weather="ClearNoon", vehicles=6, walkers=6,
              route_length_m=(300, 800), max_seconds=2.0)
@@ -157,9 +157,20 @@ def test_bad_input_is_a_value_error_naming_it():
 
 
 def test_infos_are_arrays_with_masks():
-    infos = merge_infos([{"a": 1, "b": {"c": 2.5}, "s": None},
-                         {"a": 3, "x": np.ones(2, np.float32), "s": "route completed"}])
-    assert infos["a"].tolist() == [1, 3] and infos["_a"].tolist() == [True, True]
-    assert infos["b"]["c"].tolist() == [2.5, 0.0] and infos["_b"].tolist() == [True, False]
-    assert infos["x"].shape == (2, 2) and infos["_x"].tolist() == [False, True]
-    assert infos["s"].dtype == object and infos["s"].tolist() == [None, "route completed"]
+    vec = VectorEnv(num_envs=2, rig=None, privileged=True, autoreset_mode="disabled", **SMALL)
+    _, infos = vec.reset(seed=4)
+    assert infos["tick"].dtype == np.int64 and infos["tick"].tolist() == [0, 0]
+    assert infos["_tick"].tolist() == [True, True]
+    assert infos["route_seed"].tolist() == [4, 5] and infos["_route_seed"].all()
+    assert infos["end_reason"].dtype == object and infos["end_reason"].tolist() == [None, None]
+    assert infos["route_length_m"].dtype == np.float64 and (infos["route_length_m"] > 0).all()
+    assert not infos["_previous_bev_flow"].any(), "a reset has no previous flow"
+    _, _, _, _, infos = vec.step(np.zeros((2, 2), np.float32))
+    assert infos["tick"].tolist() == [1, 1] and "route_seed" not in infos
+    assert infos["previous_bev_flow"].shape == (2, 192, 192, 2) and infos["_previous_bev_flow"].all()
+    assert infos["infractions"].dtype == object
+    assert all(isinstance(x, list) for x in infos["infractions"])
+    _, infos = vec.reset(options={"reset_mask": np.array([False, True])})
+    assert infos["_tick"].tolist() == [False, True] and infos["tick"][1] == 0
+    assert infos["_route_seed"].tolist() == [False, True] and infos["route_seed"][1] == 7
+    vec.close()
