@@ -97,8 +97,9 @@ pyb::dict batchInfos(const VectorCore& v, const std::vector<VectorOp>& ops,
 pyb::tuple runBatch(VectorCore& v, const std::vector<VectorOp>& ops) {
   const auto n = static_cast<pyb::ssize_t>(v.size());
   std::vector<dt::py::StackTarget> into;
-  std::vector<std::pair<std::string, pyb::array>> arrays;  // stackedFields()' order
-  for (const dt::FieldSpec& f : v.stackedFields()) {
+  std::vector<pyb::array> arrays;  // one per field that stacks, in v.fields()' order
+  for (const dt::FieldSpec& f : v.fields()) {
+    if (f.rows_vary) continue;
     std::vector<pyb::ssize_t> shape{n};
     size_t bytes = dt::dtypeSize(f.type);
     for (size_t d : f.shape) {
@@ -107,7 +108,7 @@ pyb::tuple runBatch(VectorCore& v, const std::vector<VectorOp>& ops) {
     }
     pyb::array a(dt::py::dtypeOf(f.type), shape);
     into.push_back({f.name, static_cast<uint8_t*>(a.mutable_data()), bytes});
-    arrays.emplace_back(f.name, std::move(a));
+    arrays.push_back(std::move(a));
   }
   // The previous observation's BEV flow (info["previous_bev_flow"]), stacked
   // as the fields are.
@@ -126,9 +127,9 @@ pyb::tuple runBatch(VectorCore& v, const std::vector<VectorOp>& ops) {
   // In the observation space's order, as Env's.
   pyb::dict obs;
   size_t next = 0;
-  for (const dt::FieldSpec& f : v.env(0).observationFields()) {
+  for (const dt::FieldSpec& f : v.fields()) {
     if (!f.rows_vary) {
-      pyb::array a = arrays.at(next++).second;
+      pyb::array a = arrays.at(next++);
       pyb::detail::array_proxy(a.ptr())->flags &= ~pyb::detail::npy_api::NPY_ARRAY_WRITEABLE_;
       dt::py::insertField(obs, f.name, a);
       continue;
@@ -188,7 +189,7 @@ void addVector(pyb::module_& m) {
       .def_property_readonly("tick_s", [](const VectorCore& v) { return v.env(0).tickSeconds(); })
       .def_property_readonly("observation_fields", [](const VectorCore& v) {
         pyb::list out;
-        for (const dt::FieldSpec& f : v.env(0).observationFields())
+        for (const dt::FieldSpec& f : v.fields())
           out.append(pyb::make_tuple(f.name, dt::py::dtypeOf(f.type),
                                      pyb::tuple(pyb::cast(f.shape)), f.rows_vary));
         return out;

@@ -18,6 +18,7 @@ VectorCore::VectorCore(const EnvConfig& cfg, int n, int workers) {
   workers = std::min(workers, n);
   for (int i = 0; i < n; ++i) envs_.push_back(std::make_unique<EnvCore>(cfg));
   errors_.resize(static_cast<size_t>(n));
+  fields_ = envs_.front()->observationFields();
   workers_ = workers;  // before the threads, which read it
   // Worker 0 is the calling thread: it runs its share instead of waiting.
   for (int w = 1; w < workers; ++w) threads_.emplace_back([this, w] { work(w); });
@@ -146,13 +147,6 @@ void VectorCore::run(const std::vector<VectorOp>& ops, const std::vector<StackTa
   into_ = nullptr;
   for (const std::exception_ptr& e : errors_)
     if (e) std::rethrow_exception(e);
-}
-
-std::vector<FieldSpec> VectorCore::stackedFields() const {
-  std::vector<FieldSpec> out;
-  for (const FieldSpec& f : envs_.front()->observationFields())
-    if (!f.rows_vary) out.push_back(f);
-  return out;
 }
 
 }  // namespace dt::py

@@ -60,9 +60,10 @@ class VectorCore {
   // into place; returns when every one is done. An exception in any is
   // rethrown here (the lowest index's) after all have finished.
   void run(const std::vector<VectorOp>& ops, const std::vector<StackTarget>& into = {});
-  // The observation fields that stack (not rows_vary), with the camera
-  // constants: what `into` may name.
-  std::vector<FieldSpec> stackedFields() const;
+  // Each environment's observation fields, the camera constants among them
+  // (EnvCore::observationFields, the same for all): those that do not vary
+  // in rows are what `into` may name.
+  const std::vector<FieldSpec>& fields() const { return fields_; }
 
  private:
   void runShare(int w);  // worker w's environments: w, w + workers, ...
@@ -70,6 +71,7 @@ class VectorCore {
   std::vector<std::unique_ptr<EnvCore>> envs_;
   std::vector<std::thread> threads_;
   int workers_ = 0;
+  std::vector<FieldSpec> fields_;
   // The batch in hand: workers wait (spinning, then asleep) for
   // `generation_` to change, run their environments' ops and count down
   // `pending_`; the caller runs worker 0's and waits for the count to reach 0.
